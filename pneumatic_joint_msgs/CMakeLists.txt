@@ -1,0 +1,21 @@
+cmake_minimum_required(VERSION 3.8)
+project(pneumatic_joint_msgs)
+
+find_package(ament_cmake REQUIRED)
+find_package(rosidl_default_generators REQUIRED)
+find_package(std_msgs REQUIRED)
+
+rosidl_generate_interfaces(${PROJECT_NAME}
+  "msg/PlantState.msg"
+  "msg/ValveCommand.msg"
+  "msg/TrialSample.msg"
+  "msg/TrialResult.msg"
+  "msg/FeedforwardTable.msg"
+  "msg/LoopTiming.msg"
+  "srv/RunTrajectory.srv"
+  "srv/ForgetTable.srv"
+  DEPENDENCIES std_msgs
+)
+
+ament_export_dependencies(rosidl_default_runtime)
+ament_package()

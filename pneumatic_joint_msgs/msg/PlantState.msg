@@ -1,0 +1,7 @@
+# Measured state of the joint at simulation step `step` (paper eq. 4), as the sensors see it.
+std_msgs/Header header     # stamp: time of step k (sim time in lockstep)
+uint64 step                # step index k since the plant started (or was reset)
+float64 angle              # joint angle phi, rad
+float64 velocity           # joint velocity dphi/dt, rad/s
+float64 pressure_1         # chamber 1 pressure p_1 (absolute), Pa
+float64 pressure_2         # chamber 2 pressure p_2 (absolute), Pa

@@ -1,0 +1,11 @@
+# Summary of one finished (or aborted) trial.
+uint32 trial               # trial number j within the run, 1-based
+string trajectory_id
+uint32 samples             # samples streamed in this trial
+uint32 expected_samples    # samples of the trajectory
+bool complete              # all samples ran; false after an abort, a watchdog or a stop
+string abort_reason        # empty when complete
+float64 e_max              # max |e| over the trial, rad
+float64 e_rms              # RMS of e over the trial, rad
+uint32 table_trial         # trial of the FeedforwardTable applied; 0 = none
+string table_source        # "none", "matched" (table for this trial) or "previous" (older table)

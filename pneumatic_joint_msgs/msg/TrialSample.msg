@@ -1,0 +1,9 @@
+# One sample of a running trial, streamed at the control rate.
+uint32 trial               # trial number j within the run, 1-based
+uint32 k                   # sample index within the trial, 0..samples-1
+string trajectory_id       # id (hash) of the trajectory being tracked
+float64 reference          # desired angle phi_d[k], rad
+float64 angle              # measured angle phi[k], rad
+float64 error              # e[k] = phi_d[k] - phi[k], rad
+float64 feedforward_torque # tau_ILC[k] applied, N m
+float64 feedback_torque    # tau_PI[k] (PI, velocity and J*phi_dd_d terms), N m

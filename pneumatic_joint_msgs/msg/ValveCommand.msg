@@ -1,0 +1,5 @@
+# Commanded valve mass flows (paper eq. 3); positive flows into the chamber.
+std_msgs/Header header
+uint64 step                # the PlantState step this command answers
+float64 mass_flow_1        # chamber 1 mass flow, kg/s
+float64 mass_flow_2        # chamber 2 mass flow, kg/s

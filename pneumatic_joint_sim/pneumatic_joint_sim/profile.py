@@ -1,0 +1,222 @@
+"""Joint profiles: the physical parameters of one pneumatic swivel joint.
+
+A profile is a YAML file (installed under ``share/pneumatic_joint_sim/config``); the plant
+integrates it and the controller uses it as its nominal model. All values are SI (m³/rad, m³,
+kg m², Pa, kg/s, s, rad); only angles may be written in degrees in the file, under keys that
+end in ``_deg``.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field, replace
+from pathlib import Path
+
+import yaml
+
+
+class ProfileError(ValueError):
+    """A profile file is missing, malformed, or holds a physically impossible value."""
+
+
+@dataclass(frozen=True)
+class Friction:
+    """Stribeck friction torque tau_f(omega) of the swivel seals and bearings.
+
+    Attributes:
+        coulomb: Coulomb (sliding) friction torque, N m.
+        static: Static (breakaway) friction torque, N m; >= coulomb.
+        stribeck_velocity: Velocity scale of the Stribeck dip, rad/s.
+        viscous: Viscous coefficient, N m s/rad.
+        enabled: False turns all friction off (the controller-only error is then ~0).
+    """
+
+    coulomb: float = 0.30
+    static: float = 0.45
+    stribeck_velocity: float = 0.05
+    viscous: float = 0.05
+    enabled: bool = True
+
+
+@dataclass(frozen=True)
+class Valve:
+    """Mass-flow controlled proportional valve, one per chamber.
+
+    Attributes:
+        max_mass_flow: Saturation of the commanded flow, kg/s (symmetric).
+        time_constant: First-order lag of the delivered flow, s.
+    """
+
+    max_mass_flow: float = 5e-4
+    time_constant: float = 2e-3
+
+
+@dataclass(frozen=True)
+class Limits:
+    """What a reference trajectory may ask of the joint.
+
+    Attributes:
+        angle_margin: Distance kept from the end stops, rad.
+        max_velocity: rad/s.
+        max_acceleration: rad/s².
+    """
+
+    angle_margin: float = math.radians(10.0)
+    max_velocity: float = 6.0
+    max_acceleration: float = 60.0
+
+
+@dataclass(frozen=True)
+class JointProfile:
+    """Parameters of the joint model, paper eq. 1-2 plus dead volumes, friction and valve.
+
+    Attributes:
+        name: Profile name.
+        v_spec: Specific displacement V_spec = A_eff r_eff, m³/rad.
+        phi_max: Swivel range +-phi_max, rad (the end stops).
+        v_dead: Dead volume of each chamber, m³.
+        inertia: Inertia J of joint and link, kg m².
+        n: Polytropic exponent, -.
+        r_gas: Specific gas constant R, J/(kg K).
+        temperature: Gas temperature T, K.
+        p_supply: Supply pressure (absolute), Pa.
+        p_atm: Ambient pressure (absolute), Pa.
+        p_mean: Mean pressure p_m of the torque split (eq. 22), Pa.
+        friction, valve, limits: see the respective classes.
+    """
+
+    name: str = "default_joint"
+    v_spec: float = 1.0e-5
+    phi_max: float = math.radians(135.0)
+    v_dead: float = 5e-6
+    inertia: float = 0.02
+    n: float = 1.3
+    r_gas: float = 287.0
+    temperature: float = 293.15
+    p_supply: float = 7e5
+    p_atm: float = 1e5
+    p_mean: float = 4e5
+    friction: Friction = field(default_factory=Friction)
+    valve: Valve = field(default_factory=Valve)
+    limits: Limits = field(default_factory=Limits)
+
+    def __post_init__(self) -> None:
+        positive = ("v_spec", "phi_max", "v_dead", "inertia", "n", "r_gas", "temperature",
+                    "p_supply", "p_atm", "p_mean")
+        for key in positive:
+            value = getattr(self, key)
+            if not (isinstance(value, (int, float)) and math.isfinite(value) and value > 0):
+                raise ProfileError(f"profile '{self.name}': {key} must be a finite number > 0, "
+                                   f"got {value!r}")
+        if not self.p_atm < self.p_mean < self.p_supply:
+            raise ProfileError(f"profile '{self.name}': need p_atm < p_mean < p_supply")
+        fr = self.friction
+        for key in ("coulomb", "static", "stribeck_velocity", "viscous"):
+            value = getattr(fr, key)
+            if not (math.isfinite(value) and value >= 0):
+                raise ProfileError(f"profile '{self.name}': friction.{key} must be >= 0")
+        if fr.static < fr.coulomb or fr.stribeck_velocity <= 0:
+            raise ProfileError(f"profile '{self.name}': need friction.static >= "
+                               "friction.coulomb and stribeck_velocity > 0")
+        if not (self.valve.max_mass_flow > 0 and self.valve.time_constant > 0):
+            raise ProfileError(f"profile '{self.name}': valve values must be > 0")
+        lim = self.limits
+        if not (0 <= lim.angle_margin < self.phi_max and lim.max_velocity > 0
+                and lim.max_acceleration > 0):
+            raise ProfileError(f"profile '{self.name}': limits out of range")
+
+    # --- derived quantities -------------------------------------------------------------
+    @property
+    def nrt(self) -> float:
+        """n R T, J/kg: the factor between mass flow and pressure rate (eq. 2b)."""
+        return self.n * self.r_gas * self.temperature
+
+    @property
+    def max_torque(self) -> float:
+        """Largest torque the drive can produce, V_spec (p_supply - p_atm), N m."""
+        return self.v_spec * (self.p_supply - self.p_atm)
+
+    @property
+    def reachable_angle(self) -> float:
+        """Largest reference angle a trajectory may use, phi_max - margin, rad."""
+        return self.phi_max - self.limits.angle_margin
+
+    def chamber_volumes(self, angle: float) -> tuple[float, float]:
+        """Chamber volumes (V_1, V_2) at ``angle`` (rad), m³, dead volume included."""
+        return (self.v_spec * (self.phi_max + angle) + self.v_dead,
+                self.v_spec * (self.phi_max - angle) + self.v_dead)
+
+    def without_friction(self) -> JointProfile:
+        """The same joint with friction switched off."""
+        return replace(self, friction=replace(self.friction, enabled=False))
+
+
+_SECTIONS = {"friction": Friction, "valve": Valve, "limits": Limits}
+
+
+def _convert_degrees(data: dict, where: str) -> dict:
+    """Turn ``<key>_deg`` entries into SI ``<key>`` entries (rad, rad/s, rad/s²)."""
+    out = {}
+    for key, value in data.items():
+        if key.endswith("_deg"):
+            if not isinstance(value, (int, float)) or isinstance(value, bool):
+                raise ProfileError(f"{where}{key} must be a number, got {value!r}")
+            out[key[: -len("_deg")]] = math.radians(value)
+        else:
+            out[key] = value
+    return out
+
+
+def profile_from_dict(data: dict) -> JointProfile:
+    """Build a profile from a parsed YAML mapping; unknown keys are an error."""
+    if not isinstance(data, dict):
+        raise ProfileError("a profile must be a YAML mapping")
+    top = _convert_degrees(data, "")
+    kwargs = {}
+    for key, value in top.items():
+        if key in _SECTIONS:
+            if not isinstance(value, dict):
+                raise ProfileError(f"profile section '{key}' must be a mapping")
+            cls = _SECTIONS[key]
+            section = _convert_degrees(value, f"{key}.")
+            unknown = set(section) - set(cls.__dataclass_fields__)
+            if unknown:
+                raise ProfileError(f"unknown key(s) in '{key}': {sorted(unknown)}")
+            kwargs[key] = cls(**section)
+        elif key in JointProfile.__dataclass_fields__:
+            kwargs[key] = value
+        else:
+            raise ProfileError(f"unknown profile key '{key}'")
+    for key, value in kwargs.items():
+        if key not in _SECTIONS and key != "name" and (
+                isinstance(value, bool) or not isinstance(value, (int, float))):
+            raise ProfileError(f"profile key '{key}' must be a number, got {value!r}")
+    return JointProfile(**kwargs)
+
+
+def profile_directory() -> Path:
+    """Directory of the installed profiles (share/pneumatic_joint_sim/config), or the source."""
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        return Path(get_package_share_directory("pneumatic_joint_sim")) / "config"
+    except Exception:  # not installed (plain source checkout, offline use)
+        return Path(__file__).resolve().parent.parent / "config"
+
+
+def load_profile(name_or_path: str) -> JointProfile:
+    """Load a profile by name (``default_joint``, ``hand_axis``) or by path to a YAML file."""
+    path = Path(name_or_path)
+    if path.suffix not in (".yaml", ".yml"):
+        path = profile_directory() / f"{name_or_path}.yaml"
+    try:
+        data = yaml.safe_load(path.read_text())
+    except FileNotFoundError:
+        known = sorted(p.stem for p in profile_directory().glob("*.yaml"))
+        raise ProfileError(f"no joint profile '{name_or_path}' (known: {known})") from None
+    except (OSError, yaml.YAMLError) as exc:
+        raise ProfileError(f"cannot read joint profile {path}: {exc}") from None
+    try:
+        return profile_from_dict(data)
+    except TypeError as exc:
+        raise ProfileError(f"{path}: {exc}") from None
