@@ -8,9 +8,9 @@ inertia: 0.02           # J, kg m²
 n: 1.3                  # polytropic exponent
 r_gas: 287.0            # J/(kg K)
 temperature: 293.15     # K
-p_supply: 7.0e5         # Pa absolute
-p_atm: 1.0e5            # Pa absolute
-p_mean: 4.0e5           # mean pressure of the torque split (eq. 22), Pa
+p_supply: 7.0e+5         # Pa absolute
+p_atm: 1.0e+5            # Pa absolute
+p_mean: 4.0e+5           # mean pressure of the torque split (eq. 22), Pa
 friction:               # Stribeck, smooth near zero speed
   coulomb: 0.30         # N m
   static: 0.45          # N m

@@ -8,9 +8,9 @@ inertia: 0.002          # kg m²
 n: 1.3
 r_gas: 287.0
 temperature: 293.15
-p_supply: 7.0e5
-p_atm: 1.0e5
-p_mean: 4.0e5
+p_supply: 7.0e+5
+p_atm: 1.0e+5
+p_mean: 4.0e+5
 friction:
   coulomb: 0.12
   static: 0.18

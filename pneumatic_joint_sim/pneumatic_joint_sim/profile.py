@@ -188,10 +188,21 @@ def profile_from_dict(data: dict) -> JointProfile:
         else:
             raise ProfileError(f"unknown profile key '{key}'")
     for key, value in kwargs.items():
-        if key not in _SECTIONS and key != "name" and (
-                isinstance(value, bool) or not isinstance(value, (int, float))):
-            raise ProfileError(f"profile key '{key}' must be a number, got {value!r}")
+        if key not in _SECTIONS and key != "name":
+            kwargs[key] = _number(key, value)
     return JointProfile(**kwargs)
+
+
+def _number(key: str, value) -> float:
+    # YAML 1.1 reads an exponent without a sign (7.0e5) as text; accept what float() accepts.
+    if isinstance(value, str):
+        try:
+            return float(value)
+        except ValueError:
+            pass
+    if isinstance(value, bool) or not isinstance(value, (int, float)):
+        raise ProfileError(f"profile key '{key}' must be a number, got {value!r}")
+    return float(value)
 
 
 def profile_directory() -> Path:

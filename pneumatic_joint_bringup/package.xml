@@ -1,0 +1,22 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>pneumatic_joint_bringup</name>
+  <version>0.1.0</version>
+  <description>Runs of the pneumatic joint stack: the experiment command (offline, lockstep, realtime), the rosbag2 MCAP recorder, the convergence report and the demo.</description>
+  <maintainer email="dev@pneumatic-joint.invalid">Pneumatic joint developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>pneumatic_joint_msgs</exec_depend>
+  <exec_depend>pneumatic_joint_sim</exec_depend>
+  <exec_depend>pneumatic_joint_control</exec_depend>
+  <exec_depend>pneumatic_joint_ilc</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

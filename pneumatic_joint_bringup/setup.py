@@ -1,0 +1,23 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = "pneumatic_joint_bringup"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/config", glob("config/*.yaml")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="Pneumatic joint developers",
+    maintainer_email="dev@pneumatic-joint.invalid",
+    description="Runs of the pneumatic joint stack: the experiment command (offline, lockstep, realtime), the rosbag2 MCAP recorder, the convergence report and the demo.",
+    license="Apache-2.0",
+    entry_points={"console_scripts": ["experiment = pneumatic_joint_bringup.experiment:main", "recorder = pneumatic_joint_bringup.recorder_node:main", "report = pneumatic_joint_bringup.report:main"]},
+)

@@ -1,0 +1,23 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = "pneumatic_joint_control"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/config", glob("config/*.yaml")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="Pneumatic joint developers",
+    maintainer_email="dev@pneumatic-joint.invalid",
+    description="1 kHz joint controller: flatness-based pressure loop, PI position loop with feedforward, torque split, trajectories run trial after trial by service.",
+    license="Apache-2.0",
+    entry_points={"console_scripts": ["controller = pneumatic_joint_control.controller_node:main"]},
+)

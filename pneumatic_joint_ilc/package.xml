@@ -1,0 +1,21 @@
+<?xml version="1.0"?>
+<?xml-model href="http://download.ros.org/schema/package_format3.xsd" schematypens="http://www.w3.org/2001/XMLSchema"?>
+<package format="3">
+  <name>pneumatic_joint_ilc</name>
+  <version>0.1.0</version>
+  <description>Iterative learning control node: learns the feedforward torque table of a repeated trajectory from each trial's error.</description>
+  <maintainer email="dev@pneumatic-joint.invalid">Pneumatic joint developers</maintainer>
+  <license>Apache-2.0</license>
+
+  <exec_depend>rclpy</exec_depend>
+  <exec_depend>std_msgs</exec_depend>
+  <exec_depend>pneumatic_joint_msgs</exec_depend>
+  <exec_depend>pneumatic_joint_sim</exec_depend>
+  <exec_depend>pneumatic_joint_control</exec_depend>
+  <exec_depend>python3-numpy</exec_depend>
+  <exec_depend>python3-scipy</exec_depend>
+
+  <export>
+    <build_type>ament_python</build_type>
+  </export>
+</package>

@@ -1,0 +1,257 @@
+"""ROS 2 plant node: a thin adapter around :class:`PlantSimulator`.
+
+Publishes ``plant_state`` (PlantState), ``joint_states`` (sensor_msgs/JointState, decimated) and,
+in lockstep, ``/clock``; subscribes ``valve_command`` (ValveCommand). All names are relative, so
+``--ros-args -r __ns:=/wrist`` moves a whole joint stack under its own prefix (``/clock`` is
+global by nature: one lockstep plant per domain owns simulated time).
+
+Modes:
+- ``lockstep``: the plant owns simulated time. It publishes the state of step k, waits for the
+  command answering step k, then integrates to k+1. Until a controller is connected it only
+  repeats the current state; a connected controller that stays silent for ``command_timeout``
+  seconds (wall time) gets the step done with the valves closed, counted and logged.
+- ``realtime``: a 1 kHz wall-clock loop integrates with the latest command; a command older
+  than ``command_timeout`` means valves closed. Loop timing is published on ``loop_timing``.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import threading
+import time
+
+import rclpy
+from builtin_interfaces.msg import Time
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+from std_srvs.srv import Trigger
+
+from pneumatic_joint_msgs.msg import LoopTiming, PlantState, ValveCommand
+from pneumatic_joint_sim.profile import ProfileError, load_profile
+from pneumatic_joint_sim.realtime_loop import RealtimeLoop
+from pneumatic_joint_sim.ros_parameters import ParamSpec, declare_parameters
+from pneumatic_joint_sim.sensor_noise import NoiseLevels
+from pneumatic_joint_sim.simulator import PlantSimulator
+
+STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+LOCKSTEP_REPEAT_PERIOD = 0.05  # s wall: how often a stalled lockstep plant repeats its state
+
+PARAMETERS = [
+    ParamSpec("profile", "default_joint", "Joint profile: a name in share/pneumatic_joint_sim/"
+              "config (default_joint, hand_axis) or a path to a profile YAML file.",
+              read_only=True),
+    ParamSpec("mode", "realtime", "Timing mode.", choices=("realtime", "lockstep"),
+              read_only=True),
+    ParamSpec("rate_hz", 1000.0, "Simulation step rate, Hz.", 100.0, 10000.0, read_only=True),
+    ParamSpec("friction", True, "Plant friction on (false: the profile's friction is switched "
+              "off).", read_only=True),
+    ParamSpec("noise", False, "Sensor noise on.", read_only=True),
+    ParamSpec("noise_angle_std_deg", 0.005, "Angle sensor noise, standard deviation, deg.",
+              0.0, 5.0, read_only=True),
+    ParamSpec("noise_velocity_std", 0.0, "Velocity sensor noise, standard deviation, rad/s.",
+              0.0, 10.0, read_only=True),
+    ParamSpec("noise_pressure_std_pa", 500.0, "Pressure sensor noise, standard deviation, Pa.",
+              0.0, 1e5, read_only=True),
+    ParamSpec("seed", 0, "Seed of the sensor noise generator.", 0, 2**31 - 1, read_only=True),
+    ParamSpec("initial_angle_deg", 0.0, "Initial (and reset) joint angle, deg.", -135.0, 135.0,
+              read_only=True),
+    ParamSpec("initial_pressure_1_pa", 0.0, "Initial chamber 1 pressure, Pa (0: the profile's "
+              "mean pressure).", 0.0, 2e6, read_only=True),
+    ParamSpec("initial_pressure_2_pa", 0.0, "Initial chamber 2 pressure, Pa (0: the profile's "
+              "mean pressure).", 0.0, 2e6, read_only=True),
+    ParamSpec("load_torque", 0.0, "External load torque on the joint, N m.", -50.0, 50.0),
+    ParamSpec("command_timeout", 0.0, "Realtime: age of the latest command after which the "
+              "valves close, s (0: 0.02). Lockstep: wall time a connected controller may take "
+              "to answer a step before it is done with the valves closed, s (0: 10).",
+              0.0, 60.0),
+    ParamSpec("joint_state_decimation", 10, "Publish sensor_msgs/JointState every N steps.",
+              1, 1000),
+    ParamSpec("timing_report_period", 1.0, "Realtime: period of the loop_timing report, s.",
+              0.1, 60.0, read_only=True),
+]
+
+# Defaults of command_timeout, s. Lockstep is generous: the controller may hold a step for a few
+# seconds while it waits for the ILC's table of the next trial.
+DEFAULT_COMMAND_TIMEOUT = {"realtime": 0.02, "lockstep": 10.0}
+
+
+def _stamp(seconds: float) -> Time:
+    sec = math.floor(seconds)
+    return Time(sec=int(sec), nanosec=int(round((seconds - sec) * 1e9)) % 1_000_000_000)
+
+
+class PlantNode(Node):
+    def __init__(self) -> None:
+        super().__init__("plant")
+        p = declare_parameters(self, PARAMETERS)
+        profile = load_profile(p["profile"])
+        if not p["friction"]:
+            profile = profile.without_friction()
+        noise = NoiseLevels()
+        if p["noise"]:
+            noise = NoiseLevels(angle_std=math.radians(p["noise_angle_std_deg"]),
+                                velocity_std=p["noise_velocity_std"],
+                                pressure_std=p["noise_pressure_std_pa"])
+        self.dt = 1.0 / p["rate_hz"]
+        self.mode = p["mode"]
+        self.sim = PlantSimulator(
+            profile, dt=self.dt, noise=noise, seed=p["seed"],
+            initial_angle=math.radians(p["initial_angle_deg"]),
+            initial_p1=p["initial_pressure_1_pa"] or None,
+            initial_p2=p["initial_pressure_2_pa"] or None)
+        self.profile = profile
+        self.decimation = p["joint_state_decimation"]
+        self.missed_commands = 0
+        self._lock = threading.Lock()  # realtime: the loop thread and the executor share the sim
+        self._latest_command = (0.0, 0.0)
+        self._latest_command_time = -math.inf
+        self._last_published = None  # lockstep: (step, wall time) of the state last published
+        # Steps (and sim time) keep counting across a reset, so /clock never runs backwards.
+        self._step_offset = 0
+
+        self.state_pub = self.create_publisher(PlantState, "plant_state", STATE_QOS)
+        self.joint_pub = self.create_publisher(JointState, "joint_states", 10)
+        self.create_subscription(ValveCommand, "valve_command", self._on_command, STATE_QOS)
+        self.create_service(Trigger, "reset", self._on_reset)
+        self.get_logger().info(
+            f"plant '{profile.name}' in {self.mode} mode at {p['rate_hz']:.0f} Hz, "
+            f"friction {'on' if profile.friction.enabled else 'off'}, "
+            f"noise {'on' if p['noise'] else 'off'}")
+        if self.mode == "lockstep":
+            self.clock_pub = self.create_publisher(Clock, "/clock", 10)
+            self.create_timer(LOCKSTEP_REPEAT_PERIOD, self._lockstep_watch)
+            self._publish_state()
+        else:
+            self.timing_pub = self.create_publisher(LoopTiming, "loop_timing", 10)
+            self.loop = RealtimeLoop(self.dt, self._realtime_cycle)
+            self.create_timer(p["timing_report_period"], self._publish_timing)
+            self.loop.start()
+
+    # --- publishing ------------------------------------------------------------------------
+    @property
+    def step(self) -> int:
+        return self._step_offset + self.sim.step_index
+
+    def _sim_time(self) -> float:
+        return self.step * self.dt
+
+    def _publish_state(self) -> None:
+        angle, velocity, p1, p2 = self.sim.measure()
+        k = self.step
+        stamp = _stamp(self._sim_time()) if self.mode == "lockstep" \
+            else self.get_clock().now().to_msg()
+        if self.mode == "lockstep":
+            self.clock_pub.publish(Clock(clock=stamp))
+        msg = PlantState(step=k, angle=angle, velocity=velocity, pressure_1=p1, pressure_2=p2)
+        msg.header.stamp = stamp
+        msg.header.frame_id = "joint"
+        self.state_pub.publish(msg)
+        if k % self.decimation == 0:
+            js = JointState(name=["joint"], position=[angle], velocity=[velocity],
+                            effort=[self.profile.v_spec * (p1 - p2)])
+            js.header.stamp = stamp
+            self.joint_pub.publish(js)
+        self._last_published = (k, time.monotonic())
+
+    def _load(self) -> float:
+        return self.get_parameter("load_torque").value
+
+    def _command_timeout(self) -> float:
+        return self.get_parameter("command_timeout").value or DEFAULT_COMMAND_TIMEOUT[self.mode]
+
+    # --- lockstep ----------------------------------------------------------------------------
+    def _on_command(self, msg: ValveCommand) -> None:
+        if self.mode == "realtime":
+            with self._lock:
+                self._latest_command = (msg.mass_flow_1, msg.mass_flow_2)
+                self._latest_command_time = time.monotonic()
+            return
+        if msg.step != self.step:
+            return  # answers an older step (a repeated state); the step was done already
+        self.sim.advance((msg.mass_flow_1, msg.mass_flow_2), self._load())
+        self._publish_state()
+
+    def _lockstep_watch(self) -> None:
+        """Repeat a state nobody answered (discovery, lost start); time out a silent controller."""
+        k, published = self._last_published
+        waited = time.monotonic() - published
+        controller_connected = self.state_pub.get_subscription_count() > 0
+        if controller_connected and waited > self._command_timeout():
+            self.missed_commands += 1
+            self.get_logger().warning(
+                f"no command for step {k} within {waited:.2f} s: step done with valves closed "
+                f"({self.missed_commands} missed)")
+            self.sim.advance((0.0, 0.0), self._load())
+            self._publish_state()
+        elif waited >= LOCKSTEP_REPEAT_PERIOD:
+            self._publish_state_again(k)
+
+    def _publish_state_again(self, k: int) -> None:
+        published = self._last_published[1]
+        self._publish_state()
+        self._last_published = (k, published)  # a repeat does not restart the timeout
+
+    # --- realtime ----------------------------------------------------------------------------
+    def _realtime_cycle(self, now: float, _period: float) -> None:
+        with self._lock:
+            if now - self._latest_command_time <= self._command_timeout():
+                command = self._latest_command
+            else:
+                command = (0.0, 0.0)
+                if self._latest_command_time > -math.inf:
+                    self.missed_commands += 1
+            self.sim.advance(command, self._load())
+            self._publish_state()
+
+    def _publish_timing(self) -> None:
+        s = self.loop.recorder.take_stats()
+        msg = LoopTiming(loop="plant", target_period=s.target_period, cycles=s.cycles,
+                         late_cycles=s.late_cycles, period_mean=s.period_mean,
+                         period_p50=s.period_p50, period_p99=s.period_p99,
+                         period_max=s.period_max, jitter_std=s.jitter_std,
+                         missed_commands=self.missed_commands)
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self.timing_pub.publish(msg)
+
+    # --- services ----------------------------------------------------------------------------
+    def _on_reset(self, _request, response: Trigger.Response) -> Trigger.Response:
+        with self._lock:
+            self._step_offset = self.step + 1  # a new step: no cached answer applies
+            self.sim.reset()
+        response.success = True
+        response.message = "joint returned to its initial state"
+        self.get_logger().info(response.message)
+        if self.mode == "lockstep":
+            self._publish_state()
+        return response
+
+    def shutdown(self) -> None:
+        if self.mode == "realtime":
+            self.loop.stop()
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = PlantNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ProfileError, ValueError) as exc:
+        print(f"plant: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.shutdown()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

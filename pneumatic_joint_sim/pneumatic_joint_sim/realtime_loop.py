@@ -1,0 +1,114 @@
+"""A periodic loop on absolute wall-clock deadlines, with honest timing statistics.
+
+Used by the plant and the controller in ``realtime`` mode. A best-effort ROS timer drifts and
+hides late cycles; this loop sleeps to absolute deadlines (``time.sleep`` on Python >= 3.11 uses
+``clock_nanosleep`` and releases the GIL, so the executor thread keeps serving callbacks), so a
+late cycle does not shift the ones after it. If the loop falls behind by more than a few periods
+it skips the missed deadlines instead of bursting to catch up, and counts them as late.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+
+LATE_FACTOR = 1.5  # a period longer than 1.5 x the target counts as a late cycle
+
+
+@dataclass(frozen=True)
+class LoopStats:
+    """Timing of the cycles in one reporting window. Periods in seconds."""
+
+    target_period: float
+    cycles: int
+    late_cycles: int
+    period_mean: float
+    period_p50: float
+    period_p99: float
+    period_max: float
+    jitter_std: float
+
+
+class PeriodRecorder:
+    """Fixed-size record of loop periods (no allocation per cycle), summarised on demand."""
+
+    def __init__(self, target_period: float, capacity: int = 200_000) -> None:
+        self.target_period = target_period
+        self._periods = np.zeros(capacity)
+        self._count = 0
+
+    def record(self, period: float) -> None:
+        if self._count < self._periods.size:
+            self._periods[self._count] = period
+            self._count += 1
+
+    def periods(self) -> np.ndarray:
+        """The periods recorded so far in this window, s (a copy)."""
+        return self._periods[: self._count].copy()
+
+    def take_stats(self) -> LoopStats:
+        """Statistics of the window so far; starts a new window."""
+        p = self._periods[: self._count]
+        self._count = 0
+        if p.size == 0:
+            return LoopStats(self.target_period, 0, 0, 0.0, 0.0, 0.0, 0.0, 0.0)
+        return LoopStats(
+            target_period=self.target_period,
+            cycles=int(p.size),
+            late_cycles=int(np.count_nonzero(p > LATE_FACTOR * self.target_period)),
+            period_mean=float(p.mean()),
+            period_p50=float(np.percentile(p, 50)),
+            period_p99=float(np.percentile(p, 99)),
+            period_max=float(p.max()),
+            jitter_std=float(p.std()),
+        )
+
+
+class RealtimeLoop:
+    """Calls ``cycle(now, period)`` every ``period`` seconds on a dedicated thread.
+
+    ``now`` is the monotonic time of the cycle's start, ``period`` the measured time since the
+    previous cycle's start (the controller integrates with it).
+    """
+
+    MAX_BEHIND_PERIODS = 5
+
+    def __init__(self, period: float, cycle: Callable[[float, float], None]) -> None:
+        if not period > 0:
+            raise ValueError("period must be > 0")
+        self.period = period
+        self._cycle = cycle
+        self.recorder = PeriodRecorder(period)
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name="realtime-loop", daemon=True)
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread.is_alive() and threading.current_thread() is not self._thread:
+            self._thread.join(timeout=1.0)
+
+    def _run(self) -> None:
+        period = self.period
+        deadline = time.monotonic()
+        previous = None
+        while not self._stop.is_set():
+            now = time.monotonic()
+            if previous is not None:
+                self.recorder.record(now - previous)
+            measured = period if previous is None else now - previous
+            previous = now
+            self._cycle(now, measured)
+            deadline += period
+            behind = time.monotonic() - deadline
+            if behind > self.MAX_BEHIND_PERIODS * period:
+                deadline += (int(behind / period)) * period  # skip, do not burst
+            delay = deadline - time.monotonic()
+            if delay > 0:
+                time.sleep(delay)

@@ -1,0 +1,53 @@
+"""Fixtures of the launch-free integration tests (see tests/ros_harness.py)."""
+
+from __future__ import annotations
+
+import os
+
+import pytest
+import rclpy
+from domain_coordinator import domain_id
+from ros_harness import NodeProcess, TestNode, executable, new_context
+
+pytestmark = pytest.mark.integration
+
+
+@pytest.fixture(scope="session")
+def ros_domain():
+    """A ROS_DOMAIN_ID no other process on this machine uses, for the whole session."""
+    if not executable("pneumatic_joint_sim", "plant").exists():
+        pytest.fail("the workspace is not built: run the README's test command (make test)")
+    with domain_id() as reserved:
+        os.environ["ROS_DOMAIN_ID"] = str(reserved)
+        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
+        yield reserved
+
+
+@pytest.fixture(scope="session")
+def ros_context(ros_domain):
+    context = new_context(ros_domain)
+    yield context
+    rclpy.shutdown(context=context)
+
+
+@pytest.fixture
+def probe(ros_context):
+    node = TestNode(ros_context)
+    yield node
+    node.destroy()
+
+
+@pytest.fixture
+def launch(ros_domain, tmp_path):
+    """Start node executables; at teardown every one still running is stopped with SIGINT."""
+    started: list[NodeProcess] = []
+
+    def start(package: str, name: str, **kwargs) -> NodeProcess:
+        process = NodeProcess(package, name, tmp_path, **kwargs)
+        started.append(process)
+        return process
+
+    yield start
+    for process in started:
+        code = process.stop()
+        assert code == 0, f"{process.name} exited with {code}:\n{process.output()[-3000:]}"

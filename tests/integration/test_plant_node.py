@@ -1,0 +1,84 @@
+"""The plant executable in its own process, driven over DDS by the test process."""
+
+from __future__ import annotations
+
+import math
+
+import pytest
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from std_srvs.srv import Trigger
+
+from pneumatic_joint_msgs.msg import PlantState, ValveCommand
+
+QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+pytestmark = pytest.mark.integration
+
+
+def command_sequence(k: int) -> tuple[float, float]:
+    """A deterministic, varied valve command for step k (kg/s)."""
+    return (2e-4 * math.sin(0.013 * k), -1.5e-4 * math.cos(0.021 * k))
+
+
+def drive_lockstep(probe, steps: int, namespace: str = "") -> list[tuple]:
+    """Act as the controller: answer each PlantState with command_sequence(step)."""
+    states: list[tuple] = []
+    prefix = f"{namespace}/" if namespace else ""
+    pub = probe.node.create_publisher(ValveCommand, f"{prefix}valve_command", QOS)
+
+    def on_state(msg: PlantState) -> None:
+        if states and msg.step <= states[-1][0]:
+            return  # a repeated state, already answered
+        states.append((msg.step, msg.angle, msg.velocity, msg.pressure_1, msg.pressure_2))
+        m1, m2 = command_sequence(len(states) - 1)
+        pub.publish(ValveCommand(step=msg.step, mass_flow_1=m1, mass_flow_2=m2))
+
+    sub = probe.node.create_subscription(PlantState, f"{prefix}plant_state", on_state, QOS)
+    probe.spin_until(lambda: len(states) >= steps, 60.0, f"{steps} lockstep states")
+    probe.node.destroy_subscription(sub)
+    probe.node.destroy_publisher(pub)
+    return states[:steps]
+
+
+def test_lockstep_runs_are_identical_and_physical(launch, probe):
+    runs = []
+    for _ in range(2):
+        plant = launch("pneumatic_joint_sim", "plant", params={"mode": "lockstep"})
+        runs.append(drive_lockstep(probe, 400))
+        assert plant.stop() == 0, plant.output()
+    first, second = runs
+    assert [s[0] for s in first] == list(range(400)), "steps must be consecutive from 0"
+    assert first == second, "two lockstep runs with the same commands must be bit-identical"
+    # Over the first 70 steps the commands fill chamber 1 and empty chamber 2.
+    p1_start, p2_start = first[0][3], first[0][4]
+    assert first[70][3] > p1_start + 1e4
+    assert first[70][4] < p2_start - 1e4
+    assert first[-1][1] > 0.0, "p1 > p2 must turn the joint positive"
+
+
+def test_reset_service_returns_the_joint_to_its_initial_state(launch, probe):
+    launch("pneumatic_joint_sim", "plant", params={"mode": "lockstep"})
+    states = drive_lockstep(probe, 300)
+    assert abs(states[-1][1]) > 1e-3
+    client = probe.node.create_client(Trigger, "reset")
+    response = probe.call(client, Trigger.Request())
+    assert response.success
+    after = []
+    sub = probe.node.create_subscription(
+        PlantState, "plant_state", lambda m: after.append(m), QOS)
+    probe.spin_until(lambda: any(m.step > states[-1][0] for m in after), 10.0, "state after reset")
+    fresh = next(m for m in after if m.step > states[-1][0])
+    assert fresh.angle == states[0][1] and fresh.pressure_1 == states[0][3]
+    probe.node.destroy_subscription(sub)
+
+
+def test_realtime_plant_closes_valves_without_commands(launch, probe):
+    launch("pneumatic_joint_sim", "plant", params={"mode": "realtime"})
+    seen: list[PlantState] = []
+    sub = probe.node.create_subscription(PlantState, "plant_state", seen.append, QOS)
+    probe.spin_until(lambda: len(seen) >= 300, 20.0, "300 realtime states")
+    probe.node.destroy_subscription(sub)
+    # No controller: zero flow, balanced chambers, the joint stays at rest at its initial state.
+    assert all(abs(m.angle) < 1e-9 for m in seen)
+    assert max(m.pressure_1 for m in seen) - min(m.pressure_1 for m in seen) < 1.0
+    steps = [m.step for m in seen]
+    assert steps == sorted(steps)

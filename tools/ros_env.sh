@@ -1,0 +1,17 @@
+# Source this file (bash) to use the built workspace: the venv, the colcon install space, and the
+# ROS settings the project runs with. Everything stays inside the checkout.
+_root="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
+# shellcheck disable=SC1091
+source "$_root/.venv/bin/activate"
+# The wheels' setup leaves the ament prefix in the venv; colcon's setup adds our packages.
+export AMENT_PREFIX_PATH="$VIRTUAL_ENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
+# shellcheck disable=SC1091
+source "$_root/install/setup.bash"
+export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
+# Discovery stays on this machine; ROS_DOMAIN_ID is chosen per run by the scripts and tests.
+export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+# Node logs and matplotlib's cache go into the checkout, not the home directory.
+export ROS_LOG_DIR="$_root/log/ros"
+export MPLCONFIGDIR="$_root/.venv/mplconfig"
+export PYTHONDONTWRITEBYTECODE=1
+unset _root
