@@ -81,7 +81,7 @@ DEFAULT_COMMAND_TIMEOUT = {"realtime": 0.02, "lockstep": 10.0}
 
 def _stamp(seconds: float) -> Time:
     sec = math.floor(seconds)
-    return Time(sec=int(sec), nanosec=int(round((seconds - sec) * 1e9)) % 1_000_000_000)
+    return Time(sec=int(sec), nanosec=round((seconds - sec) * 1e9) % 1_000_000_000)
 
 
 class PlantNode(Node):
