@@ -1,0 +1,349 @@
+"""ROS 2 controller node: a thin adapter around :class:`TrialSequencer`.
+
+Subscribes ``plant_state`` (PlantState) and ``feedforward_table`` (FeedforwardTable, reliable +
+transient local); publishes ``valve_command`` (ValveCommand), ``trial_sample`` (TrialSample,
+one per control step of a trial), ``trial_result`` (TrialResult) and, in realtime mode,
+``loop_timing`` (LoopTiming). Services: ``run_trajectory`` (RunTrajectory) and ``stop``
+(std_srvs/Trigger). All names are relative: ``-r __ns:=/wrist`` namespaces a whole stack.
+
+Modes:
+- ``lockstep``: each PlantState of step k is answered by one ValveCommand stamped k. A state
+  repeated by the plant is answered with the same command again. When learning is on and the
+  next trial is due, the answer waits until the ILC's table for that trial arrives (at most
+  ``table_wait_timeout`` s wall time, then the trial runs on the previous table and says so),
+  so lockstep results do not depend on the machine's speed.
+- ``realtime``: a 1 kHz loop on absolute deadlines computes with the latest state and the
+  measured period; no fresh state for ``watchdog_timeout`` -> zero flow, the trial aborted.
+"""
+
+from __future__ import annotations
+
+import math
+import sys
+import threading
+import time
+
+import numpy as np
+import rclpy
+from ament_index_python.packages import get_package_share_directory
+from rclpy.executors import ExternalShutdownException
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from std_srvs.srv import Trigger
+
+from pneumatic_joint_control.joint_controller import (
+    GainsError,
+    JointController,
+    Measurement,
+    load_gains,
+)
+from pneumatic_joint_control.sequencer import StepOutput, TrialSequencer
+from pneumatic_joint_control.trajectory import TrajectoryError, from_request
+from pneumatic_joint_msgs.msg import (
+    FeedforwardTable,
+    LoopTiming,
+    PlantState,
+    RunEvent,
+    TrialResult,
+    TrialSample,
+    ValveCommand,
+)
+from pneumatic_joint_msgs.srv import RunTrajectory
+from pneumatic_joint_sim.profile import ProfileError, load_profile
+from pneumatic_joint_sim.realtime_loop import RealtimeLoop
+from pneumatic_joint_sim.ros_parameters import ParamSpec, declare_parameters
+
+STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
+TRIAL_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+TABLE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+MAX_REPETITIONS = 10_000
+
+PARAMETERS = [
+    ParamSpec("profile", "default_joint", "Joint profile (nominal model): a name in "
+              "share/pneumatic_joint_sim/config or a path to a profile YAML file.",
+              read_only=True),
+    ParamSpec("gains_file", "", "Controller gains YAML (empty: share/pneumatic_joint_control/"
+              "config/controller.yaml).", read_only=True),
+    ParamSpec("mode", "realtime", "Timing mode.", choices=("realtime", "lockstep"),
+              read_only=True),
+    ParamSpec("rate_hz", 1000.0, "Control rate, Hz (also the trajectory sample rate).",
+              100.0, 10000.0, read_only=True),
+    ParamSpec("rest_time", 0.5, "Rest phase before each trial, holding the start angle, s.",
+              0.0, 60.0, read_only=True),
+    ParamSpec("max_duration", 120.0, "Longest trajectory a request may ask for, s.",
+              0.01, 600.0),
+    ParamSpec("watchdog_timeout", 0.02, "Realtime: age of the latest plant state after which "
+              "the valves close and a running trial is aborted, s.", 0.002, 1.0),
+    ParamSpec("table_wait_timeout", 5.0, "Lockstep: longest wall time to wait for the ILC's "
+              "table of the next trial before running it without, s.", 0.0, 60.0),
+    ParamSpec("timing_report_period", 1.0, "Realtime: period of the loop_timing report, s.",
+              0.1, 60.0, read_only=True),
+]
+
+
+def default_gains_file() -> str:
+    return f"{get_package_share_directory('pneumatic_joint_control')}/config/controller.yaml"
+
+
+class ControllerNode(Node):
+    def __init__(self) -> None:
+        super().__init__("controller")
+        p = declare_parameters(self, PARAMETERS)
+        if p["mode"] == "lockstep":  # the plant owns time and publishes /clock
+            self.set_parameters([rclpy.parameter.Parameter("use_sim_time", value=True)])
+        self.profile = load_profile(p["profile"])
+        gains = load_gains(p["gains_file"] or default_gains_file(), self.profile.name)
+        self.mode = p["mode"]
+        self.dt = 1.0 / p["rate_hz"]
+        self.sequencer = TrialSequencer(JointController(self.profile, gains, self.dt), self.dt,
+                                        rest_time=p["rest_time"])
+        # Realtime: the loop thread and the executor (services, tables) share the sequencer.
+        self._lock = threading.Lock()
+        self._answered: tuple[int, ValveCommand] | None = None  # lockstep: last step answered
+        self._pending: PlantState | None = None  # lockstep: a state held for a table
+        self._wait_started = 0.0
+        self._latest: tuple[PlantState, float] | None = None  # realtime: state, receive time
+        self._last_state: PlantState | None = None
+        self._last_answer_time = 0.0
+
+        self.command_pub = self.create_publisher(ValveCommand, "valve_command", STATE_QOS)
+        self.sample_pub = self.create_publisher(TrialSample, "trial_sample", TRIAL_QOS)
+        self.result_pub = self.create_publisher(TrialResult, "trial_result", TRIAL_QOS)
+        self.event_pub = self.create_publisher(RunEvent, "run_event", TRIAL_QOS)
+        self.create_subscription(PlantState, "plant_state", self._on_state, STATE_QOS)
+        self.create_subscription(FeedforwardTable, "feedforward_table", self._on_table,
+                                 TABLE_QOS)
+        self.create_service(RunTrajectory, "run_trajectory", self._on_run)
+        self.create_service(Trigger, "stop", self._on_stop)
+        if self.mode == "lockstep":
+            self.create_timer(0.01, self._check_table_wait)
+        else:
+            self.timing_pub = self.create_publisher(LoopTiming, "loop_timing", 10)
+            self.loop = RealtimeLoop(self.dt, self._realtime_cycle)
+            self.create_timer(p["timing_report_period"], self._publish_timing)
+            self.loop.start()
+        self.get_logger().info(
+            f"controller for '{self.profile.name}' in {self.mode} mode at {p['rate_hz']:.0f} Hz "
+            f"(kp {gains.kp}, ki {gains.ki}, kd {gains.kd}, k_p {gains.pressure_gain} 1/s)")
+
+    # --- services ----------------------------------------------------------------------------
+    def _on_run(self, request: RunTrajectory.Request, response: RunTrajectory.Response):
+        reason = self._check_request(request)
+        traj = None
+        if reason is None:
+            try:
+                traj = from_request(request.preset, request.parameters, request.waypoint_times,
+                                    request.waypoint_angles, self.profile, self.dt,
+                                    self.get_parameter("max_duration").value)
+            except TrajectoryError as exc:
+                reason = str(exc)
+        if reason is None:
+            with self._lock:
+                current = None if self._last_state is None else self._last_state.angle
+                if current is None:
+                    reason = "no plant state received yet: is the plant running?"
+                elif self.sequencer.phase in ("approach", "rest", "trial"):
+                    reason = (f"a run is in progress (trial {self.sequencer.trial} of "
+                              f"{self.sequencer.repetitions}): call stop first")
+                else:
+                    self.sequencer.start(traj, request.repetitions, request.learning, current)
+                    self._publish_event("started")
+        response.accepted = reason is None
+        if reason is None:
+            response.trajectory_id = traj.trajectory_id
+            response.samples = traj.samples
+            response.message = (f"running '{traj.name}' ({traj.samples} samples, "
+                                f"{traj.duration:.3f} s) x {request.repetitions}, learning "
+                                f"{'on' if request.learning else 'off'}")
+            self.get_logger().info(response.message)
+        else:
+            response.message = reason
+            self.get_logger().warning(f"run_trajectory rejected: {reason}")
+        return response
+
+    @staticmethod
+    def _check_request(request: RunTrajectory.Request) -> str | None:
+        if request.repetitions < 1:
+            return "repetitions must be at least 1"
+        if request.repetitions > MAX_REPETITIONS:
+            return f"repetitions must be at most {MAX_REPETITIONS}, got {request.repetitions}"
+        return None
+
+    def _on_stop(self, _request, response: Trigger.Response) -> Trigger.Response:
+        with self._lock:
+            running = self.sequencer.phase in ("approach", "rest", "trial")
+            result = self.sequencer.stop("stopped by the stop service")
+            self._release_pending()
+        if result is not None:
+            self._publish_result(result)
+        if running:
+            self._publish_event("stopped", "stopped by the stop service")
+        response.success = True
+        response.message = "stopped: valves closed" + (
+            f", trial {result.trial} aborted" if result is not None else "")
+        self.get_logger().info(response.message)
+        return response
+
+    # --- tables ------------------------------------------------------------------------------
+    def _on_table(self, msg: FeedforwardTable) -> None:
+        torque = np.asarray(msg.torque, dtype=float)
+        with self._lock:
+            problem = self.sequencer.offer_table(msg.trajectory_id, msg.trial, torque)
+        if problem is not None:
+            self.get_logger().warning(f"feedforward table for trial {msg.trial} ignored: "
+                                      f"{problem}")
+        elif self.mode == "lockstep":
+            self._release_pending()
+
+    # --- lockstep ----------------------------------------------------------------------------
+    def _on_state(self, msg: PlantState) -> None:
+        self._last_state = msg
+        if self.mode == "realtime":
+            self._latest = (msg, time.monotonic())
+            return
+        if self._answered is not None and msg.step == self._answered[0]:
+            self.command_pub.publish(self._answered[1])  # the plant repeated the state
+            return
+        if self._answered is not None and msg.step < self._answered[0]:
+            return  # an old state, overtaken
+        self._pending = msg
+        self._release_pending()
+
+    def _release_pending(self) -> None:
+        """Answer the held state unless the next trial still waits for its table."""
+        msg = self._pending
+        if msg is None:
+            return
+        if self.sequencer.waiting_for_table():
+            if self._wait_started == 0.0:
+                self._wait_started = time.monotonic()
+            return
+        self._pending = None
+        self._wait_started = 0.0
+        if self.sequencer.phase in ("idle", "done"):
+            # Nothing to learn or record: let simulated time pass at the wall-clock pace
+            # instead of spinning both processes flat out between runs.
+            time.sleep(max(0.0, self._last_answer_time + self.dt - time.monotonic()))
+        self._last_answer_time = time.monotonic()
+        out = self.sequencer.step(_measurement(msg))
+        command = ValveCommand(step=msg.step, mass_flow_1=out.mass_flow_1,
+                               mass_flow_2=out.mass_flow_2)
+        command.header.stamp = msg.header.stamp
+        self._answered = (msg.step, command)
+        self.command_pub.publish(command)
+        self._publish_step_outputs(out)
+
+    def _check_table_wait(self) -> None:
+        if self._pending is None or self._wait_started == 0.0:
+            return
+        waited = time.monotonic() - self._wait_started
+        if waited > self.get_parameter("table_wait_timeout").value:
+            self.get_logger().warning(
+                f"no feedforward table for trial {self.sequencer.trial + 1} after "
+                f"{waited:.1f} s: running it with the last valid table (or none)")
+            self.sequencer.proceed_without_table()
+            self._release_pending()
+
+    # --- realtime ----------------------------------------------------------------------------
+    def _realtime_cycle(self, now: float, period: float) -> None:
+        latest = self._latest
+        with self._lock:
+            if latest is None:
+                return
+            msg, received = latest
+            age = now - received
+            if age > self.get_parameter("watchdog_timeout").value:
+                running = self.sequencer.phase in ("approach", "rest", "trial")
+                result = self.sequencer.abort(f"watchdog: no plant state for {age * 1e3:.0f} ms")
+                if running:
+                    self._publish_event("aborted", result.abort_reason if result else
+                                        f"watchdog: no plant state for {age * 1e3:.0f} ms")
+                command = ValveCommand(step=msg.step)  # zero flow: valves closed
+                out = None
+            else:
+                result = None
+                out = self.sequencer.step(_measurement(msg), dt=period, now=now)
+                command = ValveCommand(step=msg.step, mass_flow_1=out.mass_flow_1,
+                                       mass_flow_2=out.mass_flow_2)
+        command.header.stamp = self.get_clock().now().to_msg()
+        self.command_pub.publish(command)
+        if result is not None:
+            self.get_logger().error(f"trial {result.trial} aborted: {result.abort_reason}")
+            self._publish_result(result)
+        if out is not None:
+            self._publish_step_outputs(out)
+
+    def _publish_timing(self) -> None:
+        s = self.loop.recorder.take_stats()
+        msg = LoopTiming(loop="controller", target_period=s.target_period, cycles=s.cycles,
+                         late_cycles=s.late_cycles, period_mean=s.period_mean,
+                         period_p50=s.period_p50, period_p99=s.period_p99,
+                         period_max=s.period_max, jitter_std=s.jitter_std)
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self.timing_pub.publish(msg)
+
+    # --- helpers -----------------------------------------------------------------------------
+    def _publish_step_outputs(self, out: StepOutput) -> None:
+        if out.sample is not None:
+            s = out.sample
+            self.sample_pub.publish(TrialSample(
+                trial=s.trial, k=s.k, trajectory_id=s.trajectory_id, reference=s.reference,
+                angle=s.angle, error=s.error, feedforward_torque=s.feedforward_torque,
+                feedback_torque=s.feedback_torque))
+        if out.result is not None:
+            self._publish_result(out.result)
+            if self.sequencer.phase == "done":
+                self._publish_event("finished")
+
+    def _publish_event(self, event: str, message: str = "") -> None:
+        traj = self.sequencer.trajectory
+        msg = RunEvent(event=event, trajectory_id=traj.trajectory_id,
+                       repetitions=self.sequencer.repetitions, samples=traj.samples,
+                       sample_period=self.dt, learning=self.sequencer.learning,
+                       message=message)
+        msg.header.stamp = self.get_clock().now().to_msg()
+        self.event_pub.publish(msg)
+
+    def _publish_result(self, r) -> None:
+        self.result_pub.publish(TrialResult(
+            trial=r.trial, trajectory_id=r.trajectory_id, learning=self.sequencer.learning,
+            samples=r.samples,
+            expected_samples=r.expected_samples, complete=r.complete,
+            abort_reason=r.abort_reason, e_max=r.e_max, e_rms=r.e_rms,
+            table_trial=r.table_trial, table_source=r.table_source))
+        self.get_logger().info(
+            f"trial {r.trial}: e_max {math.degrees(r.e_max):.4f} deg, e_rms "
+            f"{math.degrees(r.e_rms):.4f} deg, {'complete' if r.complete else r.abort_reason}, "
+            f"table {r.table_source}")
+
+    def shutdown(self) -> None:
+        if self.mode == "realtime":
+            self.loop.stop()
+
+
+def _measurement(msg: PlantState) -> Measurement:
+    return Measurement(msg.angle, msg.velocity, msg.pressure_1, msg.pressure_2)
+
+
+def main(args=None) -> int:
+    rclpy.init(args=args)
+    node = None
+    try:
+        node = ControllerNode()
+        rclpy.spin(node)
+    except (KeyboardInterrupt, ExternalShutdownException):
+        pass
+    except (ProfileError, GainsError, ValueError) as exc:
+        print(f"controller: {exc}", file=sys.stderr)
+        return 2
+    finally:
+        if node is not None:
+            node.shutdown()
+            node.destroy_node()
+        rclpy.try_shutdown()
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,404 @@
+"""Trial sequencer: runs a trajectory trial after trial and applies the learned tables.
+
+The controller node and the offline (ROS-free) experiment both drive the joint through this
+class, so both produce the same numbers for the same plant.
+
+A run (``start``) is::
+
+    [approach] rest | trial 1 | [approach] rest | trial 2 | ... | trial R | done
+
+- approach: a septic move from where the joint is to the trajectory's start angle, at a
+  quarter of the joint's velocity/acceleration limits (at least ``MIN_APPROACH_TIME``). Only
+  when the two differ by more than ``APPROACH_TOLERANCE``; between trials only if the
+  trajectory does not end where it starts.
+- rest: ``rest_time`` holding the start angle, so every trial starts from rest.
+- trial: sample k = 0..N-1 of the trajectory per step, plus tau_ILC[k] of the table in use.
+  Each step emits a ``TrialSampleData``; the last one also the ``TrialResultData``.
+- done (after the last trial): the controller keeps holding the final reference, so the joint
+  stays where the run left it, under load too, until the next start.
+- idle (before a run, after ``stop`` / ``abort``): zero valve flow. Both valves closed seal the
+  chambers, the safe state of the valves.
+
+``phase`` is the phase of the step executed last: it turns "trial" in the step that plays
+k = 0 (the table is chosen there, so a table may still arrive until then) and leaves it in the
+step that plays k = N-1. Transitions (approach, rest) advance one sample per step (in realtime
+too; their length does not matter); trials either so too (lockstep), or by the measured trial
+time (realtime, ``now`` or ``trial_time``).
+
+Tables (learning runs only): ``offer_table`` stores a table for (trajectory id, trial). When
+trial j starts it uses the table offered for exactly j ("matched"), else the valid table with
+the highest trial number below j ("previous"), else none. Tables belong to one run: ``start``
+forgets them (a table persisted by the ILC must be offered again, e.g. for trial 1, before
+trial 1 starts). ``waiting_for_table`` lets a lockstep node hold the plant until the ILC has
+delivered the table of the next trial.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+
+from pneumatic_joint_control.joint_controller import JointController, Measurement, Reference
+from pneumatic_joint_control.trajectory import Trajectory, rest_move, septic_move_time
+
+#: Start-angle mismatch (rad) above which the run begins with an approach move.
+APPROACH_TOLERANCE = 1e-3
+#: Fraction of the joint's velocity/acceleration limits an approach move may use.
+APPROACH_LIMIT_FRACTION = 0.25
+#: Shortest approach move, s.
+MIN_APPROACH_TIME = 0.5
+
+
+@dataclass(frozen=True, slots=True)
+class TrialSampleData:
+    """One sample of a running trial (message TrialSample).
+
+    Attributes:
+        trial: Trial number within the run, 1-based.
+        k: Sample index, 0..N-1.
+        trajectory_id: Id of the tracked trajectory.
+        reference: phi_d[k], rad.
+        angle: Measured phi[k], rad.
+        error: e[k] = phi_d[k] - phi[k], rad.
+        feedforward_torque: tau_ILC[k] applied, N m.
+        feedback_torque: PI + velocity term + J phi_dd_d, N m.
+    """
+
+    trial: int
+    k: int
+    trajectory_id: str
+    reference: float
+    angle: float
+    error: float
+    feedforward_torque: float
+    feedback_torque: float
+
+
+@dataclass(frozen=True, slots=True)
+class TrialResultData:
+    """Summary of a finished or interrupted trial (message TrialResult).
+
+    Attributes:
+        trial: Trial number, 1-based.
+        trajectory_id: Id of the tracked trajectory.
+        samples: Samples run in this trial.
+        expected_samples: N of the trajectory.
+        complete: All N samples ran, in order, none skipped, no stop or abort.
+        abort_reason: Why not complete; "" when complete.
+        e_max: max |e| over the samples run, rad.
+        e_rms: RMS of e over the samples run, rad.
+        table_trial: Trial of the table applied; 0 = none.
+        table_source: "none", "matched" or "previous".
+    """
+
+    trial: int
+    trajectory_id: str
+    samples: int
+    expected_samples: int
+    complete: bool
+    abort_reason: str
+    e_max: float
+    e_rms: float
+    table_trial: int
+    table_source: str
+
+
+@dataclass(frozen=True, slots=True)
+class StepOutput:
+    """Result of one sequencer step: valve commands (kg/s) and what to publish."""
+
+    mass_flow_1: float
+    mass_flow_2: float
+    sample: TrialSampleData | None
+    result: TrialResultData | None
+
+
+_SAFE = StepOutput(0.0, 0.0, None, None)
+
+
+class TrialSequencer:
+    """Runs trials of one trajectory with a ``JointController``.
+
+    Parameters:
+        controller: The joint controller (its profile gives the approach limits).
+        dt: Nominal sample period, s; trajectories must be sampled at it.
+        rest_time: Rest before each trial, s.
+    """
+
+    def __init__(self, controller: JointController, dt: float, rest_time: float = 0.5) -> None:
+        if not (math.isfinite(dt) and dt > 0):
+            raise ValueError(f"dt must be > 0, got {dt!r}")
+        if not (math.isfinite(rest_time) and rest_time >= 0):
+            raise ValueError(f"rest_time must be >= 0, got {rest_time!r}")
+        self.controller = controller
+        self.dt = float(dt)
+        self.rest_time = float(rest_time)
+        self.phase = "idle"
+        self._trajectory: Trajectory | None = None
+        self._repetitions = 0
+        self._learning = False
+        self._trial = 0
+        self._tables: dict[int, tuple[list[float], list[float]]] = {}
+        self._proceed = False
+        # transition (approach + rest) before the next trial
+        self._transition: Trajectory | None = None
+        self._transition_k = 0
+        self._move_steps = 0
+        self._hold = Reference(0.0, 0.0, 0.0, 0.0)
+        # running trial
+        self._table: tuple[list[float], list[float]] | None = None
+        self._table_trial = 0
+        self._table_source = "none"
+        self._k_next = 0
+        self._trial_start: float | None = None
+        self._samples = 0
+        self._e_max = 0.0
+        self._e_sq = 0.0
+
+    # --- run control ------------------------------------------------------------------
+    @property
+    def trial(self) -> int:
+        """Number of the running (or last started) trial, 1-based; 0 before the first."""
+        return self._trial
+
+    @property
+    def repetitions(self) -> int:
+        """Trials in the current run."""
+        return self._repetitions
+
+    @property
+    def trajectory(self) -> Trajectory | None:
+        """Trajectory of the current (or last) run."""
+        return self._trajectory
+
+    @property
+    def learning(self) -> bool:
+        """Whether the current run applies learned tables."""
+        return self._learning
+
+    def start(self, trajectory: Trajectory, repetitions: int, learning: bool,
+              current_angle: float) -> None:
+        """Begin a run; resets the controller's integrator and forgets all tables.
+
+        A trial still running is dropped without a result: call ``stop`` first to get it.
+
+        Parameters:
+            trajectory: Validated trajectory sampled at ``dt``.
+            repetitions: Number of trials, >= 1.
+            learning: Apply offered tables.
+            current_angle: Measured joint angle now, rad (start of the approach).
+        """
+        if abs(trajectory.dt - self.dt) > 1e-12 * self.dt:
+            raise ValueError(f"trajectory is sampled at {trajectory.dt} s, the sequencer "
+                             f"runs at {self.dt} s")
+        if isinstance(repetitions, bool) or int(repetitions) != repetitions or repetitions < 1:
+            raise ValueError(f"repetitions must be an integer >= 1, got {repetitions!r}")
+        if not math.isfinite(current_angle):
+            raise ValueError(f"current angle must be finite, got {current_angle!r}")
+        self._trajectory = trajectory
+        self._repetitions = int(repetitions)
+        self._learning = bool(learning)
+        self._trial = 0
+        self._tables.clear()
+        self._table = None
+        self.controller.reset()
+        self._begin_transition(float(current_angle))
+
+    def stop(self, reason: str = "stopped") -> TrialResultData | None:
+        """End the run now; zero valve flow from the next step on.
+
+        Returns:
+            The (incomplete) result of the running trial, or None if no trial was running.
+        """
+        result = self._result(reason or "stopped") if self.phase == "trial" else None
+        self.phase = "idle"
+        self._table = None
+        return result
+
+    def abort(self, reason: str) -> TrialResultData | None:
+        """Like ``stop``, for a watchdog or a fault; ``reason`` goes into the result."""
+        return self.stop(reason)
+
+    # --- tables -----------------------------------------------------------------------
+    def offer_table(self, trajectory_id: str, trial: int, torque: np.ndarray) -> str | None:
+        """Store the feedforward table tau_ILC[k] of ``trial``.
+
+        Parameters:
+            trajectory_id: Trajectory the table was learned on.
+            trial: Trial it is computed for, >= 1.
+            torque: tau_ILC[k], N m, shape (N,).
+
+        Returns:
+            None if stored, else why it was ignored.
+        """
+        traj = self._trajectory
+        if traj is None or self.phase in ("idle", "done"):
+            return "no run in progress"
+        if not self._learning:
+            return "learning is off in this run"
+        if trajectory_id != traj.trajectory_id:
+            return (f"table is for trajectory {trajectory_id!r}, the run tracks "
+                    f"{traj.trajectory_id!r}")
+        if isinstance(trial, bool) or int(trial) != trial or trial < 1:
+            return f"table trial must be an integer >= 1, got {trial!r}"
+        table = np.asarray(torque, dtype=np.float64)
+        if table.ndim != 1 or table.shape[0] != traj.samples:
+            return f"table has shape {table.shape}, the trajectory has {traj.samples} samples"
+        bad = ~np.isfinite(table)
+        if bad.any():
+            return f"table has non-finite values (first at sample {int(np.flatnonzero(bad)[0])})"
+        # Central differences inside, one-sided at the ends: the pressure-rate feedforward.
+        rate = np.gradient(table, traj.dt)
+        self._tables[int(trial)] = (table.tolist(), rate.tolist())
+        return None
+
+    def waiting_for_table(self) -> bool:
+        """True when the next trial of a learning run could start but has no table.
+
+        The rest before it is over and no table for exactly that trial was offered. A lockstep
+        node holds the plant until the table arrives or it gives up (``proceed_without_table``);
+        a ``step`` meanwhile keeps holding the start angle.
+        """
+        if self.phase not in ("approach", "rest") or not self._learning or self._proceed:
+            return False
+        nxt = self._trial + 1
+        # Trial 1 waits too: the ILC answers a run's start with the persisted table (or
+        # zeros), and in lockstep that must not depend on how fast it answers.
+        return (self._transition_k >= self._transition.samples - 1
+                and nxt not in self._tables)
+
+    def proceed_without_table(self) -> None:
+        """Start the next trial without waiting: it uses the last valid table, or none."""
+        self._proceed = True
+
+    # --- the step ---------------------------------------------------------------------
+    def step(self, meas: Measurement, dt: float | None = None,
+             trial_time: float | None = None, now: float | None = None) -> StepOutput:
+        """One control step.
+
+        Parameters:
+            meas: Measurement of this step.
+            dt: Measured time since the previous step, s (realtime); None = nominal.
+            trial_time: Realtime only: measured time since the step that emitted k = 0 of the
+                running trial, s; the trial plays sample k = round(trial_time/dt), never one
+                already played and at most N-1 (so the result always comes). None (lockstep):
+                k advances by one per step.
+            now: Realtime alternative to ``trial_time``: a monotonic clock reading of this
+                step, s. The sequencer remembers ``now`` of the step that emitted k = 0 and
+                uses ``trial_time = now - that``. Ignored when ``trial_time`` is given.
+
+        Returns:
+            Valve commands, plus the trial sample and, at the end of a trial, its result.
+        """
+        phase = self.phase
+        if phase == "idle":
+            return _SAFE
+        if phase == "done":
+            out = self.controller.step(meas, self._hold, dt=dt)
+            return StepOutput(out.mass_flow_1, out.mass_flow_2, None, None)
+        if phase != "trial":
+            transition = self._transition
+            k = self._transition_k
+            if k < transition.samples - 1 or self.waiting_for_table():
+                if k < transition.samples - 1:
+                    self._transition_k = k + 1
+                    if k + 1 >= self._move_steps:
+                        self.phase = "rest"
+                out = self.controller.step(meas, transition.reference(k), dt=dt)
+                return StepOutput(out.mass_flow_1, out.mass_flow_2, None, None)
+            self._begin_trial()
+        return self._trial_step(meas, dt, trial_time, now)
+
+    # --- internals --------------------------------------------------------------------
+    def _begin_transition(self, from_angle: float) -> None:
+        traj = self._trajectory
+        target = traj.start_angle
+        distance = target - from_angle
+        if abs(distance) > APPROACH_TOLERANCE:
+            lim = self.controller.profile.limits
+            move = max(MIN_APPROACH_TIME, septic_move_time(
+                distance, APPROACH_LIMIT_FRACTION * lim.max_velocity,
+                APPROACH_LIMIT_FRACTION * lim.max_acceleration))
+            self._transition = rest_move([(0.0, from_angle), (self.rest_time, target)], move,
+                                         self.dt, name="approach")
+            self._move_steps = round(move / self.dt)
+            self.phase = "approach"
+        else:
+            self._transition = rest_move([(self.rest_time, target)], [], self.dt, name="rest")
+            self._move_steps = 0
+            self.phase = "rest"
+        self._transition_k = 0
+        self._proceed = False
+
+    def _begin_trial(self) -> None:
+        self._trial += 1
+        j = self._trial
+        self._table, self._table_trial, self._table_source = None, 0, "none"
+        if self._learning:
+            if j in self._tables:
+                self._table_trial, self._table_source = j, "matched"
+            else:
+                older = [t for t in self._tables if t < j]
+                if older:
+                    self._table_trial, self._table_source = max(older), "previous"
+            if self._table_trial:
+                self._table = self._tables[self._table_trial]
+                # Older tables can never be chosen again.
+                for t in [t for t in self._tables if t < self._table_trial]:
+                    del self._tables[t]
+        self._k_next = 0
+        self._samples = 0
+        self._e_max = 0.0
+        self._e_sq = 0.0
+        self.phase = "trial"
+
+    def _trial_step(self, meas: Measurement, dt: float | None, trial_time: float | None,
+                    now: float | None) -> StepOutput:
+        traj = self._trajectory
+        last = traj.samples - 1
+        k = self._k_next
+        if k == 0:
+            self._trial_start = now
+        else:
+            if trial_time is None and now is not None and self._trial_start is not None:
+                trial_time = now - self._trial_start
+            if trial_time is not None:
+                k = min(last, max(k, round(trial_time / self.dt)))
+        ref = traj.reference(k)
+        table = self._table
+        if table is None:
+            ilc = ilc_rate = 0.0
+        else:
+            ilc = table[0][k]
+            ilc_rate = table[1][k]
+        out = self.controller.step(meas, ref, ilc, ilc_rate, dt)
+        error = ref.angle - meas.angle
+        self._samples += 1
+        if abs(error) > self._e_max:
+            self._e_max = abs(error)
+        self._e_sq += error * error
+        self._k_next = k + 1
+        sample = TrialSampleData(self._trial, k, traj.trajectory_id, ref.angle, meas.angle,
+                                 error, ilc, out.tau_feedback)
+        result = None
+        if k == last:
+            missed = traj.samples - self._samples
+            result = self._result(f"{missed} of {traj.samples} samples skipped (late cycles)"
+                                  if missed else "")
+            if self._trial < self._repetitions:
+                self._begin_transition(traj.end_angle)
+            else:
+                self._hold = Reference(traj.end_angle, 0.0, 0.0, 0.0)
+                self.phase = "done"
+        return StepOutput(out.mass_flow_1, out.mass_flow_2, sample, result)
+
+    def _result(self, abort_reason: str) -> TrialResultData:
+        traj = self._trajectory
+        n = self._samples
+        return TrialResultData(
+            trial=self._trial, trajectory_id=traj.trajectory_id, samples=n,
+            expected_samples=traj.samples, complete=not abort_reason, abort_reason=abort_reason,
+            e_max=self._e_max, e_rms=math.sqrt(self._e_sq / n) if n else 0.0,
+            table_trial=self._table_trial, table_source=self._table_source)

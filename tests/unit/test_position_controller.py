@@ -1,0 +1,246 @@
+"""Position loop (eq. 10 + feedforward + damping, anti-windup), torque split (eq. 21-22) and the
+composed joint controller with its gains file."""
+
+from __future__ import annotations
+
+import math
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from pneumatic_joint_control.joint_controller import (
+    ControllerGains,
+    GainsError,
+    JointController,
+    Measurement,
+    Reference,
+    load_gains,
+)
+from pneumatic_joint_control.position_controller import PositionController
+from pneumatic_joint_control.torque_split import TorqueSplit
+from pneumatic_joint_control.trajectory import DEFAULT_REST_MOVE
+from pneumatic_joint_sim.profile import JointProfile, load_profile
+
+DT = 1e-3
+GAINS_FILE = Path(__file__).resolve().parents[2] / "pneumatic_joint_control" / "config" / \
+    "controller.yaml"
+
+
+# --- position loop -----------------------------------------------------------------------
+def test_feedback_law():
+    pc = PositionController(kp=10.0, ki=40.0, kd=0.8, inertia=0.02, torque_limit=5.0)
+    pc.integral = 0.01
+    tau = pc.update(error=0.02, velocity_error=-0.1, acceleration_ref=3.0, jerk_ref=50.0, dt=DT,
+                    torque_offset=0.2, torque_offset_rate=1.5)
+    integral = 0.01 + 0.02 * DT
+    fb = 0.02 * 3.0 + 0.8 * -0.1 + 10.0 * 0.02 + 40.0 * integral
+    assert pc.integral == pytest.approx(integral)
+    assert pc.tau_feedback == pytest.approx(fb)
+    assert tau == pc.tau_total == pytest.approx(fb + 0.2)
+    assert pc.tau_rate == pytest.approx(0.02 * 50.0 + 10.0 * -0.1 + 40.0 * 0.02 + 1.5)
+    assert not pc.saturated
+    pc.reset()
+    assert pc.integral == 0.0 and pc.tau_total == 0.0
+
+
+def test_torque_rate_is_the_derivative_of_the_torque():
+    """Along a smooth motion taudot matches the finite difference of tau (the kd term excepted,
+    whose rate is deliberately left to the pressure feedback)."""
+    pc = PositionController(kp=9.4, ki=39.0, kd=0.0, inertia=0.02, torque_limit=100.0)
+    traj = DEFAULT_REST_MOVE
+    t = np.arange(traj.samples) * DT
+    angle = 0.9 * traj.angle + 0.01 * np.sin(3 * t)  # a lagging, imperfect joint
+    velocity = 0.9 * traj.velocity + 0.03 * np.cos(3 * t)
+    tau, rate = np.empty(traj.samples), np.empty(traj.samples)
+    for k in range(traj.samples):
+        tau[k] = pc.update(traj.angle[k] - angle[k], traj.velocity[k] - velocity[k],
+                           traj.acceleration[k], traj.jerk[k], DT)
+        rate[k] = pc.tau_rate
+    fd = np.gradient(tau, DT)
+    scale = np.abs(rate).max()
+    assert np.max(np.abs(fd[1:-1] - rate[1:-1])) < 2e-3 * scale
+
+
+def test_anti_windup_holds_the_integral_while_saturated():
+    pc = PositionController(kp=10.0, ki=40.0, kd=0.0, inertia=0.02, torque_limit=1.0)
+    for _ in range(2000):  # 2 s with an error the torque limit cannot remove
+        tau = pc.update(0.5, 0.0, 0.0, 0.0, DT)
+    assert tau == 1.0 and pc.saturated and pc.tau_rate == 0.0
+    assert pc.integral == 0.0  # kp e alone already saturates: nothing may wind up
+    # The error reverses: the output leaves the limit at once, not after unwinding.
+    pc.update(-0.05, 0.0, 0.0, 0.0, DT)
+    assert not pc.saturated
+    assert pc.tau_total == pytest.approx(10.0 * -0.05 + 40.0 * -0.05 * DT)
+
+
+def test_anti_windup_with_offset_and_recovery():
+    """Saturation caused by the ILC offset also stops the integration; integrating back out of
+    the limit is always allowed."""
+    pc = PositionController(kp=1.0, ki=10.0, kd=0.0, inertia=0.02, torque_limit=1.0)
+    pc.update(0.1, 0.0, 0.0, 0.0, DT, torque_offset=-2.0)
+    assert pc.saturated and pc.tau_total == -1.0
+    assert pc.integral == pytest.approx(0.1 * DT)  # e > 0 drives back out of -limit
+    before = pc.integral
+    pc.update(-0.1, 0.0, 0.0, 0.0, DT, torque_offset=-2.0)
+    assert pc.integral == before  # e < 0 would wind further into -limit
+
+
+def test_windup_comparison():
+    """After a long saturation the clamped integrator recovers far sooner than a naive one."""
+    def settle_steps(anti_windup: bool) -> int:
+        pc = PositionController(kp=10.0, ki=40.0, kd=0.0, inertia=0.02, torque_limit=1.0)
+        for _ in range(3000):
+            pc.update(0.5, 0.0, 0.0, 0.0, DT)
+            if not anti_windup:
+                pc.integral += 0.5 * DT if pc.integral == 0.0 or pc.saturated else 0.0
+        for k in range(10000):
+            if pc.update(-0.01, 0.0, 0.0, 0.0, DT) < 0.0:
+                return k
+        return 10000
+    assert settle_steps(True) == 0
+    assert settle_steps(False) > 100
+
+
+def test_rejects_bad_gains():
+    with pytest.raises(ValueError, match="kp"):
+        PositionController(kp=-1.0, ki=0.0, kd=0.0, inertia=0.02, torque_limit=1.0)
+    with pytest.raises(ValueError, match="torque_limit"):
+        PositionController(kp=1.0, ki=0.0, kd=0.0, inertia=0.02, torque_limit=0.0)
+
+
+# --- torque split ------------------------------------------------------------------------
+def test_split_is_eq22_with_rates():
+    prof = JointProfile()
+    split = TorqueSplit.from_profile(prof, 2e4)
+    split.split(torque=2.0, torque_rate=10.0, p_mean=4e5)
+    assert split.p1_d == pytest.approx(4e5 + 2.0 / (2 * prof.v_spec))
+    assert split.p2_d == pytest.approx(4e5 - 2.0 / (2 * prof.v_spec))
+    assert split.p1_d_rate == pytest.approx(10.0 / (2 * prof.v_spec))
+    assert split.p2_d_rate == pytest.approx(-10.0 / (2 * prof.v_spec))
+    # The demands reproduce the torque: V_spec (p1_d - p2_d) = tau (eq. 1).
+    assert prof.v_spec * (split.p1_d - split.p2_d) == pytest.approx(2.0)
+
+
+def test_split_with_a_time_varying_mean_pressure():
+    """Remark 3.3: p_m(t) moves both demands, its rate enters both feedforwards."""
+    split = TorqueSplit(1e-5, 1.2e5, 6.8e5)
+    split.split(torque=1.0, torque_rate=-4.0, p_mean=3.5e5, p_mean_rate=1e4)
+    assert split.p1_d == pytest.approx(3.5e5 + 5e4) and split.p2_d == pytest.approx(3.5e5 - 5e4)
+    assert split.p1_d_rate == pytest.approx(1e4 - 2e5)
+    assert split.p2_d_rate == pytest.approx(1e4 + 2e5)
+
+
+@pytest.mark.parametrize("torque, p_mean", [(8.0, 4e5), (-8.0, 4e5), (1.0, 6.7e5), (1.0, 1.3e5)])
+def test_split_clamps_demands_and_zeroes_their_rates(torque, p_mean):
+    split = TorqueSplit(1e-5, 1.2e5, 6.8e5)
+    split.split(torque, 3.0, p_mean, 100.0)
+    for p, rate in ((split.p1_d, split.p1_d_rate), (split.p2_d, split.p2_d_rate)):
+        assert 1.2e5 <= p <= 6.8e5
+        if p in (1.2e5, 6.8e5):
+            assert rate == 0.0
+        else:
+            assert rate != 0.0
+    assert {split.p1_d, split.p2_d} & {1.2e5, 6.8e5}
+
+
+def test_torque_capacity():
+    split = TorqueSplit(1e-5, 1.2e5, 6.8e5)
+    assert split.torque_capacity(4e5) == pytest.approx(5.6)
+    assert split.torque_capacity(5e5) == pytest.approx(2 * 1e-5 * 1.8e5)
+    split.split(5.6, 0.0, 4e5)
+    assert split.p1_d == pytest.approx(6.8e5) and split.p2_d == pytest.approx(1.2e5)
+
+
+# --- joint controller and gains ------------------------------------------------------------
+def test_gains_file_matches_the_defaults_and_overrides_per_profile():
+    assert load_gains(GAINS_FILE) == ControllerGains()
+    assert load_gains(GAINS_FILE, "default_joint") == ControllerGains()
+    hand = load_gains(GAINS_FILE, "hand_axis")
+    # Same triple pole, gains scaled with the inertia ratio 0.002/0.02.
+    ratio = load_profile("hand_axis").inertia / load_profile("default_joint").inertia
+    for key in ("kp", "ki", "kd"):
+        assert getattr(hand, key) == pytest.approx(ratio * getattr(ControllerGains(), key))
+    assert hand.pressure_gain == ControllerGains().pressure_gain
+
+
+def test_default_gains_are_a_triple_pole():
+    g, j, w = ControllerGains(), JointProfile().inertia, 12.5
+    # J s³ + kd s² + kp s + ki = J (s + w)³
+    np.testing.assert_allclose([g.kd, g.kp, g.ki], [3 * j * w, 3 * j * w**2, j * w**3])
+    assert g.kd / j <= g.pressure_gain / 4  # damping loop well inside the pressure loop
+
+
+@pytest.mark.parametrize("data, match", [
+    ({"kp": 1.0, "kx": 2.0}, "unknown"),
+    ({"kp": float("nan")}, "finite"),
+    ({"kp": "10"}, "number"),
+    ({"ki": -1.0}, ">= 0"),
+    ({"pressure_gain": 0.0}, "pressure_gain"),
+    ({"torque_limit": -1.0}, "torque_limit"),
+    ({"pressure_margin": -5.0}, "pressure_margin"),
+])
+def test_bad_gains_are_rejected(data, match):
+    with pytest.raises(GainsError, match=match):
+        ControllerGains.from_dict(data)
+
+
+def test_bad_gains_files(tmp_path):
+    with pytest.raises(GainsError, match="cannot read"):
+        load_gains(tmp_path / "missing.yaml")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("- 1\n- 2\n")
+    with pytest.raises(GainsError, match="mapping"):
+        load_gains(bad)
+    bad.write_text("kp: 1.0\nprofiles:\n  hand_axis:\n    kq: 3\n")
+    with pytest.raises(GainsError, match="unknown"):
+        load_gains(bad, "hand_axis")
+
+
+def test_torque_limit_follows_the_pressure_clamps():
+    prof = JointProfile()
+    assert JointController(prof, ControllerGains()).torque_limit == pytest.approx(5.6)
+    assert JointController(prof, ControllerGains(torque_limit=2.0)).torque_limit == 2.0
+    assert JointController(prof, ControllerGains(torque_limit=50.0)).torque_limit == \
+        pytest.approx(5.6)
+    with pytest.raises(GainsError, match="no torque"):
+        JointController(prof, ControllerGains(pressure_margin=3.5e5))
+
+
+def test_step_composes_the_loops():
+    prof = JointProfile()
+    ctl = JointController(prof, ControllerGains(), DT)
+    meas = Measurement(0.1, 0.2, 4.1e5, 3.9e5)
+    ref = Reference(0.12, 0.25, 2.0, 10.0)
+    out = ctl.step(meas, ref, tau_ilc=0.3, tau_ilc_rate=1.0)
+    g = ControllerGains()
+    fb = prof.inertia * 2.0 + g.kd * 0.05 + g.kp * 0.02 + g.ki * 0.02 * DT
+    assert out.tau_feedback == pytest.approx(fb)
+    assert out.tau_total == pytest.approx(fb + 0.3)
+    assert out.p1_d == pytest.approx(prof.p_mean + out.tau_total / (2 * prof.v_spec))
+    assert out.p2_d == pytest.approx(prof.p_mean - out.tau_total / (2 * prof.v_spec))
+    # Both chambers need inflow/outflow in the expected directions.
+    assert out.mass_flow_1 > 0 > out.mass_flow_2
+    integral = ctl.position.integral
+    failed = ctl.step(Measurement(math.nan, 0.2, 4.1e5, 3.9e5), ref)
+    assert (failed.mass_flow_1, failed.mass_flow_2) == (0.0, 0.0)
+    assert ctl.position.integral == integral
+    ctl.reset()
+    assert ctl.position.integral == 0.0
+    with pytest.raises(ValueError, match="dt"):
+        ctl.step(meas, ref, dt=0.0)
+
+
+def test_step_cost():
+    """Plain-float step: far below the 50 µs budget of the 1 kHz loop (p50, so a loaded
+    machine does not make it flaky)."""
+    ctl = JointController(JointProfile(), ControllerGains(), DT)
+    meas = Measurement(0.1, 0.2, 4.1e5, 3.9e5)
+    ref = Reference(0.12, 0.25, 2.0, 10.0)
+    times = []
+    for _ in range(3000):
+        t0 = time.perf_counter()
+        ctl.step(meas, ref, 0.1, 0.2)
+        times.append(time.perf_counter() - t0)
+    assert float(np.median(times)) < 50e-6
+    assert math.isfinite(ctl.position.integral)

@@ -1,0 +1,308 @@
+"""Trial sequencer: phases, samples and results, table rules, stop/abort, realtime indexing."""
+
+from __future__ import annotations
+
+import math
+import re
+
+import numpy as np
+import pytest
+from pneumatic_joint_control.joint_controller import (
+    ControllerGains,
+    JointController,
+    Measurement,
+)
+from pneumatic_joint_control.sequencer import APPROACH_LIMIT_FRACTION, TrialSequencer
+from pneumatic_joint_control.trajectory import default_rest_move, rest_move
+from pneumatic_joint_sim.profile import JointProfile
+
+DT = 1e-3
+REST = 0.01
+PROFILE = JointProfile()
+TRAJ = rest_move([(0.01, 0.0), (0.02, 0.1), (0.01, 0.0)], 0.05, DT)  # 141 samples
+AT_REST = Measurement(0.0, 0.0, PROFILE.p_mean, PROFILE.p_mean)
+
+
+class RecordingController(JointController):
+    """The real controller, recording what the sequencer asks of it."""
+
+    def __init__(self):
+        super().__init__(PROFILE, ControllerGains(), DT)
+        self.calls = []
+
+    def step(self, meas, ref, tau_ilc=0.0, tau_ilc_rate=0.0, dt=None):
+        self.calls.append((ref, tau_ilc, tau_ilc_rate, dt))
+        return super().step(meas, ref, tau_ilc, tau_ilc_rate, dt)
+
+
+def make(rest=REST):
+    ctl = RecordingController()
+    return TrialSequencer(ctl, DT, rest_time=rest), ctl
+
+
+def until_trial_start(seq, limit=100000):
+    """Steps with AT_REST before the next trial: everything up to (excluding) the step that
+    would play k = 0. ``phase`` stays approach/rest until that step runs."""
+    outs = []
+    for _ in range(limit):
+        if seq.phase == "rest" and (seq.waiting_for_table() or seq._transition_k
+                                    >= seq._transition.samples - 1):
+            return outs
+        outs.append(seq.step(AT_REST))
+    raise AssertionError(f"no trial start, stuck in {seq.phase}")
+
+
+def run_trial(seq):
+    """Steps of one whole trial, k = 0 to the result (any rest before it is stepped through)."""
+    outs = [seq.step(AT_REST)]
+    while outs[0].sample is None:
+        outs = [seq.step(AT_REST)]
+    assert outs[0].sample.k == 0 and seq.phase in ("trial", "rest", "approach", "done")
+    while outs[-1].result is None:
+        outs.append(seq.step(AT_REST))
+    return outs
+
+
+def test_phases_samples_and_result():
+    seq, ctl = make()
+    assert seq.phase == "idle" and seq.trial == 0
+    out = seq.step(AT_REST)
+    assert (out.mass_flow_1, out.mass_flow_2, out.sample, out.result) == (0.0, 0.0, None, None)
+    ctl.position.integral = 3.0
+    seq.start(TRAJ, 2, False, current_angle=0.0)
+    assert ctl.position.integral == 0.0  # integrator reset at run start
+    assert seq.phase == "rest" and seq.repetitions == 2 and seq.trajectory is TRAJ
+    rest = until_trial_start(seq)
+    assert len(rest) == round(REST / DT) and seq.phase == "rest"
+    assert all(o.sample is None and o.result is None for o in rest)
+    outs = run_trial(seq)
+    assert [o.sample.k for o in outs] == list(range(TRAJ.samples))
+    assert all(o.result is None for o in outs[:-1])
+    errors = np.array([o.sample.error for o in outs])
+    np.testing.assert_allclose(errors, TRAJ.angle)  # AT_REST measures angle 0
+    r = outs[-1].result
+    assert (r.trial, r.samples, r.expected_samples, r.complete, r.abort_reason) == (
+        1, TRAJ.samples, TRAJ.samples, True, "")
+    assert r.e_max == pytest.approx(np.abs(errors).max())
+    assert r.e_rms == pytest.approx(np.sqrt(np.mean(errors**2)))
+    assert (r.table_trial, r.table_source, r.trajectory_id) == (0, "none", TRAJ.trajectory_id)
+    s = outs[40].sample
+    assert (s.trial, s.trajectory_id, s.reference, s.angle, s.feedforward_torque) == (
+        1, TRAJ.trajectory_id, TRAJ.angle[40], 0.0, 0.0)
+    assert seq.phase == "rest"
+    outs = run_trial(seq)
+    assert outs[-1].result.trial == 2 and seq.phase == "done"
+    # done: the controller holds the last reference (not zero flow).
+    held = seq.step(Measurement(0.05, 0.0, PROFILE.p_mean, PROFILE.p_mean))
+    assert held.mass_flow_1 != 0.0 and held.mass_flow_2 != 0.0 and held.sample is None
+    assert ctl.calls[-1][0].angle == TRAJ.end_angle and ctl.calls[-1][0].velocity == 0.0
+
+
+def test_approach_move_within_limits():
+    seq, ctl = make()
+    seq.start(TRAJ, 1, False, current_angle=1.2)
+    assert seq.phase == "approach"
+    until_trial_start(seq)
+    refs = [c[0] for c in ctl.calls]
+    angles = np.array([r.angle for r in refs])
+    assert angles[0] == 1.2 and angles[-1] == TRAJ.start_angle
+    lim = PROFILE.limits
+    assert max(abs(r.velocity) for r in refs) <= APPROACH_LIMIT_FRACTION * lim.max_velocity
+    assert max(abs(r.acceleration) for r in refs) <= APPROACH_LIMIT_FRACTION * \
+        lim.max_acceleration
+    assert np.all(np.diff(angles) <= 0)  # one smooth monotone move
+    # the rest after the move is rest_time long
+    assert np.sum(angles == TRAJ.start_angle) >= round(REST / DT)
+
+
+def test_between_trials_approach_when_the_trajectory_does_not_return():
+    traj = rest_move([(0.01, 0.0), (0.01, 0.2)], 0.05, DT)
+    seq, _ = make()
+    seq.start(traj, 2, False, 0.0)
+    run_trial(seq)
+    assert seq.phase == "approach"
+
+
+def test_stop_and_abort():
+    seq, _ = make()
+    assert seq.stop() is None  # nothing running
+    seq.start(TRAJ, 3, False, 0.0)
+    until_trial_start(seq)
+    for _ in range(10):
+        seq.step(AT_REST)
+    assert seq.phase == "trial"
+    r = seq.stop()
+    assert (r.complete, r.abort_reason, r.samples, r.trial) == (False, "stopped", 10, 1)
+    assert seq.phase == "idle"
+    off = Measurement(0.3, 0.5, 2e5, 6e5)
+    out = seq.step(off)
+    assert (out.mass_flow_1, out.mass_flow_2, out.sample, out.result) == (0.0, 0.0, None, None)
+    seq.start(TRAJ, 1, False, 0.0)
+    assert seq.abort("watchdog: no state") is None  # in the rest: no trial to report
+    assert seq.step(off).mass_flow_1 == 0.0
+    seq.start(TRAJ, 1, False, 0.0)
+    until_trial_start(seq)
+    seq.step(AT_REST)
+    r = seq.abort("watchdog: no plant state for 120 ms")
+    assert not r.complete and r.abort_reason.startswith("watchdog") and r.samples == 1
+
+
+def test_start_rejects_bad_arguments():
+    seq, _ = make()
+    with pytest.raises(ValueError, match="sampled at"):
+        seq.start(default_rest_move(2e-3), 1, False, 0.0)
+    with pytest.raises(ValueError, match="repetitions"):
+        seq.start(TRAJ, 0, False, 0.0)
+    with pytest.raises(ValueError, match="finite"):
+        seq.start(TRAJ, 1, False, math.nan)
+
+
+# --- tables -----------------------------------------------------------------------------
+def table(value: float) -> np.ndarray:
+    return value * np.sin(np.linspace(0.0, math.pi, TRAJ.samples))
+
+
+def test_table_rules_matched_previous_none():
+    seq, ctl = make()
+    seq.start(TRAJ, 4, True, 0.0)
+    assert seq.learning
+    # trial 1: a table for trial 1 offered during the rest -> matched; without one the
+    # sequencer waits for it at the end of the rest, like for every other trial
+    until_trial_start(seq)
+    assert seq.waiting_for_table()
+    assert seq.offer_table(TRAJ.trajectory_id, 1, table(0.1)) is None
+    outs = run_trial(seq)
+    r = outs[-1].result
+    assert (r.table_source, r.table_trial) == ("matched", 1)
+    np.testing.assert_allclose([o.sample.feedforward_torque for o in outs], table(0.1))
+    # the rate passed to the controller is the table's central difference
+    rates = np.array([c[2] for c in ctl.calls[-TRAJ.samples:]])
+    np.testing.assert_allclose(rates, np.gradient(table(0.1), DT))
+    # trial 2: no table offered -> the sequencer waits, then proceeds with the previous one
+    while not seq.waiting_for_table():
+        assert seq.step(AT_REST).sample is None
+    held = [seq.step(AT_REST) for _ in range(5)]  # stepping while waiting keeps holding
+    assert all(o.sample is None for o in held) and seq.waiting_for_table()
+    seq.proceed_without_table()
+    assert not seq.waiting_for_table()
+    outs = run_trial(seq)
+    assert (outs[-1].result.table_source, outs[-1].result.table_trial) == ("previous", 1)
+    # trial 3: table offered in time -> matched
+    assert seq.offer_table(TRAJ.trajectory_id, 3, table(0.3)) is None
+    outs = run_trial(seq)
+    assert (outs[-1].result.table_source, outs[-1].result.table_trial) == ("matched", 3)
+    # trial 4: a table for 4 offered only after trial 4 started is not applied to it
+    while not seq.waiting_for_table():
+        seq.step(AT_REST)
+    seq.proceed_without_table()
+    first = seq.step(AT_REST)
+    assert first.sample.k == 0
+    assert seq.offer_table(TRAJ.trajectory_id, 4, table(0.4)) is None
+    outs = [first, *run_rest_of_trial(seq)]
+    assert (outs[-1].result.table_source, outs[-1].result.table_trial) == ("previous", 3)
+    np.testing.assert_allclose([o.sample.feedforward_torque for o in outs], table(0.3))
+
+
+def run_rest_of_trial(seq):
+    outs = []
+    while not outs or outs[-1].result is None:
+        outs.append(seq.step(AT_REST))
+    return outs
+
+
+def test_first_trial_without_table_is_none_and_tables_are_per_run():
+    seq, _ = make()
+    seq.start(TRAJ, 2, True, 0.0)
+    until_trial_start(seq)
+    assert seq.waiting_for_table()  # for trial 1 too; the node may give up waiting
+    seq.proceed_without_table()
+    assert run_trial(seq)[-1].result.table_source == "none"
+    assert seq.offer_table(TRAJ.trajectory_id, 2, table(0.2)) is None
+    until_trial_start(seq)
+    assert not seq.waiting_for_table()  # the table for trial 2 is there
+    seq.start(TRAJ, 2, True, 0.0)  # a new run forgets it
+    until_trial_start(seq)
+    seq.proceed_without_table()
+    run_trial(seq)
+    until_trial_start(seq)
+    assert seq.waiting_for_table()
+
+
+@pytest.mark.parametrize("args, reason", [
+    (("0123456789abcdef", 2, table(0.1)), "is for trajectory"),
+    ((TRAJ.trajectory_id, 2, table(0.1)[:-1]), "samples"),
+    ((TRAJ.trajectory_id, 2, np.zeros((TRAJ.samples, 2))), "shape"),
+    ((TRAJ.trajectory_id, 2, np.where(np.arange(TRAJ.samples) == 17, np.nan, 0.0)),
+     "non-finite values \\(first at sample 17\\)"),
+    ((TRAJ.trajectory_id, 2, np.full(TRAJ.samples, np.inf)), "non-finite"),
+    ((TRAJ.trajectory_id, 0, table(0.1)), "trial must be an integer >= 1"),
+])
+def test_invalid_tables_are_ignored(args, reason):
+    seq, _ = make()
+    seq.start(TRAJ, 2, True, 0.0)
+    got = seq.offer_table(*args)
+    assert got is not None
+    assert re.search(reason, got)
+    until_trial_start(seq)
+    seq.proceed_without_table()
+    run_trial(seq)
+    while not seq.waiting_for_table():  # the ignored table does not count for trial 2
+        seq.step(AT_REST)
+    seq.proceed_without_table()
+    outs = run_trial(seq)
+    assert outs[-1].result.table_source == "none"
+    assert all(o.sample.feedforward_torque == 0.0 for o in outs)
+
+
+def test_tables_refused_without_learning_or_run():
+    seq, _ = make()
+    assert seq.offer_table(TRAJ.trajectory_id, 1, table(0.1)) == "no run in progress"
+    seq.start(TRAJ, 2, False, 0.0)
+    assert seq.offer_table(TRAJ.trajectory_id, 2, table(0.1)) == "learning is off in this run"
+    run_trial(seq)
+    until_trial_start(seq)
+    assert not seq.waiting_for_table()  # no learning: never waits
+    assert run_trial(seq)[-1].result.table_source == "none"
+
+
+# --- realtime indexing -----------------------------------------------------------------------
+def test_realtime_trial_time_skips_are_reported():
+    seq, _ = make()
+    seq.start(TRAJ, 1, False, 0.0)
+    until_trial_start(seq)
+    ks = [seq.step(AT_REST, dt=DT).sample.k]  # k = 0 whatever the clock says
+    t = 0.0
+    result = None
+    while result is None:
+        t += 3.1e-3 if len(ks) == 10 else 1e-3  # one late cycle
+        out = seq.step(AT_REST, dt=1e-3, trial_time=t)
+        ks.append(out.sample.k)
+        result = out.result
+    assert ks == sorted(set(ks)) and ks[-1] == TRAJ.samples - 1
+    assert result.samples == len(ks) == TRAJ.samples - 2
+    assert not result.complete and "2 of 141 samples skipped" in result.abort_reason
+
+
+def test_realtime_never_skips_the_result_and_never_repeats_k():
+    seq, _ = make()
+    seq.start(TRAJ, 1, False, 0.0)
+    until_trial_start(seq)
+    seq.step(AT_REST, now=100.0)
+    assert seq.step(AT_REST, now=100.0).sample.k == 1  # a clock that stood still: k + 1
+    out = seq.step(AT_REST, now=100.0 + 10.0)  # far beyond the end: the last sample
+    assert out.sample.k == TRAJ.samples - 1 and out.result is not None
+    assert not out.result.complete and seq.phase == "done"
+
+
+def test_realtime_now_on_time_is_complete():
+    seq, _ = make()
+    seq.start(TRAJ, 1, False, 0.0)
+    until_trial_start(seq)
+    t0 = 5000.0
+    out = seq.step(AT_REST, dt=DT, now=t0)
+    k = 0
+    while out.result is None:
+        k += 1
+        out = seq.step(AT_REST, dt=DT, now=t0 + k * DT + 2e-4 * math.sin(k))  # jitter
+        assert out.sample.k == k
+    assert out.result.complete
