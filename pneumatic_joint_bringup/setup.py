@@ -17,7 +17,11 @@ setup(
     zip_safe=True,
     maintainer="Pneumatic joint developers",
     maintainer_email="dev@pneumatic-joint.invalid",
-    description="Runs of the pneumatic joint stack: the experiment command (offline, lockstep, realtime), the rosbag2 MCAP recorder, the convergence report and the demo.",
+    description="Experiment, recorder, report and demo of the pneumatic joint stack.",
     license="Apache-2.0",
-    entry_points={"console_scripts": ["experiment = pneumatic_joint_bringup.experiment:main", "recorder = pneumatic_joint_bringup.recorder_node:main", "report = pneumatic_joint_bringup.report:main"]},
+    entry_points={"console_scripts": [
+        "experiment = pneumatic_joint_bringup.experiment:main",
+        "recorder = pneumatic_joint_bringup.recorder_node:main",
+        "report = pneumatic_joint_bringup.report:main",
+    ]},
 )

@@ -17,7 +17,9 @@ setup(
     zip_safe=True,
     maintainer="Pneumatic joint developers",
     maintainer_email="dev@pneumatic-joint.invalid",
-    description="1 kHz joint controller: flatness-based pressure loop, PI position loop with feedforward, torque split, trajectories run trial after trial by service.",
+    description="1 kHz joint controller node: flatness pressure loop, PI position loop.",
     license="Apache-2.0",
-    entry_points={"console_scripts": ["controller = pneumatic_joint_control.controller_node:main"]},
+    entry_points={"console_scripts": [
+        "controller = pneumatic_joint_control.controller_node:main",
+    ]},
 )

@@ -17,7 +17,9 @@ setup(
     zip_safe=True,
     maintainer="Pneumatic joint developers",
     maintainer_email="dev@pneumatic-joint.invalid",
-    description="Iterative learning control node: learns the feedforward torque table of a repeated trajectory from each trial's error.",
+    description="Iterative learning control node for the pneumatic joint.",
     license="Apache-2.0",
-    entry_points={"console_scripts": ["ilc = pneumatic_joint_ilc.ilc_node:main"]},
+    entry_points={"console_scripts": [
+        "ilc = pneumatic_joint_ilc.ilc_node:main",
+    ]},
 )

@@ -12,6 +12,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/TrialResult.msg"
   "msg/FeedforwardTable.msg"
   "msg/LoopTiming.msg"
+  "msg/RunEvent.msg"
   "srv/RunTrajectory.srv"
   "srv/ForgetTable.srv"
   DEPENDENCIES std_msgs

@@ -17,7 +17,9 @@ setup(
     zip_safe=True,
     maintainer="Pneumatic joint developers",
     maintainer_email="dev@pneumatic-joint.invalid",
-    description="Simulated pneumatic swivel joint (paper eq. 2 plus friction, dead volumes, valve and sensor noise) and its ROS 2 plant node.",
+    description="Simulated pneumatic swivel joint and its ROS 2 plant node.",
     license="Apache-2.0",
-    entry_points={"console_scripts": ["plant = pneumatic_joint_sim.plant_node:main"]},
+    entry_points={"console_scripts": [
+        "plant = pneumatic_joint_sim.plant_node:main",
+    ]},
 )

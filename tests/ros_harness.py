@@ -8,9 +8,7 @@ shared-memory segments behind that disturb later runs) and must exit cleanly.
 
 from __future__ import annotations
 
-import os
 import signal
-import subprocess
 import time
 from collections.abc import Callable
 from pathlib import Path
@@ -19,61 +17,10 @@ import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
+from pneumatic_joint_bringup.processes import NodeProcess, executable  # noqa: F401 (re-export)
+
 ROOT = Path(__file__).resolve().parents[1]
 INSTALL = ROOT / "install"
-
-
-def executable(package: str, name: str) -> Path:
-    """Path of an installed node executable, where ``ros2 run package name`` finds it."""
-    return INSTALL / package / "lib" / package / name
-
-
-def ros_args(params: dict | None = None, namespace: str | None = None,
-             remaps: dict | None = None) -> list[str]:
-    args = ["--ros-args"]
-    for key, value in (params or {}).items():
-        text = str(value).lower() if isinstance(value, bool) else str(value)
-        args += ["-p", f"{key}:={text}"]
-    if namespace:
-        args += ["-r", f"__ns:={namespace}"]
-    for src, dst in (remaps or {}).items():
-        args += ["-r", f"{src}:={dst}"]
-    return args
-
-
-class NodeProcess:
-    """One node executable running in its own process, output captured to a log file."""
-
-    def __init__(self, package: str, name: str, log_dir: Path, params: dict | None = None,
-                 namespace: str | None = None, remaps: dict | None = None,
-                 extra_args: list[str] | None = None) -> None:
-        self.package, self.name = package, name
-        tag = f"{namespace.strip('/').replace('/', '_')}_" if namespace else ""
-        self.log_path = log_dir / f"{tag}{package}_{name}_{time.monotonic_ns()}.log"
-        self._log = self.log_path.open("wb")
-        cmd = [str(executable(package, name)), *(extra_args or []),
-               *ros_args(params, namespace, remaps)]
-        self.proc = subprocess.Popen(cmd, stdout=self._log, stderr=subprocess.STDOUT,
-                                     env=os.environ.copy(), stdin=subprocess.DEVNULL)
-
-    def output(self) -> str:
-        self._log.flush()
-        return self.log_path.read_text(errors="replace")
-
-    def running(self) -> bool:
-        return self.proc.poll() is None
-
-    def stop(self, sig: int = signal.SIGINT, timeout: float = 10.0) -> int:
-        """Stop the process with ``sig`` and return its exit code (SIGKILL if it hangs)."""
-        if self.proc.poll() is None:
-            self.proc.send_signal(sig)
-            try:
-                self.proc.wait(timeout)
-            except subprocess.TimeoutExpired:
-                self.proc.kill()
-                self.proc.wait()
-        self._log.close()
-        return self.proc.returncode
 
 
 class TestNode:

@@ -1,1 +1,1 @@
-"""Runs of the pneumatic joint stack: the experiment command (offline, lockstep, realtime), the rosbag2 MCAP recorder, the convergence report and the demo."""
+"""Experiment, recorder, report and demo of the pneumatic joint stack."""

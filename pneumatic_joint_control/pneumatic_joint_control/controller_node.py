@@ -26,7 +26,6 @@ import time
 import numpy as np
 import rclpy
 from ament_index_python.packages import get_package_share_directory
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
@@ -49,6 +48,7 @@ from pneumatic_joint_msgs.msg import (
     ValveCommand,
 )
 from pneumatic_joint_msgs.srv import RunTrajectory
+from pneumatic_joint_sim.node_main import run_node
 from pneumatic_joint_sim.profile import ProfileError, load_profile
 from pneumatic_joint_sim.realtime_loop import RealtimeLoop
 from pneumatic_joint_sim.ros_parameters import ParamSpec, declare_parameters
@@ -327,22 +327,7 @@ def _measurement(msg: PlantState) -> Measurement:
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = ControllerNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ProfileError, GainsError, ValueError) as exc:
-        print(f"controller: {exc}", file=sys.stderr)
-        return 2
-    finally:
-        if node is not None:
-            node.shutdown()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(ControllerNode, "controller", (ProfileError, GainsError, ValueError), args)
 
 
 if __name__ == "__main__":

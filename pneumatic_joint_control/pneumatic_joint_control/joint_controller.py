@@ -28,11 +28,11 @@ from dataclasses import dataclass, fields
 from pathlib import Path
 
 import yaml
-from pneumatic_joint_sim.profile import JointProfile
 
 from pneumatic_joint_control.position_controller import PositionController
 from pneumatic_joint_control.pressure_controller import ChamberPressureController
 from pneumatic_joint_control.torque_split import TorqueSplit
+from pneumatic_joint_sim.profile import JointProfile
 
 
 class GainsError(ValueError):

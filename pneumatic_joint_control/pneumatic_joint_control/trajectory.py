@@ -35,9 +35,9 @@ from pathlib import Path
 
 import numpy as np
 import yaml
-from pneumatic_joint_sim.profile import JointProfile
 
 from pneumatic_joint_control.joint_controller import Reference
+from pneumatic_joint_sim.profile import JointProfile
 
 #: Fewer samples than this (10 ms at 1 kHz) is not a trial worth learning from.
 MIN_SAMPLES = 10

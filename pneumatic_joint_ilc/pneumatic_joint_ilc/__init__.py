@@ -1,1 +1,1 @@
-"""Iterative learning control node: learns the feedforward torque table of a repeated trajectory from each trial's error."""
+"""Iterative learning control node for the pneumatic joint."""

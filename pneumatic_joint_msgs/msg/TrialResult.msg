@@ -1,6 +1,7 @@
 # Summary of one finished (or aborted) trial.
 uint32 trial               # trial number j within the run, 1-based
 string trajectory_id
+bool learning              # the run feeds the ILC (RunTrajectory.learning)
 uint32 samples             # samples streamed in this trial
 uint32 expected_samples    # samples of the trajectory
 bool complete              # all samples ran; false after an abort, a watchdog or a stop

@@ -1,0 +1,1 @@
+"""Simulated pneumatic swivel joint and its ROS 2 plant node."""

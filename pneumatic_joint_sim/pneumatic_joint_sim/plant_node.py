@@ -21,9 +21,7 @@ import sys
 import threading
 import time
 
-import rclpy
 from builtin_interfaces.msg import Time
-from rclpy.executors import ExternalShutdownException
 from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
@@ -31,6 +29,7 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
 from pneumatic_joint_msgs.msg import LoopTiming, PlantState, ValveCommand
+from pneumatic_joint_sim.node_main import run_node
 from pneumatic_joint_sim.profile import ProfileError, load_profile
 from pneumatic_joint_sim.realtime_loop import RealtimeLoop
 from pneumatic_joint_sim.ros_parameters import ParamSpec, declare_parameters
@@ -235,22 +234,7 @@ class PlantNode(Node):
 
 
 def main(args=None) -> int:
-    rclpy.init(args=args)
-    node = None
-    try:
-        node = PlantNode()
-        rclpy.spin(node)
-    except (KeyboardInterrupt, ExternalShutdownException):
-        pass
-    except (ProfileError, ValueError) as exc:
-        print(f"plant: {exc}", file=sys.stderr)
-        return 2
-    finally:
-        if node is not None:
-            node.shutdown()
-            node.destroy_node()
-        rclpy.try_shutdown()
-    return 0
+    return run_node(PlantNode, "plant", (ProfileError, ValueError), args)
 
 
 if __name__ == "__main__":

@@ -7,7 +7,8 @@ import os
 import pytest
 import rclpy
 from domain_coordinator import domain_id
-from ros_harness import NodeProcess, TestNode, executable, new_context
+
+from ros_harness import INSTALL, NodeProcess, TestNode, new_context
 
 pytestmark = pytest.mark.integration
 
@@ -15,7 +16,7 @@ pytestmark = pytest.mark.integration
 @pytest.fixture(scope="session")
 def ros_domain():
     """A ROS_DOMAIN_ID no other process on this machine uses, for the whole session."""
-    if not executable("pneumatic_joint_sim", "plant").exists():
+    if not (INSTALL / "pneumatic_joint_sim" / "lib").exists():
         pytest.fail("the workspace is not built: run the README's test command (make test)")
     with domain_id() as reserved:
         os.environ["ROS_DOMAIN_ID"] = str(reserved)

@@ -1,0 +1,105 @@
+"""The experiment command: N trials of a trajectory with a chosen law, joint, noise and mode.
+
+    experiment --mode offline|lockstep|realtime --law p|pd|norm_optimal --trials 20 \\
+        [--profile default_joint] [--trajectory rest_move|sine|FILE.yaml] [--noise] \\
+        [--no-friction] [--no-learning] [--law-param key=value ...] [--output report.json]
+
+``offline`` composes the cores in this process (no ROS); ``lockstep`` and ``realtime`` start
+the real node executables as separate processes and drive them through ``run_trajectory``.
+Writes a JSON report ``{"mode", "law", "profile", "trajectory_id", "trials": [{"trial",
+"e_max_deg", "e_rms_deg", "complete"}, ...], ...}`` and prints one line per trial.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+from pathlib import Path
+
+from pneumatic_joint_bringup.experiment_config import ExperimentConfig, report
+from pneumatic_joint_bringup.offline import run_offline
+
+
+def _law_param(text: str) -> tuple[str, object]:
+    key, sep, value = text.partition("=")
+    if not sep:
+        raise argparse.ArgumentTypeError(f"--law-param takes key=value, got {text!r}")
+    for cast in (int, float):
+        try:
+            return key, cast(value)
+        except ValueError:
+            pass
+    return key, value
+
+
+def parse_args(argv=None) -> tuple[ExperimentConfig, argparse.Namespace]:
+    parser = argparse.ArgumentParser(prog="experiment", description=__doc__.split("\n")[0])
+    parser.add_argument("--mode", default="offline", choices=("offline", "lockstep",
+                                                              "realtime"))
+    parser.add_argument("--law", default="p", help="p (the paper's), pd or norm_optimal")
+    parser.add_argument("--law-param", action="append", type=_law_param, default=[],
+                        metavar="KEY=VALUE", help="override a parameter of the law")
+    parser.add_argument("--profile", default="default_joint")
+    parser.add_argument("--trajectory", default="rest_move",
+                        help="preset (rest_move, sine) or a waypoint YAML file")
+    parser.add_argument("--trials", type=int, default=20)
+    parser.add_argument("--noise", action="store_true", help="sensor noise on")
+    parser.add_argument("--no-friction", action="store_true", help="plant friction off")
+    parser.add_argument("--no-learning", action="store_true")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--output", type=Path, help="JSON report path (default: stdout only)")
+    parser.add_argument("--log-dir", type=Path, help="node logs (ROS modes)")
+    parser.add_argument("--table-dir", type=Path,
+                        help="ILC table directory (ROS modes; default: a fresh temporary one)")
+    args = parser.parse_args(argv)
+    config = ExperimentConfig(mode=args.mode, law=args.law, law_params=dict(args.law_param),
+                              profile=args.profile, trajectory=args.trajectory,
+                              trials=args.trials, learning=not args.no_learning,
+                              noise=args.noise, friction=not args.no_friction, seed=args.seed)
+    return config, args
+
+
+def print_trial(entry: dict) -> None:
+    print(f"trial {entry['trial']:3d}  e_max {entry['e_max_deg']:9.5f} deg  "
+          f"e_rms {entry['e_rms_deg']:9.5f} deg  "
+          f"{'complete' if entry['complete'] else 'INCOMPLETE'}  "
+          f"table {entry.get('table_source', '-'):8s}  {entry.get('elapsed_s', 0):7.1f} s",
+          flush=True)
+
+
+def run(config: ExperimentConfig, args: argparse.Namespace) -> dict:
+    if config.mode == "offline":
+        return run_offline(config, print_trial)
+    from domain_coordinator import domain_id
+
+    from pneumatic_joint_bringup.stack import run_stack
+
+    with tempfile.TemporaryDirectory(prefix="ilc_tables_") as fresh, domain_id() as domain:
+        os.environ["ROS_DOMAIN_ID"] = str(domain)
+        os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        log_dir = args.log_dir or Path(fresh) / "logs"
+        tid, trials = run_stack(config, log_dir, print_trial,
+                                table_dir=args.table_dir or Path(fresh))
+    return report(config, tid, trials)
+
+
+def main(argv=None) -> int:
+    try:
+        config, args = parse_args(argv)
+        result = run(config, args)
+    except (ValueError, RuntimeError, TimeoutError, OSError) as exc:
+        print(f"experiment: {exc}", file=sys.stderr)
+        return 2
+    text = json.dumps(result, indent=2)
+    if args.output:
+        args.output.parent.mkdir(parents=True, exist_ok=True)
+        args.output.write_text(text + "\n")
+        print(f"report: {args.output}")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())

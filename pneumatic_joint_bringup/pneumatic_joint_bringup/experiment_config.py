@@ -1,0 +1,77 @@
+"""What an experiment runs: trajectory, law, joint, noise, mode, trials; and its JSON report."""
+
+from __future__ import annotations
+
+import math
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+
+from pneumatic_joint_control.trajectory import (
+    Trajectory,
+    from_request,
+    load_waypoints_yaml,
+    validate,
+)
+from pneumatic_joint_sim.profile import JointProfile
+from pneumatic_joint_sim.sensor_noise import NoiseLevels
+
+MODES = ("offline", "lockstep", "realtime")
+#: Sensor noise of "noise on" (issue figures): angle 0.005° RMS, pressures 500 Pa RMS.
+NOISE_ON = NoiseLevels(angle_std=math.radians(0.005), pressure_std=500.0)
+MAX_DURATION = 120.0  # s, as the controller node's default max_duration
+
+
+@dataclass(frozen=True)
+class ExperimentConfig:
+    """One experiment. ``trajectory`` is a preset name or the path of a waypoint YAML file;
+    ``law_params`` override the law's defaults (keys of ``laws.LAW_PARAMETERS[law]``)."""
+
+    mode: str = "offline"
+    law: str = "p"
+    law_params: dict = field(default_factory=dict)
+    profile: str = "default_joint"
+    trajectory: str = "rest_move"
+    trials: int = 20
+    learning: bool = True
+    noise: bool = False
+    friction: bool = True
+    seed: int = 0
+    rest_time: float = 0.5
+    dt: float = 1e-3
+
+    def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            raise ValueError(f"mode must be one of {MODES}, got {self.mode!r}")
+        if not 1 <= self.trials <= 10_000:
+            raise ValueError(f"trials must be 1..10000, got {self.trials}")
+
+    @property
+    def noise_levels(self) -> NoiseLevels:
+        return NOISE_ON if self.noise else NoiseLevels()
+
+    def trajectory_file(self) -> Path | None:
+        path = Path(self.trajectory)
+        return path if path.suffix in (".yaml", ".yml") else None
+
+
+def resolve_trajectory(config: ExperimentConfig, profile: JointProfile) -> Trajectory:
+    """The validated trajectory of ``config`` (a preset with default parameters, or a file)."""
+    path = config.trajectory_file()
+    if path is None:
+        return from_request(config.trajectory, [], [], [], profile, config.dt, MAX_DURATION)
+    traj = load_waypoints_yaml(path, config.dt)
+    validate(traj, profile, MAX_DURATION)
+    return traj
+
+
+def trial_entry(trial: int, e_max: float, e_rms: float, complete: bool, **extra) -> dict:
+    """One row of the report's ``trials`` (errors given in rad, reported in degrees)."""
+    return {"trial": int(trial), "e_max_deg": math.degrees(e_max),
+            "e_rms_deg": math.degrees(e_rms), "complete": bool(complete), **extra}
+
+
+def report(config: ExperimentConfig, trajectory_id: str, trials: list[dict], **extra) -> dict:
+    """The experiment's JSON report."""
+    return {"mode": config.mode, "law": config.law, "profile": config.profile,
+            "trajectory_id": trajectory_id, "trials": trials,
+            "config": asdict(config), **extra}

@@ -1,0 +1,68 @@
+"""The offline path: plant, controller, sequencer and learner composed in one process, no ROS.
+
+It is the same composition as the lockstep node stack (the nodes are thin adapters around
+these classes, and lockstep delivers every value bit for bit), so both give the same per-trial
+errors; the offline path only skips the transport, which makes it fast for studies.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+
+import numpy as np
+
+from pneumatic_joint_bringup.experiment_config import (
+    ExperimentConfig,
+    report,
+    resolve_trajectory,
+    trial_entry,
+)
+from pneumatic_joint_control.joint_controller import JointController, Measurement, default_gains
+from pneumatic_joint_control.sequencer import TrialSequencer
+from pneumatic_joint_ilc.learner import IterativeLearner, build_learning
+from pneumatic_joint_sim.profile import load_profile
+from pneumatic_joint_sim.simulator import PlantSimulator
+
+
+def run_offline(config: ExperimentConfig,
+                on_trial: Callable[[dict], None] | None = None) -> dict:
+    """Run ``config.trials`` trials of the configured trajectory and return the report."""
+    profile = load_profile(config.profile)
+    gains = default_gains(profile.name)
+    plant = PlantSimulator(profile if config.friction else profile.without_friction(),
+                           dt=config.dt, noise=config.noise_levels, seed=config.seed)
+    sequencer = TrialSequencer(JointController(profile, gains, config.dt), config.dt,
+                               rest_time=config.rest_time)
+    learner = IterativeLearner(*build_learning(profile, gains, config.dt, config.law,
+                                               config.law_params), config.dt)
+    traj = resolve_trajectory(config, profile)
+    tid, n = traj.trajectory_id, traj.samples
+    u, e = np.zeros(n), np.zeros(n)
+    trials: list[dict] = []
+    started = time.monotonic()
+
+    sequencer.start(traj, config.trials, config.learning, plant.measure()[0])
+    if config.learning:
+        sequencer.offer_table(tid, 1, learner.first_table(tid, n))
+    while sequencer.phase != "done":
+        out = sequencer.step(Measurement(*plant.measure()))
+        plant.advance((out.mass_flow_1, out.mass_flow_2))
+        if out.sample is not None:
+            u[out.sample.k] = out.sample.feedforward_torque
+            e[out.sample.k] = out.sample.error
+        r = out.result
+        if r is None:
+            continue
+        if config.learning and r.complete:
+            record, _ = learner.learn(tid, r.trial, u, e, r.e_max, r.e_rms)
+            sequencer.offer_table(tid, r.trial + 1, record.torque)
+        entry = trial_entry(r.trial, r.e_max, r.e_rms, r.complete,
+                            table_source=r.table_source,
+                            elapsed_s=round(time.monotonic() - started, 3))
+        trials.append(entry)
+        if on_trial is not None:
+            on_trial(entry)
+    return report(config, tid, trials, convergence_bound=learner.bound,
+                  wall_time_s=time.monotonic() - started,
+                  simulated_time_s=plant.step_index * config.dt)

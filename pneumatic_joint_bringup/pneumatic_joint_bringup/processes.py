@@ -1,0 +1,76 @@
+"""Node executables as separate processes, found where ``ros2 run`` looks for them.
+
+``ros2`` and ``launch`` are not available from PyPI, so the experiment, the demo and the
+integration tests start the installed executables (``<prefix>/lib/<pkg>/<exe>``) directly,
+with ``--ros-args``, and stop them with SIGINT: SIGKILL would leave Fast DDS shared-memory
+segments in /dev/shm that disturb later runs.
+"""
+
+from __future__ import annotations
+
+import os
+import signal
+import subprocess
+import time
+from pathlib import Path
+
+from ament_index_python.packages import get_package_prefix
+
+
+def executable(package: str, name: str) -> Path:
+    """Installed path of a node executable: ``<prefix of package>/lib/<package>/<name>``."""
+    return Path(get_package_prefix(package)) / "lib" / package / name
+
+
+def ros_args(params: dict | None = None, namespace: str | None = None,
+             remaps: dict | None = None) -> list[str]:
+    """``--ros-args`` for parameters (``-p``), a namespace and remappings (``-r``)."""
+    args = ["--ros-args"]
+    for key, value in (params or {}).items():
+        text = str(value).lower() if isinstance(value, bool) else str(value)
+        args += ["-p", f"{key}:={text}"]
+    if namespace:
+        args += ["-r", f"__ns:={namespace}"]
+    for src, dst in (remaps or {}).items():
+        args += ["-r", f"{src}:={dst}"]
+    return args
+
+
+class NodeProcess:
+    """One node executable in its own process, its output captured to a log file."""
+
+    def __init__(self, package: str, name: str, log_dir: Path, params: dict | None = None,
+                 namespace: str | None = None, remaps: dict | None = None) -> None:
+        self.package, self.name = package, name
+        tag = f"{namespace.strip('/').replace('/', '_')}_" if namespace else ""
+        log_dir.mkdir(parents=True, exist_ok=True)
+        self.log_path = log_dir / f"{tag}{name}_{time.monotonic_ns()}.log"
+        self._log = self.log_path.open("wb")
+        cmd = [str(executable(package, name)), *ros_args(params, namespace, remaps)]
+        # The child inherits this environment: the wheels' bootstrap set LD_LIBRARY_PATH.
+        self.proc = subprocess.Popen(cmd, stdout=self._log, stderr=subprocess.STDOUT,
+                                     stdin=subprocess.DEVNULL, env=os.environ.copy())
+
+    @property
+    def pid(self) -> int:
+        return self.proc.pid
+
+    def output(self) -> str:
+        self._log.flush()
+        return self.log_path.read_text(errors="replace")
+
+    def running(self) -> bool:
+        return self.proc.poll() is None
+
+    def stop(self, sig: int = signal.SIGINT, timeout: float = 10.0) -> int:
+        """Stop with ``sig`` and return the exit code (SIGKILL only if it hangs)."""
+        if self.proc.poll() is None:
+            self.proc.send_signal(sig)
+            try:
+                self.proc.wait(timeout)
+            except subprocess.TimeoutExpired:
+                self.proc.kill()
+                self.proc.wait()
+        if not self._log.closed:
+            self._log.close()
+        return self.proc.returncode

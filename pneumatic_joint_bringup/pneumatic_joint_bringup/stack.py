@@ -1,0 +1,178 @@
+"""A joint stack (plant, controller, ilc, optionally recorder) as separate node processes,
+and the client that drives it through the ``run_trajectory`` service."""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from pathlib import Path
+
+import rclpy
+from rclpy.executors import SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+from pneumatic_joint_bringup.experiment_config import ExperimentConfig, trial_entry
+from pneumatic_joint_bringup.processes import NodeProcess
+from pneumatic_joint_control.trajectory import waypoint_request_from_yaml
+from pneumatic_joint_msgs.msg import PlantState, RunEvent, TrialResult
+from pneumatic_joint_msgs.srv import RunTrajectory
+
+TRIAL_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+
+
+class JointStack:
+    """Start the nodes of one joint for ``config``; :meth:`stop` ends them with SIGINT."""
+
+    def __init__(self, config: ExperimentConfig, log_dir: Path, namespace: str | None = None,
+                 table_dir: Path | None = None, bag: Path | None = None,
+                 ilc: bool = True) -> None:
+        mode = "realtime" if config.mode == "realtime" else "lockstep"
+        noise = config.noise_levels
+        plant = {"mode": mode, "profile": config.profile, "friction": config.friction,
+                 "noise": config.noise, "seed": config.seed}
+        if config.noise:
+            plant.update(noise_angle_std_deg=noise.angle_std * 180.0 / 3.141592653589793,
+                         noise_pressure_std_pa=noise.pressure_std,
+                         noise_velocity_std=noise.velocity_std)
+        # /clock is global by nature; a namespaced lockstep stack keeps its time to itself.
+        remaps = {"/clock": f"{namespace.rstrip('/')}/clock"} if namespace else None
+        self.processes: list[NodeProcess] = []
+        if bag is not None:  # first, so that it sees everything from the first message on
+            self.processes.append(NodeProcess("pneumatic_joint_bringup", "recorder", log_dir,
+                                              {"output": str(bag)}, namespace, remaps))
+        self.processes.append(NodeProcess("pneumatic_joint_sim", "plant", log_dir, plant,
+                                          namespace, remaps))
+        self.processes.append(NodeProcess(
+            "pneumatic_joint_control", "controller", log_dir,
+            {"mode": mode, "profile": config.profile, "rest_time": config.rest_time},
+            namespace, remaps))
+        if ilc:
+            params = {"profile": config.profile, "law": config.law,
+                      **{f"{config.law}.{k}": v for k, v in config.law_params.items()}}
+            if table_dir is not None:
+                params["table_dir"] = str(table_dir)
+            self.processes.append(NodeProcess("pneumatic_joint_ilc", "ilc", log_dir, params,
+                                              namespace, remaps))
+
+    def check_running(self) -> None:
+        for process in self.processes:
+            if not process.running():
+                raise RuntimeError(f"{process.name} exited with {process.proc.returncode}:\n"
+                                   f"{process.output()[-2000:]}")
+
+    def stop(self) -> dict[str, int]:
+        """SIGINT every node (recorder last, so it has everything) and return exit codes."""
+        order = [p for p in self.processes if p.name != "recorder"] + \
+                [p for p in self.processes if p.name == "recorder"]
+        return {p.name: p.stop() for p in order}
+
+
+def run_request(config: ExperimentConfig) -> RunTrajectory.Request:
+    """The RunTrajectory request of ``config`` (a preset with defaults, or a waypoint file)."""
+    request = RunTrajectory.Request(repetitions=config.trials, learning=config.learning)
+    path = config.trajectory_file()
+    if path is None:
+        request.preset = config.trajectory
+    else:
+        request.preset = "waypoints"
+        params, times, angles, _, _ = waypoint_request_from_yaml(path)
+        request.parameters, request.waypoint_times, request.waypoint_angles = \
+            params, times, angles
+    return request
+
+
+class StackClient:
+    """The experiment's own node: waits for a stack, runs a request, follows its trials."""
+
+    def __init__(self, context, namespace: str = "") -> None:
+        prefix = f"{namespace.rstrip('/')}/" if namespace else ""
+        self.prefix = prefix
+        self.node = Node("experiment", context=context)
+        self.executor = SingleThreadedExecutor(context=context)
+        self.executor.add_node(self.node)
+        self.results: list[TrialResult] = []
+        self.events: list[RunEvent] = []
+        self.states = 0
+        self.client = self.node.create_client(RunTrajectory, f"{prefix}run_trajectory")
+        self.node.create_subscription(TrialResult, f"{prefix}trial_result",
+                                      self.results.append, TRIAL_QOS)
+        self.node.create_subscription(RunEvent, f"{prefix}run_event", self.events.append,
+                                      TRIAL_QOS)
+        self.node.create_subscription(PlantState, f"{prefix}plant_state", self._on_state, 10)
+
+    def _on_state(self, _msg) -> None:
+        self.states += 1
+
+    def spin_until(self, done: Callable[[], bool], timeout: float, what: str,
+                   check: Callable[[], None] | None = None) -> None:
+        deadline = time.monotonic() + timeout
+        while not done():
+            if time.monotonic() > deadline:
+                raise TimeoutError(f"timed out after {timeout:.0f} s waiting for {what}")
+            if check is not None:
+                check()
+            self.executor.spin_once(timeout_sec=0.05)
+
+    def wait_ready(self, ilc: bool = True, timeout: float = 30.0, check=None) -> None:
+        """Until the controller's service is up, the plant's state flows and (with ``ilc``)
+        the ILC listens to the run events."""
+        node, prefix = self.node, self.prefix
+
+        def ready() -> bool:
+            return (self.client.service_is_ready() and self.states > 0 and (
+                not ilc or (node.count_subscribers(f"{prefix}run_event") >= 2
+                and node.count_subscribers(f"{prefix}trial_result") >= 2)))
+
+        self.spin_until(ready, timeout, "the joint stack to come up", check)
+
+    def run(self, request: RunTrajectory.Request, timeout: float,
+            on_trial: Callable[[dict], None] | None = None, check=None) -> tuple[str, list]:
+        """Call run_trajectory and follow the run to its end; returns (id, trial entries)."""
+        future = self.client.call_async(request)
+        self.spin_until(future.done, 30.0, "the run_trajectory response", check)
+        response = future.result()
+        if not response.accepted:
+            raise ValueError(f"run_trajectory rejected: {response.message}")
+        entries: list[dict] = []
+        started = time.monotonic()
+
+        def progress() -> bool:
+            while len(entries) < len(self.results):
+                r = self.results[len(entries)]
+                entry = trial_entry(r.trial, r.e_max, r.e_rms, r.complete,
+                                    table_source=r.table_source,
+                                    elapsed_s=round(time.monotonic() - started, 3))
+                entries.append(entry)
+                if on_trial is not None:
+                    on_trial(entry)
+            return (any(e.event != "started" for e in self.events) and \
+                len(entries) >= request.repetitions) or \
+                any(e.event in ("stopped", "aborted") for e in self.events)
+
+        self.spin_until(progress, timeout, f"{request.repetitions} trials", check)
+        return response.trajectory_id, entries
+
+    def destroy(self) -> None:
+        self.executor.shutdown()
+        self.node.destroy_node()
+
+
+def run_stack(config: ExperimentConfig, log_dir: Path, on_trial=None, namespace=None,
+              table_dir: Path | None = None, bag: Path | None = None,
+              timeout: float = 3600.0) -> tuple[str, list[dict]]:
+    """Start a stack, run ``config`` through the service, stop the stack; (id, trials)."""
+    context = rclpy.Context()
+    rclpy.init(context=context)
+    stack = JointStack(config, log_dir, namespace, table_dir, bag)
+    client = StackClient(context, namespace or "")
+    try:
+        client.wait_ready(check=stack.check_running)
+        return client.run(run_request(config), timeout, on_trial, stack.check_running)
+    finally:
+        client.destroy()
+        rclpy.shutdown(context=context)
+        codes = stack.stop()
+        bad = {name: code for name, code in codes.items() if code != 0}
+        if bad:
+            raise RuntimeError(f"nodes did not exit cleanly: {bad} (logs in {log_dir})")

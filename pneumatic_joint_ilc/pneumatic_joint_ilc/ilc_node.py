@@ -1,0 +1,211 @@
+"""ROS 2 ILC node: a thin adapter around a :class:`LearningLaw` and a :class:`TableStore`.
+
+Subscribes ``run_event`` (RunEvent), ``trial_sample`` (TrialSample) and ``trial_result``
+(TrialResult); publishes ``feedforward_table`` (FeedforwardTable, reliable + transient local).
+Service ``forget_table`` (ForgetTable) drops one trajectory's table and history.
+
+Per trial j of a run with learning on: the samples are assembled by k (gaps, duplicates and
+out-of-order samples are detected); a complete trial gives the table of trial j+1,
+``u_{j+1} = Q(u_j + L e_j)`` (eq. 18-19) with u_j the feedforward the controller actually
+applied. An incomplete or aborted trial teaches nothing: the previous table is published again
+for trial j+1 and the reason logged. Tables are kept per trajectory id, persisted (atomically)
+with their learning history, and reloaded on start; a "started" run event is answered with the
+table for trial 1 (the persisted one, or zeros), so a new run continues where the last stopped.
+"""
+
+from __future__ import annotations
+
+import math
+import os
+import sys
+from pathlib import Path
+
+import numpy as np
+from ament_index_python.packages import get_package_share_directory
+from rcl_interfaces.msg import SetParametersResult
+from rclpy.node import Node
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+
+from pneumatic_joint_control.joint_controller import GainsError, load_gains
+from pneumatic_joint_ilc.laws import ConvergenceError, check_convergence, make_law
+from pneumatic_joint_ilc.models import ClosedLoopModel
+from pneumatic_joint_ilc.table_store import TableRecord, TableStore, TableStoreError
+from pneumatic_joint_ilc.trial_assembler import AssembledTrial, TrialAssembler
+from pneumatic_joint_msgs.msg import FeedforwardTable, RunEvent, TrialResult, TrialSample
+from pneumatic_joint_msgs.srv import ForgetTable
+from pneumatic_joint_sim.node_main import run_node
+from pneumatic_joint_sim.profile import ProfileError, load_profile
+from pneumatic_joint_sim.ros_parameters import ParamSpec, declare_parameters
+
+TRIAL_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+TABLE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+LAW_PARAMETERS = [
+    ParamSpec("law", "p", "Learning law.", choices=("p", "pd", "norm_optimal")),
+    ParamSpec("gain", 0.0, "Learning gain on e (k_p,ILC of the P-type law), N m/rad; "
+              "0: the law's tuned default.", 0.0, 1000.0),
+    ParamSpec("derivative_gain", 0.0, "PD-type: gain on de/dt, N m s/rad; 0: default.",
+              0.0, 100.0),
+    ParamSpec("delay", -1, "ILC delay v of eq. 13, samples; -1: the law's tuned default.",
+              -1, 1000),
+    ParamSpec("q_filter", "gaussian", "Zero-phase Q filter.",
+              choices=("gaussian", "butterworth", "none")),
+    ParamSpec("q_cutoff_hz", 0.0, "Cutoff of the Q filter, Hz; 0: the law's tuned default.",
+              0.0, 500.0),
+    ParamSpec("q_order", 2, "Order of the Butterworth Q filter (applied forward-backward).",
+              1, 8),
+    ParamSpec("error_weight", 0.0, "Norm-optimal: weight of the error norm; 0: default.",
+              0.0, 1e12),
+    ParamSpec("input_weight", 0.0, "Norm-optimal: weight of the table change; 0: default.",
+              0.0, 1e12),
+]
+PARAMETERS = [
+    ParamSpec("profile", "default_joint", "Joint profile (for the closed-loop model and the "
+              "torque limit).", read_only=True),
+    ParamSpec("gains_file", "", "Controller gains YAML of the closed loop being learned "
+              "(empty: the controller's default).", read_only=True),
+    ParamSpec("rate_hz", 1000.0, "Control rate of the trials, Hz.", 100.0, 10000.0,
+              read_only=True),
+    ParamSpec("table_dir", "", "Directory of the persisted tables (empty: "
+              "$ROS_HOME/pneumatic_joint_ilc/tables, ROS_HOME defaulting to ~/.ros).",
+              read_only=True),
+    *LAW_PARAMETERS,
+]
+LAW_PARAMETER_NAMES = {s.name for s in LAW_PARAMETERS}
+
+
+def default_table_dir() -> Path:
+    ros_home = os.environ.get("ROS_HOME") or os.path.join(os.path.expanduser("~"), ".ros")
+    return Path(ros_home) / "pneumatic_joint_ilc" / "tables"
+
+
+class IlcNode(Node):
+    def __init__(self) -> None:
+        super().__init__("ilc")
+        p = declare_parameters(self, PARAMETERS)
+        self.profile = load_profile(p["profile"])
+        gains_file = p["gains_file"] or (
+            f"{get_package_share_directory('pneumatic_joint_control')}/config/controller.yaml")
+        gains = load_gains(gains_file, self.profile.name)
+        self.dt = 1.0 / p["rate_hz"]
+        self.model = ClosedLoopModel.from_gains(self.profile, gains.kp, gains.ki, gains.kd,
+                                                gains.pressure_gain, self.dt)
+        self.law, self.bound = self._build_law(p)  # refuses a non-convergent configuration
+        self.add_on_set_parameters_callback(self._on_set_law_parameters)
+        self.store = TableStore(Path(p["table_dir"] or default_table_dir()))
+        self.tables, problems = self.store.load_all()
+        for problem in problems:
+            self.get_logger().error(f"table store: {problem}")
+        self.assembler = TrialAssembler()
+        self.run: RunEvent | None = None
+
+        self.table_pub = self.create_publisher(FeedforwardTable, "feedforward_table", TABLE_QOS)
+        self.create_subscription(RunEvent, "run_event", self._on_run_event, 10)
+        self.create_subscription(TrialSample, "trial_sample", self._on_sample, TRIAL_QOS)
+        self.create_subscription(TrialResult, "trial_result", self._on_result, TRIAL_QOS)
+        self.create_service(ForgetTable, "forget_table", self._on_forget)
+        self.get_logger().info(
+            f"ilc: law {self.law.name}, delay {self.law.delay}, convergence bound "
+            f"{self.bound:.3f} (< 1), {len(self.tables)} table(s) from {self.store.directory}")
+
+    # --- the law -----------------------------------------------------------------------------
+    def _build_law(self, values: dict):
+        params = {k: v for k, v in values.items() if k in LAW_PARAMETER_NAMES and k != "law"}
+        law = make_law(values["law"], params, self.model, self.dt,
+                       torque_limit=self.profile.max_torque)
+        return law, check_convergence(law, self.model)
+
+    def _on_set_law_parameters(self, params) -> SetParametersResult:
+        changed = {q.name: q.value for q in params if q.name in LAW_PARAMETER_NAMES}
+        if not changed:
+            return SetParametersResult(successful=True)
+        values = {name: self.get_parameter(name).value for name in LAW_PARAMETER_NAMES}
+        values.update(changed)
+        try:
+            law, bound = self._build_law(values)
+        except (ConvergenceError, ValueError) as exc:
+            return SetParametersResult(successful=False, reason=str(exc))
+        self.law, self.bound = law, bound
+        self.get_logger().info(f"law now {law.name}, delay {law.delay}, bound {bound:.3f}")
+        return SetParametersResult(successful=True)
+
+    # --- runs and trials ---------------------------------------------------------------------
+    def _on_run_event(self, msg: RunEvent) -> None:
+        if msg.event != "started":
+            self.run = None
+            return
+        self.run = msg
+        self.assembler = TrialAssembler()
+        if not msg.learning:
+            return
+        record = self.tables.get(msg.trajectory_id)
+        if record is not None and record.torque.size == msg.samples:
+            torque = record.torque
+            self.get_logger().info(f"continuing the learned table of {msg.trajectory_id} "
+                                   f"({len(record.history)} trials learned)")
+        else:
+            torque = np.zeros(msg.samples)
+        self._publish(msg.trajectory_id, 1, torque)
+
+    def _on_sample(self, msg: TrialSample) -> None:
+        self.assembler.add(msg.trial, msg.k, msg.trajectory_id, msg.reference, msg.angle,
+                           msg.error, msg.feedforward_torque)
+
+    def _on_result(self, msg: TrialResult) -> None:
+        if not msg.learning:
+            self.assembler = TrialAssembler()
+            return
+        trial = self.assembler.finish(msg.trial, msg.trajectory_id, msg.expected_samples,
+                                      msg.complete, msg.abort_reason)
+        self.assembler = TrialAssembler()
+        previous = self.tables.get(msg.trajectory_id)
+        if not isinstance(trial, AssembledTrial):
+            self.get_logger().warning(f"trial {msg.trial} not learned from: {trial.reason}")
+            if previous is not None and previous.torque.size == msg.expected_samples:
+                self._publish(msg.trajectory_id, msg.trial + 1, previous.torque)
+            return
+        torque = self.law.update(trial.u, trial.e)
+        history = [*(previous.history if previous else []), {
+            "trial": int(msg.trial), "e_max": float(msg.e_max), "e_rms": float(msg.e_rms),
+            "convergence_bound": float(self.bound)}]
+        record = TableRecord(trajectory_id=msg.trajectory_id, trial=msg.trial + 1,
+                             sample_period=self.dt, delay=self.law.delay, law=self.law.name,
+                             torque=torque, history=history)
+        self.tables[msg.trajectory_id] = record
+        self._publish(msg.trajectory_id, msg.trial + 1, torque)
+        try:
+            self.store.save(record)
+        except TableStoreError as exc:
+            self.get_logger().error(f"table kept in memory only: {exc}")
+        self.get_logger().info(
+            f"trial {msg.trial}: e_max {math.degrees(msg.e_max):.4f} deg -> table for trial "
+            f"{msg.trial + 1} (max |u| {np.max(np.abs(torque)):.3f} N m)")
+
+    def _publish(self, trajectory_id: str, trial: int, torque: np.ndarray) -> None:
+        self.table_pub.publish(FeedforwardTable(
+            trajectory_id=trajectory_id, trial=trial, sample_period=self.dt,
+            delay=self.law.delay, law=self.law.name, convergence_bound=self.bound,
+            torque=np.asarray(torque, dtype=float)))
+
+    def _on_forget(self, request: ForgetTable.Request, response: ForgetTable.Response):
+        try:
+            existed = self.store.forget(request.trajectory_id)
+        except (TableStoreError, ValueError) as exc:
+            response.success, response.message = False, str(exc)
+            return response
+        existed = self.tables.pop(request.trajectory_id, None) is not None or existed
+        response.success = True
+        response.message = (f"forgot the table of {request.trajectory_id}" if existed
+                            else f"no table for {request.trajectory_id}")
+        self.get_logger().info(response.message)
+        return response
+
+
+def main(args=None) -> int:
+    errors = (ProfileError, GainsError, ConvergenceError, TableStoreError, ValueError)
+    return run_node(IlcNode, "ilc", errors, args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
