@@ -48,8 +48,7 @@ class JointStack:
             {"mode": mode, "profile": config.profile, "rest_time": config.rest_time},
             namespace, remaps))
         if ilc:
-            params = {"profile": config.profile, "law": config.law,
-                      **{f"{config.law}.{k}": v for k, v in config.law_params.items()}}
+            params = {"profile": config.profile, "law": config.law, **config.law_params}
             if table_dir is not None:
                 params["table_dir"] = str(table_dir)
             self.processes.append(NodeProcess("pneumatic_joint_ilc", "ilc", log_dir, params,

@@ -27,9 +27,9 @@ from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from pneumatic_joint_control.joint_controller import GainsError, load_gains
-from pneumatic_joint_ilc.laws import ConvergenceError, check_convergence, make_law
-from pneumatic_joint_ilc.models import ClosedLoopModel
-from pneumatic_joint_ilc.table_store import TableRecord, TableStore, TableStoreError
+from pneumatic_joint_ilc.laws import ConvergenceError
+from pneumatic_joint_ilc.learner import IterativeLearner, build_learning
+from pneumatic_joint_ilc.table_store import TableStore, TableStoreError
 from pneumatic_joint_ilc.trial_assembler import AssembledTrial, TrialAssembler
 from pneumatic_joint_msgs.msg import FeedforwardTable, RunEvent, TrialResult, TrialSample
 from pneumatic_joint_msgs.srv import ForgetTable
@@ -59,6 +59,8 @@ LAW_PARAMETERS = [
               0.0, 1e12),
     ParamSpec("input_weight", 0.0, "Norm-optimal: weight of the table change; 0: default.",
               0.0, 1e12),
+    ParamSpec("iterations", 0, "Norm-optimal: conjugate-gradient iterations per update; "
+              "0: default.", 0, 10000),
 ]
 PARAMETERS = [
     ParamSpec("profile", "default_joint", "Joint profile (for the closed-loop model and the "
@@ -87,16 +89,14 @@ class IlcNode(Node):
         self.profile = load_profile(p["profile"])
         gains_file = p["gains_file"] or (
             f"{get_package_share_directory('pneumatic_joint_control')}/config/controller.yaml")
-        gains = load_gains(gains_file, self.profile.name)
+        self.gains = load_gains(gains_file, self.profile.name)
         self.dt = 1.0 / p["rate_hz"]
-        self.model = ClosedLoopModel.from_gains(self.profile, gains.kp, gains.ki, gains.kd,
-                                                gains.pressure_gain, self.dt)
-        self.law, self.bound = self._build_law(p)  # refuses a non-convergent configuration
-        self.add_on_set_parameters_callback(self._on_set_law_parameters)
-        self.store = TableStore(Path(p["table_dir"] or default_table_dir()))
-        self.tables, problems = self.store.load_all()
-        for problem in problems:
+        law, bound = self._build_law(p)  # refuses a non-convergent configuration
+        self.learner = IterativeLearner(
+            law, bound, self.dt, TableStore(Path(p["table_dir"] or default_table_dir())))
+        for problem in self.learner.problems:
             self.get_logger().error(f"table store: {problem}")
+        self.add_on_set_parameters_callback(self._on_set_law_parameters)
         self.assembler = TrialAssembler()
         self.run: RunEvent | None = None
 
@@ -106,15 +106,13 @@ class IlcNode(Node):
         self.create_subscription(TrialResult, "trial_result", self._on_result, TRIAL_QOS)
         self.create_service(ForgetTable, "forget_table", self._on_forget)
         self.get_logger().info(
-            f"ilc: law {self.law.name}, delay {self.law.delay}, convergence bound "
-            f"{self.bound:.3f} (< 1), {len(self.tables)} table(s) from {self.store.directory}")
+            f"ilc: law {law.name}, delay {law.delay}, convergence bound {bound:.4f} (< 1), "
+            f"{len(self.learner.tables)} table(s) from {self.learner.store.directory}")
 
     # --- the law -----------------------------------------------------------------------------
     def _build_law(self, values: dict):
         params = {k: v for k, v in values.items() if k in LAW_PARAMETER_NAMES and k != "law"}
-        law = make_law(values["law"], params, self.model, self.dt,
-                       torque_limit=self.profile.max_torque)
-        return law, check_convergence(law, self.model)
+        return build_learning(self.profile, self.gains, self.dt, values["law"], params)
 
     def _on_set_law_parameters(self, params) -> SetParametersResult:
         changed = {q.name: q.value for q in params if q.name in LAW_PARAMETER_NAMES}
@@ -126,7 +124,7 @@ class IlcNode(Node):
             law, bound = self._build_law(values)
         except (ConvergenceError, ValueError) as exc:
             return SetParametersResult(successful=False, reason=str(exc))
-        self.law, self.bound = law, bound
+        self.learner.set_law(law, bound)
         self.get_logger().info(f"law now {law.name}, delay {law.delay}, bound {bound:.3f}")
         return SetParametersResult(successful=True)
 
@@ -139,14 +137,12 @@ class IlcNode(Node):
         self.assembler = TrialAssembler()
         if not msg.learning:
             return
-        record = self.tables.get(msg.trajectory_id)
-        if record is not None and record.torque.size == msg.samples:
-            torque = record.torque
+        record = self.learner.tables.get(msg.trajectory_id)
+        if record is not None:
             self.get_logger().info(f"continuing the learned table of {msg.trajectory_id} "
                                    f"({len(record.history)} trials learned)")
-        else:
-            torque = np.zeros(msg.samples)
-        self._publish(msg.trajectory_id, 1, torque)
+        self._publish(msg.trajectory_id, 1, self.learner.first_table(msg.trajectory_id,
+                                                                     msg.samples))
 
     def _on_sample(self, msg: TrialSample) -> None:
         self.assembler.add(msg.trial, msg.k, msg.trajectory_id, msg.reference, msg.angle,
@@ -159,42 +155,34 @@ class IlcNode(Node):
         trial = self.assembler.finish(msg.trial, msg.trajectory_id, msg.expected_samples,
                                       msg.complete, msg.abort_reason)
         self.assembler = TrialAssembler()
-        previous = self.tables.get(msg.trajectory_id)
         if not isinstance(trial, AssembledTrial):
             self.get_logger().warning(f"trial {msg.trial} not learned from: {trial.reason}")
-            if previous is not None and previous.torque.size == msg.expected_samples:
-                self._publish(msg.trajectory_id, msg.trial + 1, previous.torque)
+            unchanged = self.learner.current_table(msg.trajectory_id, msg.expected_samples)
+            if unchanged is not None:
+                self._publish(msg.trajectory_id, msg.trial + 1, unchanged)
             return
-        torque = self.law.update(trial.u, trial.e)
-        history = [*(previous.history if previous else []), {
-            "trial": int(msg.trial), "e_max": float(msg.e_max), "e_rms": float(msg.e_rms),
-            "convergence_bound": float(self.bound)}]
-        record = TableRecord(trajectory_id=msg.trajectory_id, trial=msg.trial + 1,
-                             sample_period=self.dt, delay=self.law.delay, law=self.law.name,
-                             torque=torque, history=history)
-        self.tables[msg.trajectory_id] = record
-        self._publish(msg.trajectory_id, msg.trial + 1, torque)
-        try:
-            self.store.save(record)
-        except TableStoreError as exc:
-            self.get_logger().error(f"table kept in memory only: {exc}")
+        record, problem = self.learner.learn(msg.trajectory_id, msg.trial, trial.u, trial.e,
+                                             msg.e_max, msg.e_rms)
+        self._publish(msg.trajectory_id, msg.trial + 1, record.torque)
+        if problem is not None:
+            self.get_logger().error(f"table kept in memory only: {problem}")
         self.get_logger().info(
             f"trial {msg.trial}: e_max {math.degrees(msg.e_max):.4f} deg -> table for trial "
-            f"{msg.trial + 1} (max |u| {np.max(np.abs(torque)):.3f} N m)")
+            f"{msg.trial + 1} (max |u| {np.max(np.abs(record.torque)):.3f} N m)")
 
     def _publish(self, trajectory_id: str, trial: int, torque: np.ndarray) -> None:
         self.table_pub.publish(FeedforwardTable(
             trajectory_id=trajectory_id, trial=trial, sample_period=self.dt,
-            delay=self.law.delay, law=self.law.name, convergence_bound=self.bound,
+            delay=self.learner.law.delay, law=self.learner.law.name,
+            convergence_bound=self.learner.bound,
             torque=np.asarray(torque, dtype=float)))
 
     def _on_forget(self, request: ForgetTable.Request, response: ForgetTable.Response):
         try:
-            existed = self.store.forget(request.trajectory_id)
+            existed = self.learner.forget(request.trajectory_id)
         except (TableStoreError, ValueError) as exc:
             response.success, response.message = False, str(exc)
             return response
-        existed = self.tables.pop(request.trajectory_id, None) is not None or existed
         response.success = True
         response.message = (f"forgot the table of {request.trajectory_id}" if existed
                             else f"no table for {request.trajectory_id}")

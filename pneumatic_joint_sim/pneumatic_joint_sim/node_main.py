@@ -1,11 +1,10 @@
 """The ``main`` of every node executable of the stack.
 
-It spins the node on rclpy's EventsExecutor: the lockstep handshake is one message round trip
-per simulated step, and the events executor costs several times less per callback than the
-wait-set based SingleThreadedExecutor (it is experimental in Jazzy; the nodes use no coroutine
-callbacks and no QoS event callbacks, which it does not support). A configuration error (bad
-profile, gains or parameter) ends the process with exit code 2 and a one-line message instead
-of a traceback; SIGINT ends it cleanly with 0.
+It spins the node on the SingleThreadedExecutor. (rclpy's experimental EventsExecutor would
+cost less per callback, but with the 7.1.6 wheel here its timers did not fire and the process
+ignored SIGINT and SIGTERM, so it is not used.) A configuration error (bad profile, gains or
+parameter) ends the process with exit code 2 and a one-line message instead of a traceback;
+SIGINT ends it cleanly with 0.
 """
 
 from __future__ import annotations
@@ -15,7 +14,6 @@ from collections.abc import Callable
 
 import rclpy
 from rclpy.executors import ExternalShutdownException
-from rclpy.experimental import EventsExecutor
 from rclpy.node import Node
 
 
@@ -26,9 +24,7 @@ def run_node(factory: Callable[[], Node], name: str,
     node = None
     try:
         node = factory()
-        executor = EventsExecutor()
-        executor.add_node(node)
-        executor.spin()
+        rclpy.spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
     except config_errors as exc:

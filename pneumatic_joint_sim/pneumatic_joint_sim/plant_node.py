@@ -68,7 +68,10 @@ PARAMETERS = [
               "to answer a step before it is done with the valves closed, s (0: 10).",
               0.0, 60.0),
     ParamSpec("joint_state_decimation", 10, "Publish sensor_msgs/JointState every N steps.",
-              1, 1000),
+              1, 1000, read_only=True),
+    ParamSpec("clock_decimation", 10, "Lockstep: publish /clock every N steps (the states "
+              "carry the exact step time in their stamps; every message costs a round trip's "
+              "share).", 1, 1000, read_only=True),
     ParamSpec("timing_report_period", 1.0, "Realtime: period of the loop_timing report, s.",
               0.1, 60.0, read_only=True),
 ]
@@ -104,6 +107,7 @@ class PlantNode(Node):
             initial_p2=p["initial_pressure_2_pa"] or None)
         self.profile = profile
         self.decimation = p["joint_state_decimation"]
+        self.clock_decimation = p["clock_decimation"]
         self.missed_commands = 0
         self._lock = threading.Lock()  # realtime: the loop thread and the executor share the sim
         self._latest_command = (0.0, 0.0)
@@ -143,7 +147,7 @@ class PlantNode(Node):
         k = self.step
         stamp = _stamp(self._sim_time()) if self.mode == "lockstep" \
             else self.get_clock().now().to_msg()
-        if self.mode == "lockstep":
+        if self.mode == "lockstep" and k % self.clock_decimation == 0:
             self.clock_pub.publish(Clock(clock=stamp))
         msg = PlantState(step=k, angle=angle, velocity=velocity, pressure_1=p1, pressure_2=p2)
         msg.header.stamp = stamp

@@ -1,0 +1,273 @@
+"""Learning laws on a synthetic linear closed loop, the convergence check and the factory.
+
+The synthetic loop is the linearised model of the joint controller (``ClosedLoopModel.
+from_gains``) with the gains of pneumatic_joint_control/config/controller.yaml. Each trial
+gives e_j = G (d - u_j) (+ noise): d is the friction torque of the default joint along the
+reference (Stribeck, as the plant has it), which the ILC has to learn; e_0 ≈ 1.7°.
+"""
+
+import math
+import re
+import time
+
+import numpy as np
+import pytest
+
+from pneumatic_joint_ilc.laws import (
+    LAW_DEFAULTS,
+    ConvergenceError,
+    NormOptimalLaw,
+    PDTypeLaw,
+    PTypeLaw,
+    check_convergence,
+    make_law,
+    spectral_radius_estimate,
+)
+from pneumatic_joint_ilc.models import ClosedLoopModel
+from pneumatic_joint_ilc.q_filters import IdentityQ
+from pneumatic_joint_sim.profile import JointProfile
+
+DT = 1e-3
+GAINS = {"kp": 9.375, "ki": 39.0625, "kd": 0.75, "pressure_gain": 150.0}
+PROFILE = JointProfile()
+
+
+def _reference(dt=DT):
+    """Rest and move: 0 -> 75° -> -45° -> 0 with smooth (quintic) moves, 6.8 s."""
+    plateaus = [(0.5, 0.0), (1.0, math.radians(75)), (1.0, math.radians(-45)), (1.5, 0.0)]
+    moves = [0.8, 1.2, 0.8]
+    pieces = [np.full(round(plateaus[0][0] / dt), plateaus[0][1])]
+    for (_, start), (rest, end), move in zip(plateaus[:-1], plateaus[1:], moves, strict=True):
+        s = np.arange(round(move / dt)) / round(move / dt)
+        pieces.append(start + (end - start) * (10 * s**3 - 15 * s**4 + 6 * s**5))
+        pieces.append(np.full(round(rest / dt), end))
+    return np.concatenate(pieces)
+
+
+def _friction(velocity):
+    fr = PROFILE.friction
+    r = velocity / fr.stribeck_velocity
+    return np.sign(velocity) * (fr.coulomb + (fr.static - fr.coulomb) * np.exp(-r * r))
+
+
+@pytest.fixture(scope="module")
+def model():
+    return ClosedLoopModel.from_gains(PROFILE, dt=DT, **GAINS)
+
+
+@pytest.fixture(scope="module")
+def disturbance():
+    return _friction(np.gradient(_reference(), DT))
+
+
+def _run(law, model, d, trials, noise=0.0, seed=0):
+    """e_max of the true error per trial (trial 0: feedback only) and the last table."""
+    rng = np.random.default_rng(seed)
+    u = np.zeros(d.size)
+    e_max = []
+    for _ in range(trials + 1):
+        e = model.apply(d - u)
+        e_max.append(np.max(np.abs(e)))
+        u = law.update(u, e + noise * rng.standard_normal(d.size))
+    return np.array(e_max), u
+
+
+def _p_law(**kw):
+    return make_law("p", kw, None, DT)
+
+
+def _norm_optimal(model, **kw):
+    return make_law("norm_optimal", kw, model, DT)
+
+
+def test_feedback_alone_leaves_the_papers_error(model, disturbance):
+    e0 = np.max(np.abs(model.apply(disturbance)))
+    assert 1.2 < math.degrees(e0) < 2.2
+
+
+def test_p_type_learns_20x_in_20_trials_without_transient_growth(model, disturbance):
+    law = _p_law()
+    e_max, _ = _run(law, model, disturbance, 20)
+    assert e_max[0] / e_max[20] >= 20
+    assert np.all(e_max[1:] <= 1.1 * e_max[:-1])
+
+
+def test_norm_optimal_learns_100x_in_20_trials_and_beats_p_type(model, disturbance):
+    e_p, _ = _run(_p_law(), model, disturbance, 20)
+    e_no, _ = _run(_norm_optimal(model, input_weight=1e-5, q_cutoff_hz=40.0), model,
+                   disturbance, 20)
+    assert e_no[0] / e_no[20] >= 100
+    assert np.all(e_no[1:] < e_p[1:])
+    assert np.all(e_no[1:] <= 1.1 * e_no[:-1])
+
+
+# (law for the loop, least e_max reduction at the floor). The norm-optimal defaults (7 Hz Q,
+# tuned for the stiction of the nonlinear plant) stop at the Q floor earlier than the
+# settings for a linear loop.
+FLOOR_CASES = {
+    "p": (lambda m: make_law("p", {}, m, DT), 20),
+    "norm_optimal": (lambda m: _norm_optimal(m, input_weight=1e-5, q_cutoff_hz=40.0), 100),
+    "norm_optimal_defaults": (lambda m: make_law("norm_optimal", {}, m, DT), 5),
+}
+
+
+@pytest.mark.parametrize("case", FLOOR_CASES)
+def test_200_trials_stay_at_the_floor(model, disturbance, case):
+    make, reduction = FLOOR_CASES[case]
+    e_max, _ = _run(make(model), model, disturbance, 200)
+    assert e_max[200] <= 1.5 * e_max.min()
+    assert e_max[0] / e_max[200] >= reduction
+
+
+@pytest.mark.parametrize("case", FLOOR_CASES)
+def test_with_measurement_noise_the_floor_holds(model, disturbance, case):
+    make, reduction = FLOOR_CASES[case]
+    noise = 2e-4  # rad, white, on the measured error only
+    e_max, u = _run(make(model), model, disturbance, 150, noise=noise)
+    early, late = np.median(e_max[30:60]), e_max[100:]
+    assert np.max(late) <= 2.0 * early  # no drift of the true error
+    assert e_max[0] / np.max(late) >= min(reduction, 10)
+    assert np.all(np.isfinite(u)) and np.max(np.abs(u)) < 1.0
+
+
+def test_convergence_bound_of_the_defaults(model):
+    for name in ("p", "pd", "norm_optimal"):
+        law = make_law(name, {}, model, DT)
+        assert check_convergence(law, model) < 1.0
+
+
+def test_too_large_gain_is_refused_with_the_bound_in_the_message(model, disturbance):
+    law = _p_law(gain=40.0)
+    bound = law.convergence_bound(model)
+    assert bound > 1.0
+    with pytest.raises(ConvergenceError) as info:
+        check_convergence(law, model)
+    assert info.value.bound == bound
+    assert f"{bound:.6f}" in str(info.value)
+    # and the bound is right: this law does diverge on the loop
+    e_max, _ = _run(law, model, disturbance, 40)
+    assert e_max[-1] > e_max[0]
+
+
+def test_limit_gives_a_margin(model):
+    law = _p_law()
+    bound = check_convergence(law, model)
+    with pytest.raises(ConvergenceError, match=re.escape(f"{bound:.6f}")):
+        check_convergence(law, model, limit=bound)
+
+
+def test_norm_optimal_bound_follows_its_frequency_law(model):
+    lam = 1e-4
+    law = NormOptimalLaw(model, 1.0, lam)
+    omega = np.linspace(0.001, 0.1, 50)
+    g = model.frequency_response(omega)
+    predicted = lam / (np.abs(g) ** 2 + lam)
+    factor = np.abs(1 - law._learning_response(omega) * g)
+    np.testing.assert_allclose(factor, predicted, rtol=1e-9)
+
+
+def test_spectral_radius_estimate_tells_stable_from_unstable(model):
+    n = 2000
+    stable = spectral_radius_estimate(_p_law(), model, n, iterations=60)
+    unstable = spectral_radius_estimate(PTypeLaw(200.0, 0, IdentityQ()), model, n,
+                                        iterations=60)
+    assert stable < 1.0
+    assert unstable > 1.0
+
+
+def test_update_shifts_by_the_delay_and_holds_the_last_error():
+    law = PTypeLaw(2.0, 3, IdentityQ())
+    e = np.zeros(20)
+    e[10] = 1.0
+    u = law.update(np.zeros(20), e)
+    assert np.flatnonzero(u).tolist() == [7] and u[7] == 2.0
+    e = np.zeros(20)
+    e[-1] = 1.0
+    u = law.update(np.ones(20), e)
+    # e[k + v] for k + v >= N is e[N-1]: the last v + 1 entries learn from it
+    assert u.tolist() == [1.0] * 16 + [3.0] * 4
+
+
+def test_pd_law_adds_the_central_difference_of_the_error():
+    law = PDTypeLaw(1.0, 0.5, 0, IdentityQ(), dt=0.1)
+    e = np.arange(10.0) ** 2
+    u = law.update(np.zeros(10), e)
+    np.testing.assert_allclose(u[1:-1], e[1:-1] + 0.5 * (e[2:] - e[:-2]) / 0.2)
+
+
+def test_pd_law_converges_on_the_loop(model, disturbance):
+    law = make_law("pd", {}, model, DT)
+    assert check_convergence(law, model) < 1.0
+    e_max, _ = _run(law, model, disturbance, 20)
+    assert e_max[0] / e_max[20] >= 10
+
+
+def test_table_is_clipped_to_the_torque_limit():
+    law = PTypeLaw(100.0, 0, IdentityQ(), torque_limit=0.5)
+    u = law.update(np.zeros(5), np.array([1.0, -1.0, 0.001, 0.0, 0.1]))
+    assert u.tolist() == [0.5, -0.5, 0.1, 0.0, 0.5]
+
+
+def test_update_validates_its_inputs():
+    law = PTypeLaw(1.0, 0)
+    with pytest.raises(ValueError, match="equal length"):
+        law.update(np.zeros(5), np.zeros(6))
+    with pytest.raises(ValueError, match="NaN"):
+        law.update(np.zeros(2), np.array([0.0, math.nan]))
+
+
+def test_laws_scale_to_100000_samples(model):
+    n = 100_000
+    rng = np.random.default_rng(4)
+    u, e = 0.1 * rng.standard_normal(n), 1e-3 * rng.standard_normal(n)
+    start = time.perf_counter()
+    for law in (_p_law(), make_law("pd", {}, model, DT),
+                _norm_optimal(model, iterations=10)):
+        out = law.update(u, e)
+        assert out.shape == (n,) and np.all(np.isfinite(out))
+        law.convergence_bound(model, n_freq=n // 2)
+    assert time.perf_counter() - start < 15.0
+
+
+def test_make_law_defaults_and_unset_values(model):
+    law = make_law("p", {"gain": 0.0, "delay": -1, "q_cutoff_hz": 0.0,
+                         "derivative_gain": 0.3, "error_weight": 0.0}, model, DT)
+    assert isinstance(law, PTypeLaw)
+    assert law.gain == LAW_DEFAULTS["p"]["gain"]
+    assert law.delay == LAW_DEFAULTS["p"]["delay"]
+    assert law.q.cutoff_hz == pytest.approx(LAW_DEFAULTS["p"]["q_cutoff_hz"])
+    assert law.torque_limit == math.inf
+    law = make_law("pd", {"gain": 5.0, "derivative_gain": 0.01, "delay": 7,
+                          "q_filter": "butterworth", "q_cutoff_hz": 12.0, "q_order": 3},
+                   model, DT, torque_limit=6.0)
+    assert (law.kp, law.kd, law.delay, law.q.order, law.torque_limit) == (5.0, 0.01, 7, 3, 6.0)
+    law = make_law("norm_optimal", {"q_filter": "none", "input_weight": 1e-3}, model, DT)
+    assert isinstance(law, NormOptimalLaw) and isinstance(law.q, IdentityQ)
+    assert law.delay == 0 and law.regularisation == pytest.approx(1e-3)
+
+
+@pytest.mark.parametrize(("name", "params", "model_given", "message"), [
+    ("q", {}, True, "unknown learning law 'q'"),
+    ("p", {"gian": 3.0}, True, "unknown ILC parameter"),
+    ("p", {"gain": -2.0}, True, "gain"),
+    ("p", {"delay": 2.5}, True, "delay"),
+    ("p", {"q_filter": "median"}, True, "q_filter"),
+    ("p", {"q_cutoff_hz": 900.0}, True, "cutoff_hz"),
+    ("pd", {"q_filter": "butterworth", "q_order": 0}, True, "q_order"),
+    ("p", {"torque_limit": 0.0}, True, "torque_limit"),
+    ("norm_optimal", {}, False, "needs a closed-loop model"),
+    ("norm_optimal", {"input_weight": -1.0}, True, "input_weight"),
+])
+def test_make_law_refuses_bad_names_and_values(model, name, params, model_given, message):
+    with pytest.raises(ValueError, match=re.escape(message)):
+        make_law(name, params, model if model_given else None, DT)
+
+
+def test_make_law_refuses_a_torque_limit_given_twice(model):
+    with pytest.raises(ValueError, match="both"):
+        make_law("p", {"torque_limit": 3.0}, model, DT, torque_limit=3.0)
+
+
+def test_norm_optimal_needs_a_model_of_the_same_sample_period(model):
+    with pytest.raises(ValueError, match="sample period"):
+        make_law("norm_optimal", {}, model, 2e-3)
