@@ -49,6 +49,6 @@ def launch(ros_domain, tmp_path):
         return process
 
     yield start
-    for process in started:
-        code = process.stop()
+    codes = [(process, process.stop()) for process in started]  # stop all before judging
+    for process, code in codes:
         assert code == 0, f"{process.name} exited with {code}:\n{process.output()[-3000:]}"

@@ -1,0 +1,522 @@
+"""Write rosbag2 (ROS 2 Jazzy) bags in MCAP storage without rosbag2 and without ROS.
+
+``rosbag2`` is not on PyPI, so the recorder writes its bags with the plain ``mcap`` writer and
+reproduces what ``ros2 bag record -s mcap`` of Jazzy writes, so that ``ros2 bag info/play``,
+Foxglove, ``rosbags`` and ``mcap_ros2`` read them. The reference is rosbag2's own sources:
+
+- the bag directory (``SequentialWriter``, rosbag2_cpp/writers/sequential_writer.cpp): a new
+  directory ``<name>/`` (refused when it exists) with ``<name>_0.mcap``, ``<name>_1.mcap`` … (a
+  new file when the current one has reached the split size, checked before a message is written,
+  every topic registered again in the new file) and ``metadata.yaml``, written on close;
+- ``metadata.yaml`` (rosbag2_storage/yaml.hpp and qos.cpp, metadata version 9): top key
+  ``rosbag2_bagfile_information``; ``offered_qos_profiles`` a YAML list of mappings whose policies
+  are strings (``reliable``, ``transient_local``, ``unknown`` …) and durations ``{sec, nsec}``;
+  ``custom_data: ~`` when empty. An empty bag has the start time ``2**63 - 1`` as in rosbag2;
+- the MCAP file (rosbag2_storage_mcap/src/mcap_storage.cpp): profile ``ros2``, chunked without
+  compression by default, one schema per type (name ``pkg/msg/T``, encoding ``ros2msg``), one
+  channel per topic (message encoding ``cdr``, metadata ``offered_qos_profiles`` = the same list
+  dumped as a YAML string, and ``topic_type_hash``), log time = receive time, publish time = send
+  time, a ``rosbag2`` metadata record ``{ROS_DISTRO: jazzy}`` after opening and before closing each
+  file (``update_metadata``), and a summary with schemas, channels, statistics and indexes;
+- the schema text (rosbag2_cpp/message_definitions/local_message_definition_source.cpp): the
+  installed ``share/<pkg>/msg/<T>.msg`` verbatim, then for each dependency (sorted, depth first,
+  each once) a newline, a line of 80 ``=``, ``MSG: pkg/T`` and that definition. Falls back to the
+  ``.idl`` files (``IDL:`` sections, encoding ``ros2idl``) like rosbag2.
+
+The type hash (``RIHS01_…``) comes from the ``.json`` type description rosidl installs beside
+the ``.msg``. Packages are found with ``ament_index_python`` (``AMENT_PREFIX_PATH``).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+import threading
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import yaml
+from mcap.writer import CompressionType, Writer
+
+try:
+    from mcap.writer import LIBRARY_IDENTIFIER as _MCAP_LIBRARY
+except ImportError:  # pragma: no cover - older mcap
+    _MCAP_LIBRARY = "mcap-python"
+
+METADATA_VERSION = 9  # rosbag2 Jazzy
+STORAGE_IDENTIFIER = "mcap"
+SERIALIZATION_FORMAT = "cdr"
+PROFILE = "ros2"
+LIBRARY = f"pneumatic_joint_bringup rosbag2-compatible recorder; {_MCAP_LIBRARY}"
+DEFAULT_ROS_DISTRO = "jazzy"
+# rosbag2_storage_mcap's get_minimum_split_file_size(): smaller split sizes are refused.
+MINIMUM_SPLIT_SIZE = 1024
+# mcap C++ DefaultChunkSize, which rosbag2 keeps unless a storage config overrides it.
+DEFAULT_CHUNK_SIZE = 768 * 1024
+# The time_point rosbag2 writes as the start of a bag or file without messages.
+NO_MESSAGE_START = 2**63 - 1
+# rmw's RMW_DURATION_INFINITE as rosbag2 writes it ({sec, nsec}).
+INFINITE_DURATION = {"sec": 9223372036, "nsec": 854775807}
+MAX_DEFINITION_DEPTH = 50  # ROSBAG2_CPP_LOCAL_MESSAGE_DEFINITION_SOURCE_MAX_RECURSION_DEPTH
+
+# rosbag2_storage_mcap's storage presets (SetOptionsForPreset). The Python mcap writer cannot
+# choose a zstd level nor switch the chunk and summary CRCs separately, so the presets map to the
+# nearest options it has.
+STORAGE_PRESETS: dict[str, dict] = {
+    "none": {"compression": CompressionType.NONE, "use_chunking": True},
+    "fastwrite": {"compression": CompressionType.NONE, "use_chunking": False,
+                  "enable_crcs": False},
+    "zstd_fast": {"compression": CompressionType.ZSTD, "use_chunking": True},
+    "zstd_small": {"compression": CompressionType.ZSTD, "use_chunking": True,
+                   "chunk_size": 4 * 1024 * 1024},
+}
+
+_MESSAGE_RECORD_OVERHEAD = 1 + 8 + 2 + 4 + 8 + 8  # opcode, length, channel, sequence, 2 times
+
+# rosbag2's MSG_FIELD_TYPE_REGEX and PRIMITIVE_TYPES (local_message_definition_source.cpp).
+_MSG_FIELD_TYPE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
+_IDL_INCLUDE = re.compile(r"(?:^|\n)#include\s+(?:\"|<)([a-zA-Z0-9_/]+)\.idl(?:\"|>)")
+_PRIMITIVE_TYPES = frozenset({
+    "bool", "byte", "char", "float32", "float64", "int8", "uint8", "int16", "uint16", "int32",
+    "uint32", "int64", "uint64", "string"})
+_ROS_NAME = r"[a-zA-Z][a-zA-Z0-9_]*"
+_TYPE_NAME = re.compile(rf"^({_ROS_NAME})/(?:({_ROS_NAME})/)?({_ROS_NAME})$")
+DELIMITER = "=" * 80 + "\n"
+
+
+class BagWriterError(RuntimeError):
+    """The bag cannot be written as asked (unknown topic, closed bag, bad option)."""
+
+
+class DefinitionNotFoundError(LookupError):
+    """No installed interface definition for a type."""
+
+
+@dataclass(frozen=True)
+class MessageDefinition:
+    """A schema as rosbag2 stores it: its encoding and the concatenated definition text."""
+
+    type_name: str
+    encoding: str  # "ros2msg", "ros2idl" or "unknown" (no definition found; empty text)
+    text: str
+
+
+# --- interface definitions ---------------------------------------------------------------------
+def _split_type(type_name: str) -> tuple[str, str, str]:
+    match = _TYPE_NAME.match(type_name)
+    if not match:
+        raise ValueError(f"not a ROS interface type name: {type_name!r}")
+    package, namespace, name = match.groups()
+    return package, namespace or "msg", name
+
+
+def _share_dir(package: str) -> Path:
+    from ament_index_python.packages import (
+        PackageNotFoundError,
+        get_package_share_directory,
+    )
+    try:
+        return Path(get_package_share_directory(package))
+    except (PackageNotFoundError, LookupError, ValueError) as exc:
+        raise DefinitionNotFoundError(f"package {package!r} not found: {exc}") from None
+
+
+def _interface_file(type_name: str, extension: str) -> Path:
+    package, namespace, name = _split_type(type_name)
+    return _share_dir(package) / namespace / f"{name}{extension}"
+
+
+def _read_definition(type_name: str, extension: str) -> str:
+    path = _interface_file(type_name, extension)
+    try:
+        return path.read_text(encoding="utf-8")
+    except OSError:
+        raise DefinitionNotFoundError(f"no {extension} file for {type_name} ({path})") from None
+
+
+def _dependencies(text: str, package: str, extension: str) -> list[str]:
+    deps: set[str] = set()
+    if extension == ".msg":
+        for match in _MSG_FIELD_TYPE.finditer(text):
+            name = match.group(1)
+            if name in _PRIMITIVE_TYPES:
+                continue
+            deps.add(name if "/" in name else f"{package}/{name}")
+    else:
+        deps.update(m.group(1) for m in _IDL_INCLUDE.finditer(text))
+    return sorted(deps)  # rosbag2 keeps them in a std::set
+
+
+def _full_text(root: str, extension: str) -> str:
+    tag = "MSG: " if extension == ".msg" else "IDL: "
+    seen: set[str] = set()
+
+    def append(type_name: str, depth: int) -> str:
+        if depth <= 0:
+            raise BagWriterError(f"max recursion depth reached resolving {root}")
+        text = _read_definition(type_name, extension)
+        result = text
+        for dep in _dependencies(text, _split_type(type_name)[0], extension):
+            if dep not in seen:
+                seen.add(dep)
+                result += "\n" + DELIMITER + tag + dep + "\n" + append(dep, depth - 1)
+        return result
+
+    body = append(root, MAX_DEFINITION_DEPTH)
+    return body if extension == ".msg" else DELIMITER + tag + root + "\n" + body
+
+
+def message_definition(type_name: str) -> MessageDefinition:
+    """The schema rosbag2 Jazzy would store for ``type_name`` ('pkg/msg/T')."""
+    _split_type(type_name)
+    for extension, encoding in ((".msg", "ros2msg"), (".idl", "ros2idl")):
+        try:
+            return MessageDefinition(type_name, encoding, _full_text(type_name, extension))
+        except DefinitionNotFoundError:
+            continue
+    return MessageDefinition(type_name, "unknown", "")
+
+
+def type_description_hash(type_name: str) -> str:
+    """The RIHS01 type hash of ``type_name`` from its installed type description (.json)."""
+    import json
+
+    try:
+        path = _interface_file(type_name, ".json")
+        description = json.loads(path.read_text(encoding="utf-8"))
+    except (DefinitionNotFoundError, OSError, ValueError):
+        return ""
+    for entry in description.get("type_hashes", []):
+        if entry.get("type_name") == type_name:
+            return entry.get("hash_string", "")
+    return ""
+
+
+_installed_type_hash = type_description_hash  # add_topic's parameter shadows the name
+
+
+# --- QoS and YAML in rosbag2's spelling --------------------------------------------------------
+def qos_profile_dict(history: str = "unknown", depth: int = 0, reliability: str = "reliable",
+                     durability: str = "volatile", deadline: Mapping | None = None,
+                     lifespan: Mapping | None = None, liveliness: str = "automatic",
+                     liveliness_lease_duration: Mapping | None = None,
+                     avoid_ros_namespace_conventions: bool = False) -> dict:
+    """One offered QoS profile in rosbag2's version-9 layout (Rosbag2QoS encode, qos.cpp).
+
+    Policies are rmw's strings (``keep_last``, ``reliable``, ``transient_local``, ``automatic``,
+    ``unknown`` …); durations ``{sec, nsec}``. A recorder that learned a profile from the graph
+    sees ``history: unknown, depth: 0`` (DDS discovery does not carry the history).
+    """
+    return {
+        "history": history,
+        "depth": int(depth),
+        "reliability": reliability,
+        "durability": durability,
+        "deadline": dict(deadline or INFINITE_DURATION),
+        "lifespan": dict(lifespan or INFINITE_DURATION),
+        "liveliness": liveliness,
+        "liveliness_lease_duration": dict(liveliness_lease_duration or INFINITE_DURATION),
+        "avoid_ros_namespace_conventions": bool(avoid_ros_namespace_conventions),
+    }
+
+
+class _Rosbag2Dumper(yaml.SafeDumper):
+    """PyYAML in yaml-cpp's block style: indented sequences, ``""`` and ``~``."""
+
+    def increase_indent(self, flow: bool = False, indentless: bool = False):
+        return super().increase_indent(flow, False)
+
+
+def _represent_str(dumper: yaml.SafeDumper, value: str):
+    style = '"' if value == "" else None
+    return dumper.represent_scalar("tag:yaml.org,2002:str", value, style=style)
+
+
+def _represent_none(dumper: yaml.SafeDumper, _value):
+    return dumper.represent_scalar("tag:yaml.org,2002:null", "~")
+
+
+_Rosbag2Dumper.add_representer(str, _represent_str)
+_Rosbag2Dumper.add_representer(type(None), _represent_none)
+
+
+def dump_yaml(data) -> str:
+    return yaml.dump(data, Dumper=_Rosbag2Dumper, default_flow_style=False, sort_keys=False,
+                     allow_unicode=True, width=1 << 30)
+
+
+def serialize_qos_profiles(profiles: Iterable[Mapping]) -> str:
+    """The ``offered_qos_profiles`` channel metadata string (serialize_rclcpp_qos_vector).
+
+    yaml-cpp's ``YAML::Dump`` of the profile list: a block sequence, no trailing newline.
+    """
+    return dump_yaml([dict(p) for p in profiles]).rstrip("\n")
+
+
+# --- the writer --------------------------------------------------------------------------------
+@dataclass
+class _Topic:
+    name: str
+    type_name: str
+    offered_qos_profiles: list[dict]
+    type_description_hash: str
+    definition: MessageDefinition
+    message_count: int = 0
+
+
+@dataclass
+class _File:
+    path: str
+    message_count: int = 0
+    start: int | None = None
+    end: int | None = None
+
+    def add(self, t: int) -> None:
+        self.message_count += 1
+        self.start = t if self.start is None else min(self.start, t)
+        self.end = t if self.end is None else max(self.end, t)
+
+    def info(self) -> dict:
+        return {"path": self.path,
+                "starting_time": {"nanoseconds_since_epoch":
+                                  NO_MESSAGE_START if self.start is None else self.start},
+                "duration": {"nanoseconds": 0 if self.start is None else self.end - self.start},
+                "message_count": self.message_count}
+
+
+@dataclass
+class _OpenFile:
+    stream: object
+    writer: Writer
+    chunked: bool
+    channel_ids: dict[str, int] = field(default_factory=dict)
+    schema_ids: dict[str, int] = field(default_factory=dict)
+    pending: int = 0  # bytes of the open chunk (not yet in the stream), uncompressed
+    last_tell: int = 0
+
+
+class Rosbag2McapWriter:
+    """A rosbag2 (Jazzy) bag directory in MCAP storage.
+
+    ``bag_dir`` must not exist; it is created with ``<name>_0.mcap``. With
+    ``max_bag_size_bytes`` > 0 a new file ``<name>_<i>.mcap`` starts before a message once the
+    current file holds that many bytes (bytes written plus the open chunk), as
+    ``ros2 bag record --max-bag-size`` does. ``close()`` finishes the MCAP file (summary with
+    statistics and indexes) and writes ``metadata.yaml``; it is idempotent. Thread-safe.
+    """
+
+    def __init__(self, bag_dir: Path | str, storage_preset: str = "none",
+                 max_bag_size_bytes: int = 0, *, chunk_size: int | None = None,
+                 custom_data: Mapping[str, str] | None = None,
+                 ros_distro: str | None = None) -> None:
+        if storage_preset not in STORAGE_PRESETS:
+            raise BagWriterError(f"unknown MCAP storage preset {storage_preset!r} (valid: "
+                                 f"{', '.join(STORAGE_PRESETS)})")
+        max_bag_size_bytes = int(max_bag_size_bytes)
+        if max_bag_size_bytes < 0 or 0 < max_bag_size_bytes < MINIMUM_SPLIT_SIZE:
+            raise BagWriterError(f"invalid bag split size {max_bag_size_bytes}: 0 (no split) "
+                                 f"or at least {MINIMUM_SPLIT_SIZE} bytes")
+        options = dict(STORAGE_PRESETS[storage_preset])
+        options.setdefault("chunk_size", DEFAULT_CHUNK_SIZE)
+        if chunk_size is not None:
+            options["chunk_size"] = int(chunk_size)
+        self._options = options
+        self.storage_preset = storage_preset
+        self.max_bag_size_bytes = max_bag_size_bytes
+        self.custom_data = dict(custom_data) if custom_data else None
+        self.ros_distro = ros_distro or os.environ.get("ROS_DISTRO") or DEFAULT_ROS_DISTRO
+        self.path = Path(bag_dir)
+        if self.path.exists():
+            raise FileExistsError(f"bag directory already exists ({self.path}), "
+                                  "can't overwrite an existing bag")
+        self.path.mkdir(parents=True)
+        self.name = self.path.name
+        self._lock = threading.RLock()
+        self._topics: dict[str, _Topic] = {}
+        self._files: list[_File] = []
+        self._open: _OpenFile | None = None
+        self._closed = False
+        self._open_next_file()
+
+    # -- public API -----------------------------------------------------------------------------
+    @property
+    def closed(self) -> bool:
+        return self._closed
+
+    @property
+    def message_count(self) -> int:
+        return sum(t.message_count for t in self._topics.values())
+
+    @property
+    def relative_file_paths(self) -> list[str]:
+        return [f.path for f in self._files]
+
+    @property
+    def metadata_path(self) -> Path:
+        return self.path / "metadata.yaml"
+
+    def has_topic(self, name: str) -> bool:
+        return name in self._topics
+
+    def topic_message_count(self, name: str) -> int:
+        return self._topics[name].message_count
+
+    def add_topic(self, name: str, type_name: str,
+                  offered_qos_profiles: Iterable[Mapping] = (),
+                  type_description_hash: str | None = None,
+                  definition: MessageDefinition | None = None) -> None:
+        """Register a topic (channel) of type ``pkg/msg/T``; a second call for it is ignored.
+
+        ``offered_qos_profiles`` are the publishers' profiles (see :func:`qos_profile_dict`).
+        The type hash and the schema are looked up in the installed interfaces when not given.
+        """
+        with self._lock:
+            self._check_open()
+            if name in self._topics:
+                return
+            _split_type(type_name)
+            if type_description_hash is None:
+                type_description_hash = _installed_type_hash(type_name)
+            topic = _Topic(name=name, type_name=type_name,
+                           offered_qos_profiles=[dict(p) for p in offered_qos_profiles],
+                           type_description_hash=type_description_hash or "",
+                           definition=definition or message_definition(type_name))
+            self._topics[name] = topic
+            self._register(topic)
+
+    def write(self, topic: str, cdr_bytes: bytes, log_time_ns: int,
+              publish_time_ns: int | None = None) -> None:
+        """Write one serialized (CDR) message; log time = receive time, ns since the epoch."""
+        with self._lock:
+            self._check_open()
+            info = self._topics.get(topic)
+            if info is None:
+                raise BagWriterError(f"unknown topic {topic!r}: call add_topic() first")
+            log_time_ns = int(log_time_ns)
+            if log_time_ns < 0:
+                raise BagWriterError(f"negative log time {log_time_ns}")
+            if self.max_bag_size_bytes and self._files[-1].message_count \
+                    and self._current_size() >= self.max_bag_size_bytes:
+                self._split()
+            current = self._open
+            data = bytes(cdr_bytes)
+            before = current.stream.tell()
+            # Sequence 0, as rosbag2 Jazzy writes it.
+            current.writer.add_message(
+                channel_id=current.channel_ids[topic], log_time=log_time_ns, data=data,
+                publish_time=log_time_ns if publish_time_ns is None else int(publish_time_ns),
+                sequence=0)
+            if current.chunked:
+                after = current.stream.tell()
+                current.pending = 0 if after != before else \
+                    current.pending + _MESSAGE_RECORD_OVERHEAD + len(data)
+            info.message_count += 1
+            self._files[-1].add(log_time_ns)
+
+    def close(self) -> None:
+        """Finish the current file and write metadata.yaml. Calling it again does nothing."""
+        with self._lock:
+            if self._closed:
+                return
+            self._closed = True
+            self._close_current_file()
+            self._write_metadata_yaml()
+
+    def metadata(self) -> dict:
+        """The content of metadata.yaml (as of now)."""
+        with self._lock:
+            starts = [f.start for f in self._files if f.start is not None]
+            ends = [f.end for f in self._files if f.end is not None]
+            start = min(starts) if starts else NO_MESSAGE_START
+            duration = max(ends) - start if starts else 0
+            topics = [{
+                "topic_metadata": {
+                    "name": t.name,
+                    "type": t.type_name,
+                    "serialization_format": SERIALIZATION_FORMAT,
+                    "offered_qos_profiles": [dict(p) for p in t.offered_qos_profiles],
+                    "type_description_hash": t.type_description_hash,
+                },
+                "message_count": t.message_count,
+            } for t in self._topics.values()]
+            return {"rosbag2_bagfile_information": {
+                "version": METADATA_VERSION,
+                "storage_identifier": STORAGE_IDENTIFIER,
+                "duration": {"nanoseconds": duration},
+                "starting_time": {"nanoseconds_since_epoch": start},
+                "message_count": self.message_count,
+                "topics_with_message_count": topics,
+                "compression_format": "",
+                "compression_mode": "",
+                "relative_file_paths": self.relative_file_paths,
+                "files": [f.info() for f in self._files],
+                "custom_data": dict(self.custom_data) if self.custom_data else None,
+                "ros_distro": self.ros_distro,
+            }}
+
+    def __enter__(self) -> Rosbag2McapWriter:
+        return self
+
+    def __exit__(self, *_exc) -> None:
+        self.close()
+
+    # -- internals ------------------------------------------------------------------------------
+    def _check_open(self) -> None:
+        if self._closed:
+            raise BagWriterError(f"bag {self.path} is closed")
+
+    def _current_size(self) -> int:
+        current = self._open
+        return current.stream.tell() + current.pending
+
+    def _open_next_file(self) -> None:
+        relative = f"{self.name}_{len(self._files)}.mcap"
+        stream = (self.path / relative).open("wb")
+        options = dict(self._options)
+        writer = Writer(stream, **options)
+        writer.start(profile=PROFILE, library=LIBRARY)
+        self._open = _OpenFile(stream=stream, writer=writer, chunked=options["use_chunking"])
+        self._files.append(_File(path=relative))
+        self._write_rosbag2_record()
+        for topic in self._topics.values():
+            self._register(topic)
+
+    def _write_rosbag2_record(self) -> None:
+        # rosbag2_storage_mcap update_metadata(): a "rosbag2" metadata record with ROS_DISTRO.
+        self._open.writer.add_metadata("rosbag2", {"ROS_DISTRO": self.ros_distro})
+
+    def _register(self, topic: _Topic) -> None:
+        current = self._open
+        schema_id = current.schema_ids.get(topic.type_name)
+        if schema_id is None:
+            schema_id = current.writer.register_schema(
+                name=topic.type_name, encoding=topic.definition.encoding,
+                data=topic.definition.text.encode("utf-8"))
+            current.schema_ids[topic.type_name] = schema_id
+        current.channel_ids[topic.name] = current.writer.register_channel(
+            topic=topic.name, message_encoding=SERIALIZATION_FORMAT, schema_id=schema_id,
+            metadata={"offered_qos_profiles": serialize_qos_profiles(topic.offered_qos_profiles),
+                      "topic_type_hash": topic.type_description_hash})
+
+    def _close_current_file(self) -> None:
+        current = self._open
+        if current is None:
+            return
+        try:
+            self._write_rosbag2_record()
+            current.writer.finish()
+            current.stream.flush()
+            os.fsync(current.stream.fileno())
+        finally:
+            self._open = None
+            current.stream.close()
+
+    def _split(self) -> None:
+        self._close_current_file()
+        self._open_next_file()
+
+    def _write_metadata_yaml(self) -> None:
+        tmp = self.metadata_path.with_suffix(".yaml.tmp")
+        tmp.write_text(dump_yaml(self.metadata()), encoding="utf-8")
+        tmp.replace(self.metadata_path)

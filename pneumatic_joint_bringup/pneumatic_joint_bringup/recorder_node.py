@@ -1,0 +1,272 @@
+"""ROS 2 node ``recorder``: records a joint stack's topics into a rosbag2 (Jazzy) MCAP bag.
+
+A stand-in for ``ros2 bag record -s mcap`` where rosbag2 is not installed (PyPI ROS 2); the bag
+is written by :class:`~pneumatic_joint_bringup.bag_writer.Rosbag2McapWriter` in rosbag2's layout.
+
+- Topics (parameter ``topics``): by default the project's topics of one joint stack, relative to
+  the node's namespace (``--ros-args -r __ns:=/wrist`` records ``/wrist/plant_state`` …), plus
+  ``/clock``. A topic is subscribed once it has a publisher; the graph is polled every
+  ``discovery_period`` s, so topics that appear later are picked up.
+- Each subscription is raw (``raw=True``): the CDR bytes go into the bag unchanged. Its QoS
+  follows the publishers' offers like rosbag2's ``adapt_request_to_offers``: reliable when all
+  publishers are reliable, transient local when all are (``feedforward_table``: a late recorder
+  still gets the latest table), KEEP_LAST ``queue_depth``. The offers are stored as
+  ``offered_qos_profiles``, the type hash from the installed type description.
+- Times: log time = the DDS receive time (wall clock, ns since the epoch; the time of taking
+  the message when the middleware gives none), publish time = the publisher's source
+  timestamp. Wall time, also in lockstep: simulated time is in the recorded ``/clock`` and the
+  messages' header stamps, and wall time keeps the bag ordered the way it was received.
+- Stop with SIGINT (or SIGTERM): the node stops spinning, takes every message already received
+  by the middleware, closes the bag (MCAP summary, metadata.yaml), prints its path and exits 0.
+  rclpy's own signal handler is not installed (it would shut the context down before the bag is
+  closed).
+- The bag path comes only from the ``output`` parameter, never from a message.
+"""
+
+from __future__ import annotations
+
+import functools
+import importlib
+import signal
+import sys
+import threading
+import time
+from datetime import datetime
+from pathlib import Path
+
+import rclpy
+from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
+from rclpy.node import Node
+from rclpy.qos import (
+    DurabilityPolicy,
+    HistoryPolicy,
+    LivelinessPolicy,
+    QoSProfile,
+    ReliabilityPolicy,
+)
+from rclpy.signals import SignalHandlerOptions
+
+from pneumatic_joint_bringup.bag_writer import (
+    STORAGE_PRESETS,
+    BagWriterError,
+    Rosbag2McapWriter,
+    qos_profile_dict,
+    type_description_hash,
+)
+from pneumatic_joint_sim.ros_parameters import ParamSpec, declare_parameters
+
+# The topics of one joint stack (relative: they follow the node's namespace) and /clock.
+DEFAULT_TOPICS = ("plant_state", "valve_command", "joint_states", "trial_sample", "trial_result",
+                  "feedforward_table", "loop_timing", "/clock")
+DRAIN_LIMIT_S = 5.0  # at most this long taking already received messages after a stop signal
+
+PARAMETERS = [
+    ParamSpec("output", "", "Bag directory to create (it must not exist). Empty: "
+              "runs/bag_<YYYY_MM_DD-HH_MM_SS> in the working directory.", read_only=True),
+    ParamSpec("topics", list(DEFAULT_TOPICS), "Topics to record; relative names are resolved "
+              "in the node's namespace (and remapped).", read_only=True),
+    ParamSpec("max_bag_size_mb", 0.0, "Start a new bag file <name>_<i>.mcap once the current "
+              "one holds this many megabytes (10^6 bytes); 0: no split.", 0.0, 1e6,
+              read_only=True),
+    ParamSpec("discovery_period", 0.5, "How often the graph is polled for the topics, s.",
+              0.05, 60.0, read_only=True),
+    ParamSpec("storage_preset", "none", "MCAP storage preset, as rosbag2_storage_mcap's.",
+              choices=tuple(STORAGE_PRESETS), read_only=True),
+    ParamSpec("queue_depth", 1000, "Depth of each subscription's queue (KEEP_LAST).", 1, 100000,
+              read_only=True),
+]
+
+
+def default_bag_path(now: datetime | None = None) -> Path:
+    stamp = (now or datetime.now()).strftime("%Y_%m_%d-%H_%M_%S")
+    return Path("runs") / f"bag_{stamp}"
+
+
+def _duration(value) -> dict:
+    ns = max(int(value.nanoseconds), 0)
+    return {"sec": ns // 1_000_000_000, "nsec": ns % 1_000_000_000}
+
+
+def offered_qos(profile: QoSProfile) -> dict:
+    """A publisher's QoS as rosbag2 stores it (policy names are rmw's strings)."""
+    return qos_profile_dict(
+        history=HistoryPolicy(profile.history).name.lower(),
+        depth=profile.depth,
+        reliability=ReliabilityPolicy(profile.reliability).name.lower(),
+        durability=DurabilityPolicy(profile.durability).name.lower(),
+        deadline=_duration(profile.deadline),
+        lifespan=_duration(profile.lifespan),
+        liveliness=LivelinessPolicy(profile.liveliness).name.lower(),
+        liveliness_lease_duration=_duration(profile.liveliness_lease_duration),
+        avoid_ros_namespace_conventions=profile.avoid_ros_namespace_conventions)
+
+
+def subscription_qos(offers: list[QoSProfile], depth: int) -> QoSProfile:
+    """What to request so that every publisher connects (rosbag2 adapt_request_to_offers)."""
+    reliable = all(p.reliability == ReliabilityPolicy.RELIABLE for p in offers)
+    latched = all(p.durability == DurabilityPolicy.TRANSIENT_LOCAL for p in offers)
+    return QoSProfile(
+        history=HistoryPolicy.KEEP_LAST, depth=depth,
+        reliability=ReliabilityPolicy.RELIABLE if reliable else ReliabilityPolicy.BEST_EFFORT,
+        durability=DurabilityPolicy.TRANSIENT_LOCAL if latched else DurabilityPolicy.VOLATILE)
+
+
+def message_class(type_name: str):
+    """The Python class of 'pkg/msg/T' (its type support is needed even for raw takes)."""
+    package, namespace, name = type_name.split("/")
+    return getattr(importlib.import_module(f"{package}.{namespace}"), name)
+
+
+class RecorderNode(Node):
+    def __init__(self) -> None:
+        super().__init__("recorder")
+        p = declare_parameters(self, PARAMETERS)
+        self.topics = list(dict.fromkeys(self.resolve_topic_name(t) for t in p["topics"]))
+        self.queue_depth = p["queue_depth"]
+        output = Path(p["output"]) if p["output"] else default_bag_path()
+        self.writer = Rosbag2McapWriter(
+            output.expanduser().absolute(), storage_preset=p["storage_preset"],
+            max_bag_size_bytes=round(p["max_bag_size_mb"] * 1e6))
+        self.bag_path = self.writer.path
+        self._recorded: dict[str, object] = {}
+        self._warned: set[tuple[str, str]] = set()
+        try:
+            self._discovery_timer = self.create_timer(p["discovery_period"], self.discover)
+            self.get_logger().info(f"recording {', '.join(self.topics)} into {self.bag_path}")
+            self.discover()
+        except BaseException:
+            self.writer.close()  # main() never sees this node: leave a complete (empty) bag
+            raise
+
+    # --- discovery ---------------------------------------------------------------------------
+    def _warn_once(self, topic: str, key: str, text: str) -> None:
+        if (topic, key) not in self._warned:
+            self._warned.add((topic, key))
+            self.get_logger().warning(text)
+
+    def discover(self) -> None:
+        """Subscribe to every wanted topic that has a publisher now."""
+        types = dict(self.get_topic_names_and_types())
+        for topic in self.topics:
+            if topic not in types:
+                continue
+            publishers = self.get_publishers_info_by_topic(topic)
+            if topic in self._recorded:
+                self._check_new_publishers(topic, publishers)
+                continue
+            if not publishers:
+                continue
+            names = sorted({info.topic_type for info in publishers})
+            if len(names) != 1:
+                self._warn_once(topic, "types", f"{topic}: publishers of several types {names}, "
+                                "not recorded")
+                continue
+            self._subscribe(topic, names[0], publishers)
+
+    def _subscribe(self, topic: str, type_name: str, publishers) -> None:
+        try:
+            msg_type = message_class(type_name)
+        except (ImportError, AttributeError, ValueError) as exc:
+            self._warn_once(topic, "type", f"{topic}: type {type_name} not available here "
+                            f"({exc}), not recorded")
+            return
+        offers = [info.qos_profile for info in publishers]
+        type_hash = type_description_hash(type_name)
+        advertised = {str(info.topic_type_hash) for info in publishers}
+        if type_hash and advertised and advertised != {type_hash}:
+            self._warn_once(topic, "hash", f"{topic}: publishers advertise type hash(es) "
+                            f"{sorted(advertised)}, the installed {type_name} is {type_hash}")
+        if not type_hash and len(advertised) == 1:
+            type_hash = advertised.pop()
+        self.writer.add_topic(topic, type_name, [offered_qos(q) for q in offers], type_hash)
+        qos = subscription_qos(offers, self.queue_depth)
+        self._recorded[topic] = self.create_subscription(
+            msg_type, topic, functools.partial(self._on_message, topic), qos, raw=True)
+        self.get_logger().info(
+            f"recording {topic} [{type_name}] ({ReliabilityPolicy(qos.reliability).name.lower()}"
+            f", {DurabilityPolicy(qos.durability).name.lower()})")
+
+    def _check_new_publishers(self, topic: str, publishers) -> None:
+        qos = self._recorded[topic].qos_profile
+        for info in publishers:
+            offer = info.qos_profile
+            if qos.reliability == ReliabilityPolicy.RELIABLE \
+                    and offer.reliability != ReliabilityPolicy.RELIABLE:
+                self._warn_once(topic, "reliability", f"{topic}: a best-effort publisher "
+                                "appeared after the reliable subscription; it is not recorded")
+            if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL \
+                    and offer.durability != DurabilityPolicy.TRANSIENT_LOCAL:
+                self._warn_once(topic, "durability", f"{topic}: a volatile publisher appeared "
+                                "after the transient-local subscription; it is not recorded")
+
+    # --- recording ---------------------------------------------------------------------------
+    def _on_message(self, topic: str, data: bytes, info: dict) -> None:
+        # ``info`` must stay a required parameter: rclpy passes the message info only to
+        # callbacks that cannot be called with the message alone.
+        received = info.get("received_timestamp") or time.time_ns()
+        sent = info.get("source_timestamp") or received
+        self.writer.write(topic, data, received, sent)
+
+    def drain(self, limit_s: float = DRAIN_LIMIT_S) -> int:
+        """Take and write every message the middleware holds for our subscriptions now."""
+        self._discovery_timer.cancel()
+        deadline = time.monotonic() + limit_s
+        taken = 0
+        pending = True
+        while pending and time.monotonic() < deadline:
+            pending = False
+            for topic, sub in self._recorded.items():
+                with sub.handle:
+                    result = sub.handle.take_message(sub.msg_type, sub.raw)
+                if result is not None:
+                    data, info = result
+                    self._on_message(topic, data, info)
+                    taken += 1
+                    pending = True
+        return taken
+
+    def close(self) -> Path:
+        self.writer.close()
+        return self.bag_path
+
+
+def main(args=None) -> int:
+    stop = threading.Event()
+
+    def on_signal(_signum, _frame) -> None:
+        stop.set()
+
+    # Our own handlers: rclpy's would shut the context down (and raise in spin) before the bag
+    # is closed; here SIGINT only ends the spin loop and the bag is closed below.
+    rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
+    previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+    node = None
+    code = 0
+    try:
+        node = RecorderNode()
+        executor = SingleThreadedExecutor()
+        executor.add_node(node)
+        while not stop.is_set() and rclpy.ok():
+            executor.spin_once(timeout_sec=0.1)
+        taken = node.drain()
+        if taken:
+            node.get_logger().info(f"took {taken} messages received before the stop")
+    except (ExternalShutdownException, KeyboardInterrupt):
+        pass
+    except (ValueError, BagWriterError, FileExistsError, OSError) as exc:
+        print(f"recorder: {exc}", file=sys.stderr)
+        code = 2
+    finally:
+        if node is not None:
+            path = node.close()
+            count = node.writer.message_count
+            print(f"recorder: bag {path} ({count} messages)", flush=True)
+            node.destroy_node()
+        rclpy.try_shutdown()
+        for sig, handler in previous.items():
+            signal.signal(sig, handler)
+    return code
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,396 @@
+"""The recorder executable records a lockstep run; two independent readers read the bag back.
+
+The plant (lockstep) and the recorder run as separate processes; the test process acts as the
+controller and publishes the learning topics itself with known values, counting everything it
+sends and receives. After SIGINT the bag is read with ``rosbags`` (AnyReader, which also checks
+every schema against its RIHS01 hash, plus our own typestore built from the installed .msg files)
+and with ``mcap`` + ``mcap_ros2``'s decoder.
+
+Counting the plant's topics: until a controller answers, a lockstep plant repeats its step-0
+state every 50 ms, and the test's and the recorder's subscriptions match the plant at slightly
+different moments, so the step-0 preamble is seen a different number of times by each. The test
+only starts answering after the recorder has subscribed to everything, so from step 1 on both
+see the same stream: those messages must be in the bag exactly (count and values, in order);
+of the preamble the bag must hold at least one copy. Every topic the test publishes itself
+must be in the bag exactly.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from functools import reduce
+from pathlib import Path
+
+import pytest
+import yaml
+from ament_index_python.packages import get_package_share_directory
+from mcap.reader import make_reader
+from mcap_ros2.decoder import DecoderFactory
+from rclpy.duration import Duration
+from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rosbags.highlevel import AnyReader
+from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from rosgraph_msgs.msg import Clock
+from sensor_msgs.msg import JointState
+
+from pneumatic_joint_msgs.msg import (
+    FeedforwardTable,
+    LoopTiming,
+    PlantState,
+    TrialResult,
+    TrialSample,
+    ValveCommand,
+)
+
+pytestmark = pytest.mark.integration
+
+STEPS = 300
+SAMPLES = 250
+RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
+                     durability=DurabilityPolicy.TRANSIENT_LOCAL)
+CUSTOM_TYPES = ("FeedforwardTable", "LoopTiming", "PlantState", "TrialResult", "TrialSample",
+                "ValveCommand")
+STAMP = ("header.stamp.sec", "header.stamp.nanosec", "header.frame_id")
+FIELDS = {  # per topic: the fields compared between what was sent/received and the bag
+    "/plant_state": (*STAMP, "step", "angle", "velocity", "pressure_1", "pressure_2"),
+    "/joint_states": (*STAMP, "name", "position", "velocity", "effort"),
+    "/clock": ("clock.sec", "clock.nanosec"),
+    "/valve_command": (*STAMP, "step", "mass_flow_1", "mass_flow_2"),
+    "/trial_sample": ("trial", "k", "trajectory_id", "reference", "angle", "error",
+                      "feedforward_torque", "feedback_torque"),
+    "/trial_result": ("trial", "trajectory_id", "samples", "expected_samples", "complete",
+                      "abort_reason", "e_max", "e_rms", "table_trial", "table_source"),
+    "/feedforward_table": ("trajectory_id", "trial", "sample_period", "delay", "law",
+                           "convergence_bound", "torque"),
+    "/loop_timing": (*STAMP, "loop", "target_period", "cycles", "late_cycles", "period_mean",
+                     "period_p50", "period_p99", "period_max", "jitter_std", "missed_commands"),
+}
+PLANT_TOPICS = ("/plant_state", "/joint_states", "/clock")
+TYPES = {
+    "/plant_state": "pneumatic_joint_msgs/msg/PlantState",
+    "/joint_states": "sensor_msgs/msg/JointState",
+    "/clock": "rosgraph_msgs/msg/Clock",
+    "/valve_command": "pneumatic_joint_msgs/msg/ValveCommand",
+    "/trial_sample": "pneumatic_joint_msgs/msg/TrialSample",
+    "/trial_result": "pneumatic_joint_msgs/msg/TrialResult",
+    "/feedforward_table": "pneumatic_joint_msgs/msg/FeedforwardTable",
+    "/loop_timing": "pneumatic_joint_msgs/msg/LoopTiming",
+}
+
+
+# --- helpers -----------------------------------------------------------------------------------
+def fields(topic: str, msg) -> tuple:
+    """The compared fields of a message from rclpy, mcap_ros2 or rosbags, as plain values."""
+    values = []
+    for path in FIELDS[topic]:
+        value = reduce(getattr, path.split("."), msg)
+        if not isinstance(value, str | bytes | int | float | bool) and hasattr(value, "__len__"):
+            value = tuple(v if isinstance(v, str) else float(v) for v in value)
+        elif isinstance(value, float) or type(value).__name__.startswith("float"):
+            value = float(value)
+        values.append(value)
+    return tuple(values)
+
+
+def sim_time_ns(topic: str, row: tuple) -> int:
+    """Sim time of a plant message (the first two compared fields are sec, nanosec)."""
+    assert topic in PLANT_TOPICS
+    return row[0] * 1_000_000_000 + row[1]
+
+
+def installed_msg(type_name: str) -> str:
+    package, namespace, name = type_name.split("/")
+    return (Path(get_package_share_directory(package)) / namespace / f"{name}.msg").read_text()
+
+
+def installed_hash(type_name: str) -> str:
+    import json
+
+    package, namespace, name = type_name.split("/")
+    path = Path(get_package_share_directory(package)) / namespace / f"{name}.json"
+    return next(e["hash_string"] for e in json.loads(path.read_text())["type_hashes"]
+                if e["type_name"] == type_name)
+
+
+def our_typestore():
+    """ROS 2 Jazzy's standard types plus ours, from the installed .msg files."""
+    store = get_typestore(Stores.ROS2_JAZZY)
+    types = {}
+    for name in CUSTOM_TYPES:
+        type_name = f"pneumatic_joint_msgs/msg/{name}"
+        types.update(get_types_from_msg(installed_msg(type_name), type_name))
+    store.register(types)
+    return store
+
+
+def recorder_subscribed(probe, topic: str) -> bool:
+    return any(info.node_name == "recorder"
+               for info in probe.node.get_subscriptions_info_by_topic(topic))
+
+
+def spin_for(probe, seconds: float) -> None:
+    end = time.monotonic() + seconds
+    probe.spin_until(lambda: time.monotonic() >= end, seconds + 5.0, "time to pass")
+
+
+def table(trial: int) -> FeedforwardTable:
+    return FeedforwardTable(
+        trajectory_id="traj-7f3a", trial=trial, sample_period=1e-3, delay=3 + trial,
+        law="p_type", convergence_bound=0.25 + 0.125 * trial,
+        torque=[math.sin(0.01 * k * trial) * 0.1 for k in range(500)])
+
+
+def sample(k: int) -> TrialSample:
+    return TrialSample(trial=2, k=k, trajectory_id="traj-7f3a", reference=math.sin(1e-3 * k),
+                       angle=math.sin(1e-3 * k) - 1e-5 * k, error=1e-5 * k,
+                       feedforward_torque=-0.01 * k, feedback_torque=math.pi * k)
+
+
+def result(trial: int) -> TrialResult:
+    return TrialResult(trial=trial, trajectory_id="traj-7f3a", samples=SAMPLES,
+                       expected_samples=SAMPLES, complete=trial == 1,
+                       abort_reason="" if trial == 1 else "stopped", e_max=0.03 / trial,
+                       e_rms=0.01 / trial, table_trial=trial - 1,
+                       table_source="none" if trial == 1 else "matched")
+
+
+def timing(i: int) -> LoopTiming:
+    msg = LoopTiming(loop="controller", target_period=1e-3, cycles=1000 + i, late_cycles=i,
+                     period_mean=1.0001e-3, period_p50=1e-3, period_p99=1.26e-3,
+                     period_max=4.8e-2 + i, jitter_std=3e-5, missed_commands=i)
+    msg.header.stamp.sec, msg.header.stamp.nanosec = 100 + i, 250_000_000
+    msg.header.frame_id = "controller"
+    return msg
+
+
+class LockstepController:
+    """Answers each new PlantState with a known command once ``driving``; records everything."""
+
+    def __init__(self, probe) -> None:
+        node = probe.node
+        self.received: dict[str, list[tuple]] = {t: [] for t in PLANT_TOPICS}
+        self.sent: list[tuple] = []
+        self.driving = False
+        self.answered = -1
+        self.pub = node.create_publisher(ValveCommand, "valve_command", RELIABLE)
+        self.subs = [
+            node.create_subscription(PlantState, "plant_state", self._on_state, RELIABLE),
+            node.create_subscription(JointState, "joint_states", self._keep("/joint_states"),
+                                     RELIABLE),
+            node.create_subscription(Clock, "/clock", self._keep("/clock"), RELIABLE),
+        ]
+
+    def _keep(self, topic: str):
+        return lambda msg: self.received[topic].append(fields(topic, msg))
+
+    def _on_state(self, msg: PlantState) -> None:
+        self.received["/plant_state"].append(fields("/plant_state", msg))
+        if not self.driving or msg.step <= self.answered or len(self.sent) >= STEPS:
+            return
+        k = len(self.sent)
+        command = ValveCommand(step=msg.step, mass_flow_1=2e-4 * math.sin(0.013 * k),
+                               mass_flow_2=-1.5e-4 * math.cos(0.021 * k))
+        command.header.stamp = msg.header.stamp
+        command.header.frame_id = "controller"
+        self.pub.publish(command)
+        self.answered = msg.step
+        self.sent.append(fields("/valve_command", command))
+
+    def last_step(self) -> int:
+        states = self.received["/plant_state"]
+        return states[-1][3] if states else -1
+
+
+def read_with_mcap(bag: Path, files: list[str]):
+    """Per file (header, summary); the metadata records; per topic (log time, fields) in file
+    order; and all (log time, publish time) pairs."""
+    summaries, records, messages, times = [], [], {}, []
+    for name in files:
+        with (bag / name).open("rb") as f:
+            reader = make_reader(f, decoder_factories=[DecoderFactory()])
+            summaries.append((reader.get_header(), reader.get_summary()))
+            records += [(r.name, r.metadata) for r in reader.iter_metadata()]
+            for _, channel, message, decoded in reader.iter_decoded_messages(
+                    log_time_order=False):
+                messages.setdefault(channel.topic, []).append(
+                    (message.log_time, fields(channel.topic, decoded)))
+                times.append((message.log_time, message.publish_time))
+    return summaries, records, messages, times
+
+
+# --- the test ----------------------------------------------------------------------------------
+def test_recorded_lockstep_run_reads_back_with_rosbags_and_mcap(launch, probe, tmp_path):
+    node = probe.node
+    bag = tmp_path / "run_bag"
+    wall_start = time.time_ns()
+
+    # Published before the recorder exists: transient local must still bring it into the bag.
+    table_pub = node.create_publisher(FeedforwardTable, "feedforward_table", LATCHED)
+    tables = [table(1)]
+    table_pub.publish(tables[0])
+
+    # The recorder first: it finds the plant's topics when they appear (and is stopped first).
+    recorder = launch("pneumatic_joint_bringup", "recorder",
+                      params={"output": str(bag), "discovery_period": 0.2})
+    plant = launch("pneumatic_joint_sim", "plant", params={"mode": "lockstep"})
+    controller = LockstepController(probe)
+    startup = ("/plant_state", "/joint_states", "/clock", "/valve_command", "/feedforward_table")
+    probe.spin_until(
+        lambda: all(recorder_subscribed(probe, t) for t in startup)
+        and controller.pub.get_subscription_count() >= 2
+        and table_pub.get_subscription_count() >= 1
+        and bool(controller.received["/plant_state"]),
+        30.0, f"the recorder to subscribe to {startup}")
+    spin_for(probe, 0.5)  # the plant's writers match the recorder's readers as well
+
+    controller.driving = True
+    probe.spin_until(lambda: len(controller.sent) >= STEPS and controller.last_step() >= STEPS,
+                     60.0, f"{STEPS} lockstep steps")
+    assert plant.stop() == 0, plant.log_path.read_text(errors="replace")
+    spin_for(probe, 0.5)  # what the plant published last is in flight to both subscribers
+
+    # Topics that appear while the recorder runs are picked up by its periodic discovery.
+    sample_pub = node.create_publisher(TrialSample, "trial_sample", RELIABLE)
+    result_pub = node.create_publisher(TrialResult, "trial_result", RELIABLE)
+    timing_pub = node.create_publisher(LoopTiming, "loop_timing", RELIABLE)
+    late = {"/trial_sample": sample_pub, "/trial_result": result_pub, "/loop_timing": timing_pub}
+    probe.spin_until(lambda: all(recorder_subscribed(probe, t) and pub.get_subscription_count()
+                                 for t, pub in late.items()),
+                     30.0, "the recorder to pick up the late topics")
+    sent = {"/valve_command": controller.sent}
+    sent["/trial_sample"] = [sample(k) for k in range(SAMPLES)]
+    sent["/trial_result"] = [result(1), result(2)]
+    sent["/loop_timing"] = [timing(i) for i in range(3)]
+    tables += [table(2), table(3)]
+    sent["/feedforward_table"] = tables
+    for topic, pub in late.items():
+        for msg in sent[topic]:
+            pub.publish(msg)
+    for msg in tables[1:]:
+        table_pub.publish(msg)
+    for topic, pub in {**late, "/feedforward_table": table_pub,
+                       "/valve_command": controller.pub}.items():
+        assert pub.wait_for_all_acked(Duration(seconds=10)), f"{topic} not acknowledged"
+    sent.update({topic: [fields(topic, m) for m in msgs] for topic, msgs in sent.items()
+                 if topic != "/valve_command"})
+
+    code = recorder.stop()
+    output = recorder.log_path.read_text(errors="replace")
+    assert code == 0, output
+    assert f"recorder: bag {bag}" in output
+    wall_end = time.time_ns()
+
+    # --- metadata.yaml ---------------------------------------------------------------------
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert meta["version"] == 9 and meta["storage_identifier"] == "mcap"
+    assert meta["ros_distro"] == "jazzy"
+    assert meta["compression_format"] == "" and meta["compression_mode"] == ""
+    assert meta["relative_file_paths"] == ["run_bag_0.mcap"]
+    assert [f["path"] for f in meta["files"]] == meta["relative_file_paths"]
+    topics = {t["topic_metadata"]["name"]: t for t in meta["topics_with_message_count"]}
+    assert set(topics) == set(TYPES)
+    for name, info in topics.items():
+        tm = info["topic_metadata"]
+        assert tm["type"] == TYPES[name] and tm["serialization_format"] == "cdr"
+        assert tm["type_description_hash"] == installed_hash(TYPES[name])
+        (offer,) = tm["offered_qos_profiles"]  # one publisher each
+        assert offer["reliability"] == "reliable" and offer["history"] == "unknown"
+        assert offer["durability"] == ("transient_local" if name == "/feedforward_table"
+                                       else "volatile")
+        assert set(offer) == {"history", "depth", "reliability", "durability", "deadline",
+                              "lifespan", "liveliness", "liveliness_lease_duration",
+                              "avoid_ros_namespace_conventions"}
+    assert meta["message_count"] == sum(t["message_count"] for t in topics.values())
+
+    # --- the MCAP file with mcap + mcap_ros2 --------------------------------------------------
+    summaries, records, by_mcap, times = read_with_mcap(bag, meta["relative_file_paths"])
+    ((header, summary),) = summaries
+    assert header.profile == "ros2"
+    assert ("rosbag2", {"ROS_DISTRO": "jazzy"}) in records
+    stats = summary.statistics
+    channels = {c.topic: c for c in summary.channels.values()}
+    assert set(channels) == set(topics)
+    assert stats.message_count == meta["message_count"] == meta["files"][0]["message_count"]
+    assert stats.message_start_time == meta["starting_time"]["nanoseconds_since_epoch"]
+    assert stats.message_end_time - stats.message_start_time == meta["duration"]["nanoseconds"]
+    assert meta["files"][0]["starting_time"] == meta["starting_time"]
+    assert meta["files"][0]["duration"] == meta["duration"]
+    assert wall_start <= stats.message_start_time <= stats.message_end_time <= wall_end, \
+        "log time is the receive wall time"
+    # publish time = the publisher's source timestamp, before the reception (the latched table
+    # was even published before the recorder started).
+    assert all(wall_start <= sent <= received for received, sent in times)
+    assert sum(sent < received for received, sent in times) > len(times) // 2
+    for name, channel in channels.items():
+        schema = summary.schemas[channel.schema_id]
+        assert schema.name == TYPES[name] and schema.encoding == "ros2msg"
+        assert channel.message_encoding == "cdr"
+        assert stats.channel_message_counts.get(channel.id, 0) == topics[name]["message_count"]
+        assert yaml.safe_load(channel.metadata["offered_qos_profiles"]) \
+            == topics[name]["topic_metadata"]["offered_qos_profiles"]
+        assert channel.metadata["topic_type_hash"] \
+            == topics[name]["topic_metadata"]["type_description_hash"]
+    plant_schema = summary.schemas[channels["/plant_state"].schema_id].data.decode()
+    assert plant_schema.startswith(installed_msg(TYPES["/plant_state"]))
+    assert "\n" + "=" * 80 + "\nMSG: std_msgs/Header\n" in plant_schema
+    assert "\n" + "=" * 80 + "\nMSG: builtin_interfaces/Time\n" in plant_schema
+
+    # --- the same bag with rosbags -----------------------------------------------------------
+    store = our_typestore()
+    by_rosbags: dict[str, list[tuple]] = {}
+    with AnyReader([bag], default_typestore=store) as reader:  # checks schemas vs. hashes
+        assert {c.topic: c.msgcount for c in reader.connections} \
+            == {n: t["message_count"] for n, t in topics.items()}
+        assert {c.topic: c.digest for c in reader.connections} \
+            == {n: installed_hash(TYPES[n]) for n in topics}
+        assert reader.start_time == stats.message_start_time
+        assert reader.end_time == stats.message_end_time + 1  # rosbags' end is exclusive
+        for connection, log_time, raw in reader.messages():
+            from_bag = fields(connection.topic, reader.deserialize(raw, connection.msgtype))
+            independent = fields(connection.topic, store.deserialize_cdr(raw, connection.msgtype))
+            assert from_bag == independent
+            by_rosbags.setdefault(connection.topic, []).append((log_time, from_bag))
+    for topic in topics:
+        assert sorted(by_rosbags[topic]) == sorted(by_mcap[topic]), topic
+
+    # --- counts and values against what the test sent and received ---------------------------
+    recorded = {topic: [row for _, row in rows] for topic, rows in by_mcap.items()}
+    for topic, expected in sent.items():
+        assert len(recorded[topic]) == len(expected), topic
+        assert recorded[topic] == expected, topic
+    for topic in PLANT_TOPICS:
+        seen = controller.received[topic]
+        preamble = [r for r in recorded[topic] if sim_time_ns(topic, r) == 0]
+        assert preamble and set(preamble) <= {r for r in seen if sim_time_ns(topic, r) == 0}
+        driven = [r for r in recorded[topic] if sim_time_ns(topic, r) > 0]
+        expected = [r for r in seen if sim_time_ns(topic, r) > 0]
+        assert len(driven) == len(expected), topic
+        assert driven == expected, topic
+    steps = sorted({r[3] for r in recorded["/plant_state"]})
+    assert steps == list(range(STEPS + 1))
+    assert len(recorded["/joint_states"]) >= STEPS // 10
+    assert recorded["/feedforward_table"][0] == fields("/feedforward_table", table(1))
+
+
+def test_recorder_follows_its_namespace(launch, probe, tmp_path):
+    bag = tmp_path / "wrist_bag"
+    recorder = launch("pneumatic_joint_bringup", "recorder", namespace="/wrist",
+                      params={"output": str(bag), "discovery_period": 0.2})
+    ours = probe.node.create_publisher(TrialSample, "/wrist/trial_sample", RELIABLE)
+    other = probe.node.create_publisher(TrialSample, "/trial_sample", RELIABLE)
+    probe.spin_until(lambda: recorder_subscribed(probe, "/wrist/trial_sample")
+                     and ours.get_subscription_count() >= 1, 30.0, "the recorder to subscribe")
+    for k in range(5):
+        ours.publish(sample(k))
+        other.publish(sample(100 + k))
+    assert ours.wait_for_all_acked(Duration(seconds=10))
+    assert not recorder_subscribed(probe, "/trial_sample")
+    assert recorder.stop() == 0, recorder.log_path.read_text(errors="replace")
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    assert [(t["topic_metadata"]["name"], t["message_count"])
+            for t in meta["topics_with_message_count"]] == [("/wrist/trial_sample", 5)]
+    with AnyReader([bag], default_typestore=our_typestore()) as reader:
+        ks = [reader.deserialize(raw, c.msgtype).k for c, _, raw in reader.messages()]
+    assert ks == list(range(5))
