@@ -11,6 +11,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from pneumatic_joint_control.joint_controller import JointController, Measurement, load_gains
 from pneumatic_joint_control.sequencer import TrialSequencer
 from pneumatic_joint_control.trajectory import DEFAULT_REST_MOVE, DEFAULT_SINE, sine

@@ -10,6 +10,7 @@ import math
 
 import numpy as np
 import pytest
+
 from pneumatic_joint_sim.model import (
     ANGLE,
     FLOW1,

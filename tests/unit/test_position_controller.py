@@ -9,6 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+
 from pneumatic_joint_control.joint_controller import (
     ControllerGains,
     GainsError,

@@ -6,6 +6,7 @@ import math
 
 import numpy as np
 import pytest
+
 from pneumatic_joint_control.pressure_controller import ChamberPressureController
 from pneumatic_joint_sim.profile import JointProfile, load_profile
 

@@ -7,6 +7,7 @@ import re
 
 import numpy as np
 import pytest
+
 from pneumatic_joint_control.joint_controller import (
     ControllerGains,
     JointController,
