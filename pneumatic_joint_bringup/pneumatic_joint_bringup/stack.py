@@ -92,7 +92,8 @@ class StackClient:
         self.executor.add_node(self.node)
         self.results: list[TrialResult] = []
         self.events: list[RunEvent] = []
-        self.states = 0
+        self.first_step: int | None = None
+        self.last_step = 0
         self.client = self.node.create_client(RunTrajectory, f"{prefix}run_trajectory")
         self.node.create_subscription(TrialResult, f"{prefix}trial_result",
                                       self.results.append, TRIAL_QOS)
@@ -100,8 +101,10 @@ class StackClient:
                                       TRIAL_QOS)
         self.node.create_subscription(PlantState, f"{prefix}plant_state", self._on_state, 10)
 
-    def _on_state(self, _msg) -> None:
-        self.states += 1
+    def _on_state(self, msg: PlantState) -> None:
+        if self.first_step is None:
+            self.first_step = msg.step
+        self.last_step = msg.step
 
     def spin_until(self, done: Callable[[], bool], timeout: float, what: str,
                    check: Callable[[], None] | None = None) -> None:
@@ -114,12 +117,13 @@ class StackClient:
             self.executor.spin_once(timeout_sec=0.05)
 
     def wait_ready(self, ilc: bool = True, timeout: float = 30.0, check=None) -> None:
-        """Until the controller's service is up, the plant's state flows and (with ``ilc``)
-        the ILC listens to the run events."""
+        """Until the controller's service is up, the plant steps (in lockstep only a connected
+        controller's answers make it step) and (with ``ilc``) the ILC listens to the runs."""
         node, prefix = self.node, self.prefix
 
         def ready() -> bool:
-            return (self.client.service_is_ready() and self.states > 0 and (
+            stepping = self.first_step is not None and self.last_step >= self.first_step + 5
+            return (self.client.service_is_ready() and stepping and (
                 not ilc or (node.count_subscribers(f"{prefix}run_event") >= 2
                 and node.count_subscribers(f"{prefix}trial_result") >= 2)))
 

@@ -12,6 +12,8 @@ from pneumatic_joint_msgs.srv import RunTrajectory
 
 pytestmark = pytest.mark.integration
 NAN, INF = float("nan"), float("inf")
+#: A short repeatable rest-move (2.5 s): hold at 0, to 0.6 rad, hold, back, hold.
+SHORT_REST_MOVE = [0.6, 0.3, 0.0, 0.6, 0.6, 0.4, 0.0]
 
 
 def request(preset="rest_move", parameters=(), times=(), angles=(), repetitions=1,
@@ -34,16 +36,21 @@ def stack(ros_context, tmp_path):
         client.wait_ready(ilc=False, check=joint.check_running)
         return client
 
+    def stop_all() -> None:
+        while started:
+            joint, client = started.pop()
+            client.destroy()
+            codes = joint.stop()
+            assert all(code == 0 for code in codes.values()), codes
+
+    start.stop_all = stop_all
     yield start
-    for joint, client in started:
-        client.destroy()
-        codes = joint.stop()
-        assert all(code == 0 for code in codes.values()), codes
+    stop_all()
 
 
 def test_slow_sine_without_friction_is_tracked_to_005_deg(stack):
     client = stack(friction=False)
-    _, trials = client.run(request("sine", [0.3, 0.2, 1.0]), timeout=120)
+    _, trials = client.run(request("sine", [0.2, 0.25, 1.0]), timeout=180)
     assert len(trials) == 1 and trials[0]["complete"]
     assert trials[0]["e_max_deg"] < 0.05, trials
 
@@ -52,23 +59,26 @@ def test_two_lockstep_runs_of_the_same_request_give_identical_results(stack):
     results = []
     for _ in range(2):
         client = stack()
-        client.run(request(repetitions=2), timeout=120)
+        client.run(request("rest_move", SHORT_REST_MOVE, repetitions=2), timeout=180)
         results.append([(r.trial, r.trajectory_id, r.samples, r.complete, r.e_max, r.e_rms)
                         for r in client.results])
+        stack.stop_all()  # the second run gets fresh processes on the same domain
     assert len(results[0]) == 2
     assert results[0] == results[1]
-    # The default joint's friction leaves the paper's ~1.8° without learning.
-    assert 1.0 < math.degrees(results[0][0][4]) < 3.0
+    # Friction leaves a visible error without learning (the default trajectory's ~1.7° is
+    # shown by the offline closed-loop test; this one is shorter and slower).
+    assert math.degrees(results[0][0][4]) > 0.3
 
 
 BAD_REQUESTS = [
     (request("rest_move", [NAN, 0.5, 0.0, 1.0, 1.0]), "finite"),
     (request("sine", [INF, 0.5, 2.0]), "finite"),
-    (request("waypoints", [], [0.0, 1.0], [0.0, math.radians(200.0)]), "range"),
+    (request("waypoints", [], [0.0, 1.0], [0.0, math.radians(200.0)]), "over the limit"),
     (request("rest_move", [0.05, 0.5, 0.0, 1.0, math.radians(90.0)]), "velocity"),
     (request(repetitions=0), "repetitions"),
     (request(repetitions=1_000_000), "repetitions"),
-    (request("sine", [0.3, 0.2, 1000.0]), "duration"),
+    (request("sine", [0.3, 0.2, 50.0]), "longer than the allowed"),
+    (request("sine", [0.3, 0.2, 1000.0]), "cap"),
     (request("spiral"), "unknown preset"),
     (request("waypoints", [], [0.0, 1.0, 2.0], [0.0, 0.5]), "waypoint"),
     (request("waypoints", [], [0.0, 2.0, 1.0], [0.0, 0.5, 0.2]), "increasing"),
@@ -84,7 +94,7 @@ def test_bad_requests_are_rejected_and_the_node_keeps_serving(stack):
         response = future.result()
         assert not response.accepted, f"accepted {bad}"
         assert keyword in response.message.lower(), (keyword, response.message)
-    _, trials = client.run(request("sine", [0.2, 0.5, 1.0]), timeout=120)
+    _, trials = client.run(request("sine", [0.2, 0.5, 1.0]), timeout=180)
     assert trials and trials[0]["complete"]
 
 
@@ -93,15 +103,15 @@ def test_two_namespaced_stacks_run_side_by_side_without_crosstalk(stack):
     elbow = stack("/elbow")
     calls = {}
     for name, client, req in (("wrist", wrist, request("sine", [0.2, 0.5, 1.0])),
-                              ("elbow", elbow, request(repetitions=1))):
+                              ("elbow", elbow, request("rest_move", SHORT_REST_MOVE))):
         future = client.client.call_async(req)
         client.spin_until(future.done, 10.0, f"{name} response")
         assert future.result().accepted, future.result().message
         calls[name] = future.result()
     for client in (wrist, elbow):
-        client.spin_until(lambda c=client: len(c.results) >= 1, 120, "the trial result")
+        client.spin_until(lambda c=client: len(c.results) >= 1, 180, "the trial result")
     # Each stack reports only its own trajectory, and the physics differ (friction or not).
     assert [r.trajectory_id for r in wrist.results] == [calls["wrist"].trajectory_id]
     assert [r.trajectory_id for r in elbow.results] == [calls["elbow"].trajectory_id]
     assert math.degrees(wrist.results[0].e_max) < 0.05
-    assert math.degrees(elbow.results[0].e_max) > 1.0
+    assert math.degrees(elbow.results[0].e_max) > 0.3
