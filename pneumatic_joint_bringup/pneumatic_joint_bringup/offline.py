@@ -38,7 +38,7 @@ def run_offline(config: ExperimentConfig,
                                                config.law_params), config.dt)
     traj = resolve_trajectory(config, profile)
     tid, n = traj.trajectory_id, traj.samples
-    u, e = np.zeros(n), np.zeros(n)
+    u, e, feedback = np.zeros(n), np.zeros(n), np.zeros(n)
     trials: list[dict] = []
     started = time.monotonic()
 
@@ -51,11 +51,12 @@ def run_offline(config: ExperimentConfig,
         if out.sample is not None:
             u[out.sample.k] = out.sample.feedforward_torque
             e[out.sample.k] = out.sample.error
+            feedback[out.sample.k] = out.sample.feedback_torque
         r = out.result
         if r is None:
             continue
         if config.learning and r.complete:
-            record, _ = learner.learn(tid, r.trial, u, e, r.e_max, r.e_rms)
+            record, _ = learner.learn(tid, r.trial, u, e, feedback, r.e_max, r.e_rms)
             sequencer.offer_table(tid, r.trial + 1, record.torque)
         entry = trial_entry(r.trial, r.e_max, r.e_rms, r.complete,
                             table_source=r.table_source,

@@ -57,7 +57,7 @@ from pneumatic_joint_sim.ros_parameters import ParamSpec, declare_parameters
 
 # The topics of one joint stack (relative: they follow the node's namespace) and /clock.
 DEFAULT_TOPICS = ("plant_state", "valve_command", "joint_states", "trial_sample", "trial_result",
-                  "feedforward_table", "loop_timing", "/clock")
+                  "feedforward_table", "run_event", "loop_timing", "/clock")
 DRAIN_LIMIT_S = 5.0  # at most this long taking already received messages after a stop signal
 
 PARAMETERS = [

@@ -110,7 +110,8 @@ class ControllerNode(Node):
         self.command_pub = self.create_publisher(ValveCommand, "valve_command", STATE_QOS)
         self.sample_pub = self.create_publisher(TrialSample, "trial_sample", TRIAL_QOS)
         self.result_pub = self.create_publisher(TrialResult, "trial_result", TRIAL_QOS)
-        self.event_pub = self.create_publisher(RunEvent, "run_event", TRIAL_QOS)
+        # Transient local: an ILC that joins (or matches) late still sees the run start.
+        self.event_pub = self.create_publisher(RunEvent, "run_event", TABLE_QOS)
         self.create_subscription(PlantState, "plant_state", self._on_state, STATE_QOS)
         self.create_subscription(FeedforwardTable, "feedforward_table", self._on_table,
                                  TABLE_QOS)

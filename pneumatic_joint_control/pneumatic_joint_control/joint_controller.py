@@ -163,7 +163,8 @@ class ControlOutput:
 
     Attributes:
         mass_flow_1, mass_flow_2: Valve commands, kg/s, positive into the chamber.
-        tau_feedback: PI + velocity term + J phi_dd_d, N m (before saturation, without ILC).
+        tau_feedback: Feedback torque, PI + velocity term, N m (without J phi_dd_d and ILC,
+            before saturation).
         tau_total: tau of eq. 21 after saturation, N m.
         p1_d, p2_d: Pressure demands, Pa.
     """

@@ -47,9 +47,9 @@ class PositionController:
         inertia: Nominal J, kg m².
         torque_limit: Symmetric limit of the total torque, N m (> 0).
 
-    After ``update`` the attributes hold ``tau_feedback`` (N m, unsaturated, without the
-    offset), ``tau_total`` (N m, saturated), ``tau_rate`` (N m/s) and ``saturated`` (bool).
-    ``integral`` (rad s) is the state.
+    After ``update`` the attributes hold ``tau_feedback`` (N m, the PI and velocity terms:
+    without J phi_dd_d and the offset, unsaturated), ``tau_total`` (N m, saturated),
+    ``tau_rate`` (N m/s) and ``saturated`` (bool). ``integral`` (rad s) is the state.
     """
 
     __slots__ = ("inertia", "integral", "kd", "ki", "kp", "saturated", "tau_feedback",
@@ -108,7 +108,9 @@ class PositionController:
             total = fb + torque_offset
             integrating = False
         self.integral = integral
-        self.tau_feedback = fb
+        # What the feedback had to add to the model feedforward: the signal the ILC's
+        # feedback-error law learns from.
+        self.tau_feedback = fb - self.inertia * acceleration_ref
         if total > limit:
             self.tau_total = limit
             self.tau_rate = 0.0

@@ -63,7 +63,7 @@ class TrialSampleData:
         angle: Measured phi[k], rad.
         error: e[k] = phi_d[k] - phi[k], rad.
         feedforward_torque: tau_ILC[k] applied, N m.
-        feedback_torque: PI + velocity term + J phi_dd_d, N m.
+        feedback_torque: PI + velocity term (without J phi_dd_d), N m.
     """
 
     trial: int

@@ -42,9 +42,11 @@ TABLE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
 LAW_PARAMETERS = [
-    ParamSpec("law", "p", "Learning law.", choices=("p", "pd", "norm_optimal")),
-    ParamSpec("gain", 0.0, "Learning gain on e (k_p,ILC of the P-type law), N m/rad; "
-              "0: the law's tuned default.", 0.0, 1000.0),
+    ParamSpec("law", "p", "Learning law: p (the paper's P-type), pd, feedback (feedback-error "
+              "learning) or norm_optimal.", choices=("p", "pd", "feedback", "norm_optimal")),
+    ParamSpec("gain", 0.0, "Learning gain: k_p,ILC on e of the P/PD-type law, N m/rad; γ on "
+              "the feedback torque of the feedback law; 0: the law's tuned default.",
+              0.0, 1000.0),
     ParamSpec("derivative_gain", 0.0, "PD-type: gain on de/dt, N m s/rad; 0: default.",
               0.0, 100.0),
     ParamSpec("delay", -1, "ILC delay v of eq. 13, samples; -1: the law's tuned default.",
@@ -101,7 +103,7 @@ class IlcNode(Node):
         self.run: RunEvent | None = None
 
         self.table_pub = self.create_publisher(FeedforwardTable, "feedforward_table", TABLE_QOS)
-        self.create_subscription(RunEvent, "run_event", self._on_run_event, 10)
+        self.create_subscription(RunEvent, "run_event", self._on_run_event, TABLE_QOS)
         self.create_subscription(TrialSample, "trial_sample", self._on_sample, TRIAL_QOS)
         self.create_subscription(TrialResult, "trial_result", self._on_result, TRIAL_QOS)
         self.create_service(ForgetTable, "forget_table", self._on_forget)
@@ -146,7 +148,7 @@ class IlcNode(Node):
 
     def _on_sample(self, msg: TrialSample) -> None:
         self.assembler.add(msg.trial, msg.k, msg.trajectory_id, msg.reference, msg.angle,
-                           msg.error, msg.feedforward_torque)
+                           msg.error, msg.feedforward_torque, msg.feedback_torque)
 
     def _on_result(self, msg: TrialResult) -> None:
         if not msg.learning:
@@ -162,7 +164,7 @@ class IlcNode(Node):
                 self._publish(msg.trajectory_id, msg.trial + 1, unchanged)
             return
         record, problem = self.learner.learn(msg.trajectory_id, msg.trial, trial.u, trial.e,
-                                             msg.e_max, msg.e_rms)
+                                             trial.feedback, msg.e_max, msg.e_rms)
         self._publish(msg.trajectory_id, msg.trial + 1, record.torque)
         if problem is not None:
             self.get_logger().error(f"table kept in memory only: {problem}")

@@ -86,13 +86,16 @@ class LearningLaw(ABC):
         self.torque_limit = _check_number("torque_limit", torque_limit, 0.0, strict=True,
                                           allow_inf=True)
 
-    def update(self, u: np.ndarray, e: np.ndarray) -> np.ndarray:
+    def update(self, u: np.ndarray, e: np.ndarray,
+               feedback: np.ndarray | None = None) -> np.ndarray:
         """Next table u_{j+1} from the applied table and the error of trial j.
 
         Args:
             u: Table u_j applied in trial j, shape (N,), N m.
             e: Error e_j[k] = φ_d[k] - φ[k] of trial j, k = 0..N-1 (not shifted), shape (N,),
                 rad.
+            feedback: Feedback torque of trial j (PI and velocity terms), shape (N,), N m;
+                only the feedback-error law uses it (and requires it).
 
         Returns:
             u_{j+1}, shape (N,), N m, clipped to ±torque_limit.
@@ -103,10 +106,14 @@ class LearningLaw(ABC):
             raise ValueError(f"u and e must be 1-D of equal length, got {u.shape} and {e.shape}")
         if not (np.all(np.isfinite(u)) and np.all(np.isfinite(e))):
             raise ValueError("u or e holds NaN or inf")
-        return np.clip(self._learn(u, e), -self.torque_limit, self.torque_limit)
+        if feedback is not None:
+            feedback = np.asarray(feedback, dtype=float)
+            if feedback.shape != u.shape or not np.all(np.isfinite(feedback)):
+                raise ValueError(f"feedback must be finite, of shape {u.shape}")
+        return np.clip(self._learn(u, e, feedback), -self.torque_limit, self.torque_limit)
 
     @abstractmethod
-    def _learn(self, u: np.ndarray, e: np.ndarray) -> np.ndarray:
+    def _learn(self, u: np.ndarray, e: np.ndarray, feedback: np.ndarray | None) -> np.ndarray:
         """The linear step Q(u + L e) without saturation (validated inputs)."""
 
     @abstractmethod
@@ -162,7 +169,7 @@ class PTypeLaw(LearningLaw):
     def __repr__(self) -> str:
         return f"PTypeLaw(gain={self.gain:g}, delay={self.delay}, q={self.q!r})"
 
-    def _learn(self, u: np.ndarray, e: np.ndarray) -> np.ndarray:
+    def _learn(self, u: np.ndarray, e: np.ndarray, _feedback=None) -> np.ndarray:
         return self.q.apply(u + self.gain * _shifted(e, self.delay))
 
     def _learning_response(self, omega: np.ndarray) -> np.ndarray:
@@ -199,13 +206,68 @@ class PDTypeLaw(LearningLaw):
         return (f"PDTypeLaw(kp={self.kp:g}, kd={self.kd:g}, delay={self.delay}, "
                 f"q={self.q!r}, dt={self.dt:g})")
 
-    def _learn(self, u: np.ndarray, e: np.ndarray) -> np.ndarray:
+    def _learn(self, u: np.ndarray, e: np.ndarray, _feedback=None) -> np.ndarray:
         shifted = _shifted(e, self.delay)
         rate = np.gradient(shifted, self.dt) if shifted.size > 1 else np.zeros_like(shifted)
         return self.q.apply(u + self.kp * shifted + self.kd * rate)
 
     def _learning_response(self, omega: np.ndarray) -> np.ndarray:
         return (self.kp + 1j * self.kd * np.sin(omega) / self.dt) * np.exp(1j * omega * self.delay)
+
+
+class FeedbackErrorLaw(LearningLaw):
+    """Feedback-error law: u_{j+1}[k] = Q(u_j[k] + γ τ_fb,j[k + v]).
+
+    τ_fb,j is the torque the feedback controller (PI and velocity terms) had to add in trial
+    j. If the trial repeats, u_j + τ_fb,j is the whole torque the joint needed, friction
+    included, so the table learns it directly. In the lifted form this is eq. 18 with the
+    learning operator L = γ C, C the discrete feedback controller (kp + ki dt/(1 - z⁻¹) +
+    kd (1 - z⁻¹)/dt): then 1 - L G = 1 - γ C G, which is the closed loop's sensitivity for
+    γ = 1. For the project's triple-pole design |S| < 1 at every frequency, and it is ~0 at
+    low frequencies, exactly where the P-type law is slowest (the feedback's integrator makes
+    G(0) = 0 and arg G -> +90°). The measured τ_fb also carries the integrator state over
+    from before the trial, which C e cannot.
+
+    Why it beats the P-type on this plant: stiction. On a plateau the P-type keeps adding
+    gain·e to a table that has no effect until the torque breaks the joint loose, and the
+    table winds up and hunts; the feedback torque there is the torque the integrator found,
+    which is what the next trial needs from the start of the plateau.
+
+    Args:
+        gain: γ, dimensionless (0 < γ <= 1 in practice).
+        kp, ki, kd: The feedback controller's gains (N m/rad, N m/(rad s), N m s/rad).
+        delay: v, samples: the lag of the torque path (pressure loop and valve).
+        q: Q filter.
+        dt: Sample period, s.
+        torque_limit: Table saturation, N m.
+    """
+
+    name = "feedback"
+
+    def __init__(self, gain: float, kp: float, ki: float, kd: float, delay: int,
+                 q: QFilter | None = None, dt: float = 1e-3,
+                 torque_limit: float = math.inf) -> None:
+        super().__init__(delay, IdentityQ() if q is None else q, torque_limit)
+        self.gain = _check_number("gain", gain, 0.0, strict=True)
+        self.kp = _check_number("kp", kp, 0.0)
+        self.ki = _check_number("ki", ki, 0.0)
+        self.kd = _check_number("kd", kd, 0.0)
+        self.dt = _check_number("dt", dt, 0.0, strict=True)
+
+    def __repr__(self) -> str:
+        return (f"FeedbackErrorLaw(gain={self.gain:g}, kp={self.kp:g}, ki={self.ki:g}, "
+                f"kd={self.kd:g}, delay={self.delay}, q={self.q!r})")
+
+    def _learn(self, u: np.ndarray, e: np.ndarray, feedback: np.ndarray | None) -> np.ndarray:
+        if feedback is None:
+            raise ValueError("the feedback-error law needs the trial's feedback torque")
+        return self.q.apply(u + self.gain * _shifted(feedback, self.delay))
+
+    def _learning_response(self, omega: np.ndarray) -> np.ndarray:
+        z_inv = np.exp(-1j * omega)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            c = self.kp + self.ki * self.dt / (1.0 - z_inv) + self.kd * (1.0 - z_inv) / self.dt
+        return self.gain * c * np.exp(1j * omega * self.delay)
 
 
 class NormOptimalLaw(LearningLaw):
@@ -252,7 +314,7 @@ class NormOptimalLaw(LearningLaw):
         return (f"NormOptimalLaw(weight_e={self.weight_e:g}, weight_du={self.weight_du:g}, "
                 f"iterations={self.iterations}, q={self.q!r}, model={self.model!r})")
 
-    def _learn(self, u: np.ndarray, e: np.ndarray) -> np.ndarray:
+    def _learn(self, u: np.ndarray, e: np.ndarray, _feedback=None) -> np.ndarray:
         return self.q.apply(u + self._step(e))
 
     def _step(self, e: np.ndarray) -> np.ndarray:
@@ -374,6 +436,8 @@ LAW_DEFAULTS: dict[str, dict[str, float | int]] = {
     # λ = 3e-4 and a 7 Hz Q: monotone on the nonlinear plant, whose stiction makes the
     # response to table changes above ~10 Hz erratic; on a linear loop λ = 1e-5 and a
     # 40 Hz Q learn far faster.
+    # γ = 0.7, v = 8 (pressure loop + valve lag), Q 15 Hz: monotone on the nonlinear plant.
+    "feedback": {"gain": 0.7, "delay": 8, "q_cutoff_hz": 15.0},
     "norm_optimal": {"error_weight": 1.0, "input_weight": 3e-4, "iterations": 50,
                      "q_cutoff_hz": 7.0},
 }
@@ -404,7 +468,8 @@ def make_law(name: str, params: Mapping[str, object], model: ClosedLoopModel | N
 
     Parameter names (all optional; ``PARAMETER_NAMES``):
 
-    - ``gain``: P-type k_p,ILC, or the PD's proportional gain, N m/rad;
+    - ``gain``: P-type k_p,ILC, or the PD's proportional gain, N m/rad; the feedback-error
+      law's γ (dimensionless);
     - ``derivative_gain``: the PD's gain on de/dt, N m s/rad;
     - ``delay``: v, samples (P and PD; the norm-optimal law takes its delays from the model);
     - ``q_filter``: "gaussian", "butterworth" or "none"; ``q_cutoff_hz``: its -3 dB
@@ -419,7 +484,7 @@ def make_law(name: str, params: Mapping[str, object], model: ClosedLoopModel | N
     error.
 
     Args:
-        name: "p", "pd" or "norm_optimal".
+        name: "p", "pd", "feedback" or "norm_optimal".
         params: Parameter values by name.
         model: Closed-loop model; required by "norm_optimal".
         dt: Sample period of the trials, s.
@@ -456,7 +521,13 @@ def make_law(name: str, params: Mapping[str, object], model: ClosedLoopModel | N
                          _check_number("derivative_gain", p["derivative_gain"], 0.0),
                          _check_int("delay", p["delay"], 0), q, dt, limit)
     if model is None:
-        raise ValueError("law 'norm_optimal' needs a closed-loop model")
+        raise ValueError(f"law {name!r} needs a closed-loop model")
+    if name == "feedback":
+        if model.feedback_gains is None:
+            raise ValueError("law 'feedback' needs a model built from the controller gains")
+        return FeedbackErrorLaw(_check_number("gain", p["gain"], 0.0, strict=True),
+                                *model.feedback_gains, _check_int("delay", p["delay"], 0), q,
+                                dt, limit)
     if not math.isclose(model.dt, dt, rel_tol=1e-9):
         raise ValueError(f"the model's sample period {model.dt:g} s differs from dt {dt:g} s")
     return NormOptimalLaw(model, _check_number("error_weight", p["error_weight"], 0.0, strict=True),

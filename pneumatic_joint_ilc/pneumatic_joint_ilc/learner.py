@@ -67,19 +67,20 @@ class IterativeLearner:
         return record.torque if record is not None and record.torque.size == samples else None
 
     def learn(self, trajectory_id: str, trial: int, u: np.ndarray, e: np.ndarray,
-              e_max: float, e_rms: float) -> tuple[TableRecord, str | None]:
+              feedback: np.ndarray, e_max: float, e_rms: float) -> tuple[TableRecord, str | None]:
         """Learn from complete trial ``trial``: the table for trial + 1.
 
         Parameters:
             u: Feedforward torque applied in the trial, N m, shape (N,).
             e: Error e[k] = phi_d[k] - phi[k] of the trial, rad, shape (N,).
+            feedback: Feedback torque of the trial (PI and velocity terms), N m, shape (N,).
             e_max, e_rms: The trial's figures, rad (kept in the history).
 
         Returns:
             The new record, and None or the reason it could not be persisted (it is kept in
             memory either way).
         """
-        torque = self.law.update(np.asarray(u, dtype=float), np.asarray(e, dtype=float))
+        torque = self.law.update(u, e, feedback)
         previous = self.tables.get(trajectory_id)
         history = [*(previous.history if previous is not None else []), {
             "trial": int(trial), "e_max": float(e_max), "e_rms": float(e_rms),

@@ -47,6 +47,8 @@ class ClosedLoopModel:
         self.a = a / a[0]
         self.dt = float(dt)
         self.description = description
+        #: (kp, ki, kd) of the feedback controller in the loop, when built from gains.
+        self.feedback_gains: tuple[float, float, float] | None = None
         # FFT of g zero-padded for linear convolution, for the last trial length used: the
         # learning calls apply/apply_transpose many times with the same N.
         self._spectrum: tuple[int, int, np.ndarray] | None = None
@@ -124,7 +126,9 @@ class ClosedLoopModel:
         description = (f"linearised loop J={inertia:g} kg m², b={viscous:g} N m s/rad, "
                        f"kp={kp:g}, ki={ki:g}, kd={kd:g}, k={pressure_gain:g} 1/s, "
                        f"τ_v={tau_v:g} s, delay {transport_delay}")
-        return cls(b, den_d, dt, description)
+        model = cls(b, den_d, dt, description)
+        model.feedback_gains = (float(kp), float(ki), float(kd))
+        return model
 
     @classmethod
     def identify(cls, u_trials: Sequence[np.ndarray], e_trials: Sequence[np.ndarray],

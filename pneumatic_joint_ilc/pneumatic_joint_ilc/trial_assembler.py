@@ -27,6 +27,7 @@ class AssembledTrial:
         u: Feedforward torque τ_ILC[k] actually applied, N m, shape (N,).
         reference: φ_d[k], rad, shape (N,).
         angle: Measured φ[k], rad, shape (N,).
+        feedback: Feedback torque (PI and velocity terms), N m, shape (N,).
     """
 
     trial: int
@@ -35,6 +36,7 @@ class AssembledTrial:
     u: np.ndarray
     reference: np.ndarray
     angle: np.ndarray
+    feedback: np.ndarray
 
     @property
     def samples(self) -> int:
@@ -81,7 +83,7 @@ class TrialAssembler:
         self.trajectory_id = trajectory_id
         self._next_k = 0
         self._defect: str | None = None
-        self._columns = tuple(array("d") for _ in range(4))  # reference, angle, error, u
+        self._columns = tuple(array("d") for _ in range(5))  # reference, angle, error, u, fb
 
     @property
     def samples(self) -> int:
@@ -89,7 +91,8 @@ class TrialAssembler:
         return len(self._columns[0])
 
     def add(self, trial: int, k: int, trajectory_id: str, reference: float, angle: float,
-            error: float, feedforward_torque: float) -> IncompleteTrial | None:
+            error: float, feedforward_torque: float,
+            feedback_torque: float = 0.0) -> IncompleteTrial | None:
         """Take one streamed sample.
 
         A sample of another trial or trajectory than the current one starts a new trial; the
@@ -101,6 +104,7 @@ class TrialAssembler:
             trajectory_id: Trajectory id.
             reference, angle, error: φ_d[k], φ[k], e[k], rad.
             feedforward_torque: τ_ILC[k] applied, N m.
+            feedback_torque: τ_PI[k] (PI and velocity terms), N m.
 
         Returns:
             The abandoned trial, or None.
@@ -125,7 +129,7 @@ class TrialAssembler:
         if self.expected_samples is not None and k >= self.expected_samples:
             self._defect = f"sample k={k} beyond the expected {self.expected_samples} samples"
             return abandoned
-        values = (reference, angle, error, feedforward_torque)
+        values = (reference, angle, error, feedforward_torque, feedback_torque)
         if not all(math.isfinite(v) for v in values):
             self._defect = f"non-finite value in sample k={k}"
             return abandoned
@@ -168,7 +172,9 @@ class TrialAssembler:
             incomplete = IncompleteTrial(result_trial, trajectory_id, reason, received)
             self._start(None, "")
             return incomplete
-        reference, angle, error, u = (np.array(c, dtype=float) for c in self._columns)
-        assembled = AssembledTrial(result_trial, trajectory_id, error, u, reference, angle)
+        reference, angle, error, u, feedback = (np.array(c, dtype=float)
+                                                for c in self._columns)
+        assembled = AssembledTrial(result_trial, trajectory_id, error, u, reference, angle,
+                                   feedback)
         self._start(None, "")
         return assembled

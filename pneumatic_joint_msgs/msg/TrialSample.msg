@@ -6,4 +6,4 @@ float64 reference          # desired angle phi_d[k], rad
 float64 angle              # measured angle phi[k], rad
 float64 error              # e[k] = phi_d[k] - phi[k], rad
 float64 feedforward_torque # tau_ILC[k] applied, N m
-float64 feedback_torque    # tau_PI[k] (PI, velocity and J*phi_dd_d terms), N m
+float64 feedback_torque    # tau_PI[k]: PI and velocity terms (not J*phi_dd_d, not ILC), N m

@@ -37,7 +37,7 @@ def test_feedback_law():
     integral = 0.01 + 0.02 * DT
     fb = 0.02 * 3.0 + 0.8 * -0.1 + 10.0 * 0.02 + 40.0 * integral
     assert pc.integral == pytest.approx(integral)
-    assert pc.tau_feedback == pytest.approx(fb)
+    assert pc.tau_feedback == pytest.approx(fb - 0.02 * 3.0)  # J phi_dd_d is feedforward
     assert tau == pc.tau_total == pytest.approx(fb + 0.2)
     assert pc.tau_rate == pytest.approx(0.02 * 50.0 + 10.0 * -0.1 + 40.0 * 0.02 + 1.5)
     assert not pc.saturated
@@ -216,7 +216,7 @@ def test_step_composes_the_loops():
     out = ctl.step(meas, ref, tau_ilc=0.3, tau_ilc_rate=1.0)
     g = ControllerGains()
     fb = prof.inertia * 2.0 + g.kd * 0.05 + g.kp * 0.02 + g.ki * 0.02 * DT
-    assert out.tau_feedback == pytest.approx(fb)
+    assert out.tau_feedback == pytest.approx(fb - prof.inertia * 2.0)
     assert out.tau_total == pytest.approx(fb + 0.3)
     assert out.p1_d == pytest.approx(prof.p_mean + out.tau_total / (2 * prof.v_spec))
     assert out.p2_d == pytest.approx(prof.p_mean - out.tau_total / (2 * prof.v_spec))

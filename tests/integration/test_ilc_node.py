@@ -1,0 +1,92 @@
+"""The ILC node learning in lockstep with plant and controller, against the offline path."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import numpy as np
+import pytest
+
+from pneumatic_joint_bringup.experiment_config import ExperimentConfig
+from pneumatic_joint_bringup.offline import run_offline
+from pneumatic_joint_bringup.stack import run_stack
+from pneumatic_joint_msgs.srv import ForgetTable
+
+pytestmark = pytest.mark.integration
+
+WAYPOINTS = """\
+name: short_pick_and_place
+move_time: 0.5
+final_hold: 0.4
+waypoints:
+  - {time: 0.0, angle_deg: 0.0}
+  - {time: 0.8, angle_deg: 40.0}
+  - {time: 1.8, angle_deg: 0.0}
+"""
+
+
+@pytest.fixture
+def waypoint_file(tmp_path):
+    path = tmp_path / "short.yaml"
+    path.write_text(WAYPOINTS)
+    return path
+
+
+def test_lockstep_learning_equals_offline_and_persists(ros_domain, tmp_path, waypoint_file,
+                                                       probe):
+    config = ExperimentConfig(mode="lockstep", law="p", trajectory=str(waypoint_file),
+                              trials=3)
+    tables = tmp_path / "tables"
+    tid, lockstep = run_stack(config, tmp_path / "logs", table_dir=tables, timeout=300)
+    offline = run_offline(ExperimentConfig(mode="offline", law="p",
+                                           trajectory=str(waypoint_file), trials=3))
+    assert tid == offline["trajectory_id"]
+    assert [t["trial"] for t in lockstep] == [1, 2, 3]
+    for ros, off in zip(lockstep, offline["trials"], strict=True):
+        assert ros["complete"] and off["complete"]
+        # The same numbers through DDS and three processes as in one process (1e-9 rad).
+        assert abs(math.radians(ros["e_max_deg"] - off["e_max_deg"])) < 1e-9
+        assert abs(math.radians(ros["e_rms_deg"] - off["e_rms_deg"])) < 1e-9
+    assert lockstep[-1]["e_max_deg"] < lockstep[0]["e_max_deg"], "learning must help"
+
+    # The table of trial 4 and the history of the three trials persist in table_dir.
+    stored = json.loads((tables / f"{tid}.json").read_text())
+    assert stored["trial"] == 4 and len(stored["history"]) == 3
+
+    # A new run continues from the persisted table (published for its trial 1) ...
+    _, again = run_stack(ExperimentConfig(mode="lockstep", trajectory=str(waypoint_file),
+                                             trials=1), tmp_path / "logs2", table_dir=tables,
+                            timeout=300)
+    assert again[0]["table_source"] == "matched"
+    assert again[0]["e_max_deg"] < lockstep[0]["e_max_deg"]
+    stored = json.loads((tables / f"{tid}.json").read_text())
+    assert len(stored["history"]) == 4
+
+
+def test_forget_table_service_and_reload(launch, probe, tmp_path, waypoint_file):
+    """An ILC restarted on a table directory republishes the persisted table; forget drops it."""
+    tables = tmp_path / "tables"
+    tid, _ = run_stack(ExperimentConfig(mode="lockstep", trajectory=str(waypoint_file),
+                                        trials=1), tmp_path / "logs", table_dir=tables,
+                       timeout=300)
+    torque = np.array(json.loads((tables / f"{tid}.json").read_text())["torque"])
+    assert np.max(np.abs(torque)) > 0.0
+
+    launch("pneumatic_joint_ilc", "ilc", params={"table_dir": str(tables)})
+    client = probe.node.create_client(ForgetTable, "forget_table")
+    bad = probe.call(client, ForgetTable.Request(trajectory_id="../../etc/passwd"))
+    assert not bad.success and "trajectory id" in bad.message.lower()
+    assert (tables / f"{tid}.json").exists(), "a refused request must not touch the tables"
+    good = probe.call(client, ForgetTable.Request(trajectory_id=tid))
+    assert good.success and "forgot" in good.message
+    assert not (tables / f"{tid}.json").exists()
+    again = probe.call(client, ForgetTable.Request(trajectory_id=tid))
+    assert again.success and "no table" in again.message
+
+
+def test_nonconvergent_gain_is_refused_at_start(launch, tmp_path):
+    ilc = launch("pneumatic_joint_ilc", "ilc", params={"gain": 200.0,
+                                                       "table_dir": str(tmp_path)})
+    assert ilc.proc.wait(30) == 2
+    assert "convergence check" in ilc.output()

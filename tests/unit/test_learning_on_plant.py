@@ -1,0 +1,68 @@
+"""Learning on the real (nonlinear, stick-slip) plant, through the offline composition.
+
+The offline path is the ROS path without transport (tests/integration/test_ilc_node.py shows
+both give the same numbers), so these are the product's learning figures.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pneumatic_joint_bringup.experiment_config import ExperimentConfig
+from pneumatic_joint_bringup.offline import run_offline
+from pneumatic_joint_control.joint_controller import default_gains
+from pneumatic_joint_ilc.laws import FeedbackErrorLaw, check_convergence, make_law
+from pneumatic_joint_ilc.models import ClosedLoopModel
+from pneumatic_joint_sim.profile import JointProfile
+
+
+def e_max(report: dict) -> np.ndarray:
+    return np.array([t["e_max_deg"] for t in report["trials"]])
+
+
+def e_rms(report: dict) -> np.ndarray:
+    return np.array([t["e_rms_deg"] for t in report["trials"]])
+
+
+@pytest.fixture(scope="module")
+def feedback_run() -> dict:
+    return run_offline(ExperimentConfig(law="feedback", trials=20))
+
+
+def test_feedback_law_learns_the_friction_monotonically(feedback_run):
+    em, rms = e_max(feedback_run), e_rms(feedback_run)
+    assert 1.0 < em[0] < 3.0  # trial 1 is the feedback alone (paper: ~1.8°)
+    assert em[19] <= em[0] / 15
+    assert rms[19] <= rms[0] / 30
+    # no bad learning transient
+    assert np.all(em[1:] <= 1.1 * em[:-1]), em
+
+
+def test_the_papers_p_type_is_refused_or_slow_on_stick_slip():
+    """Documented limitation: the P-type does not converge within 20 trials on this plant
+    (stiction winds the table up on the plateaus); it must at least stay bounded."""
+    em = e_max(run_offline(ExperimentConfig(law="p", trials=20)))
+    assert np.all(em < 3 * em[0])
+
+
+def test_feedback_law_learns_fastest_where_the_p_type_is_slowest():
+    """1 - L G of the feedback law (gain 1, no delay) is the loop's sensitivity: near 0 at low
+    frequency, where the P-type's factor tends to 1 (G(0) = 0)."""
+    profile = JointProfile()
+    g = default_gains()
+    model = ClosedLoopModel.from_gains(profile, g.kp, g.ki, g.kd, g.pressure_gain, 1e-3)
+    law = FeedbackErrorLaw(1.0, g.kp, g.ki, g.kd, delay=0, dt=1e-3)
+    omega = 2 * np.pi * np.array([0.1, 0.2, 0.5]) * 1e-3  # 0.1..0.5 Hz in rad/sample
+    factor = np.abs(1 - law._learning_response(omega) * model.frequency_response(omega))
+    assert np.all(factor < 0.2), factor
+    p_type = make_law("p", {}, model, 1e-3)
+    p_factor = np.abs(1 - p_type._learning_response(omega) * model.frequency_response(omega))
+    assert np.all(p_factor > 0.9), p_factor
+    default = make_law("feedback", {}, model, 1e-3)
+    assert check_convergence(default, model) < 1.0
+    with pytest.raises(ValueError, match="feedback torque"):
+        default.update(np.zeros(10), np.zeros(10))
+    table = default.update(np.zeros(200), np.zeros(200), feedback=np.full(200, 0.3))
+    # a constant feedback torque is learned as a constant table, gain 0.7
+    assert np.allclose(table, 0.7 * 0.3)
