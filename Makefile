@@ -14,6 +14,9 @@ demo: setup
 test: setup
 	@$(ENV) ruff check . && python -m pytest $(ARGS)
 
+lint: setup
+	@$(ENV) ruff check .
+
 soak: setup
 	@$(ENV) python -m pytest -m soak $(ARGS)
 

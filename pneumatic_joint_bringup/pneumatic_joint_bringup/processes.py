@@ -47,9 +47,12 @@ class NodeProcess:
         self.log_path = log_dir / f"{tag}{name}_{time.monotonic_ns()}.log"
         self._log = self.log_path.open("wb")
         cmd = [str(executable(package, name)), *ros_args(params, namespace, remaps)]
-        # The child inherits this environment: the wheels' bootstrap set LD_LIBRARY_PATH.
+        # The child inherits this environment: the wheels' bootstrap set LD_LIBRARY_PATH. Its
+        # own session: a Ctrl-C in the terminal reaches only the parent, which then stops
+        # every node once, in order.
         self.proc = subprocess.Popen(cmd, stdout=self._log, stderr=subprocess.STDOUT,
-                                     stdin=subprocess.DEVNULL, env=os.environ.copy())
+                                     stdin=subprocess.DEVNULL, env=os.environ.copy(),
+                                     start_new_session=True)
 
     @property
     def pid(self) -> int:

@@ -26,7 +26,7 @@ class JointStack:
 
     def __init__(self, config: ExperimentConfig, log_dir: Path, namespace: str | None = None,
                  table_dir: Path | None = None, bag: Path | None = None,
-                 ilc: bool = True) -> None:
+                 ilc: bool = True, bag_topics: list[str] | None = None) -> None:
         mode = "realtime" if config.mode == "realtime" else "lockstep"
         noise = config.noise_levels
         plant = {"mode": mode, "profile": config.profile, "friction": config.friction,
@@ -39,8 +39,11 @@ class JointStack:
         remaps = {"/clock": f"{namespace.rstrip('/')}/clock"} if namespace else None
         self.processes: list[NodeProcess] = []
         if bag is not None:  # first, so that it sees everything from the first message on
+            params = {"output": str(bag)}
+            if bag_topics:
+                params["topics"] = "[" + ",".join(bag_topics) + "]"
             self.processes.append(NodeProcess("pneumatic_joint_bringup", "recorder", log_dir,
-                                              {"output": str(bag)}, namespace, remaps))
+                                              params, namespace, remaps))
         self.processes.append(NodeProcess("pneumatic_joint_sim", "plant", log_dir, plant,
                                           namespace, remaps))
         self.processes.append(NodeProcess(
@@ -163,11 +166,12 @@ class StackClient:
 
 def run_stack(config: ExperimentConfig, log_dir: Path, on_trial=None, namespace=None,
               table_dir: Path | None = None, bag: Path | None = None,
+              bag_topics: list[str] | None = None,
               timeout: float = 3600.0) -> tuple[str, list[dict]]:
     """Start a stack, run ``config`` through the service, stop the stack; (id, trials)."""
     context = rclpy.Context()
     rclpy.init(context=context)
-    stack = JointStack(config, log_dir, namespace, table_dir, bag)
+    stack = JointStack(config, log_dir, namespace, table_dir, bag, bag_topics=bag_topics)
     client = StackClient(context, namespace or "")
     try:
         client.wait_ready(check=stack.check_running)

@@ -10,6 +10,7 @@ import pytest
 
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.offline import run_offline
+from pneumatic_joint_bringup.processes import NodeProcess
 from pneumatic_joint_bringup.stack import run_stack
 from pneumatic_joint_msgs.srv import ForgetTable
 
@@ -85,8 +86,8 @@ def test_forget_table_service_and_reload(launch, probe, tmp_path, waypoint_file)
     assert again.success and "no table" in again.message
 
 
-def test_nonconvergent_gain_is_refused_at_start(launch, tmp_path):
-    ilc = launch("pneumatic_joint_ilc", "ilc", params={"gain": 200.0,
-                                                       "table_dir": str(tmp_path)})
+def test_nonconvergent_gain_is_refused_at_start(ros_domain, tmp_path):
+    ilc = NodeProcess("pneumatic_joint_ilc", "ilc", tmp_path,
+                      params={"gain": 200.0, "table_dir": str(tmp_path)})
     assert ilc.proc.wait(30) == 2
     assert "convergence check" in ilc.output()

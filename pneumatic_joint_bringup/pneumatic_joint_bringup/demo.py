@@ -1,0 +1,82 @@
+"""The demo (README command one): the paper's experiment on this machine.
+
+Starts plant, controller, ilc and recorder as separate processes (lockstep by default,
+``--mode realtime`` for the wall-clock loop), calls ``run_trajectory`` for 20 trials of the
+default trajectory with learning on, prints one line per trial, stops every process with
+SIGINT, and leaves ``runs/<timestamp>/`` with the bag, ``report.json``, ``report.md`` and the
+plots (paper Fig. 7a-c). Learned tables persist in ``runs/tables``: a second demo continues
+learning where the first stopped, unless ``--fresh``.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import time
+from pathlib import Path
+
+from domain_coordinator import domain_id
+
+from pneumatic_joint_bringup.experiment import print_trial
+from pneumatic_joint_bringup.experiment_config import ExperimentConfig, report, resolve_trajectory
+from pneumatic_joint_bringup.report import load_trials_from_bag, write_report
+from pneumatic_joint_bringup.stack import run_stack
+from pneumatic_joint_ilc.table_store import TableStore
+from pneumatic_joint_sim.profile import load_profile
+
+
+#: What the demo records by default: everything the report and a replay of the learning
+#: need. plant_state and valve_command (1 kHz each, what trial_sample carries already at the
+#: trial's samples) only with --record-all: recording costs the lockstep loop throughput.
+DEMO_TOPICS = ("trial_sample", "trial_result", "run_event", "feedforward_table",
+               "joint_states", "loop_timing", "/clock")
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="demo", description=__doc__.split("\n")[0])
+    parser.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
+    parser.add_argument("--trials", type=int, default=20)
+    parser.add_argument("--law", default="feedback",
+                        help="learning law: feedback (default), p (the paper's), pd, "
+                             "norm_optimal")
+    parser.add_argument("--profile", default="default_joint")
+    parser.add_argument("--fresh", action="store_true",
+                        help="forget the learned table of the trajectory first")
+    parser.add_argument("--record-all", action="store_true",
+                        help="record every topic of the stack (plant_state, valve_command too)")
+    parser.add_argument("--runs", type=Path, default=Path("runs"),
+                        help="where runs/<timestamp>/ and runs/tables go")
+    args = parser.parse_args(argv)
+    config = ExperimentConfig(mode=args.mode, law=args.law, profile=args.profile,
+                              trials=args.trials)
+    run_dir = args.runs / time.strftime("%Y%m%d-%H%M%S")
+    tables = args.runs / "tables"
+    run_dir.mkdir(parents=True)
+    trajectory_id = resolve_trajectory(config, load_profile(config.profile)).trajectory_id
+    if args.fresh and TableStore(tables).forget(trajectory_id):
+        print(f"demo: forgot the learned table of {trajectory_id}")
+    print(f"demo: {config.trials} trials of the default trajectory, law {config.law}, "
+          f"{config.mode} mode; plant, controller, ilc and recorder as processes", flush=True)
+    started = time.monotonic()
+    with domain_id() as domain:
+        os.environ["ROS_DOMAIN_ID"] = str(domain)
+        os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        tid, trials = run_stack(config, run_dir / "logs", print_trial, table_dir=tables,
+                                bag=run_dir / "bag", bag_topics=None if args.record_all
+                                else list(DEMO_TOPICS))
+    result = report(config, tid, trials, wall_time_s=round(time.monotonic() - started, 1))
+    (run_dir / "report.json").write_text(json.dumps(result, indent=2) + "\n")
+    markdown = write_report(load_trials_from_bag(run_dir / "bag"), run_dir,
+                            title=f"ILC demo: {config.law} law, {config.mode}")
+    first, last = trials[0], trials[-1]
+    print(f"demo: e_max {first['e_max_deg']:.4f} deg (trial {first['trial']}) -> "
+          f"{last['e_max_deg']:.4f} deg (trial {last['trial']}), "
+          f"{time.monotonic() - started:.0f} s")
+    print(f"demo: bag {run_dir / 'bag'}\ndemo: report {markdown} (plots beside it)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
