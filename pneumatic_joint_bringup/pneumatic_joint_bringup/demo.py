@@ -26,7 +26,6 @@ from pneumatic_joint_bringup.stack import run_stack
 from pneumatic_joint_ilc.table_store import TableStore
 from pneumatic_joint_sim.profile import load_profile
 
-
 #: What the demo records by default: everything the report and a replay of the learning
 #: need. plant_state and valve_command (1 kHz each, what trial_sample carries already at the
 #: trial's samples) only with --record-all: recording costs the lockstep loop throughput.

@@ -102,7 +102,14 @@ class StackClient:
                                       self.results.append, TRIAL_QOS)
         self.node.create_subscription(RunEvent, f"{prefix}run_event", self.events.append,
                                       TRIAL_QOS)
-        self.node.create_subscription(PlantState, f"{prefix}plant_state", self._on_state, 10)
+        self._state_sub = None
+        self.watch_states()
+
+    def watch_states(self) -> None:
+        """Follow the plant's steps (first_step, last_step) until wait_ready is done."""
+        if self._state_sub is None:
+            self._state_sub = self.node.create_subscription(
+                PlantState, f"{self.prefix}plant_state", self._on_state, 10)
 
     def _on_state(self, msg: PlantState) -> None:
         if self.first_step is None:
@@ -130,7 +137,11 @@ class StackClient:
                 not ilc or (node.count_subscribers(f"{prefix}run_event") >= 2
                 and node.count_subscribers(f"{prefix}trial_result") >= 2)))
 
+        self.watch_states()
         self.spin_until(ready, timeout, "the joint stack to come up", check)
+        # 1 kHz of states to this process would cost the lockstep loop throughput.
+        self.node.destroy_subscription(self._state_sub)
+        self._state_sub = None
 
     def run(self, request: RunTrajectory.Request, timeout: float,
             on_trial: Callable[[dict], None] | None = None, check=None) -> tuple[str, list]:

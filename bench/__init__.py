@@ -1,0 +1,1 @@
+"""Benchmarks of the stack (``make bench``): each figure next to a baseline from the same run."""
