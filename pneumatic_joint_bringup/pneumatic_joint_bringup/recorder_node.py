@@ -72,7 +72,7 @@ PARAMETERS = [
               0.05, 60.0, read_only=True),
     ParamSpec("storage_preset", "none", "MCAP storage preset, as rosbag2_storage_mcap's.",
               choices=tuple(STORAGE_PRESETS), read_only=True),
-    ParamSpec("queue_depth", 1000, "Depth of each subscription's queue (KEEP_LAST).", 1, 100000,
+    ParamSpec("queue_depth", 10000, "Depth of each subscription's queue (KEEP_LAST).", 1, 100000,
               read_only=True),
 ]
 

@@ -18,7 +18,7 @@ from pneumatic_joint_control.trajectory import waypoint_request_from_yaml
 from pneumatic_joint_msgs.msg import PlantState, RunEvent, TrialResult
 from pneumatic_joint_msgs.srv import RunTrajectory
 
-TRIAL_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+TRIAL_QOS = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)  # 10 s of samples
 
 
 class JointStack:
@@ -26,7 +26,8 @@ class JointStack:
 
     def __init__(self, config: ExperimentConfig, log_dir: Path, namespace: str | None = None,
                  table_dir: Path | None = None, bag: Path | None = None,
-                 ilc: bool = True, bag_topics: list[str] | None = None) -> None:
+                 ilc: bool = True, bag_topics: list[str] | None = None,
+                 controller_params: dict | None = None) -> None:
         mode = "realtime" if config.mode == "realtime" else "lockstep"
         noise = config.noise_levels
         plant = {"mode": mode, "profile": config.profile, "friction": config.friction,
@@ -48,8 +49,8 @@ class JointStack:
                                           namespace, remaps))
         self.processes.append(NodeProcess(
             "pneumatic_joint_control", "controller", log_dir,
-            {"mode": mode, "profile": config.profile, "rest_time": config.rest_time},
-            namespace, remaps))
+            {"mode": mode, "profile": config.profile, "rest_time": config.rest_time,
+             **(controller_params or {})}, namespace, remaps))
         if ilc:
             params = {"profile": config.profile, "law": config.law, **config.law_params}
             if table_dir is not None:
@@ -143,12 +144,24 @@ class StackClient:
         self.node.destroy_subscription(self._state_sub)
         self._state_sub = None
 
+    def start_run(self, request: RunTrajectory.Request, timeout: float = 30.0,
+                  check=None) -> RunTrajectory.Response:
+        """Call run_trajectory; retried while the controller has no plant state yet (in
+        realtime the plant steps before the controller has matched it)."""
+        deadline = time.monotonic() + timeout
+        while True:
+            future = self.client.call_async(request)
+            self.spin_until(future.done, timeout, "the run_trajectory response", check)
+            response = future.result()
+            if response.accepted or "no plant state" not in response.message \
+                    or time.monotonic() > deadline:
+                return response
+            self.executor.spin_once(timeout_sec=0.1)
+
     def run(self, request: RunTrajectory.Request, timeout: float,
             on_trial: Callable[[dict], None] | None = None, check=None) -> tuple[str, list]:
         """Call run_trajectory and follow the run to its end; returns (id, trial entries)."""
-        future = self.client.call_async(request)
-        self.spin_until(future.done, 30.0, "the run_trajectory response", check)
-        response = future.result()
+        response = self.start_run(request, check=check)
         if not response.accepted:
             raise ValueError(f"run_trajectory rejected: {response.message}")
         entries: list[dict] = []

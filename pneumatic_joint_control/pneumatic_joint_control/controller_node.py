@@ -26,6 +26,7 @@ import time
 import numpy as np
 import rclpy
 from ament_index_python.packages import get_package_share_directory
+from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
@@ -54,7 +55,7 @@ from pneumatic_joint_sim.realtime_loop import RealtimeLoop
 from pneumatic_joint_sim.ros_parameters import ParamSpec, declare_parameters
 
 STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-TRIAL_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+TRIAL_QOS = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)  # 10 s of samples
 TABLE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
 MAX_REPETITIONS = 10_000
@@ -118,7 +119,9 @@ class ControllerNode(Node):
         self.create_service(RunTrajectory, "run_trajectory", self._on_run)
         self.create_service(Trigger, "stop", self._on_stop)
         if self.mode == "lockstep":
-            self.create_timer(0.01, self._check_table_wait)
+            # Wall time: simulated time stands still while the plant waits for us.
+            self.create_timer(0.01, self._check_table_wait,
+                              clock=Clock(clock_type=ClockType.STEADY_TIME))
         else:
             self.timing_pub = self.create_publisher(LoopTiming, "loop_timing", 10)
             self.loop = RealtimeLoop(self.dt, self._realtime_cycle)

@@ -18,6 +18,7 @@ from __future__ import annotations
 import math
 import os
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -37,9 +38,11 @@ from pneumatic_joint_sim.node_main import run_node
 from pneumatic_joint_sim.profile import ProfileError, load_profile
 from pneumatic_joint_sim.ros_parameters import ParamSpec, declare_parameters
 
-TRIAL_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+TRIAL_QOS = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)  # 10 s of samples
 TABLE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
+
+RESULT_GRACE = 1.0  # s wall: how long a result waits for the last samples of its trial
 
 LAW_PARAMETERS = [
     ParamSpec("law", "p", "Learning law: p (the paper's P-type), pd, feedback (feedback-error "
@@ -101,6 +104,9 @@ class IlcNode(Node):
         self.add_on_set_parameters_callback(self._on_set_law_parameters)
         self.assembler = TrialAssembler()
         self.run: RunEvent | None = None
+        self._pending_result: TrialResult | None = None
+        self._pending_since = 0.0
+        self.create_timer(0.1, self._check_pending)
 
         self.table_pub = self.create_publisher(FeedforwardTable, "feedforward_table", TABLE_QOS)
         self.create_subscription(RunEvent, "run_event", self._on_run_event, TABLE_QOS)
@@ -137,6 +143,7 @@ class IlcNode(Node):
             return
         self.run = msg
         self.assembler = TrialAssembler()
+        self._pending_result = None
         if not msg.learning:
             return
         record = self.learner.tables.get(msg.trajectory_id)
@@ -147,13 +154,38 @@ class IlcNode(Node):
                                                                      msg.samples))
 
     def _on_sample(self, msg: TrialSample) -> None:
+        pending = self._pending_result
+        if pending is not None and (msg.trial, msg.trajectory_id) != \
+                (pending.trial, pending.trajectory_id):
+            self._finish(pending)  # the next trial began: the result's samples are all in
         self.assembler.add(msg.trial, msg.k, msg.trajectory_id, msg.reference, msg.angle,
                            msg.error, msg.feedforward_torque, msg.feedback_torque)
+        pending = self._pending_result
+        if pending is not None and self.assembler.samples >= pending.expected_samples:
+            self._finish(pending)
 
     def _on_result(self, msg: TrialResult) -> None:
         if not msg.learning:
             self.assembler = TrialAssembler()
             return
+        # Samples and results are different topics: DDS keeps no order between them, so the
+        # last samples of a trial may still be queued when its result arrives. Learn once the
+        # samples are complete, or when the next trial starts or RESULT_GRACE has passed.
+        if self._pending_result is not None:
+            self._finish(self._pending_result)
+        if self.assembler.samples >= msg.expected_samples or not msg.complete:
+            self._finish(msg)
+        else:
+            self._pending_result = msg
+            self._pending_since = time.monotonic()
+
+    def _check_pending(self) -> None:
+        if self._pending_result is not None and \
+                time.monotonic() - self._pending_since > RESULT_GRACE:
+            self._finish(self._pending_result)
+
+    def _finish(self, msg: TrialResult) -> None:
+        self._pending_result = None
         trial = self.assembler.finish(msg.trial, msg.trajectory_id, msg.expected_samples,
                                       msg.complete, msg.abort_reason)
         self.assembler = TrialAssembler()

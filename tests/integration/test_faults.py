@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import signal
+import time
 
 import numpy as np
 import pytest
@@ -25,7 +26,10 @@ SINE = RunTrajectory.Request(preset="sine", parameters=[0.3, 0.2, 2.0], repetiti
 
 @pytest.fixture
 def realtime_stack(ros_context, tmp_path):
-    stack = JointStack(ExperimentConfig(mode="realtime"), tmp_path / "logs", ilc=False)
+    # This shared VM has scheduling spikes of tens of ms (DESIGN section 2): with the default
+    # 20 ms watchdog a trial can abort with the plant alive. The test is about a dead plant.
+    stack = JointStack(ExperimentConfig(mode="realtime"), tmp_path / "logs", ilc=False,
+                       controller_params={"watchdog_timeout": 0.2})
     client = StackClient(ros_context)
     yield stack, client
     client.destroy()
@@ -39,18 +43,18 @@ def test_plant_killed_mid_trial_aborts_it_and_a_new_plant_works(realtime_stack, 
     client.wait_ready(ilc=False, check=stack.check_running)
     samples = []
     client.node.create_subscription(TrialSample, "trial_sample", samples.append, 1000)
-    future = client.client.call_async(SINE)
-    client.spin_until(future.done, 10, "run_trajectory")
-    assert future.result().accepted, future.result().message
+    response = client.start_run(SINE)
+    assert response.accepted, response.message
     client.spin_until(lambda: len(samples) > 500, 30, "the trial to run")
     plant = next(p for p in stack.processes if p.name == "plant")
     plant.stop(signal.SIGKILL)
+    stack.processes.remove(plant)
     client.spin_until(lambda: any(not r.complete for r in client.results), 10,
                       "the aborted trial's result")
     aborted = next(r for r in client.results if not r.complete)
     assert "watchdog" in aborted.abort_reason
     assert aborted.samples < aborted.expected_samples
-    assert any(e.event == "aborted" for e in events)
+    client.spin_until(lambda: any(e.event == "aborted" for e in events), 10, "RunEvent aborted")
     # After SIGKILL (stale shared memory left behind) a new plant still works.
     fresh = NodeProcess("pneumatic_joint_sim", "plant", tmp_path / "logs",
                         {"mode": "realtime"})
@@ -58,10 +62,9 @@ def test_plant_killed_mid_trial_aborts_it_and_a_new_plant_works(realtime_stack, 
     client.first_step = None
     client.watch_states()
     client.wait_ready(ilc=False, check=stack.check_running)
-    again = client.client.call_async(RunTrajectory.Request(
+    again = client.start_run(RunTrajectory.Request(
         preset="sine", parameters=[0.2, 0.5, 1.0], repetitions=1, learning=False))
-    client.spin_until(again.done, 10, "run_trajectory after the restart")
-    assert again.result().accepted, again.result().message
+    assert again.accepted, again.message
 
 
 def test_bad_tables_and_parameters_are_refused_and_the_controller_keeps_running(
@@ -72,18 +75,18 @@ def test_bad_tables_and_parameters_are_refused_and_the_controller_keeps_running(
         client.wait_ready(ilc=False, check=stack.check_running)
         request = RunTrajectory.Request(preset="sine", parameters=[0.2, 0.5, 1.0],
                                         repetitions=2, learning=True)
-        future = client.client.call_async(request)
-        client.spin_until(future.done, 10, "run_trajectory")
-        response = future.result()
+        response = client.start_run(request)
         tid, n = response.trajectory_id, response.samples
         pub = client.node.create_publisher(FeedforwardTable, "feedforward_table", TABLE_QOS)
         bad = [FeedforwardTable(trajectory_id="0123456789abcdef", trial=1, torque=[0.0] * n),
                FeedforwardTable(trajectory_id=tid, trial=1, torque=[0.0] * (n - 1)),
                FeedforwardTable(trajectory_id=tid, trial=1,
                                 torque=list(np.where(np.arange(n) == 3, np.nan, 0.0)))]
+        client.spin_until(lambda: pub.get_subscription_count() >= 1, 10, "the table reader")
         for table in bad:
             pub.publish(table)
-            client.executor.spin_once(timeout_sec=0.3)
+            t0 = time.monotonic()
+            client.spin_until(lambda t0=t0: time.monotonic() - t0 > 0.3, 5, "delivery")
         # out of range and wrong type, at runtime: rejected with the reason
         set_params = client.node.create_client(SetParameters, "controller/set_parameters")
         assert set_params.wait_for_service(timeout_sec=10)
