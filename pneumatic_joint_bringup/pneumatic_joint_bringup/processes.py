@@ -40,7 +40,8 @@ class NodeProcess:
     """One node executable in its own process, its output captured to a log file."""
 
     def __init__(self, package: str, name: str, log_dir: Path, params: dict | None = None,
-                 namespace: str | None = None, remaps: dict | None = None) -> None:
+                 namespace: str | None = None, remaps: dict | None = None,
+                 niceness: int = 0) -> None:
         self.package, self.name = package, name
         tag = f"{namespace.strip('/').replace('/', '_')}_" if namespace else ""
         log_dir.mkdir(parents=True, exist_ok=True)
@@ -52,7 +53,8 @@ class NodeProcess:
         # every node once, in order.
         self.proc = subprocess.Popen(cmd, stdout=self._log, stderr=subprocess.STDOUT,
                                      stdin=subprocess.DEVNULL, env=os.environ.copy(),
-                                     start_new_session=True)
+                                     start_new_session=True,
+                                     preexec_fn=(lambda: os.nice(niceness)) if niceness else None)
 
     @property
     def pid(self) -> int:

@@ -18,6 +18,10 @@ from pneumatic_joint_control.trajectory import waypoint_request_from_yaml
 from pneumatic_joint_msgs.msg import PlantState, RunEvent, TrialResult
 from pneumatic_joint_msgs.srv import RunTrajectory
 
+# The recorder and the ILC are off the lockstep loop's critical path (plant <-> controller;
+# the ILC computes between trials, when the loop waits for it anyway): on a 2-core machine a
+# lower CPU priority keeps them from taking the loop's core. Their queues hold 10 s of samples.
+OFF_PATH_NICENESS = 5
 TRIAL_QOS = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)  # 10 s of samples
 
 
@@ -44,7 +48,7 @@ class JointStack:
             if bag_topics:
                 params["topics"] = "[" + ",".join(bag_topics) + "]"
             self.processes.append(NodeProcess("pneumatic_joint_bringup", "recorder", log_dir,
-                                              params, namespace, remaps))
+                                              params, namespace, remaps, OFF_PATH_NICENESS))
         self.processes.append(NodeProcess("pneumatic_joint_sim", "plant", log_dir, plant,
                                           namespace, remaps))
         self.processes.append(NodeProcess(
@@ -56,7 +60,7 @@ class JointStack:
             if table_dir is not None:
                 params["table_dir"] = str(table_dir)
             self.processes.append(NodeProcess("pneumatic_joint_ilc", "ilc", log_dir, params,
-                                              namespace, remaps))
+                                              namespace, remaps, OFF_PATH_NICENESS))
 
     def check_running(self) -> None:
         for process in self.processes:

@@ -1,0 +1,56 @@
+"""Soak (``make soak``, not in the default run): many trials, memory and error floor stable."""
+
+from __future__ import annotations
+
+import os
+
+import numpy as np
+import pytest
+
+from pneumatic_joint_bringup.experiment_config import ExperimentConfig
+from pneumatic_joint_bringup.offline import run_offline
+from pneumatic_joint_bringup.stack import JointStack, StackClient
+from pneumatic_joint_msgs.srv import RunTrajectory
+
+pytestmark = [pytest.mark.soak]
+TRIALS = int(os.environ.get("SOAK_TRIALS", "200"))
+
+
+def rss_kib(pid: int) -> int:
+    with open(f"/proc/{pid}/status") as status:
+        return next(int(line.split()[1]) for line in status if line.startswith("VmRSS:"))
+
+
+def test_offline_200_trials_error_floor_holds():
+    em = np.array([t["e_max_deg"] for t in run_offline(
+        ExperimentConfig(law="feedback", trials=TRIALS))["trials"]])
+    assert em[-1] <= 1.5 * em.min(), em
+
+
+@pytest.mark.integration
+def test_lockstep_soak_memory_and_floor(ros_context, tmp_path):
+    stack = JointStack(ExperimentConfig(mode="lockstep", law="feedback"), tmp_path / "logs",
+                       table_dir=tmp_path / "tables")
+    client = StackClient(ros_context)
+    rss: dict[str, list[int]] = {p.name: [] for p in stack.processes}
+    try:
+        client.wait_ready(check=stack.check_running)
+        response = client.start_run(RunTrajectory.Request(
+            preset="rest_move", parameters=[0.6, 0.3, 0.0, 0.6, 0.6, 0.4, 0.0],
+            repetitions=TRIALS, learning=True))
+        assert response.accepted, response.message
+        for count in (1, TRIALS):
+            client.spin_until(lambda c=count: len(client.results) >= c, 60 * TRIALS,
+                              f"{count} trials", stack.check_running)
+            for p in stack.processes:
+                rss[p.name].append(rss_kib(p.pid))
+    finally:
+        client.destroy()
+        codes = stack.stop()
+    assert all(code == 0 for code in codes.values()), codes
+    em = np.array([r.e_max for r in client.results])
+    assert all(r.complete for r in client.results)
+    assert em[-1] <= 1.5 * em.min()
+    print({name: values for name, values in rss.items()})
+    for name, (first, last) in rss.items():
+        assert last <= 1.10 * first, f"{name} grew from {first} to {last} KiB"
