@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
@@ -64,10 +65,14 @@ def resolve_trajectory(config: ExperimentConfig, profile: JointProfile) -> Traje
     return traj
 
 
-def trial_entry(trial: int, e_max: float, e_rms: float, complete: bool, **extra) -> dict:
-    """One row of the report's ``trials`` (errors given in rad, reported in degrees)."""
-    return {"trial": int(trial), "e_max_deg": math.degrees(e_max),
-            "e_rms_deg": math.degrees(e_rms), "complete": bool(complete), **extra}
+def trial_entry(result, started: float) -> dict:
+    """One row of the report's ``trials`` from a trial result (a ``TrialResultData`` or a
+    ``TrialResult`` message: errors in rad, reported in degrees); ``started``: the
+    monotonic time the experiment started, for the elapsed time."""
+    return {"trial": int(result.trial), "e_max_deg": math.degrees(result.e_max),
+            "e_rms_deg": math.degrees(result.e_rms), "complete": bool(result.complete),
+            "table_source": result.table_source,
+            "elapsed_s": round(time.monotonic() - started, 3)}
 
 
 def report(config: ExperimentConfig, trajectory_id: str, trials: list[dict], **extra) -> dict:

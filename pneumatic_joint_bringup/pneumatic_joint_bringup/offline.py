@@ -58,9 +58,7 @@ def run_offline(config: ExperimentConfig,
         if config.learning and r.complete:
             record, _ = learner.learn(tid, r.trial, u, e, feedback, r.e_max, r.e_rms)
             sequencer.offer_table(tid, r.trial + 1, record.torque)
-        entry = trial_entry(r.trial, r.e_max, r.e_rms, r.complete,
-                            table_source=r.table_source,
-                            elapsed_s=round(time.monotonic() - started, 3))
+        entry = trial_entry(r, started)
         trials.append(entry)
         if on_trial is not None:
             on_trial(entry)

@@ -173,10 +173,7 @@ class StackClient:
 
         def progress() -> bool:
             while len(entries) < len(self.results):
-                r = self.results[len(entries)]
-                entry = trial_entry(r.trial, r.e_max, r.e_rms, r.complete,
-                                    table_source=r.table_source,
-                                    elapsed_s=round(time.monotonic() - started, 3))
+                entry = trial_entry(self.results[len(entries)], started)
                 entries.append(entry)
                 if on_trial is not None:
                     on_trial(entry)

@@ -12,7 +12,9 @@ import math
 import os
 import subprocess
 import sys
+import time
 from pathlib import Path
+from types import SimpleNamespace
 
 import numpy as np
 import pytest
@@ -336,7 +338,10 @@ def test_error_figure_takes_those_present(tmp_path):
 
 
 def test_json_report_gives_table_and_convergence_only(tmp_path):
-    entries = [trial_entry(j, s["e_max"], s["e_rms"], s["complete"], table_source="matched")
+    started = time.monotonic()
+    entries = [trial_entry(SimpleNamespace(trial=j, e_max=s["e_max"], e_rms=s["e_rms"],
+                                           complete=s["complete"], table_source="matched"),
+                           started)
                for j, s in enumerate(default_run()[:6], 1)]
     document = experiment_report(ExperimentConfig(trials=6), "traj-json", entries,
                                  convergence_bound=0.9)
