@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import signal
 import time
 
@@ -109,3 +110,47 @@ def test_bad_tables_and_parameters_are_refused_and_the_controller_keeps_running(
     log = next(p for p in stack.processes if p.name == "controller").output()
     assert "is for trajectory" in log and "samples" in log and "non-finite" in log
     assert codes["controller"] == 0
+
+
+@pytest.mark.parametrize("drop_every", [100, 10])  # 1 % and 10 % of the samples lost
+def test_lost_trial_samples_are_detected_and_do_not_corrupt_learning(ros_context, tmp_path,
+                                                                     drop_every):
+    """A fault injector between controller and ILC drops samples of trial 1 only: trial 1
+    teaches nothing, trial 2 (complete) learns again, its table drives trial 3."""
+    tables = tmp_path / "tables"
+    stack = JointStack(ExperimentConfig(mode="lockstep", law="feedback"), tmp_path / "logs",
+                       table_dir=tables, ilc=False)
+    ilc = NodeProcess("pneumatic_joint_ilc", "ilc", tmp_path / "logs",
+                      {"law": "feedback", "table_dir": str(tables)},
+                      remaps={"trial_sample": "trial_sample_lossy"})
+    stack.processes.append(ilc)
+    client = StackClient(ros_context)
+    relay = client.node.create_publisher(TrialSample, "trial_sample_lossy", 10000)
+    dropped = [0]
+
+    def inject(msg: TrialSample) -> None:
+        if msg.trial == 1 and msg.k % drop_every == drop_every // 2:
+            dropped[0] += 1
+            return
+        relay.publish(msg)
+
+    client.node.create_subscription(TrialSample, "trial_sample", inject, 10000)
+    try:
+        client.wait_ready(check=stack.check_running)
+        client.spin_until(lambda: relay.get_subscription_count() >= 1, 10, "the ILC's reader")
+        tid, trials = client.run(RunTrajectory.Request(
+            preset="rest_move", parameters=[0.6, 0.3, 0.0, 0.6, 0.6, 0.4, 0.0],
+            repetitions=3, learning=True), timeout=300, check=stack.check_running)
+    finally:
+        client.destroy()
+        codes = stack.stop()
+    assert all(code == 0 for code in codes.values()), codes
+    assert dropped[0] > 0
+    assert [t["complete"] for t in trials] == [True, True, True]  # the controller's view
+    # trial 2 ran on the table of trial 1 (nothing learned from the lossy trial), trial 3 on
+    # the table learned from trial 2
+    assert [t["table_source"] for t in trials] == ["matched", "previous", "matched"]
+    log = ilc.output()
+    assert "trial 1 not learned from" in log and "missing" in log
+    history = json.loads((tables / f"{tid}.json").read_text())["history"]
+    assert [h["trial"] for h in history] == [2, 3]
