@@ -28,6 +28,7 @@ def test_offline_200_trials_error_floor_holds():
 
 
 @pytest.mark.integration
+@pytest.mark.timeout(3600)  # 200 trials of 3 s at ~0.6x real time: ~11 min
 def test_lockstep_soak_memory_and_floor(ros_context, tmp_path):
     stack = JointStack(ExperimentConfig(mode="lockstep", law="feedback"), tmp_path / "logs",
                        table_dir=tmp_path / "tables")
@@ -51,6 +52,7 @@ def test_lockstep_soak_memory_and_floor(ros_context, tmp_path):
     em = np.array([r.e_max for r in client.results])
     assert all(r.complete for r in client.results)
     assert em[-1] <= 1.5 * em.min()
-    print({name: values for name, values in rss.items()})
+    print(f"\nRSS KiB after trial 1 and {TRIALS}: {rss}; e_max first {em[0]:.3e} rad, "
+          f"last {em[-1]:.3e}, min {em.min():.3e}")
     for name, (first, last) in rss.items():
         assert last <= 1.10 * first, f"{name} grew from {first} to {last} KiB"
