@@ -1,6 +1,6 @@
 """The experiment command: N trials of a trajectory with a chosen law, joint, noise and mode.
 
-    experiment --mode offline|lockstep|realtime --law p|pd|norm_optimal --trials 20 \\
+    experiment --mode offline|lockstep|realtime --law p|pd|feedback|norm_optimal --trials 20 \\
         [--profile default_joint] [--trajectory rest_move|sine|FILE.yaml] [--noise] \\
         [--no-friction] [--no-learning] [--law-param key=value ...] [--output report.json]
 
@@ -21,6 +21,7 @@ from pathlib import Path
 
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig, report
 from pneumatic_joint_bringup.offline import run_offline
+from pneumatic_joint_ilc.laws import LAW_DEFAULTS
 
 
 def _law_param(text: str) -> tuple[str, object]:
@@ -39,7 +40,9 @@ def parse_args(argv=None) -> tuple[ExperimentConfig, argparse.Namespace]:
     parser = argparse.ArgumentParser(prog="experiment", description=__doc__.split("\n")[0])
     parser.add_argument("--mode", default="offline", choices=("offline", "lockstep",
                                                               "realtime"))
-    parser.add_argument("--law", default="p", help="p (the paper's), pd or norm_optimal")
+    parser.add_argument("--law", default="p", choices=sorted(LAW_DEFAULTS),
+                        help="p (the paper's P-type, the default), pd, feedback "
+                        "(feedback-error learning, the project's best) or norm_optimal")
     parser.add_argument("--law-param", action="append", type=_law_param, default=[],
                         metavar="KEY=VALUE", help="override a parameter of the law")
     parser.add_argument("--profile", default="default_joint")

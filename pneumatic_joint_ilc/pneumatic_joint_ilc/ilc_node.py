@@ -48,15 +48,18 @@ LAW_PARAMETERS = [
     ParamSpec("law", "p", "Learning law: p (the paper's P-type), pd, feedback (feedback-error "
               "learning) or norm_optimal.", choices=("p", "pd", "feedback", "norm_optimal")),
     ParamSpec("gain", 0.0, "Learning gain: k_p,ILC on e of the P/PD-type law, N m/rad; γ on "
-              "the feedback torque of the feedback law; 0: the law's tuned default.",
+              "the feedback torque of the feedback law; 0: the joint's tuning "
+              "(config/learning.yaml) or the law's default.",
               0.0, 1000.0),
     ParamSpec("derivative_gain", 0.0, "PD-type: gain on de/dt, N m s/rad; 0: default.",
               0.0, 100.0),
-    ParamSpec("delay", -1, "ILC delay v of eq. 13, samples; -1: the law's tuned default.",
+    ParamSpec("delay", -1, "ILC delay v of eq. 13, samples; -1: the joint's tuning or the "
+              "law's default.",
               -1, 1000),
     ParamSpec("q_filter", "gaussian", "Zero-phase Q filter.",
               choices=("gaussian", "butterworth", "none")),
-    ParamSpec("q_cutoff_hz", 0.0, "Cutoff of the Q filter, Hz; 0: the law's tuned default.",
+    ParamSpec("q_cutoff_hz", 0.0, "Cutoff of the Q filter, Hz; 0: the joint's tuning or the "
+              "law's default.",
               0.0, 500.0),
     ParamSpec("q_order", 2, "Order of the Butterworth Q filter (applied forward-backward).",
               1, 8),

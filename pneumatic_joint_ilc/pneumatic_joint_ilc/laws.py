@@ -463,7 +463,8 @@ def _make_q(kind: object, cutoff: float, order: object, dt: float) -> QFilter:
 
 
 def make_law(name: str, params: Mapping[str, object], model: ClosedLoopModel | None,
-             dt: float, torque_limit: float | None = None) -> LearningLaw:
+             dt: float, torque_limit: float | None = None,
+             tuning: Mapping[str, object] | None = None) -> LearningLaw:
     """Build a law from node parameters.
 
     Parameter names (all optional; ``PARAMETER_NAMES``):
@@ -478,10 +479,10 @@ def make_law(name: str, params: Mapping[str, object], model: ClosedLoopModel | N
       (1/rad²), weight_du (1/(N m)²) and CG iteration limit;
     - ``torque_limit``: table saturation, N m (or the ``torque_limit`` argument).
 
-    A value of None or its ``UNSET`` value (0, or -1 for the delay) selects the law's default
-    (``LAW_DEFAULTS``). Parameters that the chosen law does not use are ignored, so that a
-    node can pass all of its parameters and switch laws at run time; unknown names are an
-    error.
+    A value of None or its ``UNSET`` value (0, or -1 for the delay) selects the joint's
+    ``tuning``, else the law's default (``LAW_DEFAULTS``). Parameters that the chosen law
+    does not use are ignored, so that a node can pass all of its parameters and switch laws
+    at run time; unknown names are an error.
 
     Args:
         name: "p", "pd", "feedback" or "norm_optimal".
@@ -489,6 +490,8 @@ def make_law(name: str, params: Mapping[str, object], model: ClosedLoopModel | N
         model: Closed-loop model; required by "norm_optimal".
         dt: Sample period of the trials, s.
         torque_limit: Table saturation, N m, if not given in ``params``.
+        tuning: The joint's own defaults (``law_tuning``), between ``LAW_DEFAULTS`` and
+            ``params``.
 
     Returns:
         The law.
@@ -504,7 +507,7 @@ def make_law(name: str, params: Mapping[str, object], model: ClosedLoopModel | N
     if torque_limit is not None and params.get("torque_limit") is not None:
         raise ValueError("torque_limit given both as a parameter and as an argument")
     dt = _check_number("dt", dt, 0.0, strict=True)
-    p: dict[str, object] = {**COMMON_DEFAULTS, **LAW_DEFAULTS[name]}
+    p: dict[str, object] = {**COMMON_DEFAULTS, **LAW_DEFAULTS[name], **(tuning or {})}
     if torque_limit is not None:
         p["torque_limit"] = torque_limit
     for key, value in params.items():

@@ -10,7 +10,8 @@ from __future__ import annotations
 import numpy as np
 
 from pneumatic_joint_control.joint_controller import ControllerGains
-from pneumatic_joint_ilc.laws import LearningLaw, check_convergence, make_law
+from pneumatic_joint_ilc.law_tuning import joint_law_defaults
+from pneumatic_joint_ilc.laws import LAW_DEFAULTS, LearningLaw, check_convergence, make_law
 from pneumatic_joint_ilc.models import ClosedLoopModel
 from pneumatic_joint_ilc.table_store import TableRecord, TableStore, TableStoreError
 from pneumatic_joint_sim.profile import JointProfile
@@ -20,16 +21,19 @@ def build_learning(profile: JointProfile, gains: ControllerGains, dt: float, law
                    law_params: dict) -> tuple[LearningLaw, float]:
     """The law ``law`` for the closed loop of ``gains`` on ``profile``, and its bound.
 
-    The table is limited to the torque the drive can produce unless ``law_params`` says
-    otherwise.
+    Parameters not in ``law_params`` (or set to their ``UNSET`` value) take the joint's tuning
+    (``config/learning.yaml``), else the law's defaults. The table is limited to the torque
+    the drive can produce unless ``law_params`` says otherwise.
 
     Raises:
-        ValueError: an unknown law or parameter, or a bad value.
+        ValueError: an unknown law or parameter, or a bad value (TuningError for the file).
         ConvergenceError: the configuration violates the convergence bound (eq. 20a).
     """
     model = ClosedLoopModel.from_gains(profile, gains.kp, gains.ki, gains.kd,
                                        gains.pressure_gain, dt)
-    built = make_law(law, {"torque_limit": profile.max_torque, **law_params}, model, dt)
+    tuning = joint_law_defaults(profile.name, law) if law in LAW_DEFAULTS else {}
+    built = make_law(law, {"torque_limit": profile.max_torque, **law_params}, model, dt,
+                     tuning=tuning)
     return built, check_convergence(built, model)
 
 

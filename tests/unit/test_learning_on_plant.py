@@ -39,6 +39,15 @@ def test_feedback_law_learns_the_friction_monotonically(feedback_run):
     assert np.all(em[1:] <= 1.1 * em[:-1]), em
 
 
+def test_hand_axis_learns_tenfold_with_its_own_tuning():
+    """Paper Remark 4.1: the hand axis (friction ~30 % of its torque) with the Q of
+    config/learning.yaml learns its ~9° friction error down 10x in 20 trials, monotonically."""
+    em = e_max(run_offline(ExperimentConfig(law="feedback", profile="hand_axis", trials=20)))
+    assert em[0] > 5.0  # the feedback alone: far worse than the default joint
+    assert em[19] <= em[0] / 10
+    assert np.all(em[1:] <= 1.1 * em[:-1]), em
+
+
 def test_the_papers_p_type_is_refused_or_slow_on_stick_slip():
     """Documented limitation: the P-type does not converge within 20 trials on this plant
     (stiction winds the table up on the plateaus); it must at least stay bounded."""
