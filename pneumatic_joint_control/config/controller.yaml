@@ -35,6 +35,15 @@ torque_limit: null
 # Pressure demands are clamped to [p_atm + margin, p_supply - margin], Pa. Twice the plant's
 # valve fade-out band (1e4 Pa before supply/ambient), so a demand is always reachable.
 pressure_margin: 2.0e+4
+# |e| below which the PI does not integrate, rad (0.0115°). Static friction holds the joint a
+# hair off its plateau; without the deadband the integral of that residual ramps on for the
+# whole plateau, trial after trial, the feedback-error law learns the ramp into the table, and
+# dozens of trials later a plateau torque near breakaway lets the joint go early (measured:
+# the fast law collapsed from 0.02° to 0.7° at trial ~35; with it, 200 trials fall monotonically
+# to 0.004°). 2e-4 rad is far below the 0.5° stuck errors the loop has to remove in trial 1
+# (e_max 1.6866° vs 1.6863° without) and 2.3 x the angle noise of the --noise setting; 5e-5
+# rad was too small to stop the creep.
+integral_deadband: 2.0e-4
 
 profiles:
   # Hand axis (J = 0.002 kg m²): the same triple pole at 12.5 rad/s, gains scaled with J, so the
@@ -44,3 +53,7 @@ profiles:
     kp: 0.9375
     ki: 3.90625
     kd: 0.075
+    # No integral deadband: with it (2e-4 rad) the hand axis' breakaways are learned erratically
+    # (5.9x in 20 trials instead of 18.5x). The price: after trial ~20 its plateau torques creep
+    # up to breakaway and e_max rises again (README, Results).
+    integral_deadband: 0.0

@@ -53,6 +53,8 @@ class ControllerGains:
             demands stay inside the clamps around p_m, ``2 V_spec min(p_supply - margin - p_m,
             p_m - p_atm - margin)``.
         pressure_margin: Distance of the pressure demands from p_atm and p_supply, Pa.
+        integral_deadband: |e| below which the PI does not integrate, rad (see
+            ``position_controller``).
     """
 
     kp: float = 9.375
@@ -61,6 +63,7 @@ class ControllerGains:
     pressure_gain: float = 150.0
     torque_limit: float | None = None
     pressure_margin: float = 2.0e4
+    integral_deadband: float = 2.0e-4
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -78,6 +81,8 @@ class ControllerGains:
             raise GainsError(f"torque_limit must be > 0 or null, got {self.torque_limit}")
         if self.pressure_margin < 0:
             raise GainsError(f"pressure_margin must be >= 0, got {self.pressure_margin}")
+        if self.integral_deadband < 0:
+            raise GainsError(f"integral_deadband must be >= 0, got {self.integral_deadband}")
 
     @classmethod
     def from_dict(cls, data: dict) -> ControllerGains:
@@ -206,7 +211,7 @@ class JointController:
         self.torque_limit = capacity if gains.torque_limit is None else min(
             gains.torque_limit, capacity)
         self.position = PositionController(gains.kp, gains.ki, gains.kd, profile.inertia,
-                                           self.torque_limit)
+                                           self.torque_limit, gains.integral_deadband)
         self.pressure_1 = ChamberPressureController(profile, 1, gains.pressure_gain, dt)
         self.pressure_2 = ChamberPressureController(profile, 2, gains.pressure_gain, dt)
 

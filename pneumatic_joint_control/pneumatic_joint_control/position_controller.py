@@ -18,6 +18,14 @@ Anti-windup by clamping (conditional integration): when the total torque (this f
 the ILC feedforward) exceeds the limit and the error would drive it further out, the integral
 is held.
 
+Integral deadband: errors smaller than ``integral_deadband`` are not integrated. A joint held
+by static friction a hair off its reference cannot be moved by a torque below breakaway, but
+the integral of that residual error ramps on for the whole plateau, trial after trial; a
+learning law that learns the feedback torque (``feedback``) then learns the ramp into the
+table, the plateau torque creeps towards static friction, and a trial dozens of trials later
+breaks loose early. The deadband (far below the friction error it is there to remove) stops
+the ramp; the classic stiction remedy of positioning drives.
+
 The module also returns taudot, which the pressure loop needs as feedforward (eq. 9 via the
 split). It is analytic, nothing noisy is differentiated:
 
@@ -46,18 +54,20 @@ class PositionController:
         kd: N m s/rad.
         inertia: Nominal J, kg m².
         torque_limit: Symmetric limit of the total torque, N m (> 0).
+        integral_deadband: |e| below which the error is not integrated, rad (>= 0).
 
     After ``update`` the attributes hold ``tau_feedback`` (N m, the PI and velocity terms:
     without J phi_dd_d and the offset, unsaturated), ``tau_total`` (N m, saturated),
     ``tau_rate`` (N m/s) and ``saturated`` (bool). ``integral`` (rad s) is the state.
     """
 
-    __slots__ = ("inertia", "integral", "kd", "ki", "kp", "saturated", "tau_feedback",
-                 "tau_rate", "tau_total", "torque_limit")
+    __slots__ = ("inertia", "integral", "integral_deadband", "kd", "ki", "kp", "saturated",
+                 "tau_feedback", "tau_rate", "tau_total", "torque_limit")
 
     def __init__(self, kp: float, ki: float, kd: float, inertia: float,
-                 torque_limit: float) -> None:
-        for key, value in (("kp", kp), ("ki", ki), ("kd", kd)):
+                 torque_limit: float, integral_deadband: float = 0.0) -> None:
+        for key, value in (("kp", kp), ("ki", ki), ("kd", kd),
+                           ("integral_deadband", integral_deadband)):
             if not (math.isfinite(value) and value >= 0):
                 raise ValueError(f"{key} must be finite and >= 0, got {value!r}")
         if not (math.isfinite(torque_limit) and torque_limit > 0):
@@ -67,6 +77,7 @@ class PositionController:
         self.kd = float(kd)
         self.inertia = float(inertia)
         self.torque_limit = float(torque_limit)
+        self.integral_deadband = float(integral_deadband)
         self.reset()
 
     def reset(self, integral: float = 0.0) -> None:
@@ -95,13 +106,13 @@ class PositionController:
             The saturated total torque, N m.
         """
         ki = self.ki
-        integral = self.integral + error * dt
+        integrating = abs(error) >= self.integral_deadband
+        integral = self.integral + error * dt if integrating else self.integral
         base = self.inertia * acceleration_ref + self.kd * velocity_error + self.kp * error
         fb = base + ki * integral
         total = fb + torque_offset
         limit = self.torque_limit
-        integrating = True
-        if (total > limit and error > 0.0) or (total < -limit and error < 0.0):
+        if integrating and ((total > limit and error > 0.0) or (total < -limit and error < 0.0)):
             # The integral would wind further into the saturation: hold it.
             integral = self.integral
             fb = base + ki * integral

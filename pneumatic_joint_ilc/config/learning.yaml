@@ -5,8 +5,12 @@
 profiles:
   hand_axis:
     feedback:
-      # The hand axis' friction is ~30 % of its torque (default joint ~7 %): with the default
-      # 15 Hz Q the table's breakaway spikes grow until trial ~15 and the error jumps back up
-      # (8.5x in 20 trials, not monotone). A 10 Hz Q learns them more slowly but
-      # monotonically: 8.70° -> 0.47° in 20 trials (18.5x), and holds over 200 trials.
+      # The hand axis' friction is ~30 % of its torque (default joint ~7 %). Its breakaway
+      # torques are learned monotonically only with a slower, smoother update than the
+      # default joint's: a Gaussian Q at 10 Hz, γ 0.7, v 8 (and no integral deadband, see
+      # controller.yaml): 8.70° -> 0.47° in 20 trials (18.5x). The default joint's tuning
+      # (Butterworth 30 Hz, γ 0.8) gives 4.5x and is not monotone here; a 15 Hz Gaussian 8.5x.
+      gain: 0.7
+      delay: 8
+      q_filter: gaussian
       q_cutoff_hz: 10.0

@@ -42,7 +42,10 @@ TRIAL_QOS = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)  # 1
 TABLE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                        durability=DurabilityPolicy.TRANSIENT_LOCAL)
 
-RESULT_GRACE = 1.0  # s wall: how long a result waits for the last samples of its trial
+# s wall: how long a result waits for further samples of its trial. Counted from the latest
+# of them, not from the result: under load the samples (another topic, or through a relay)
+# can lag the result by seconds, and they are complete all the same.
+RESULT_GRACE = 1.0
 
 LAW_PARAMETERS = [
     ParamSpec("law", "p", "Learning law: p (the paper's P-type), pd, feedback (feedback-error "
@@ -56,13 +59,14 @@ LAW_PARAMETERS = [
     ParamSpec("delay", -1, "ILC delay v of eq. 13, samples; -1: the joint's tuning or the "
               "law's default.",
               -1, 1000),
-    ParamSpec("q_filter", "gaussian", "Zero-phase Q filter.",
-              choices=("gaussian", "butterworth", "none")),
+    ParamSpec("q_filter", "", "Zero-phase Q filter: gaussian, butterworth or none; empty: "
+              "the joint's tuning or the law's default.",
+              choices=("", "gaussian", "butterworth", "none")),
     ParamSpec("q_cutoff_hz", 0.0, "Cutoff of the Q filter, Hz; 0: the joint's tuning or the "
               "law's default.",
               0.0, 500.0),
-    ParamSpec("q_order", 2, "Order of the Butterworth Q filter (applied forward-backward).",
-              1, 8),
+    ParamSpec("q_order", 0, "Order of the Butterworth Q filter (applied forward-backward); "
+              "0: the joint's tuning or the law's default.", 0, 8),
     ParamSpec("error_weight", 0.0, "Norm-optimal: weight of the error norm; 0: default.",
               0.0, 1e12),
     ParamSpec("input_weight", 0.0, "Norm-optimal: weight of the table change; 0: default.",
@@ -109,6 +113,7 @@ class IlcNode(Node):
         self.run: RunEvent | None = None
         self._pending_result: TrialResult | None = None
         self._pending_since = 0.0
+        self._grace_over = False
         self.create_timer(0.1, self._check_pending)
 
         self.table_pub = self.create_publisher(FeedforwardTable, "feedforward_table", TABLE_QOS)
@@ -158,9 +163,11 @@ class IlcNode(Node):
 
     def _on_sample(self, msg: TrialSample) -> None:
         pending = self._pending_result
-        if pending is not None and (msg.trial, msg.trajectory_id) != \
-                (pending.trial, pending.trajectory_id):
-            self._finish(pending)  # the next trial began: the result's samples are all in
+        if pending is not None:
+            if (msg.trial, msg.trajectory_id) != (pending.trial, pending.trajectory_id):
+                self._finish(pending)  # the next trial began: the result's samples are all in
+            else:
+                self._pending_since = time.monotonic()  # they are still coming in
         self.assembler.add(msg.trial, msg.k, msg.trajectory_id, msg.reference, msg.angle,
                            msg.error, msg.feedforward_torque, msg.feedback_torque)
         pending = self._pending_result
@@ -173,7 +180,8 @@ class IlcNode(Node):
             return
         # Samples and results are different topics: DDS keeps no order between them, so the
         # last samples of a trial may still be queued when its result arrives. Learn once the
-        # samples are complete, or when the next trial starts or RESULT_GRACE has passed.
+        # samples are complete, or when the next trial starts or no sample of this trial came
+        # for RESULT_GRACE.
         if self._pending_result is not None:
             self._finish(self._pending_result)
         if self.assembler.samples >= msg.expected_samples or not msg.complete:
@@ -181,11 +189,19 @@ class IlcNode(Node):
         else:
             self._pending_result = msg
             self._pending_since = time.monotonic()
+            self._grace_over = False
 
     def _check_pending(self) -> None:
-        if self._pending_result is not None and \
-                time.monotonic() - self._pending_since > RESULT_GRACE:
+        if self._pending_result is None:
+            return
+        if time.monotonic() - self._pending_since <= RESULT_GRACE:
+            self._grace_over = False
+        elif self._grace_over:  # and no sample of the trial came since the last check
             self._finish(self._pending_result)
+        else:
+            # Finish at the next check: after a pause of this process (load) its timers run
+            # before the samples that were queued meanwhile.
+            self._grace_over = True
 
     def _finish(self, msg: TrialResult) -> None:
         self._pending_result = None

@@ -429,15 +429,20 @@ def check_convergence(law: LearningLaw, model: ClosedLoopModel, limit: float = 1
 # 150) on the linear model (tests/unit/test_ilc_laws.py) and on the nonlinear plant and
 # controller composed offline. Other joints or gains may need their own values;
 # ``check_convergence`` refuses those that violate the bound.
-LAW_DEFAULTS: dict[str, dict[str, float | int]] = {
+LAW_DEFAULTS: dict[str, dict[str, object]] = {
     # Gaussian σ = 5 samples at 1 kHz; gain margin ~1.14 (the bound reaches 1 at gain 16).
     "p": {"gain": 14.0, "delay": 35, "q_cutoff_hz": 26.5},
     "pd": {"gain": 14.0, "derivative_gain": 0.02, "delay": 35, "q_cutoff_hz": 26.5},
+    # γ = 0.8, v = 10 (pressure loop + valve lag), Butterworth Q (order 4, forward-backward)
+    # at 30 Hz: monotone on the nonlinear plant, 55x in 20 trials and 470x in 200 (with the
+    # controller's integral deadband). Above γ ~0.85 trial 3 overshoots trial 2; a Gaussian Q
+    # of the same cutoff attenuates the breakaway torques more and learns slower (41x); the
+    # cutoff no longer limits above 30 Hz (60 Hz: the same figures).
+    "feedback": {"gain": 0.8, "delay": 10, "q_filter": "butterworth", "q_order": 4,
+                 "q_cutoff_hz": 30.0},
     # λ = 3e-4 and a 7 Hz Q: monotone on the nonlinear plant, whose stiction makes the
     # response to table changes above ~10 Hz erratic; on a linear loop λ = 1e-5 and a
     # 40 Hz Q learn far faster.
-    # γ = 0.7, v = 8 (pressure loop + valve lag), Q 15 Hz: monotone on the nonlinear plant.
-    "feedback": {"gain": 0.7, "delay": 8, "q_cutoff_hz": 15.0},
     "norm_optimal": {"error_weight": 1.0, "input_weight": 3e-4, "iterations": 50,
                      "q_cutoff_hz": 7.0},
 }
@@ -446,9 +451,9 @@ COMMON_DEFAULTS: dict[str, object] = {"q_filter": "gaussian", "q_order": 2,
                                       "torque_limit": math.inf}
 # The value of a law parameter that means "not set: use the law's default" (the node's
 # parameters cannot be absent, so they use these).
-UNSET: dict[str, float | int] = {"gain": 0.0, "derivative_gain": 0.0, "delay": -1,
-                                 "q_cutoff_hz": 0.0, "error_weight": 0.0,
-                                 "input_weight": 0.0, "iterations": 0}
+UNSET: dict[str, object] = {"gain": 0.0, "derivative_gain": 0.0, "delay": -1,
+                            "q_cutoff_hz": 0.0, "error_weight": 0.0, "input_weight": 0.0,
+                            "iterations": 0, "q_filter": "", "q_order": 0}
 PARAMETER_NAMES = frozenset(UNSET) | frozenset(COMMON_DEFAULTS)
 
 
@@ -479,10 +484,10 @@ def make_law(name: str, params: Mapping[str, object], model: ClosedLoopModel | N
       (1/rad²), weight_du (1/(N m)²) and CG iteration limit;
     - ``torque_limit``: table saturation, N m (or the ``torque_limit`` argument).
 
-    A value of None or its ``UNSET`` value (0, or -1 for the delay) selects the joint's
-    ``tuning``, else the law's default (``LAW_DEFAULTS``). Parameters that the chosen law
-    does not use are ignored, so that a node can pass all of its parameters and switch laws
-    at run time; unknown names are an error.
+    A value of None or its ``UNSET`` value (0, -1 for the delay, "" for the filter) selects
+    the joint's ``tuning``, else the law's default (``LAW_DEFAULTS``). Parameters that the
+    chosen law does not use are ignored, so that a node can pass all of its parameters and
+    switch laws at run time; unknown names are an error.
 
     Args:
         name: "p", "pd", "feedback" or "norm_optimal".

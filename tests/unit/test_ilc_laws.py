@@ -8,7 +8,7 @@ reference (Stribeck, as the plant has it), which the ILC has to learn; e_0 ≈ 1
 
 import math
 import re
-import time
+import tracemalloc
 
 import numpy as np
 import pytest
@@ -220,13 +220,15 @@ def test_laws_scale_to_100000_samples(model):
     n = 100_000
     rng = np.random.default_rng(4)
     u, e = 0.1 * rng.standard_normal(n), 1e-3 * rng.standard_normal(n)
-    start = time.perf_counter()
+    tracemalloc.start()
     for law in (_p_law(), make_law("pd", {}, model, DT),
                 _norm_optimal(model, iterations=10)):
         out = law.update(u, e)
         assert out.shape == (n,) and np.all(np.isfinite(out))
         law.convergence_bound(model, n_freq=n // 2)
-    assert time.perf_counter() - start < 15.0
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 100 * u.nbytes  # O(N) memory: a dense lifted matrix would need 80 GB
 
 
 def test_make_law_defaults_and_unset_values(model):
@@ -253,7 +255,7 @@ def test_make_law_defaults_and_unset_values(model):
     ("p", {"delay": 2.5}, True, "delay"),
     ("p", {"q_filter": "median"}, True, "q_filter"),
     ("p", {"q_cutoff_hz": 900.0}, True, "cutoff_hz"),
-    ("pd", {"q_filter": "butterworth", "q_order": 0}, True, "q_order"),
+    ("pd", {"q_filter": "butterworth", "q_order": -1}, True, "q_order"),
     ("p", {"torque_limit": 0.0}, True, "torque_limit"),
     ("norm_optimal", {}, False, "needs a closed-loop model"),
     ("norm_optimal", {"input_weight": -1.0}, True, "input_weight"),

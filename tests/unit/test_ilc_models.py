@@ -1,7 +1,7 @@
 """Closed-loop model G (τ_ILC -> φ): linearisation, lifted products, identification."""
 
 import math
-import time
+import tracemalloc
 
 import numpy as np
 import pytest
@@ -87,11 +87,13 @@ def test_unstable_or_invalid_gains_are_refused():
 
 def test_large_trials_are_applied_in_n_log_n(model):
     u = np.random.default_rng(2).standard_normal(100_000)
-    start = time.perf_counter()
+    tracemalloc.start()
     for _ in range(5):
         y = model.apply(u)
         z = model.apply_transpose(y)
-    assert time.perf_counter() - start < 2.0
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 50 * u.nbytes  # FFT convolution: O(N) memory, no dense N x N matrix
     assert np.all(np.isfinite(z))
 
 

@@ -12,7 +12,7 @@ import pytest
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.offline import run_offline
 from pneumatic_joint_control.joint_controller import default_gains
-from pneumatic_joint_ilc.laws import FeedbackErrorLaw, check_convergence, make_law
+from pneumatic_joint_ilc.laws import LAW_DEFAULTS, FeedbackErrorLaw, check_convergence, make_law
 from pneumatic_joint_ilc.models import ClosedLoopModel
 from pneumatic_joint_sim.profile import JointProfile
 
@@ -33,8 +33,8 @@ def feedback_run() -> dict:
 def test_feedback_law_learns_the_friction_monotonically(feedback_run):
     em, rms = e_max(feedback_run), e_rms(feedback_run)
     assert 1.0 < em[0] < 3.0  # trial 1 is the feedback alone (paper: ~1.8°)
-    assert em[19] <= em[0] / 15
-    assert rms[19] <= rms[0] / 30
+    assert em[19] <= em[0] / 50
+    assert rms[19] <= rms[0] / 100
     # no bad learning transient
     assert np.all(em[1:] <= 1.1 * em[:-1]), em
 
@@ -73,5 +73,5 @@ def test_feedback_law_learns_fastest_where_the_p_type_is_slowest():
     with pytest.raises(ValueError, match="feedback torque"):
         default.update(np.zeros(10), np.zeros(10))
     table = default.update(np.zeros(200), np.zeros(200), feedback=np.full(200, 0.3))
-    # a constant feedback torque is learned as a constant table, gain 0.7
-    assert np.allclose(table, 0.7 * 0.3)
+    # a constant feedback torque is learned as a constant table, scaled by the gain γ
+    assert np.allclose(table, LAW_DEFAULTS["feedback"]["gain"] * 0.3)

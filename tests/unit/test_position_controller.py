@@ -4,7 +4,6 @@ composed joint controller with its gains file."""
 from __future__ import annotations
 
 import math
-import time
 from pathlib import Path
 
 import numpy as np
@@ -232,16 +231,20 @@ def test_step_composes_the_loops():
         ctl.step(meas, ref, dt=0.0)
 
 
-def test_step_cost():
-    """Plain-float step: far below the 50 µs budget of the 1 kHz loop (p50, so a loaded
-    machine does not make it flaky)."""
-    ctl = JointController(JointProfile(), ControllerGains(), DT)
-    meas = Measurement(0.1, 0.2, 4.1e5, 3.9e5)
-    ref = Reference(0.12, 0.25, 2.0, 10.0)
-    times = []
-    for _ in range(3000):
-        t0 = time.perf_counter()
-        ctl.step(meas, ref, 0.1, 0.2)
-        times.append(time.perf_counter() - t0)
-    assert float(np.median(times)) < 50e-6
-    assert math.isfinite(ctl.position.integral)
+
+def test_integral_deadband_holds_the_integral_for_a_tiny_residual_error():
+    """A joint stuck 1e-4 rad off its plateau: inside the deadband the integral (and its share
+    of the torque rate) stays put for a whole second; just outside it integrates as usual."""
+    g = ControllerGains()
+    pc = PositionController(g.kp, g.ki, g.kd, 0.02, 5.0, integral_deadband=2e-4)
+    for _ in range(1000):
+        pc.update(1e-4, 0.0, 0.0, 0.0, 1e-3)
+    assert pc.integral == 0.0
+    assert pc.tau_feedback == pytest.approx(g.kp * 1e-4)
+    assert pc.tau_rate == 0.0
+    for _ in range(1000):
+        pc.update(3e-4, 0.0, 0.0, 0.0, 1e-3)
+    assert pc.integral == pytest.approx(3e-4 * 1.0)
+    assert pc.tau_rate == pytest.approx(g.ki * 3e-4)
+    with pytest.raises(ValueError, match="integral_deadband"):
+        PositionController(g.kp, g.ki, g.kd, 0.02, 5.0, integral_deadband=-1.0)

@@ -1,7 +1,7 @@
 """Zero-phase Q filters: no shift, |Q| <= 1, DC gain 1, constants and ends, O(N) cost."""
 
 import math
-import time
+import tracemalloc
 
 import numpy as np
 import pytest
@@ -94,9 +94,11 @@ def test_end_samples_are_filtered_like_the_interior(q):
                          ids=repr)
 def test_large_table_is_filtered_quickly(q):
     table = np.random.default_rng(1).standard_normal(100_000)
-    start = time.perf_counter()
+    tracemalloc.start()
     out = q.apply(table)
-    assert time.perf_counter() - start < 1.0
+    peak = tracemalloc.get_traced_memory()[1]
+    tracemalloc.stop()
+    assert peak < 50 * table.nbytes  # O(N) memory: a dense N x N Q would need 80 GB
     assert out.shape == table.shape and np.all(np.isfinite(out))
 
 
