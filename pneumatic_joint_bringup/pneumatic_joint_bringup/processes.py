@@ -43,6 +43,7 @@ class NodeProcess:
                  namespace: str | None = None, remaps: dict | None = None,
                  niceness: int = 0) -> None:
         self.package, self.name = package, name
+        self._spec = (log_dir, params, namespace, remaps, niceness)
         tag = f"{namespace.strip('/').replace('/', '_')}_" if namespace else ""
         log_dir.mkdir(parents=True, exist_ok=True)
         self.log_path = log_dir / f"{tag}{name}_{time.monotonic_ns()}.log"
@@ -65,8 +66,18 @@ class NodeProcess:
             self._log.flush()
         return self.log_path.read_text(errors="replace")
 
+    def respawn(self) -> NodeProcess:
+        """A new process of the same executable with the same arguments (and a new log), e.g.
+        to restart a node after :meth:`stop`."""
+        return NodeProcess(self.package, self.name, *self._spec)
+
     def running(self) -> bool:
         return self.proc.poll() is None
+
+    def rss_kib(self) -> int:
+        """Resident size of the process now (VmRSS of /proc/<pid>/status), KiB."""
+        with open(f"/proc/{self.pid}/status") as status:
+            return next(int(line.split()[1]) for line in status if line.startswith("VmRSS:"))
 
     def stop(self, sig: int = signal.SIGINT, timeout: float = 10.0) -> int:
         """Stop with ``sig`` and return the exit code (SIGKILL only if it hangs)."""

@@ -16,8 +16,9 @@ is written by :class:`~pneumatic_joint_bringup.bag_writer.Rosbag2McapWriter` in 
   the message when the middleware gives none), publish time = the publisher's source
   timestamp. Wall time, also in lockstep: simulated time is in the recorded ``/clock`` and the
   messages' header stamps, and wall time keeps the bag ordered the way it was received.
-- Stop with SIGINT (or SIGTERM): the node stops spinning, takes every message already received
-  by the middleware, closes the bag (MCAP summary, metadata.yaml), prints its path and exits 0.
+- Stop with SIGINT (or SIGTERM): the node stops spinning, takes every message the middleware
+  received before the signal (not those that keep arriving from a running stack), closes the
+  bag (MCAP summary, metadata.yaml), prints its path and exits 0.
   rclpy's own signal handler is not installed (it would shut the context down before the bag is
   closed).
 - The bag path comes only from the ``output`` parameter, never from a message.
@@ -130,6 +131,7 @@ class RecorderNode(Node):
         self.bag_path = self.writer.path
         self._recorded: dict[str, object] = {}
         self._warned: set[tuple[str, str]] = set()
+        self.cutoff_ns: int | None = None  # wall time of the stop signal: nothing later
         try:
             self._discovery_timer = self.create_timer(p["discovery_period"], self.discover)
             self.get_logger().info(f"recording {', '.join(self.topics)} into {self.bag_path}")
@@ -204,25 +206,28 @@ class RecorderNode(Node):
         # ``info`` must stay a required parameter: rclpy passes the message info only to
         # callbacks that cannot be called with the message alone.
         received = info.get("received_timestamp") or time.time_ns()
+        if self.cutoff_ns is not None and received > self.cutoff_ns:
+            return False  # arrived after the stop signal
         sent = info.get("source_timestamp") or received
         self.writer.write(topic, data, received, sent)
+        return True
 
     def drain(self, limit_s: float = DRAIN_LIMIT_S) -> int:
-        """Take and write every message the middleware holds for our subscriptions now."""
+        """Take and write every message the middleware holds for our subscriptions, up to
+        ``cutoff_ns`` if set (a subscription is done at its first later message: a running
+        stack keeps publishing, and a 1 kHz stream would otherwise keep the drain busy)."""
         self._discovery_timer.cancel()
         deadline = time.monotonic() + limit_s
         taken = 0
-        pending = True
+        pending = dict(self._recorded)
         while pending and time.monotonic() < deadline:
-            pending = False
-            for topic, sub in self._recorded.items():
+            for topic, sub in list(pending.items()):
                 with sub.handle:
                     result = sub.handle.take_message(sub.msg_type, sub.raw)
-                if result is not None:
-                    data, info = result
-                    self._on_message(topic, data, info)
+                if result is not None and self._on_message(topic, *result):
                     taken += 1
-                    pending = True
+                else:
+                    del pending[topic]
         return taken
 
     def close(self) -> Path:
@@ -232,8 +237,11 @@ class RecorderNode(Node):
 
 def main(args=None) -> int:
     stop = threading.Event()
+    stopped_at: list[int] = []
 
     def on_signal(_signum, _frame) -> None:
+        if not stopped_at:
+            stopped_at.append(time.time_ns())
         stop.set()
 
     # Our own handlers: rclpy's would shut the context down (and raise in spin) before the bag
@@ -248,6 +256,8 @@ def main(args=None) -> int:
         executor.add_node(node)
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
+        if stopped_at:
+            node.cutoff_ns = stopped_at[0]
         taken = node.drain()
         if taken:
             node.get_logger().info(f"took {taken} messages received before the stop")

@@ -68,6 +68,10 @@ class JointStack:
                 raise RuntimeError(f"{process.name} exited with {process.proc.returncode}:\n"
                                    f"{process.output()[-2000:]}")
 
+    def rss_kib(self) -> dict[str, int]:
+        """Resident size of every node process now, KiB."""
+        return {p.name: p.rss_kib() for p in self.processes}
+
     def stop(self) -> dict[str, int]:
         """SIGINT every node (recorder last, so it has everything) and return exit codes."""
         order = [p for p in self.processes if p.name != "recorder"] + \
@@ -95,7 +99,9 @@ class StackClient:
     def __init__(self, context, namespace: str = "") -> None:
         prefix = f"{namespace.rstrip('/')}/" if namespace else ""
         self.prefix = prefix
-        self.node = Node("experiment", context=context)
+        # One name per stack: rosout's logger is per node name.
+        tag = namespace.strip("/").replace("/", "_")
+        self.node = Node(f"experiment_{tag}" if tag else "experiment", context=context)
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
         self.results: list[TrialResult] = []
@@ -187,6 +193,23 @@ class StackClient:
     def destroy(self) -> None:
         self.executor.shutdown()
         self.node.destroy_node()
+
+
+def resident_sizes(stack: JointStack, client: StackClient, request: RunTrajectory.Request,
+                   counts: tuple[int, ...], timeout: float) -> dict[str, list[int]]:
+    """Start ``request`` on ``stack`` and read every node's resident size when the
+    ``counts[i]``-th trial result has arrived: ``{node: [KiB at each count]}``. ``timeout``:
+    for each count, s."""
+    response = client.start_run(request, check=stack.check_running)
+    if not response.accepted:
+        raise ValueError(f"run_trajectory rejected: {response.message}")
+    rss: dict[str, list[int]] = {p.name: [] for p in stack.processes}
+    for count in counts:
+        client.spin_until(lambda c=count: len(client.results) >= c, timeout, f"{count} trials",
+                          stack.check_running)
+        for name, kib in stack.rss_kib().items():
+            rss[name].append(kib)
+    return rss
 
 
 def run_stack(config: ExperimentConfig, log_dir: Path, on_trial=None, namespace=None,

@@ -12,8 +12,9 @@ Modes:
   next trial is due, the answer waits until the ILC's table for that trial arrives (at most
   ``table_wait_timeout`` s wall time, then the trial runs on the previous table and says so),
   so lockstep results do not depend on the machine's speed.
-- ``realtime``: a 1 kHz loop on absolute deadlines computes with the latest state and the
-  measured period; no fresh state for ``watchdog_timeout`` -> zero flow, the trial aborted.
+- ``realtime``: a 1 kHz loop on absolute deadlines takes the latest state itself (not through
+  the executor, see ``realtime_loop``), computes with it and the measured period and publishes;
+  no fresh state for ``watchdog_timeout`` -> zero flow, the trial aborted.
 """
 
 from __future__ import annotations
@@ -51,7 +52,7 @@ from pneumatic_joint_msgs.msg import (
 from pneumatic_joint_msgs.srv import RunTrajectory
 from pneumatic_joint_sim.node_main import run_node
 from pneumatic_joint_sim.profile import ProfileError, load_profile
-from pneumatic_joint_sim.realtime_loop import RealtimeLoop
+from pneumatic_joint_sim.realtime_loop import RealtimeLoop, loop_subscription, take_latest
 from pneumatic_joint_sim.ros_parameters import ParamSpec, declare_parameters
 
 STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
@@ -113,7 +114,10 @@ class ControllerNode(Node):
         self.result_pub = self.create_publisher(TrialResult, "trial_result", TRIAL_QOS)
         # Transient local: an ILC that joins (or matches) late still sees the run start.
         self.event_pub = self.create_publisher(RunEvent, "run_event", TABLE_QOS)
-        self.create_subscription(PlantState, "plant_state", self._on_state, STATE_QOS)
+        if self.mode == "lockstep":
+            self.create_subscription(PlantState, "plant_state", self._on_state, STATE_QOS)
+        else:  # taken by the loop thread
+            self._state_sub = loop_subscription(self, PlantState, "plant_state", STATE_QOS)
         self.create_subscription(FeedforwardTable, "feedforward_table", self._on_table,
                                  TABLE_QOS)
         self.create_service(RunTrajectory, "run_trajectory", self._on_run)
@@ -124,7 +128,7 @@ class ControllerNode(Node):
                               clock=Clock(clock_type=ClockType.STEADY_TIME))
         else:
             self.timing_pub = self.create_publisher(LoopTiming, "loop_timing", 10)
-            self.loop = RealtimeLoop(self.dt, self._realtime_cycle)
+            self.loop = RealtimeLoop(self.dt, self._realtime_cycle, self.context.ok)
             self.create_timer(p["timing_report_period"], self._publish_timing)
             self.loop.start()
         self.get_logger().info(
@@ -203,9 +207,6 @@ class ControllerNode(Node):
     # --- lockstep ----------------------------------------------------------------------------
     def _on_state(self, msg: PlantState) -> None:
         self._last_state = msg
-        if self.mode == "realtime":
-            self._latest = (msg, time.monotonic())
-            return
         if self._answered is not None and msg.step == self._answered[0]:
             self.command_pub.publish(self._answered[1])  # the plant repeated the state
             return
@@ -251,6 +252,10 @@ class ControllerNode(Node):
 
     # --- realtime ----------------------------------------------------------------------------
     def _realtime_cycle(self, now: float, period: float) -> None:
+        msg = take_latest(self._state_sub)
+        if msg is not None:
+            self._last_state = msg
+            self._latest = (msg, now)
         latest = self._latest
         with self._lock:
             if latest is None:

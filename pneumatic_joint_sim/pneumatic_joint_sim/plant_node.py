@@ -10,8 +10,9 @@ Modes:
   command answering step k, then integrates to k+1. Until a controller is connected it only
   repeats the current state; a connected controller that stays silent for ``command_timeout``
   seconds (wall time) gets the step done with the valves closed, counted and logged.
-- ``realtime``: a 1 kHz wall-clock loop integrates with the latest command; a command older
-  than ``command_timeout`` means valves closed. Loop timing is published on ``loop_timing``.
+- ``realtime``: a 1 kHz wall-clock loop takes the latest command itself (not through the
+  executor, see ``realtime_loop``) and integrates with it; a command older than
+  ``command_timeout`` means valves closed. Loop timing is published on ``loop_timing``.
 """
 
 from __future__ import annotations
@@ -31,7 +32,7 @@ from std_srvs.srv import Trigger
 from pneumatic_joint_msgs.msg import LoopTiming, PlantState, ValveCommand
 from pneumatic_joint_sim.node_main import run_node
 from pneumatic_joint_sim.profile import ProfileError, load_profile
-from pneumatic_joint_sim.realtime_loop import RealtimeLoop
+from pneumatic_joint_sim.realtime_loop import RealtimeLoop, loop_subscription, take_latest
 from pneumatic_joint_sim.ros_parameters import ParamSpec, declare_parameters
 from pneumatic_joint_sim.sensor_noise import NoiseLevels
 from pneumatic_joint_sim.simulator import PlantSimulator
@@ -118,7 +119,10 @@ class PlantNode(Node):
 
         self.state_pub = self.create_publisher(PlantState, "plant_state", STATE_QOS)
         self.joint_pub = self.create_publisher(JointState, "joint_states", 10)
-        self.create_subscription(ValveCommand, "valve_command", self._on_command, STATE_QOS)
+        if self.mode == "lockstep":
+            self.create_subscription(ValveCommand, "valve_command", self._on_command, STATE_QOS)
+        else:  # taken by the loop thread
+            self._command_sub = loop_subscription(self, ValveCommand, "valve_command", STATE_QOS)
         self.create_service(Trigger, "reset", self._on_reset)
         self.get_logger().info(
             f"plant '{profile.name}' in {self.mode} mode at {p['rate_hz']:.0f} Hz, "
@@ -130,7 +134,7 @@ class PlantNode(Node):
             self._publish_state()
         else:
             self.timing_pub = self.create_publisher(LoopTiming, "loop_timing", 10)
-            self.loop = RealtimeLoop(self.dt, self._realtime_cycle)
+            self.loop = RealtimeLoop(self.dt, self._realtime_cycle, self.context.ok)
             self.create_timer(p["timing_report_period"], self._publish_timing)
             self.loop.start()
 
@@ -168,11 +172,6 @@ class PlantNode(Node):
 
     # --- lockstep ----------------------------------------------------------------------------
     def _on_command(self, msg: ValveCommand) -> None:
-        if self.mode == "realtime":
-            with self._lock:
-                self._latest_command = (msg.mass_flow_1, msg.mass_flow_2)
-                self._latest_command_time = time.monotonic()
-            return
         if msg.step != self.step:
             return  # answers an older step (a repeated state); the step was done already
         self.sim.advance((msg.mass_flow_1, msg.mass_flow_2), self._load())
@@ -200,6 +199,10 @@ class PlantNode(Node):
 
     # --- realtime ----------------------------------------------------------------------------
     def _realtime_cycle(self, now: float, _period: float) -> None:
+        msg = take_latest(self._command_sub)
+        if msg is not None:
+            self._latest_command = (msg.mass_flow_1, msg.mass_flow_2)
+            self._latest_command_time = now
         with self._lock:
             if now - self._latest_command_time <= self._command_timeout():
                 command = self._latest_command

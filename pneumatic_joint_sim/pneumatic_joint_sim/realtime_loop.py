@@ -5,6 +5,13 @@ hides late cycles; this loop sleeps to absolute deadlines (``time.sleep`` on Pyt
 ``clock_nanosleep`` and releases the GIL, so the executor thread keeps serving callbacks), so a
 late cycle does not shift the ones after it. If the loop falls behind by more than a few periods
 it skips the missed deadlines instead of bursting to catch up, and counts them as late.
+
+The 1 kHz input of a loop (the plant's commands, the controller's states) is taken by the loop
+thread itself (:func:`take_latest` on a :func:`loop_subscription`), not by
+the executor: rclpy's executor spends several hundred µs of Python per message (it rebuilds its
+wait set and runs a task each time), holding the GIL, so at 1 kHz its thread used about half a
+core in each process and delayed the loop thread's wake-ups. With the input taken in the loop,
+the executor only serves services, parameters and the timing report.
 """
 
 from __future__ import annotations
@@ -15,6 +22,7 @@ from collections.abc import Callable
 from dataclasses import dataclass
 
 import numpy as np
+from rclpy.callback_groups import CallbackGroup
 
 LATE_FACTOR = 1.5  # a period longer than 1.5 x the target counts as a late cycle
 
@@ -72,16 +80,20 @@ class RealtimeLoop:
     """Calls ``cycle(now, period)`` every ``period`` seconds on a dedicated thread.
 
     ``now`` is the monotonic time of the cycle's start, ``period`` the measured time since the
-    previous cycle's start (the controller integrates with it).
+    previous cycle's start (the controller integrates with it). ``alive`` (a node's
+    ``context.ok``): when a cycle raises while it is false (SIGINT shut the context down before
+    the node stopped its loop), the loop ends quietly.
     """
 
     MAX_BEHIND_PERIODS = 5
 
-    def __init__(self, period: float, cycle: Callable[[float, float], None]) -> None:
+    def __init__(self, period: float, cycle: Callable[[float, float], None],
+                 alive: Callable[[], bool] = lambda: True) -> None:
         if not period > 0:
             raise ValueError("period must be > 0")
         self.period = period
         self._cycle = cycle
+        self._alive = alive
         self.recorder = PeriodRecorder(period)
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="realtime-loop", daemon=True)
@@ -104,7 +116,12 @@ class RealtimeLoop:
                 self.recorder.record(now - previous)
             measured = period if previous is None else now - previous
             previous = now
-            self._cycle(now, measured)
+            try:
+                self._cycle(now, measured)
+            except Exception:
+                if self._alive():
+                    raise
+                return
             deadline += period
             behind = time.monotonic() - deadline
             if behind > self.MAX_BEHIND_PERIODS * period:
@@ -112,3 +129,37 @@ class RealtimeLoop:
             delay = deadline - time.monotonic()
             if delay > 0:
                 time.sleep(delay)
+
+
+class TakenByLoop(CallbackGroup):
+    """Callback group of subscriptions that a loop thread reads itself with :func:`take_latest`:
+    no executor waits on them or runs their callbacks."""
+
+    def can_execute(self, entity) -> bool:
+        return False
+
+    def beginning_execution(self, entity) -> bool:
+        return False
+
+    def ending_execution(self, entity) -> None:
+        pass
+
+
+def _never_called(_msg) -> None:
+    """The callback of a loop subscription (no executor runs it)."""
+
+
+def loop_subscription(node, msg_type, topic: str, qos):
+    """A subscription of ``node`` that only a loop thread reads, with :func:`take_latest`."""
+    return node.create_subscription(msg_type, topic, _never_called, qos,
+                                    callback_group=TakenByLoop())
+
+
+def take_latest(subscription):
+    """The newest message queued on ``subscription`` (older ones are dropped), or None."""
+    latest = None
+    handle, msg_type, raw = subscription.handle, subscription.msg_type, subscription.raw
+    with handle:
+        while (taken := handle.take_message(msg_type, raw)) is not None:
+            latest = taken[0]
+    return latest

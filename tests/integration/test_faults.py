@@ -112,9 +112,10 @@ def test_bad_tables_and_parameters_are_refused_and_the_controller_keeps_running(
     assert codes["controller"] == 0
 
 
-# In `make soak`, not in the default run: one of four runs here failed intermittently in the
-# last minutes of the session, cause not yet found.
-@pytest.mark.soak
+# It used to fail now and then under load: the relayed samples of trial 2 lagged its result
+# by more than the ILC's RESULT_GRACE, which was counted from the result, so the ILC gave
+# up on a complete trial ("N of M samples received") and trial 3 ran on "previous". The
+# grace now counts from the trial's latest sample.
 @pytest.mark.parametrize("drop_every", [100, 10])  # 1 % and 10 % of the samples lost
 def test_lost_trial_samples_are_detected_and_do_not_corrupt_learning(ros_context, tmp_path,
                                                                      drop_every):

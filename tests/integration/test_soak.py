@@ -9,16 +9,11 @@ import pytest
 
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.offline import run_offline
-from pneumatic_joint_bringup.stack import JointStack, StackClient
+from pneumatic_joint_bringup.stack import JointStack, StackClient, resident_sizes
 from pneumatic_joint_msgs.srv import RunTrajectory
 
 pytestmark = [pytest.mark.soak]
 TRIALS = int(os.environ.get("SOAK_TRIALS", "200"))
-
-
-def rss_kib(pid: int) -> int:
-    with open(f"/proc/{pid}/status") as status:
-        return next(int(line.split()[1]) for line in status if line.startswith("VmRSS:"))
 
 
 def test_offline_200_trials_error_floor_holds():
@@ -33,18 +28,11 @@ def test_lockstep_soak_memory_and_floor(ros_context, tmp_path):
     stack = JointStack(ExperimentConfig(mode="lockstep", law="feedback"), tmp_path / "logs",
                        table_dir=tmp_path / "tables")
     client = StackClient(ros_context)
-    rss: dict[str, list[int]] = {p.name: [] for p in stack.processes}
     try:
         client.wait_ready(check=stack.check_running)
-        response = client.start_run(RunTrajectory.Request(
+        rss = resident_sizes(stack, client, RunTrajectory.Request(
             preset="rest_move", parameters=[0.6, 0.3, 0.0, 0.6, 0.6, 0.4, 0.0],
-            repetitions=TRIALS, learning=True))
-        assert response.accepted, response.message
-        for count in (1, TRIALS):
-            client.spin_until(lambda c=count: len(client.results) >= c, 60 * TRIALS,
-                              f"{count} trials", stack.check_running)
-            for p in stack.processes:
-                rss[p.name].append(rss_kib(p.pid))
+            repetitions=TRIALS, learning=True), (1, TRIALS), 60 * TRIALS)
     finally:
         client.destroy()
         codes = stack.stop()

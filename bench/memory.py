@@ -1,0 +1,49 @@
+"""Resident size of each node (plant, controller, ilc) over 200 lockstep trials with learning,
+against its own size after trial 1 (the baseline of the same run)."""
+
+from __future__ import annotations
+
+import time
+
+from bench.ros_loops import ros_session
+from pneumatic_joint_bringup.experiment_config import ExperimentConfig
+from pneumatic_joint_bringup.stack import JointStack, StackClient, resident_sizes
+from pneumatic_joint_msgs.srv import RunTrajectory
+
+TRIALS = 200
+COUNTS = (1, 50, 100, 150, TRIALS)  # trial results after which the sizes are read
+#: A 0.3 s waypoint trajectory (0 -> 0.05 rad -> 0) and a 0.1 s rest before each trial: 200
+#: trials, each learned from, in a couple of minutes.
+REQUEST = RunTrajectory.Request(preset="waypoints", parameters=[0.1, 0.05],
+                                waypoint_times=[0.0, 0.125, 0.25],
+                                waypoint_angles=[0.0, 0.05, 0.0],
+                                repetitions=TRIALS, learning=True)
+GROWTH_MAX = 0.10
+
+
+def run(_seconds: float) -> dict:
+    with ros_session() as (context, tmp):
+        stack = JointStack(ExperimentConfig(mode="lockstep", law="feedback", rest_time=0.1),
+                           tmp / "logs", table_dir=tmp / "tables")
+        client = StackClient(context)
+        try:
+            client.wait_ready(check=stack.check_running)
+            started = time.monotonic()
+            rss = resident_sizes(stack, client, REQUEST, COUNTS, 600)
+            wall = time.monotonic() - started
+        finally:
+            client.destroy()
+            codes = stack.stop()
+    if any(codes.values()):
+        raise RuntimeError(f"nodes did not exit cleanly: {codes}")
+    complete = sum(r.complete for r in client.results[:TRIALS])
+    growth = {name: round(kib[-1] / kib[0] - 1.0, 4) for name, kib in rss.items()}
+    rows = [("node", "KiB after 1", f"after {TRIALS}", "growth %", "goal")]
+    rows += [(name, kib[0], kib[-1], round(100 * growth[name], 2),
+              "✔" if growth[name] <= GROWTH_MAX else "✘") for name, kib in rss.items()]
+    return {"trials": TRIALS, "complete_trials": complete, "wall_s": round(wall, 1),
+            "after_trials": list(COUNTS), "rss_kib": rss, "growth": growth,
+            "goals": {"growth_max": GROWTH_MAX},
+            "note": "baseline: each node's own VmRSS after trial 1; 0.3 s waypoint trajectory, "
+                    "learning on (feedback law), rest 0.1 s",
+            "table": rows}
