@@ -25,7 +25,9 @@ MAX_DURATION = 120.0  # s, as the controller node's default max_duration
 @dataclass(frozen=True)
 class ExperimentConfig:
     """One experiment. ``trajectory`` is a preset name or the path of a waypoint YAML file;
-    ``law_params`` override the law's defaults (keys of ``laws.LAW_PARAMETERS[law]``)."""
+    ``law_params`` override the law's defaults (keys of ``laws.LAW_PARAMETERS[law]``).
+    ``watchdog_timeout`` (s, realtime): the controller's plant-state watchdog; None keeps the
+    node's default (20 ms)."""
 
     mode: str = "offline"
     law: str = "p"
@@ -39,10 +41,13 @@ class ExperimentConfig:
     seed: int = 0
     rest_time: float = 0.5
     dt: float = 1e-3
+    watchdog_timeout: float | None = None
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
             raise ValueError(f"mode must be one of {MODES}, got {self.mode!r}")
+        if self.watchdog_timeout is not None and not 0.002 <= self.watchdog_timeout <= 10.0:
+            raise ValueError(f"watchdog_timeout must be 0.002..10 s, got {self.watchdog_timeout}")
         if not 1 <= self.trials <= 10_000:
             raise ValueError(f"trials must be 1..10000, got {self.trials}")
 

@@ -51,10 +51,12 @@ class JointStack:
                                               params, namespace, remaps, OFF_PATH_NICENESS))
         self.processes.append(NodeProcess("pneumatic_joint_sim", "plant", log_dir, plant,
                                           namespace, remaps))
+        controller = {"mode": mode, "profile": config.profile, "rest_time": config.rest_time}
+        if config.watchdog_timeout is not None:
+            controller["watchdog_timeout"] = config.watchdog_timeout
         self.processes.append(NodeProcess(
             "pneumatic_joint_control", "controller", log_dir,
-            {"mode": mode, "profile": config.profile, "rest_time": config.rest_time,
-             **(controller_params or {})}, namespace, remaps))
+            {**controller, **(controller_params or {})}, namespace, remaps))
         if ilc:
             params = {"profile": config.profile, "law": config.law, **config.law_params}
             if table_dir is not None:
