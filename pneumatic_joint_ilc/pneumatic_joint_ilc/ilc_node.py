@@ -210,9 +210,10 @@ class IlcNode(Node):
         self.assembler = TrialAssembler()
         if not isinstance(trial, AssembledTrial):
             self.get_logger().warning(f"trial {msg.trial} not learned from: {trial.reason}")
-            unchanged = self.learner.current_table(msg.trajectory_id, msg.expected_samples)
-            if unchanged is not None:
-                self._publish(msg.trajectory_id, msg.trial + 1, unchanged)
+            # Always answer: the next trial runs on the table this one had (the learned one,
+            # or zeros before anything was learned). A realtime controller waits for it.
+            unchanged = self.learner.first_table(msg.trajectory_id, msg.expected_samples)
+            self._publish(msg.trajectory_id, msg.trial + 1, unchanged)
             return
         record, problem = self.learner.learn(msg.trajectory_id, msg.trial, trial.u, trial.e,
                                              trial.feedback, msg.e_max, msg.e_rms)

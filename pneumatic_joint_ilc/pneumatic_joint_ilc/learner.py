@@ -65,11 +65,6 @@ class IterativeLearner:
             return record.torque
         return np.zeros(samples)
 
-    def current_table(self, trajectory_id: str, samples: int) -> np.ndarray | None:
-        """The latest learned table of a trajectory (None if there is none of that length)."""
-        record = self.tables.get(trajectory_id)
-        return record.torque if record is not None and record.torque.size == samples else None
-
     def learn(self, trajectory_id: str, trial: int, u: np.ndarray, e: np.ndarray,
               feedback: np.ndarray, e_max: float, e_rms: float) -> tuple[TableRecord, str | None]:
         """Learn from complete trial ``trial``: the table for trial + 1.
