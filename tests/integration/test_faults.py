@@ -151,9 +151,9 @@ def test_lost_trial_samples_are_detected_and_do_not_corrupt_learning(ros_context
     assert all(code == 0 for code in codes.values()), codes
     assert dropped[0] > 0
     assert [t["complete"] for t in trials] == [True, True, True]  # the controller's view
-    # trial 2 ran on the table of trial 1 (nothing learned from the lossy trial), trial 3 on
-    # the table learned from trial 2
-    assert [t["table_source"] for t in trials] == ["matched", "previous", "matched"]
+    # Every trial got its table: trial 2 the unchanged table of trial 1 (zeros: nothing
+    # learned from the lossy trial), trial 3 the one learned from trial 2.
+    assert [t["table_source"] for t in trials] == ["matched", "matched", "matched"]
     log = ilc.output()
     assert "trial 1 not learned from" in log and "missing" in log
     # Learned from trial 2 (and trial 3 if the ILC saved it before it was stopped), never 1.
