@@ -37,11 +37,14 @@ def stack(ros_context, tmp_path):
         return client
 
     def stop_all() -> None:
+        # Stop every stack before judging any: a failed one must not leave the others running
+        # (they would load the machine for the rest of the session).
+        codes = []
         while started:
             joint, client = started.pop()
             client.destroy()
-            codes = joint.stop()
-            assert all(code == 0 for code in codes.values()), codes
+            codes.append(joint.stop())
+        assert all(code == 0 for c in codes for code in c.values()), codes
 
     start.stop_all = stop_all
     yield start
