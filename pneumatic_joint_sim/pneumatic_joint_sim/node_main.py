@@ -4,7 +4,8 @@ It spins the node on the SingleThreadedExecutor. (rclpy's experimental EventsExe
 cost less per callback, but with the 7.1.6 wheel here its timers did not fire and the process
 ignored SIGINT and SIGTERM, so it is not used.) A configuration error (bad profile, gains or
 parameter) ends the process with exit code 2 and a one-line message instead of a traceback;
-SIGINT ends it cleanly with 0 (also when rclpy fails in a take racing the shutdown).
+SIGINT ends it cleanly with 0. A message rclpy fails to take is logged and lost; the node
+spins on.
 """
 
 from __future__ import annotations
@@ -24,15 +25,20 @@ def run_node(factory: Callable[[], Node], name: str,
     node = None
     try:
         node = factory()
-        rclpy.spin(node)
+        while True:
+            try:
+                rclpy.spin(node)
+                break
+            except RuntimeError as exc:
+                # rclpy failed to take one message (seen in CI when the publisher was
+                # SIGKILLed mid-write, and when a take races the SIGINT shutdown; also
+                # ros/joint_state_publisher#117). One lost message is not worth the node:
+                # say so and spin on, unless the context is already shut down.
+                if not node.context.ok():
+                    break
+                node.get_logger().warning(f"a message could not be taken and is lost: {exc}")
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except RuntimeError:
-        # Under load a take can race the SIGINT shutdown and fail inside rclpy ("Unable to
-        # convert call argument", seen in CI; also ros/joint_state_publisher#117): a clean
-        # stop all the same. The same error while the context is up is a real one.
-        if node is None or node.context.ok():
-            raise
     except config_errors as exc:
         print(f"{name}: {exc}", file=sys.stderr)
         return 2
