@@ -10,19 +10,18 @@ from pathlib import Path
 import rclpy
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig, trial_entry
 from pneumatic_joint_bringup.processes import NodeProcess
 from pneumatic_joint_control.trajectory import waypoint_request_from_yaml
 from pneumatic_joint_msgs.msg import PlantState, RunEvent, TrialResult
 from pneumatic_joint_msgs.srv import RunTrajectory
+from pneumatic_joint_sim.topic_qos import TRIAL_QOS
 
 # The recorder and the ILC are off the lockstep loop's critical path (plant <-> controller;
 # the ILC computes between trials, when the loop waits for it anyway): on a 2-core machine a
 # lower CPU priority keeps them from taking the loop's core. Their queues hold 10 s of samples.
 OFF_PATH_NICENESS = 5
-TRIAL_QOS = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)  # 10 s of samples
 
 
 class JointStack:

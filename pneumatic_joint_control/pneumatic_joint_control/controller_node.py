@@ -29,7 +29,6 @@ import rclpy
 from ament_index_python.packages import get_package_share_directory
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
 from pneumatic_joint_control.joint_controller import (
@@ -54,11 +53,13 @@ from pneumatic_joint_sim.node_main import run_node
 from pneumatic_joint_sim.profile import ProfileError, load_profile
 from pneumatic_joint_sim.realtime_loop import RealtimeLoop, loop_subscription, take_latest
 from pneumatic_joint_sim.ros_parameters import ParamSpec, declare_parameters
+from pneumatic_joint_sim.topic_qos import (
+    LATCHED_QOS,
+    STREAM_PUBLISHER_QOS,
+    STREAM_SUBSCRIPTION_QOS,
+    TRIAL_QOS,
+)
 
-STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
-TRIAL_QOS = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)  # 10 s of samples
-TABLE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 MAX_REPETITIONS = 10_000
 
 PARAMETERS = [
@@ -109,17 +110,20 @@ class ControllerNode(Node):
         self._last_state: PlantState | None = None
         self._last_answer_time = 0.0
 
-        self.command_pub = self.create_publisher(ValveCommand, "valve_command", STATE_QOS)
+        self.command_pub = self.create_publisher(ValveCommand, "valve_command",
+                                                 STREAM_PUBLISHER_QOS)
         self.sample_pub = self.create_publisher(TrialSample, "trial_sample", TRIAL_QOS)
         self.result_pub = self.create_publisher(TrialResult, "trial_result", TRIAL_QOS)
         # Transient local: an ILC that joins (or matches) late still sees the run start.
-        self.event_pub = self.create_publisher(RunEvent, "run_event", TABLE_QOS)
+        self.event_pub = self.create_publisher(RunEvent, "run_event", LATCHED_QOS)
         if self.mode == "lockstep":
-            self.create_subscription(PlantState, "plant_state", self._on_state, STATE_QOS)
+            self.create_subscription(PlantState, "plant_state", self._on_state,
+                                     STREAM_SUBSCRIPTION_QOS)
         else:  # taken by the loop thread
-            self._state_sub = loop_subscription(self, PlantState, "plant_state", STATE_QOS)
+            self._state_sub = loop_subscription(self, PlantState, "plant_state",
+                                                STREAM_SUBSCRIPTION_QOS)
         self.create_subscription(FeedforwardTable, "feedforward_table", self._on_table,
-                                 TABLE_QOS)
+                                 LATCHED_QOS)
         self.create_service(RunTrajectory, "run_trajectory", self._on_run)
         self.create_service(Trigger, "stop", self._on_stop)
         if self.mode == "lockstep":

@@ -25,7 +25,6 @@ import numpy as np
 from ament_index_python.packages import get_package_share_directory
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from pneumatic_joint_control.joint_controller import GainsError, load_gains
 from pneumatic_joint_ilc.laws import ConvergenceError
@@ -37,10 +36,7 @@ from pneumatic_joint_msgs.srv import ForgetTable
 from pneumatic_joint_sim.node_main import run_node
 from pneumatic_joint_sim.profile import ProfileError, load_profile
 from pneumatic_joint_sim.ros_parameters import ParamSpec, declare_parameters
-
-TRIAL_QOS = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)  # 10 s of samples
-TABLE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+from pneumatic_joint_sim.topic_qos import LATCHED_QOS, TRIAL_QOS
 
 # s wall: how long a result waits for further samples of its trial. Counted from the latest
 # of them, not from the result: under load the samples (another topic, or through a relay)
@@ -116,8 +112,8 @@ class IlcNode(Node):
         self._grace_over = False
         self.create_timer(0.1, self._check_pending)
 
-        self.table_pub = self.create_publisher(FeedforwardTable, "feedforward_table", TABLE_QOS)
-        self.create_subscription(RunEvent, "run_event", self._on_run_event, TABLE_QOS)
+        self.table_pub = self.create_publisher(FeedforwardTable, "feedforward_table", LATCHED_QOS)
+        self.create_subscription(RunEvent, "run_event", self._on_run_event, LATCHED_QOS)
         self.create_subscription(TrialSample, "trial_sample", self._on_sample, TRIAL_QOS)
         self.create_subscription(TrialResult, "trial_result", self._on_result, TRIAL_QOS)
         self.create_service(ForgetTable, "forget_table", self._on_forget)

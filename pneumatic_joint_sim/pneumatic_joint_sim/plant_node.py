@@ -24,7 +24,6 @@ import time
 
 from builtin_interfaces.msg import Time
 from rclpy.node import Node
-from rclpy.qos import QoSProfile, ReliabilityPolicy
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
@@ -36,8 +35,8 @@ from pneumatic_joint_sim.realtime_loop import RealtimeLoop, loop_subscription, t
 from pneumatic_joint_sim.ros_parameters import ParamSpec, declare_parameters
 from pneumatic_joint_sim.sensor_noise import NoiseLevels
 from pneumatic_joint_sim.simulator import PlantSimulator
+from pneumatic_joint_sim.topic_qos import STREAM_PUBLISHER_QOS, STREAM_SUBSCRIPTION_QOS
 
-STATE_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 LOCKSTEP_REPEAT_PERIOD = 0.05  # s wall: how often a stalled lockstep plant repeats its state
 
 PARAMETERS = [
@@ -117,19 +116,21 @@ class PlantNode(Node):
         # Steps (and sim time) keep counting across a reset, so /clock never runs backwards.
         self._step_offset = 0
 
-        self.state_pub = self.create_publisher(PlantState, "plant_state", STATE_QOS)
-        self.joint_pub = self.create_publisher(JointState, "joint_states", 10)
+        self.state_pub = self.create_publisher(PlantState, "plant_state", STREAM_PUBLISHER_QOS)
+        self.joint_pub = self.create_publisher(JointState, "joint_states", STREAM_PUBLISHER_QOS)
         if self.mode == "lockstep":
-            self.create_subscription(ValveCommand, "valve_command", self._on_command, STATE_QOS)
+            self.create_subscription(ValveCommand, "valve_command", self._on_command,
+                                     STREAM_SUBSCRIPTION_QOS)
         else:  # taken by the loop thread
-            self._command_sub = loop_subscription(self, ValveCommand, "valve_command", STATE_QOS)
+            self._command_sub = loop_subscription(self, ValveCommand, "valve_command",
+                                                  STREAM_SUBSCRIPTION_QOS)
         self.create_service(Trigger, "reset", self._on_reset)
         self.get_logger().info(
             f"plant '{profile.name}' in {self.mode} mode at {p['rate_hz']:.0f} Hz, "
             f"friction {'on' if profile.friction.enabled else 'off'}, "
             f"noise {'on' if p['noise'] else 'off'}")
         if self.mode == "lockstep":
-            self.clock_pub = self.create_publisher(Clock, "/clock", 10)
+            self.clock_pub = self.create_publisher(Clock, "/clock", STREAM_PUBLISHER_QOS)
             self.create_timer(LOCKSTEP_REPEAT_PERIOD, self._lockstep_watch)
             self._publish_state()
         else:

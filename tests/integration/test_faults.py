@@ -10,17 +10,15 @@ import numpy as np
 import pytest
 from rcl_interfaces.msg import Parameter, ParameterType, ParameterValue
 from rcl_interfaces.srv import SetParameters
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.processes import NodeProcess
 from pneumatic_joint_bringup.stack import JointStack, StackClient
 from pneumatic_joint_msgs.msg import FeedforwardTable, RunEvent, TrialSample
 from pneumatic_joint_msgs.srv import RunTrajectory
+from pneumatic_joint_sim.topic_qos import LATCHED_QOS
 
 pytestmark = pytest.mark.integration
-TABLE_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
-                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
 SINE = RunTrajectory.Request(preset="sine", parameters=[0.3, 0.2, 2.0], repetitions=3,
                              learning=False)
 
@@ -78,7 +76,7 @@ def test_bad_tables_and_parameters_are_refused_and_the_controller_keeps_running(
                                         repetitions=2, learning=True)
         response = client.start_run(request)
         tid, n = response.trajectory_id, response.samples
-        pub = client.node.create_publisher(FeedforwardTable, "feedforward_table", TABLE_QOS)
+        pub = client.node.create_publisher(FeedforwardTable, "feedforward_table", LATCHED_QOS)
         bad = [FeedforwardTable(trajectory_id="0123456789abcdef", trial=1, torque=[0.0] * n),
                FeedforwardTable(trajectory_id=tid, trial=1, torque=[0.0] * (n - 1)),
                FeedforwardTable(trajectory_id=tid, trial=1,

@@ -150,13 +150,13 @@ class History:
 
 class Progress:
     """The (trial, k) of the latest TrialSample of a trajectory; subscribed only while needed
-    (1 kHz)."""
+    (1 kHz). A queue of one: a starved test sees the newest sample, not a backlog of old ones
+    (with a deep queue it once saw k = 160 while the controller was past k = 600)."""
 
     def __init__(self, client: StackClient, tid: str) -> None:
         self.client, self.tid = client, tid
         self.trial, self.k = 0, -1
-        self._sub = client.node.create_subscription(TrialSample, "trial_sample", self._on,
-                                                    10000)
+        self._sub = client.node.create_subscription(TrialSample, "trial_sample", self._on, 1)
 
     def _on(self, msg: TrialSample) -> None:
         if msg.trajectory_id == self.tid:
