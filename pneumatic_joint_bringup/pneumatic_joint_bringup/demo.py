@@ -19,7 +19,7 @@ from pathlib import Path
 
 from domain_coordinator import domain_id
 
-from pneumatic_joint_bringup.experiment import print_trial
+from pneumatic_joint_bringup.experiment import key_value, print_trial
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig, report, resolve_trajectory
 from pneumatic_joint_bringup.report import load_trials_from_bag, write_report
 from pneumatic_joint_bringup.stack import run_stack
@@ -40,6 +40,11 @@ def main(argv=None) -> int:
     parser.add_argument("--law", default="feedback",
                         help="learning law: feedback (default), p (the paper's), pd, "
                              "norm_optimal")
+    parser.add_argument("--gain", action="append", type=key_value, default=[],
+                        metavar="KEY=VALUE",
+                        help="override a controller gain (config/controller.yaml keys, SI); "
+                        "--law p --gain ki=0: the paper's P-type with the PD loop it learns "
+                        "under")
     parser.add_argument("--profile", default="default_joint")
     parser.add_argument("--fresh", action="store_true",
                         help="forget the learned table of the trajectory first")
@@ -48,8 +53,11 @@ def main(argv=None) -> int:
     parser.add_argument("--runs", type=Path, default=Path("runs"),
                         help="where runs/<timestamp>/ and runs/tables go")
     args = parser.parse_args(argv)
-    config = ExperimentConfig(mode=args.mode, law=args.law, profile=args.profile,
-                              trials=args.trials)
+    try:
+        config = ExperimentConfig(mode=args.mode, law=args.law, profile=args.profile,
+                                  trials=args.trials, gains=dict(args.gain))
+    except ValueError as exc:
+        parser.error(str(exc))  # exits 2 with the usage line, before anything is started
     run_dir = args.runs / time.strftime("%Y%m%d-%H%M%S")
     tables = args.runs / "tables"
     run_dir.mkdir(parents=True)

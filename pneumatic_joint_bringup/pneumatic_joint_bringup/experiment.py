@@ -2,7 +2,8 @@
 
     experiment --mode offline|lockstep|realtime --law p|pd|feedback|norm_optimal --trials 20 \\
         [--profile default_joint] [--trajectory rest_move|sine|FILE.yaml] [--noise] \\
-        [--no-friction] [--no-learning] [--law-param key=value ...] [--output report.json]
+        [--no-friction] [--no-learning] [--law-param key=value ...] [--gain key=value ...] \\
+        [--output report.json]
 
 ``offline`` composes the cores in this process (no ROS); ``lockstep`` and ``realtime`` start
 the real node executables as separate processes and drive them through ``run_trajectory``.
@@ -24,10 +25,10 @@ from pneumatic_joint_bringup.offline import run_offline
 from pneumatic_joint_ilc.laws import LAW_DEFAULTS
 
 
-def _law_param(text: str) -> tuple[str, object]:
+def key_value(text: str) -> tuple[str, object]:
     key, sep, value = text.partition("=")
     if not sep:
-        raise argparse.ArgumentTypeError(f"--law-param takes key=value, got {text!r}")
+        raise argparse.ArgumentTypeError(f"takes key=value, got {text!r}")
     for cast in (int, float):
         try:
             return key, cast(value)
@@ -43,8 +44,13 @@ def parse_args(argv=None) -> tuple[ExperimentConfig, argparse.Namespace]:
     parser.add_argument("--law", default="p", choices=sorted(LAW_DEFAULTS),
                         help="p (the paper's P-type, the default), pd, feedback "
                         "(feedback-error learning, the project's best) or norm_optimal")
-    parser.add_argument("--law-param", action="append", type=_law_param, default=[],
+    parser.add_argument("--law-param", action="append", type=key_value, default=[],
                         metavar="KEY=VALUE", help="override a parameter of the law")
+    parser.add_argument("--gain", action="append", type=key_value, default=[],
+                        metavar="KEY=VALUE",
+                        help="override a controller gain of the joint (config/controller.yaml "
+                        "keys, SI), for the controller and the ILC's model; e.g. ki=0 runs a "
+                        "PD position loop, under which the P-type law learns")
     parser.add_argument("--profile", default="default_joint")
     parser.add_argument("--trajectory", default="rest_move",
                         help="preset (rest_move, sine) or a waypoint YAML file")
@@ -62,6 +68,7 @@ def parse_args(argv=None) -> tuple[ExperimentConfig, argparse.Namespace]:
                         help="ILC table directory (ROS modes; default: a fresh temporary one)")
     args = parser.parse_args(argv)
     config = ExperimentConfig(mode=args.mode, law=args.law, law_params=dict(args.law_param),
+                              gains=dict(args.gain),
                               profile=args.profile, trajectory=args.trajectory,
                               trials=args.trials, learning=not args.no_learning,
                               noise=args.noise, friction=not args.no_friction, seed=args.seed,

@@ -7,6 +7,7 @@ import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
+from pneumatic_joint_control.joint_controller import ControllerGains, GainsError, default_gains
 from pneumatic_joint_control.trajectory import (
     Trajectory,
     from_request,
@@ -25,13 +26,16 @@ MAX_DURATION = 120.0  # s, as the controller node's default max_duration
 @dataclass(frozen=True)
 class ExperimentConfig:
     """One experiment. ``trajectory`` is a preset name or the path of a waypoint YAML file;
-    ``law_params`` override the law's defaults (keys of ``laws.LAW_PARAMETERS[law]``).
+    ``law_params`` override the law's defaults (keys of ``laws.LAW_PARAMETERS[law]``);
+    ``gains`` override the joint's shipped controller gains (``ControllerGains`` fields, SI),
+    for the controller and for the ILC's model of the loop alike.
     ``watchdog_timeout`` (s, realtime): the controller's plant-state watchdog; None keeps the
     node's default (20 ms)."""
 
     mode: str = "offline"
     law: str = "p"
     law_params: dict = field(default_factory=dict)
+    gains: dict = field(default_factory=dict)
     profile: str = "default_joint"
     trajectory: str = "rest_move"
     trials: int = 20
@@ -50,6 +54,14 @@ class ExperimentConfig:
             raise ValueError(f"watchdog_timeout must be 0.002..10 s, got {self.watchdog_timeout}")
         if not 1 <= self.trials <= 10_000:
             raise ValueError(f"trials must be 1..10000, got {self.trials}")
+        try:  # a bad override is an error here, not in a node later
+            ControllerGains.from_dict(dict(self.gains))
+        except GainsError as exc:
+            raise ValueError(f"controller gains: {exc}") from None
+
+    def controller_gains(self, profile_name: str) -> ControllerGains:
+        """The shipped gains of the joint ``profile_name`` with ``gains`` applied."""
+        return ControllerGains.from_dict({**asdict(default_gains(profile_name)), **self.gains})
 
     @property
     def noise_levels(self) -> NoiseLevels:

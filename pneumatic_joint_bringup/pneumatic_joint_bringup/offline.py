@@ -18,7 +18,7 @@ from pneumatic_joint_bringup.experiment_config import (
     resolve_trajectory,
     trial_entry,
 )
-from pneumatic_joint_control.joint_controller import JointController, Measurement, default_gains
+from pneumatic_joint_control.joint_controller import JointController, Measurement
 from pneumatic_joint_control.sequencer import TrialSequencer
 from pneumatic_joint_ilc.learner import IterativeLearner, build_learning
 from pneumatic_joint_sim.profile import load_profile
@@ -29,7 +29,7 @@ def run_offline(config: ExperimentConfig,
                 on_trial: Callable[[dict], None] | None = None) -> dict:
     """Run ``config.trials`` trials of the configured trajectory and return the report."""
     profile = load_profile(config.profile)
-    gains = default_gains(profile.name)
+    gains = config.controller_gains(profile.name)
     plant = PlantSimulator(profile if config.friction else profile.without_friction(),
                            dt=config.dt, noise=config.noise_levels, seed=config.seed)
     sequencer = TrialSequencer(JointController(profile, gains, config.dt), config.dt,

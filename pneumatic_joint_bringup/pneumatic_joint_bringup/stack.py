@@ -5,9 +5,11 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from dataclasses import asdict
 from pathlib import Path
 
 import rclpy
+import yaml
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
@@ -16,6 +18,7 @@ from pneumatic_joint_bringup.processes import NodeProcess
 from pneumatic_joint_control.trajectory import waypoint_request_from_yaml
 from pneumatic_joint_msgs.msg import PlantState, RunEvent, TrialResult
 from pneumatic_joint_msgs.srv import RunTrajectory
+from pneumatic_joint_sim.profile import load_profile
 from pneumatic_joint_sim.topic_qos import TRIAL_QOS
 
 # The recorder and the ILC are off the lockstep loop's critical path (plant <-> controller;
@@ -53,11 +56,16 @@ class JointStack:
         controller = {"mode": mode, "profile": config.profile, "rest_time": config.rest_time}
         if config.watchdog_timeout is not None:
             controller["watchdog_timeout"] = config.watchdog_timeout
+        gains_file = write_gains(config, log_dir, namespace)
+        if gains_file is not None:
+            controller["gains_file"] = str(gains_file)
         self.processes.append(NodeProcess(
             "pneumatic_joint_control", "controller", log_dir,
             {**controller, **(controller_params or {})}, namespace, remaps))
         if ilc:
             params = {"profile": config.profile, "law": config.law, **config.law_params}
+            if gains_file is not None:  # the ILC's model is of the loop the controller runs
+                params["gains_file"] = str(gains_file)
             if table_dir is not None:
                 params["table_dir"] = str(table_dir)
             self.processes.append(NodeProcess("pneumatic_joint_ilc", "ilc", log_dir, params,
@@ -78,6 +86,19 @@ class JointStack:
         order = [p for p in self.processes if p.name != "recorder"] + \
                 [p for p in self.processes if p.name == "recorder"]
         return {p.name: p.stop() for p in order}
+
+
+def write_gains(config: ExperimentConfig, log_dir: Path, namespace: str | None) -> Path | None:
+    """With gain overrides in ``config``: the joint's gains with them applied, written as a
+    gains file in ``log_dir`` for the controller and the ILC; else None (shipped gains)."""
+    if not config.gains:
+        return None
+    gains = config.controller_gains(load_profile(config.profile).name)
+    tag = namespace.strip("/").replace("/", "_") if namespace else ""
+    path = Path(log_dir) / f"controller_gains{'_' + tag if tag else ''}.yaml"
+    path.parent.mkdir(parents=True, exist_ok=True)
+    path.write_text(yaml.safe_dump(asdict(gains), sort_keys=False))
+    return path
 
 
 def run_request(config: ExperimentConfig) -> RunTrajectory.Request:

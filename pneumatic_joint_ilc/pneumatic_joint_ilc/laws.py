@@ -430,9 +430,13 @@ def check_convergence(law: LearningLaw, model: ClosedLoopModel, limit: float = 1
 # controller composed offline. Other joints or gains may need their own values;
 # ``check_convergence`` refuses those that violate the bound.
 LAW_DEFAULTS: dict[str, dict[str, object]] = {
-    # Gaussian σ = 5 samples at 1 kHz; gain margin ~1.14 (the bound reaches 1 at gain 16).
-    "p": {"gain": 14.0, "delay": 35, "q_cutoff_hz": 26.5},
-    "pd": {"gain": 14.0, "derivative_gain": 0.02, "delay": 35, "q_cutoff_hz": 26.5},
+    # The P-type learns under a PD position loop (ki = 0: G(0) = 1/kp); under the PI loop
+    # G(0) = 0 and it barely learns at all (README, Results). With ki = 0: gain 10, v = 35,
+    # Gaussian Q at 20 Hz: 22x e_max and 135x e_rms in 20 trials, monotone, and 200 trials
+    # end at 1.15x the least e_max. Gain 14 learns faster (32x) but drifts up from trial 20 on
+    # (3x the least e_max at 200); a 15 Hz Q holds, at 21x. Bound 0.82 on that loop.
+    "p": {"gain": 10.0, "delay": 35, "q_cutoff_hz": 20.0},
+    "pd": {"gain": 10.0, "derivative_gain": 0.02, "delay": 35, "q_cutoff_hz": 20.0},
     # γ = 0.8, v = 10 (pressure loop + valve lag), Butterworth Q (order 4, forward-backward)
     # at 30 Hz: monotone on the nonlinear plant, 55x in 20 trials and 470x in 200 (with the
     # controller's integral deadband). Above γ ~0.85 trial 3 overshoots trial 2; a Gaussian Q

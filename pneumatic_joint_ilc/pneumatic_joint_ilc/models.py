@@ -80,7 +80,8 @@ class ClosedLoopModel:
         Against the nonlinear plant and controller of this project (default joint, friction
         off, smooth 0.1 N m table) the prediction error of Δφ is ~6 % (pressure-dependent
         chamber stiffness, sampling). G(0) = 0: the integral action rejects a constant
-        torque, so the DC part of a table does not reach the error.
+        torque, so the DC part of a table does not reach the error. With ki = 0 (a PD loop)
+        the common factor s cancels and G(0) = 1/kp.
 
         Args:
             profile: Joint profile (uses ``inertia``, ``friction.viscous``, ``friction.enabled``
@@ -94,7 +95,7 @@ class ClosedLoopModel:
                 (w of eq. 13, e.g. a communication step), samples.
 
         Returns:
-            The model, order 5 (numerator delayed by ``transport_delay``).
+            The model, order 5 (4 with ki = 0; numerator delayed by ``transport_delay``).
 
         Raises:
             ValueError: A gain is out of range or the linearised loop is unstable.
@@ -115,6 +116,11 @@ class ClosedLoopModel:
         den = np.polyadd(np.polyadd(np.polymul(lag, [inertia, viscous, 0.0, 0.0]),
                                     np.polymul([1.0, k], [kp, ki])), [k * kd, 0.0, 0.0])
         num = np.polymul([1.0, 0.0], [1.0, k])
+        if ki == 0.0:
+            # No integral action (a PD loop): numerator and denominator share the factor s.
+            # Cancelled here, else the discretised model has a pole-zero pair on z = 1 and
+            # G(e^{j0}) = 0/0.
+            num, den = num[:-1], den[:-1]
         num, den_d, _ = signal.cont2discrete((num, den), dt, method="zoh")
         # cont2discrete returns num and den of equal length in powers of z; dividing both by
         # z^n turns them into z⁻¹ polynomials with the same coefficients.

@@ -36,11 +36,14 @@ def waypoint_file(tmp_path):
 
 def test_lockstep_learning_equals_offline_and_persists(ros_domain, tmp_path, waypoint_file,
                                                        probe):
-    config = ExperimentConfig(mode="lockstep", law="p", trajectory=str(waypoint_file),
-                              trials=3)
+    # The paper's P-type under the PD loop it learns with: the gain override reaches the
+    # controller and the ILC's model as a gains file, or the numbers would differ.
+    pd_loop = {"ki": 0.0}
+    config = ExperimentConfig(mode="lockstep", law="p", gains=pd_loop,
+                              trajectory=str(waypoint_file), trials=3)
     tables = tmp_path / "tables"
     tid, lockstep = run_stack(config, tmp_path / "logs", table_dir=tables, timeout=300)
-    offline = run_offline(ExperimentConfig(mode="offline", law="p",
+    offline = run_offline(ExperimentConfig(mode="offline", law="p", gains=pd_loop,
                                            trajectory=str(waypoint_file), trials=3))
     assert tid == offline["trajectory_id"]
     assert [t["trial"] for t in lockstep] == [1, 2, 3]
@@ -56,9 +59,9 @@ def test_lockstep_learning_equals_offline_and_persists(ros_domain, tmp_path, way
     assert stored["trial"] == 4 and len(stored["history"]) == 3
 
     # A new run continues from the persisted table (published for its trial 1) ...
-    _, again = run_stack(ExperimentConfig(mode="lockstep", trajectory=str(waypoint_file),
-                                             trials=1), tmp_path / "logs2", table_dir=tables,
-                            timeout=300)
+    _, again = run_stack(ExperimentConfig(mode="lockstep", gains=pd_loop,
+                                          trajectory=str(waypoint_file), trials=1),
+                         tmp_path / "logs2", table_dir=tables, timeout=300)
     assert again[0]["table_source"] == "matched"
     assert again[0]["e_max_deg"] < lockstep[0]["e_max_deg"]
     stored = json.loads((tables / f"{tid}.json").read_text())

@@ -29,6 +29,10 @@ from pneumatic_joint_sim.profile import JointProfile
 
 DT = 1e-3
 GAINS = {"kp": 9.375, "ki": 39.0625, "kd": 0.75, "pressure_gain": 150.0}
+# P- and PD-type tuning for this linear PI loop. The laws' defaults are tuned for the PD loop
+# (ki = 0) on the nonlinear plant, under which the P-type learns there; on this linear loop
+# the friction torque reaches the error through G, whose G(0) = 0 hides its slow part too.
+LINEAR_PI_TUNING = {"gain": 14.0, "delay": 35, "q_cutoff_hz": 26.5}
 PROFILE = JointProfile()
 
 
@@ -73,7 +77,7 @@ def _run(law, model, d, trials, noise=0.0, seed=0):
 
 
 def _p_law(**kw):
-    return make_law("p", kw, None, DT)
+    return make_law("p", {**LINEAR_PI_TUNING, **kw}, None, DT)
 
 
 def _norm_optimal(model, **kw):
@@ -105,7 +109,7 @@ def test_norm_optimal_learns_100x_in_20_trials_and_beats_p_type(model, disturban
 # tuned for the stiction of the nonlinear plant) stop at the Q floor earlier than the
 # settings for a linear loop.
 FLOOR_CASES = {
-    "p": (lambda m: make_law("p", {}, m, DT), 20),
+    "p": (lambda m: make_law("p", LINEAR_PI_TUNING, m, DT), 20),
     "norm_optimal": (lambda m: _norm_optimal(m, input_weight=1e-5, q_cutoff_hz=40.0), 100),
     "norm_optimal_defaults": (lambda m: make_law("norm_optimal", {}, m, DT), 5),
 }
@@ -196,7 +200,7 @@ def test_pd_law_adds_the_central_difference_of_the_error():
 
 
 def test_pd_law_converges_on_the_loop(model, disturbance):
-    law = make_law("pd", {}, model, DT)
+    law = make_law("pd", LINEAR_PI_TUNING, model, DT)
     assert check_convergence(law, model) < 1.0
     e_max, _ = _run(law, model, disturbance, 20)
     assert e_max[0] / e_max[20] >= 10

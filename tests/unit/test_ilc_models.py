@@ -40,6 +40,15 @@ def test_integral_action_gives_zero_dc_gain(model):
     assert abs(model.frequency_response(np.array(omega))) == pytest.approx(expected, rel=0.02)
 
 
+def test_without_integral_action_the_dc_gain_is_one_over_kp():
+    """A PD loop (ki = 0): the factor s common to numerator and denominator is cancelled, so
+    the model is of order 4, stable, and G(0) = 1/kp (a constant torque moves the joint)."""
+    pd = ClosedLoopModel.from_gains(JointProfile(), dt=DT, **{**GAINS, "ki": 0.0})
+    assert pd.a.size - 1 == 4 and np.all(np.abs(np.roots(pd.a)) < 1.0)
+    assert pd.frequency_response(np.array([0.0]))[0] == pytest.approx(1.0 / GAINS["kp"])
+    assert pd.apply(np.ones(5000))[-1] == pytest.approx(1.0 / GAINS["kp"], rel=1e-3)
+
+
 def test_apply_equals_the_lifted_convolution(model):
     u = np.random.default_rng(0).standard_normal(3000)
     np.testing.assert_allclose(model.apply(u), signal.lfilter(model.b, model.a, u),

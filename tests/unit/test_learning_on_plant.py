@@ -48,9 +48,24 @@ def test_hand_axis_learns_tenfold_with_its_own_tuning():
     assert np.all(em[1:] <= 1.1 * em[:-1]), em
 
 
-def test_the_papers_p_type_is_refused_or_slow_on_stick_slip():
-    """Documented limitation: the P-type does not converge within 20 trials on this plant
-    (stiction winds the table up on the plateaus); it must at least stay bounded."""
+def test_the_papers_p_type_learns_under_a_pd_position_loop():
+    """The paper's P-type (``l[k] = k_p,ILC``) with the position loop's integrator off
+    (``ki = 0`` for the controller and the ILC's model): 20x e_max and 30x e_rms in 20 trials
+    (issue figures), no bad transient. The PD loop alone leaves more than the PI (the
+    friction's plateau offsets stay), still inside the paper's range."""
+    report = run_offline(ExperimentConfig(law="p", gains={"ki": 0.0}, trials=20))
+    em, rms = e_max(report), e_rms(report)
+    assert 1.0 < em[0] < 3.0
+    assert em[19] <= em[0] / 20
+    assert rms[19] <= rms[0] / 30
+    assert np.all(em[1:] <= 1.1 * em[:-1]), em
+    assert report["convergence_bound"] < 1.0
+
+
+def test_the_papers_p_type_under_the_pi_loop_stays_bounded():
+    """Documented limitation: under the PI loop (G(0) = 0) the P-type does not learn within
+    20 trials on this plant (stiction winds the table up on the plateaus); it must at least
+    stay bounded."""
     em = e_max(run_offline(ExperimentConfig(law="p", trials=20)))
     assert np.all(em < 3 * em[0])
 
@@ -67,7 +82,7 @@ def test_feedback_law_learns_fastest_where_the_p_type_is_slowest():
     assert np.all(factor < 0.2), factor
     p_type = make_law("p", {}, model, 1e-3)
     p_factor = np.abs(1 - p_type._learning_response(omega) * model.frequency_response(omega))
-    assert np.all(p_factor > 0.9), p_factor
+    assert np.all(p_factor > 0.8), p_factor
     default = make_law("feedback", {}, model, 1e-3)
     assert check_convergence(default, model) < 1.0
     with pytest.raises(ValueError, match="feedback torque"):

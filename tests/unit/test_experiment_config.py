@@ -1,0 +1,52 @@
+"""Controller gain overrides of an experiment: validated up front, the same for every mode."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import pytest
+
+from pneumatic_joint_bringup.demo import main as demo_main
+from pneumatic_joint_bringup.experiment import parse_args
+from pneumatic_joint_bringup.experiment_config import ExperimentConfig
+from pneumatic_joint_bringup.stack import write_gains
+from pneumatic_joint_control.joint_controller import default_gains, load_gains
+
+
+@pytest.mark.parametrize("gains, message", [
+    ({"kii": 0.0}, "unknown gain key"),
+    ({"ki": -1.0}, "kp, ki and kd must be >= 0"),
+    ({"kp": "stiff"}, "must be a finite number"),
+])
+def test_bad_overrides_are_refused_with_the_key(gains, message):
+    with pytest.raises(ValueError, match=message):
+        ExperimentConfig(gains=gains)
+
+
+def test_overrides_apply_on_the_joints_own_gains():
+    hand = ExperimentConfig(profile="hand_axis", gains={"ki": 0.0}).controller_gains("hand_axis")
+    assert hand == dataclasses.replace(default_gains("hand_axis"), ki=0.0)
+    assert hand.kp != default_gains().kp  # the hand axis' kp, not the default joint's
+
+
+def test_the_gains_file_of_the_nodes_reads_back_as_the_offline_gains(tmp_path):
+    config = ExperimentConfig(profile="hand_axis", gains={"ki": 0.0, "kd": 0.1})
+    path = write_gains(config, tmp_path, "/arm/j1")
+    assert path.name == "controller_gains_arm_j1.yaml"
+    assert load_gains(path, "hand_axis") == config.controller_gains("hand_axis")
+    assert write_gains(ExperimentConfig(), tmp_path, None) is None  # shipped gains: no file
+
+
+def test_cli_gain_option():
+    config, _ = parse_args(["--law", "p", "--gain", "ki=0", "--gain", "kd=0.8"])
+    assert config.gains == {"ki": 0, "kd": 0.8}
+    with pytest.raises(SystemExit):
+        parse_args(["--gain", "ki"])
+
+
+def test_demo_refuses_a_bad_gain_before_it_starts_anything(tmp_path, capsys):
+    with pytest.raises(SystemExit) as stop:
+        demo_main(["--gain", "kii=1", "--runs", str(tmp_path / "runs")])
+    assert stop.value.code == 2
+    assert "unknown gain key(s) ['kii']" in capsys.readouterr().err
+    assert not (tmp_path / "runs").exists()
