@@ -11,7 +11,8 @@ Modes:
   repeated by the plant is answered with the same command again. When learning is on and the
   next trial is due, the answer waits until the ILC's table for that trial arrives (at most
   ``table_wait_timeout`` s wall time, then the trial runs on the previous table and says so),
-  so lockstep results do not depend on the machine's speed.
+  so lockstep results do not depend on the machine's speed. The states are taken by a thread
+  of their own (``message_loop``), not by the executor.
 - ``realtime``: a 1 kHz loop on absolute deadlines takes the latest state itself (not through
   the executor, see ``realtime_loop``), computes with it and the measured period and publishes;
   no fresh state for ``watchdog_timeout`` -> zero flow, the trial aborted.
@@ -49,6 +50,7 @@ from pneumatic_joint_msgs.msg import (
     ValveCommand,
 )
 from pneumatic_joint_msgs.srv import RunTrajectory
+from pneumatic_joint_sim.message_loop import MessageLoop
 from pneumatic_joint_sim.node_main import run_node
 from pneumatic_joint_sim.profile import ProfileError, load_profile
 from pneumatic_joint_sim.realtime_loop import RealtimeLoop, loop_subscription, take_latest
@@ -101,7 +103,7 @@ class ControllerNode(Node):
         self.dt = 1.0 / p["rate_hz"]
         self.sequencer = TrialSequencer(JointController(self.profile, gains, self.dt), self.dt,
                                         rest_time=p["rest_time"])
-        # Realtime: the loop thread and the executor (services, tables) share the sequencer.
+        # The loop thread and the executor (services, tables, timers) share the sequencer.
         self._lock = threading.Lock()
         self._answered: tuple[int, ValveCommand] | None = None  # lockstep: last step answered
         self._pending: PlantState | None = None  # lockstep: a state held for a table
@@ -117,8 +119,8 @@ class ControllerNode(Node):
         # Transient local: an ILC that joins (or matches) late still sees the run start.
         self.event_pub = self.create_publisher(RunEvent, "run_event", LATCHED_QOS)
         if self.mode == "lockstep":
-            self.create_subscription(PlantState, "plant_state", self._on_state,
-                                     STREAM_SUBSCRIPTION_QOS)
+            self.state_loop = MessageLoop(self, PlantState, "plant_state",
+                                          STREAM_SUBSCRIPTION_QOS, self._on_state)
         else:  # taken by the loop thread
             self._state_sub = loop_subscription(self, PlantState, "plant_state",
                                                 STREAM_SUBSCRIPTION_QOS)
@@ -130,6 +132,7 @@ class ControllerNode(Node):
             # Wall time: simulated time stands still while the plant waits for us.
             self.create_timer(0.01, self._check_table_wait,
                               clock=Clock(clock_type=ClockType.STEADY_TIME))
+            self.state_loop.start()
         else:
             self.timing_pub = self.create_publisher(LoopTiming, "loop_timing", 10)
             self.loop = RealtimeLoop(self.dt, self._realtime_cycle, self.context.ok)
@@ -202,25 +205,28 @@ class ControllerNode(Node):
         torque = np.asarray(msg.torque, dtype=float)
         with self._lock:
             problem = self.sequencer.offer_table(msg.trajectory_id, msg.trial, torque)
+            if problem is None and self.mode == "lockstep":
+                self._release_pending()
         if problem is not None:
             self.get_logger().warning(f"feedforward table for trial {msg.trial} ignored: "
                                       f"{problem}")
-        elif self.mode == "lockstep":
-            self._release_pending()
 
     # --- lockstep ----------------------------------------------------------------------------
     def _on_state(self, msg: PlantState) -> None:
-        self._last_state = msg
-        if self._answered is not None and msg.step == self._answered[0]:
-            self.command_pub.publish(self._answered[1])  # the plant repeated the state
-            return
-        if self._answered is not None and msg.step < self._answered[0]:
-            return  # an old state, overtaken
-        self._pending = msg
-        self._release_pending()
+        """(Loop thread.) Answer a state of the plant."""
+        with self._lock:
+            self._last_state = msg
+            if self._answered is not None and msg.step == self._answered[0]:
+                self.command_pub.publish(self._answered[1])  # the plant repeated the state
+                return
+            if self._answered is not None and msg.step < self._answered[0]:
+                return  # an old state, overtaken
+            self._pending = msg
+            self._release_pending()
 
     def _release_pending(self) -> None:
-        """Answer the held state unless the next trial still waits for its table."""
+        """Answer the held state unless the next trial still waits for its table (called with
+        the lock held)."""
         msg = self._pending
         if msg is None:
             return
@@ -244,15 +250,17 @@ class ControllerNode(Node):
         self._publish_step_outputs(out)
 
     def _check_table_wait(self) -> None:
-        if self._pending is None or self._wait_started == 0.0:
-            return
-        waited = time.monotonic() - self._wait_started
-        if waited > self.get_parameter("table_wait_timeout").value:
-            self.get_logger().warning(
-                f"no feedforward table for trial {self.sequencer.trial + 1} after "
-                f"{waited:.1f} s: running it with the last valid table (or none)")
-            self.sequencer.proceed_without_table()
-            self._release_pending()
+        timeout = self.get_parameter("table_wait_timeout").value
+        with self._lock:
+            if self._pending is None or self._wait_started == 0.0:
+                return
+            waited = time.monotonic() - self._wait_started
+            if waited > timeout:
+                self.get_logger().warning(
+                    f"no feedforward table for trial {self.sequencer.trial + 1} after "
+                    f"{waited:.1f} s: running it with the last valid table (or none)")
+                self.sequencer.proceed_without_table()
+                self._release_pending()
 
     # --- realtime ----------------------------------------------------------------------------
     def _realtime_cycle(self, now: float, period: float) -> None:
@@ -333,6 +341,8 @@ class ControllerNode(Node):
     def shutdown(self) -> None:
         if self.mode == "realtime":
             self.loop.stop()
+        else:
+            self.state_loop.stop()
 
 
 def _measurement(msg: PlantState) -> Measurement:

@@ -9,7 +9,8 @@ Modes:
 - ``lockstep``: the plant owns simulated time. It publishes the state of step k, waits for the
   command answering step k, then integrates to k+1. Until a controller is connected it only
   repeats the current state; a connected controller that stays silent for ``command_timeout``
-  seconds (wall time) gets the step done with the valves closed, counted and logged.
+  seconds (wall time) gets the step done with the valves closed, counted and logged. The
+  commands are taken by a thread of their own (``message_loop``), not by the executor.
 - ``realtime``: a 1 kHz wall-clock loop takes the latest command itself (not through the
   executor, see ``realtime_loop``) and integrates with it; a command older than
   ``command_timeout`` means valves closed. Loop timing is published on ``loop_timing``.
@@ -29,6 +30,7 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
 from pneumatic_joint_msgs.msg import LoopTiming, PlantState, ValveCommand
+from pneumatic_joint_sim.message_loop import MessageLoop
 from pneumatic_joint_sim.node_main import run_node
 from pneumatic_joint_sim.profile import ProfileError, load_profile
 from pneumatic_joint_sim.realtime_loop import RealtimeLoop, loop_subscription, take_latest
@@ -109,7 +111,7 @@ class PlantNode(Node):
         self.decimation = p["joint_state_decimation"]
         self.clock_decimation = p["clock_decimation"]
         self.missed_commands = 0
-        self._lock = threading.Lock()  # realtime: the loop thread and the executor share the sim
+        self._lock = threading.Lock()  # the loop thread and the executor share the sim
         self._latest_command = (0.0, 0.0)
         self._latest_command_time = -math.inf
         self._last_published = None  # lockstep: (step, wall time) of the state last published
@@ -119,8 +121,8 @@ class PlantNode(Node):
         self.state_pub = self.create_publisher(PlantState, "plant_state", STREAM_PUBLISHER_QOS)
         self.joint_pub = self.create_publisher(JointState, "joint_states", STREAM_PUBLISHER_QOS)
         if self.mode == "lockstep":
-            self.create_subscription(ValveCommand, "valve_command", self._on_command,
-                                     STREAM_SUBSCRIPTION_QOS)
+            self.command_loop = MessageLoop(self, ValveCommand, "valve_command",
+                                            STREAM_SUBSCRIPTION_QOS, self._on_command)
         else:  # taken by the loop thread
             self._command_sub = loop_subscription(self, ValveCommand, "valve_command",
                                                   STREAM_SUBSCRIPTION_QOS)
@@ -133,6 +135,7 @@ class PlantNode(Node):
             self.clock_pub = self.create_publisher(Clock, "/clock", STREAM_PUBLISHER_QOS)
             self.create_timer(LOCKSTEP_REPEAT_PERIOD, self._lockstep_watch)
             self._publish_state()
+            self.command_loop.start()
         else:
             self.timing_pub = self.create_publisher(LoopTiming, "loop_timing", 10)
             self.loop = RealtimeLoop(self.dt, self._realtime_cycle, self.context.ok)
@@ -173,30 +176,29 @@ class PlantNode(Node):
 
     # --- lockstep ----------------------------------------------------------------------------
     def _on_command(self, msg: ValveCommand) -> None:
-        if msg.step != self.step:
-            return  # answers an older step (a repeated state); the step was done already
-        self.sim.advance((msg.mass_flow_1, msg.mass_flow_2), self._load())
-        self._publish_state()
+        """(Loop thread.) The answer to the state last published: the next step."""
+        with self._lock:
+            if msg.step != self.step:
+                return  # answers an older step (a repeated state); the step was done already
+            self.sim.advance((msg.mass_flow_1, msg.mass_flow_2), self._load())
+            self._publish_state()
 
     def _lockstep_watch(self) -> None:
         """Repeat a state nobody answered (discovery, lost start); time out a silent controller."""
-        k, published = self._last_published
-        waited = time.monotonic() - published
         controller_connected = self.state_pub.get_subscription_count() > 0
-        if controller_connected and waited > self._command_timeout():
-            self.missed_commands += 1
-            self.get_logger().warning(
-                f"no command for step {k} within {waited:.2f} s: step done with valves closed "
-                f"({self.missed_commands} missed)")
-            self.sim.advance((0.0, 0.0), self._load())
-            self._publish_state()
-        elif waited >= LOCKSTEP_REPEAT_PERIOD:
-            self._publish_state_again(k)
-
-    def _publish_state_again(self, k: int) -> None:
-        published = self._last_published[1]
-        self._publish_state()
-        self._last_published = (k, published)  # a repeat does not restart the timeout
+        with self._lock:
+            k, published = self._last_published
+            waited = time.monotonic() - published
+            if controller_connected and waited > self._command_timeout():
+                self.missed_commands += 1
+                self.get_logger().warning(
+                    f"no command for step {k} within {waited:.2f} s: step done with valves "
+                    f"closed ({self.missed_commands} missed)")
+                self.sim.advance((0.0, 0.0), self._load())
+                self._publish_state()
+            elif waited >= LOCKSTEP_REPEAT_PERIOD:
+                self._publish_state()
+                self._last_published = (k, published)  # a repeat does not restart the timeout
 
     # --- realtime ----------------------------------------------------------------------------
     def _realtime_cycle(self, now: float, _period: float) -> None:
@@ -229,16 +231,18 @@ class PlantNode(Node):
         with self._lock:
             self._step_offset = self.step + 1  # a new step: no cached answer applies
             self.sim.reset()
+            if self.mode == "lockstep":
+                self._publish_state()
         response.success = True
         response.message = "joint returned to its initial state"
         self.get_logger().info(response.message)
-        if self.mode == "lockstep":
-            self._publish_state()
         return response
 
     def shutdown(self) -> None:
         if self.mode == "realtime":
             self.loop.stop()
+        else:
+            self.command_loop.stop()
 
 
 def main(args=None) -> int:
