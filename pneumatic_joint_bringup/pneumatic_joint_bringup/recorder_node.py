@@ -212,6 +212,27 @@ class RecorderNode(Node):
         self.writer.write(topic, data, received, sent)
         return True
 
+    def take_queued(self) -> int:
+        """Take and write what the middleware holds now for every subscription, at most
+        ``queue_depth`` per topic. The executor runs one callback per turn and rebuilds its
+        wait set of every entity for each; at a stack's 1.5 kHz x 8 topics that fell behind
+        (measured: a lockstep stack's niced recorder lost runs of states), so the main loop
+        lets the executor wake it for one message and takes the rest here, in a batch."""
+        taken = 0
+        for topic, sub in list(self._recorded.items()):
+            for _ in range(self.queue_depth):
+                try:
+                    with sub.handle:
+                        result = sub.handle.take_message(sub.msg_type, sub.raw)
+                except RuntimeError as exc:  # a publisher killed mid-write: that one is lost
+                    self.get_logger().warning(f"{topic}: a message could not be taken: {exc}")
+                    continue
+                if result is None:
+                    break
+                self._on_message(topic, *result)
+                taken += 1
+        return taken
+
     def drain(self, limit_s: float = DRAIN_LIMIT_S) -> int:
         """Take and write every message the middleware holds for our subscriptions, up to
         ``cutoff_ns`` if set (a subscription is done at its first later message: a running
@@ -238,17 +259,19 @@ class RecorderNode(Node):
 def main(args=None) -> int:
     stop = threading.Event()
     stopped_at: list[int] = []
+    node = None
 
     def on_signal(_signum, _frame) -> None:
         if not stopped_at:
             stopped_at.append(time.time_ns())
+            if node is not None:  # from now on, what the loop still takes is checked
+                node.cutoff_ns = stopped_at[0]
         stop.set()
 
     # Our own handlers: rclpy's would shut the context down (and raise in spin) before the bag
     # is closed; here SIGINT only ends the spin loop and the bag is closed below.
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
     previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
-    node = None
     code = 0
     try:
         node = RecorderNode()
@@ -256,8 +279,11 @@ def main(args=None) -> int:
         executor.add_node(node)
         while not stop.is_set() and rclpy.ok():
             executor.spin_once(timeout_sec=0.1)
+            node.take_queued()
         if stopped_at:
             node.cutoff_ns = stopped_at[0]
+            node.get_logger().info(f"stop signal at {node.cutoff_ns} ns (wall): nothing "
+                                   "received later is recorded")
         taken = node.drain()
         if taken:
             node.get_logger().info(f"took {taken} messages received before the stop")

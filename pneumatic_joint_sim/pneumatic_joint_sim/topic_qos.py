@@ -5,9 +5,10 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 # The 1 kHz streams (/plant_state, /valve_command, /joint_states, /clock). A reliable writer
 # keeps its last `depth` samples to re-send to a reader that lost some. Loop partners are never
 # more than a sample behind, but a recorder on a loaded machine can be: with a depth of 10 a
-# niced recorder's bag missed runs of 4-27 plant states. 1000 samples (1 s, ~0.1 MB) of
-# history cost nothing on the loop and let a lagging reader catch up.
-STREAM_PUBLISHER_QOS = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
+# niced recorder's bag missed runs of 4-27 plant states, with 1000 (and a lockstep stack at
+# 1.5 k steps/s) runs of ~90. 10,000 samples (~7-10 s, ~2 MB) of history cost nothing on the
+# loop and let a lagging reader catch up.
+STREAM_PUBLISHER_QOS = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
 # The loop's own input: only the newest sample matters (lockstep has one in flight at a time).
 STREAM_SUBSCRIPTION_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 # /trial_sample and /trial_result: every sample of a trial is learned from; 10 s of samples.

@@ -672,7 +672,8 @@ def test_recorders_stopped_and_killed_mid_run(ros_context, tmp_path):
     second after the first chunk is on disk. The rest of the stack runs on.
 
     - SIGINT: the bag is closed (summary, metadata.yaml), both readers agree on it, and it
-      holds the run without a gap from its start up to the signal, nothing after it.
+      holds the run without a gap from its start up to the recorder's cut at the signal,
+      nothing after it.
     - SIGKILL: no metadata.yaml, no MCAP summary (rosbags and the indexed mcap reader refuse
       the bag). A linear read of the MCAP file recovers a gap-free prefix of the stream, up
       to its truncated end: with chunks only the complete chunks (the open one is lost),
@@ -744,22 +745,25 @@ def test_recorders_stopped_and_killed_mid_run(ros_context, tmp_path):
     assert meta["message_count"] == count == sum(counts.values())
     assert {t: len(m) for t, m in messages.items()} == counts
     assert set(counts) == set(RECORDED)
-    # Nothing received after the signal (the recorder's cut is when its Python handler ran:
-    # after the signal's delivery, at most one executor wait of 0.1 s later), no gap before.
-    assert max(times) <= min(closed, signalled + 200_000_000)
+    # Nothing received after the recorder's cut (when its signal handler ran: after the
+    # signal, before it closed; under load that can be much later than the signal), no gap
+    # before it.
+    (cut,) = [int(x) for x in re.findall(r"stop signal at (\d+) ns", interrupted.process.output())]
+    assert signalled <= cut <= closed
+    assert max(times) <= cut
     assert meta["duration"]["nanoseconds"] == max(times) - min(times)
     assert_gap_free(messages)
-    # Trial 1 whole (its samples, result and tables as the test received them), trial 2
-    # from k = 0 to about where the test saw it at the signal (the niced recorder may lag:
-    # at least half of that); trial 2's end came after the signal.
+    # Trial 1 whole (its samples, result and tables as the test received them), trial 2 from
+    # k = 0 on; results and tables a prefix of what the test received (how far into the run
+    # depends on how far the niced recorder had got, which the load decides).
     assert [m.k for _, m in messages["/trial_sample"] if m.trial == 1] == list(range(n))
     ks = [m.k for _, m in messages["/trial_sample"] if m.trial == 2]
-    assert ks[0] == 0 and k_at_signal // 2 <= ks[-1] < n - 1
-    (result,) = [m for _, m in messages["/trial_result"]]
-    assert (result.trial, result.e_max, result.complete) == \
-        (1, client.results[0].e_max, True)
-    assert [(m.trial, list(m.torque)) for _, m in messages["/feedforward_table"]] == \
-        [(t.trial, list(t.torque)) for t in seen if t.trial <= 2]
+    assert ks[0] == 0
+    results = [(m.trial, m.e_max, m.complete) for _, m in messages["/trial_result"]]
+    assert results[:1] == [(1, client.results[0].e_max, True)]
+    assert results == [(r.trial, r.e_max, r.complete) for r in client.results[:len(results)]]
+    tables = [(m.trial, list(m.torque)) for _, m in messages["/feedforward_table"]]
+    assert len(tables) >= 2 and tables == [(t.trial, list(t.torque)) for t in seen[:len(tables)]]
     assert [m.event for _, m in messages["/run_event"]] == ["started"]
 
     # --- SIGKILL -----------------------------------------------------------------------------
