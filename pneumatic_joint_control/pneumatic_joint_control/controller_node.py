@@ -80,6 +80,10 @@ PARAMETERS = [
               0.01, 600.0),
     ParamSpec("watchdog_timeout", 0.02, "Realtime: age of the latest plant state after which "
               "the valves close and a running trial is aborted, s.", 0.002, 1.0),
+    ParamSpec("catch_up_limit", 10, "Realtime: a late cycle that passed at most this many "
+              "trial samples plays them with its measurement (the trial stays complete and "
+              "can teach); a longer stall skips them and the trial is not learned from. 0: "
+              "always skip.", 0, 100, read_only=True),
     ParamSpec("table_wait_timeout", 5.0, "Lockstep: longest wall time to wait for the ILC's "
               "table of the next trial before running it without, s.", 0.0, 60.0),
     ParamSpec("timing_report_period", 1.0, "Realtime: period of the loop_timing report, s.",
@@ -101,8 +105,10 @@ class ControllerNode(Node):
         gains = load_gains(p["gains_file"] or default_gains_file(), self.profile.name)
         self.mode = p["mode"]
         self.dt = 1.0 / p["rate_hz"]
-        self.sequencer = TrialSequencer(JointController(self.profile, gains, self.dt), self.dt,
-                                        rest_time=p["rest_time"])
+        # Lockstep never passes a sample (one step per state): only realtime catches up.
+        self.sequencer = TrialSequencer(
+            JointController(self.profile, gains, self.dt), self.dt, rest_time=p["rest_time"],
+            catch_up_limit=p["catch_up_limit"] if p["mode"] == "realtime" else 0)
         # The loop thread and the executor (services, tables, timers) share the sequencer.
         self._lock = threading.Lock()
         self._answered: tuple[int, ValveCommand] | None = None  # lockstep: last step answered
@@ -306,8 +312,9 @@ class ControllerNode(Node):
 
     # --- helpers -----------------------------------------------------------------------------
     def _publish_step_outputs(self, out: StepOutput) -> None:
-        if out.sample is not None:
-            s = out.sample
+        for s in (*out.caught_up, out.sample):
+            if s is None:
+                continue
             self.sample_pub.publish(TrialSample(
                 trial=s.trial, k=s.k, trajectory_id=s.trajectory_id, reference=s.reference,
                 angle=s.angle, error=s.error, feedforward_torque=s.feedforward_torque,
@@ -336,7 +343,8 @@ class ControllerNode(Node):
         self.get_logger().info(
             f"trial {r.trial}: e_max {math.degrees(r.e_max):.4f} deg, e_rms "
             f"{math.degrees(r.e_rms):.4f} deg, {'complete' if r.complete else r.abort_reason}, "
-            f"table {r.table_source}")
+            f"table {r.table_source}"
+            + (f", {r.caught_up} samples played late (caught up)" if r.caught_up else ""))
 
     def shutdown(self) -> None:
         if self.mode == "realtime":

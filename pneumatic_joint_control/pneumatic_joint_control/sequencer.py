@@ -91,6 +91,8 @@ class TrialResultData:
         e_rms: RMS of e over the samples run, rad.
         table_trial: Trial of the table applied; 0 = none.
         table_source: "none", "matched" or "previous".
+        caught_up: Samples played late (realtime): passed by a late cycle and run in it, with
+            its measurement, instead of being skipped (see ``TrialSequencer``).
     """
 
     trial: int
@@ -103,16 +105,21 @@ class TrialResultData:
     e_rms: float
     table_trial: int
     table_source: str
+    caught_up: int = 0
 
 
 @dataclass(frozen=True, slots=True)
 class StepOutput:
-    """Result of one sequencer step: valve commands (kg/s) and what to publish."""
+    """Result of one sequencer step: valve commands (kg/s) and what to publish.
+
+    ``caught_up``: samples of the k a late realtime cycle passed, played in this step before
+    ``sample`` (in order; empty unless ``catch_up_limit`` > 0)."""
 
     mass_flow_1: float
     mass_flow_2: float
     sample: TrialSampleData | None
     result: TrialResultData | None
+    caught_up: tuple[TrialSampleData, ...] = ()
 
 
 _SAFE = StepOutput(0.0, 0.0, None, None)
@@ -127,14 +134,19 @@ class TrialSequencer:
         rest_time: Rest before each trial, s.
     """
 
-    def __init__(self, controller: JointController, dt: float, rest_time: float = 0.5) -> None:
+    def __init__(self, controller: JointController, dt: float, rest_time: float = 0.5,
+                 catch_up_limit: int = 0) -> None:
         if not (math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be > 0, got {dt!r}")
         if not (math.isfinite(rest_time) and rest_time >= 0):
             raise ValueError(f"rest_time must be >= 0, got {rest_time!r}")
+        if isinstance(catch_up_limit, bool) or not isinstance(catch_up_limit, int) \
+                or catch_up_limit < 0:
+            raise ValueError(f"catch_up_limit must be an integer >= 0, got {catch_up_limit!r}")
         self.controller = controller
         self.dt = float(dt)
         self.rest_time = float(rest_time)
+        self.catch_up_limit = catch_up_limit
         self.phase = "idle"
         self._trajectory: Trajectory | None = None
         self._repetitions = 0
@@ -154,6 +166,7 @@ class TrialSequencer:
         self._k_next = 0
         self._trial_start: float | None = None
         self._samples = 0
+        self._caught_up = 0
         self._e_max = 0.0
         self._e_sq = 0.0
 
@@ -350,6 +363,7 @@ class TrialSequencer:
                     del self._tables[t]
         self._k_next = 0
         self._samples = 0
+        self._caught_up = 0
         self._e_max = 0.0
         self._e_sq = 0.0
         self.phase = "trial"
@@ -366,6 +380,32 @@ class TrialSequencer:
                 trial_time = now - self._trial_start
             if trial_time is not None:
                 k = min(last, max(k, round(trial_time / self.dt)))
+        caught_up: tuple[TrialSampleData, ...] = ()
+        passed = k - self._k_next
+        if 0 < passed <= self.catch_up_limit:
+            # A late cycle passed `passed` samples. Play them now, with this measurement and
+            # the cycle's time split evenly, so the trial keeps every sample (and can teach)
+            # instead of losing them; a longer stall is skipped and leaves the trial incomplete.
+            if dt is not None:
+                dt /= passed + 1
+            caught_up = tuple(self._play(j, meas, dt)[1] for j in range(self._k_next, k))
+            self._caught_up += passed
+        out, sample = self._play(k, meas, dt)
+        result = None
+        if k == last:
+            missed = traj.samples - self._samples
+            result = self._result(f"{missed} of {traj.samples} samples skipped (late cycles)"
+                                  if missed else "")
+            if self._trial < self._repetitions:
+                self._begin_transition(traj.end_angle)
+            else:
+                self._hold = Reference(traj.end_angle, 0.0, 0.0, 0.0)
+                self.phase = "done"
+        return StepOutput(out.mass_flow_1, out.mass_flow_2, sample, result, caught_up)
+
+    def _play(self, k: int, meas: Measurement, dt: float | None):
+        """Control step of trial sample k: the controller's output and the sample."""
+        traj = self._trajectory
         ref = traj.reference(k)
         table = self._table
         if table is None:
@@ -380,19 +420,8 @@ class TrialSequencer:
             self._e_max = abs(error)
         self._e_sq += error * error
         self._k_next = k + 1
-        sample = TrialSampleData(self._trial, k, traj.trajectory_id, ref.angle, meas.angle,
-                                 error, ilc, out.tau_feedback)
-        result = None
-        if k == last:
-            missed = traj.samples - self._samples
-            result = self._result(f"{missed} of {traj.samples} samples skipped (late cycles)"
-                                  if missed else "")
-            if self._trial < self._repetitions:
-                self._begin_transition(traj.end_angle)
-            else:
-                self._hold = Reference(traj.end_angle, 0.0, 0.0, 0.0)
-                self.phase = "done"
-        return StepOutput(out.mass_flow_1, out.mass_flow_2, sample, result)
+        return out, TrialSampleData(self._trial, k, traj.trajectory_id, ref.angle, meas.angle,
+                                    error, ilc, out.tau_feedback)
 
     def _result(self, abort_reason: str) -> TrialResultData:
         traj = self._trajectory
@@ -401,4 +430,5 @@ class TrialSequencer:
             trial=self._trial, trajectory_id=traj.trajectory_id, samples=n,
             expected_samples=traj.samples, complete=not abort_reason, abort_reason=abort_reason,
             e_max=self._e_max, e_rms=math.sqrt(self._e_sq / n) if n else 0.0,
-            table_trial=self._table_trial, table_source=self._table_source)
+            table_trial=self._table_trial, table_source=self._table_source,
+            caught_up=self._caught_up)

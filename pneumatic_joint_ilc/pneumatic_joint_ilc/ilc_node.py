@@ -11,6 +11,8 @@ applied. An incomplete or aborted trial teaches nothing: the previous table is p
 for trial j+1 and the reason logged. Tables are kept per trajectory id, persisted (atomically)
 with their learning history, and reloaded on start; a "started" run event is answered with the
 table for trial 1 (the persisted one, or zeros), so a new run continues where the last stopped.
+The 1 kHz samples are taken on a thread of their own (``message_loop``), the rest by the
+executor; both under one lock.
 """
 
 from __future__ import annotations
@@ -18,6 +20,7 @@ from __future__ import annotations
 import math
 import os
 import sys
+import threading
 import time
 from pathlib import Path
 
@@ -33,6 +36,7 @@ from pneumatic_joint_ilc.table_store import TableStore, TableStoreError
 from pneumatic_joint_ilc.trial_assembler import AssembledTrial, TrialAssembler
 from pneumatic_joint_msgs.msg import FeedforwardTable, RunEvent, TrialResult, TrialSample
 from pneumatic_joint_msgs.srv import ForgetTable
+from pneumatic_joint_sim.message_loop import MessageLoop
 from pneumatic_joint_sim.node_main import run_node
 from pneumatic_joint_sim.profile import ProfileError, load_profile
 from pneumatic_joint_sim.ros_parameters import ParamSpec, declare_parameters
@@ -105,6 +109,9 @@ class IlcNode(Node):
         for problem in self.learner.problems:
             self.get_logger().error(f"table store: {problem}")
         self.add_on_set_parameters_callback(self._on_set_law_parameters)
+        # The sample loop's thread and the executor (events, results, timer, services,
+        # parameters) share the assembler and the learner.
+        self._lock = threading.Lock()
         self.assembler = TrialAssembler()
         self.run: RunEvent | None = None
         self._pending_result: TrialResult | None = None
@@ -114,12 +121,15 @@ class IlcNode(Node):
 
         self.table_pub = self.create_publisher(FeedforwardTable, "feedforward_table", LATCHED_QOS)
         self.create_subscription(RunEvent, "run_event", self._on_run_event, LATCHED_QOS)
-        self.create_subscription(TrialSample, "trial_sample", self._on_sample, TRIAL_QOS)
+        # 1 kHz: taken on a thread of its own, not by the executor (see message_loop).
+        self.sample_loop = MessageLoop(self, TrialSample, "trial_sample", TRIAL_QOS,
+                                       self._on_sample)
         self.create_subscription(TrialResult, "trial_result", self._on_result, TRIAL_QOS)
         self.create_service(ForgetTable, "forget_table", self._on_forget)
         self.get_logger().info(
             f"ilc: law {law.name}, delay {law.delay}, convergence bound {bound:.4f} (< 1), "
             f"{len(self.learner.tables)} table(s) from {self.learner.store.directory}")
+        self.sample_loop.start()
 
     # --- the law -----------------------------------------------------------------------------
     def _build_law(self, values: dict):
@@ -136,68 +146,73 @@ class IlcNode(Node):
             law, bound = self._build_law(values)
         except (ConvergenceError, ValueError) as exc:
             return SetParametersResult(successful=False, reason=str(exc))
-        self.learner.set_law(law, bound)
+        with self._lock:
+            self.learner.set_law(law, bound)
         self.get_logger().info(f"law now {law.name}, delay {law.delay}, bound {bound:.3f}")
         return SetParametersResult(successful=True)
 
     # --- runs and trials ---------------------------------------------------------------------
     def _on_run_event(self, msg: RunEvent) -> None:
-        if msg.event != "started":
-            self.run = None
-            return
-        self.run = msg
-        self.assembler = TrialAssembler()
-        self._pending_result = None
-        if not msg.learning:
-            return
-        record = self.learner.tables.get(msg.trajectory_id)
-        if record is not None:
-            self.get_logger().info(f"continuing the learned table of {msg.trajectory_id} "
-                                   f"({len(record.history)} trials learned)")
-        self._publish(msg.trajectory_id, 1, self.learner.first_table(msg.trajectory_id,
-                                                                     msg.samples))
+        with self._lock:
+            if msg.event != "started":
+                self.run = None
+                return
+            self.run = msg
+            self.assembler = TrialAssembler()
+            self._pending_result = None
+            if not msg.learning:
+                return
+            record = self.learner.tables.get(msg.trajectory_id)
+            if record is not None:
+                self.get_logger().info(f"continuing the learned table of {msg.trajectory_id} "
+                                       f"({len(record.history)} trials learned)")
+            self._publish(msg.trajectory_id, 1, self.learner.first_table(msg.trajectory_id,
+                                                                         msg.samples))
 
     def _on_sample(self, msg: TrialSample) -> None:
-        pending = self._pending_result
-        if pending is not None:
-            if (msg.trial, msg.trajectory_id) != (pending.trial, pending.trajectory_id):
-                self._finish(pending)  # the next trial began: the result's samples are all in
-            else:
-                self._pending_since = time.monotonic()  # they are still coming in
-        self.assembler.add(msg.trial, msg.k, msg.trajectory_id, msg.reference, msg.angle,
-                           msg.error, msg.feedforward_torque, msg.feedback_torque)
-        pending = self._pending_result
-        if pending is not None and self.assembler.samples >= pending.expected_samples:
-            self._finish(pending)
+        with self._lock:
+            pending = self._pending_result
+            if pending is not None:
+                if (msg.trial, msg.trajectory_id) != (pending.trial, pending.trajectory_id):
+                    self._finish(pending)  # the next trial began: the result's samples are all in
+                else:
+                    self._pending_since = time.monotonic()  # they are still coming in
+            self.assembler.add(msg.trial, msg.k, msg.trajectory_id, msg.reference, msg.angle,
+                               msg.error, msg.feedforward_torque, msg.feedback_torque)
+            pending = self._pending_result
+            if pending is not None and self.assembler.samples >= pending.expected_samples:
+                self._finish(pending)
 
     def _on_result(self, msg: TrialResult) -> None:
-        if not msg.learning:
-            self.assembler = TrialAssembler()
-            return
-        # Samples and results are different topics: DDS keeps no order between them, so the
-        # last samples of a trial may still be queued when its result arrives. Learn once the
-        # samples are complete, or when the next trial starts or no sample of this trial came
-        # for RESULT_GRACE.
-        if self._pending_result is not None:
-            self._finish(self._pending_result)
-        if self.assembler.samples >= msg.expected_samples or not msg.complete:
-            self._finish(msg)
-        else:
-            self._pending_result = msg
-            self._pending_since = time.monotonic()
-            self._grace_over = False
+        with self._lock:
+            if not msg.learning:
+                self.assembler = TrialAssembler()
+                return
+            # Samples and results are different topics: DDS keeps no order between them, so the
+            # last samples of a trial may still be queued when its result arrives. Learn once the
+            # samples are complete, or when the next trial starts or no sample of this trial came
+            # for RESULT_GRACE.
+            if self._pending_result is not None:
+                self._finish(self._pending_result)
+            if self.assembler.samples >= msg.expected_samples or not msg.complete:
+                self._finish(msg)
+            else:
+                self._pending_result = msg
+                self._pending_since = time.monotonic()
+                self._grace_over = False
 
     def _check_pending(self) -> None:
-        if self._pending_result is None:
-            return
-        if time.monotonic() - self._pending_since <= RESULT_GRACE:
-            self._grace_over = False
-        elif self._grace_over:  # and no sample of the trial came since the last check
-            self._finish(self._pending_result)
-        else:
-            # Finish at the next check: after a pause of this process (load) its timers run
-            # before the samples that were queued meanwhile.
-            self._grace_over = True
+        with self._lock:
+            if self._pending_result is None:
+                return
+            if time.monotonic() - self._pending_since <= RESULT_GRACE:
+                self._grace_over = False
+            elif self._grace_over:  # and no sample of the trial came since the last check
+                self._finish(self._pending_result)
+            else:
+                # Finish at the next check: after a pause of this process (load) its timers run
+                # before the samples that were queued meanwhile.
+                self._grace_over = True
 
     def _finish(self, msg: TrialResult) -> None:
         self._pending_result = None
@@ -229,7 +244,8 @@ class IlcNode(Node):
 
     def _on_forget(self, request: ForgetTable.Request, response: ForgetTable.Response):
         try:
-            existed = self.learner.forget(request.trajectory_id)
+            with self._lock:
+                existed = self.learner.forget(request.trajectory_id)
         except (TableStoreError, ValueError) as exc:
             response.success, response.message = False, str(exc)
             return response
@@ -238,6 +254,10 @@ class IlcNode(Node):
                             else f"no table for {request.trajectory_id}")
         self.get_logger().info(response.message)
         return response
+
+
+    def shutdown(self) -> None:
+        self.sample_loop.stop()
 
 
 def main(args=None) -> int:

@@ -284,6 +284,46 @@ def test_realtime_trial_time_skips_are_reported():
     assert not result.complete and "2 of 141 samples skipped" in result.abort_reason
 
 
+def test_realtime_late_cycles_within_the_catch_up_limit_keep_the_trial_complete():
+    """A cycle 3.1 ms late passes two samples: with catch_up_limit 3 they are played in that
+    cycle, in order, with its measurement and a third of its period each, and the trial
+    keeps all 141 samples (it can teach). A 10 ms stall (9 samples) is beyond the limit:
+    skipped, the trial incomplete."""
+    ctl = RecordingController()
+    seq = TrialSequencer(ctl, DT, rest_time=REST, catch_up_limit=3)
+    seq.start(TRAJ, 2, False, 0.0)
+    for stall in (3.1e-3, 10e-3):
+        until_trial_start(seq)
+        ks = [seq.step(AT_REST, dt=DT, trial_time=0.0).sample.k]
+        t, out, late = 0.0, None, None
+        while out is None or out.result is None:
+            period = stall if len(ks) == 10 else 1e-3
+            t += period
+            calls = len(ctl.calls)
+            out = seq.step(AT_REST, dt=period, trial_time=t)
+            if out.caught_up:
+                late = (out, ctl.calls[calls:])
+            ks += [s.k for s in (*out.caught_up, out.sample)]
+        result = out.result
+        assert ks == sorted(set(ks)) and ks[-1] == TRAJ.samples - 1
+        if stall < 5e-3:
+            caught, calls = late
+            assert [s.k for s in caught.caught_up] == [10, 11] and caught.sample.k == 12
+            assert [c[3] for c in calls] == pytest.approx([stall / 3] * 3)
+            assert result.complete and result.samples == len(ks) == TRAJ.samples
+            assert result.caught_up == 2
+        else:
+            assert late is None
+            assert not result.complete and "9 of 141 samples skipped" in result.abort_reason
+            assert result.samples == len(ks) == TRAJ.samples - 9
+
+
+def test_catch_up_limit_must_be_a_whole_number():
+    for bad in (-1, 1.5, True):
+        with pytest.raises(ValueError, match="catch_up_limit"):
+            TrialSequencer(RecordingController(), DT, catch_up_limit=bad)
+
+
 def test_realtime_never_skips_the_result_and_never_repeats_k():
     seq, _ = make()
     seq.start(TRAJ, 1, False, 0.0)
