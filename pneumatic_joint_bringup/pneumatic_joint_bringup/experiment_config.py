@@ -55,9 +55,12 @@ class ExperimentConfig:
         if not 1 <= self.trials <= 10_000:
             raise ValueError(f"trials must be 1..10000, got {self.trials}")
         try:  # a bad override is an error here, not in a node later
-            ControllerGains.from_dict(dict(self.gains))
+            overridden = ControllerGains.from_dict(self.gains)
         except GainsError as exc:
             raise ValueError(f"controller gains: {exc}") from None
+        if "kp" in self.gains and not overridden.kp > 0:
+            raise ValueError("controller gains: kp must be > 0 (the loop needs a position gain, "
+                             "and the ILC's model of it)")
 
     def controller_gains(self, profile_name: str) -> ControllerGains:
         """The shipped gains of the joint ``profile_name`` with ``gains`` applied."""

@@ -3,6 +3,7 @@ and the client that drives it through the ``run_trajectory`` service."""
 
 from __future__ import annotations
 
+import hashlib
 import time
 from collections.abc import Callable
 from dataclasses import asdict
@@ -56,7 +57,7 @@ class JointStack:
         controller = {"mode": mode, "profile": config.profile, "rest_time": config.rest_time}
         if config.watchdog_timeout is not None:
             controller["watchdog_timeout"] = config.watchdog_timeout
-        gains_file = write_gains(config, log_dir, namespace)
+        gains_file = write_gains(config, log_dir)
         if gains_file is not None:
             controller["gains_file"] = str(gains_file)
         self.processes.append(NodeProcess(
@@ -88,16 +89,18 @@ class JointStack:
         return {p.name: p.stop() for p in order}
 
 
-def write_gains(config: ExperimentConfig, log_dir: Path, namespace: str | None) -> Path | None:
+def write_gains(config: ExperimentConfig, log_dir: Path) -> Path | None:
     """With gain overrides in ``config``: the joint's gains with them applied, written as a
     gains file in ``log_dir`` for the controller and the ILC; else None (shipped gains)."""
     if not config.gains:
         return None
     gains = config.controller_gains(load_profile(config.profile).name)
-    tag = namespace.strip("/").replace("/", "_") if namespace else ""
-    path = Path(log_dir) / f"controller_gains{'_' + tag if tag else ''}.yaml"
+    text = yaml.safe_dump(asdict(gains), sort_keys=False)
+    # Named by its content: stacks sharing a log directory never overwrite each other's.
+    digest = hashlib.sha256(text.encode()).hexdigest()[:12]
+    path = Path(log_dir) / f"controller_gains_{digest}.yaml"
     path.parent.mkdir(parents=True, exist_ok=True)
-    path.write_text(yaml.safe_dump(asdict(gains), sort_keys=False))
+    path.write_text(text)
     return path
 
 

@@ -424,17 +424,17 @@ def check_convergence(law: LearningLaw, model: ClosedLoopModel, limit: float = 1
     return bound
 
 
-# Defaults of ``make_law``, tuned for the default joint with the gains of
+# Defaults of ``make_law``, tuned for the default joint on the nonlinear plant and controller
+# composed offline: the feedback-error and norm-optimal laws with the gains of
 # pneumatic_joint_control/config/controller.yaml (kp 9.375, ki 39.06, kd 0.75, pressure gain
-# 150) on the linear model (tests/unit/test_ilc_laws.py) and on the nonlinear plant and
-# controller composed offline. Other joints or gains may need their own values;
-# ``check_convergence`` refuses those that violate the bound.
+# 150), the P- and PD-type with the same gains but ki = 0 (below). Other joints or gains may
+# need their own values; ``check_convergence`` refuses those that violate the bound.
 LAW_DEFAULTS: dict[str, dict[str, object]] = {
     # The P-type learns under a PD position loop (ki = 0: G(0) = 1/kp); under the PI loop
     # G(0) = 0 and it barely learns at all (README, Results). With ki = 0: gain 10, v = 35,
     # Gaussian Q at 20 Hz: 22x e_max and 135x e_rms in 20 trials, monotone, and 200 trials
     # end at 1.15x the least e_max. Gain 14 learns faster (32x) but drifts up from trial 20 on
-    # (3x the least e_max at 200); a 15 Hz Q holds, at 21x. Bound 0.82 on that loop.
+    # (3x the least e_max at 200); a 15 Hz Q holds, at 21x. Bound 0.78 on that loop.
     "p": {"gain": 10.0, "delay": 35, "q_cutoff_hz": 20.0},
     "pd": {"gain": 10.0, "derivative_gain": 0.02, "delay": 35, "q_cutoff_hz": 20.0},
     # γ = 0.8, v = 10 (pressure loop + valve lag), Butterworth Q (order 4, forward-backward)

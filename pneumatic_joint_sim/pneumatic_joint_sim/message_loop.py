@@ -15,6 +15,7 @@ rclpy has no public wait-set API; this uses the one its executors are built on
 from __future__ import annotations
 
 import threading
+import time
 import traceback
 from collections.abc import Callable
 
@@ -60,6 +61,7 @@ class MessageLoop:
         sub, context = self.subscription, self._node.context
         wait_set = None
         while self._alive():
+            messages = []
             try:
                 with sub.handle, context.handle:
                     if wait_set is None:
@@ -67,15 +69,18 @@ class MessageLoop:
                     wait_set.clear_entities()
                     wait_set.add_subscription(sub.handle)
                     wait_set.wait(WAKE_PERIOD_NS)
-                    messages = []
                     while (taken := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
                         messages.append(taken[0])
-            except (InvalidHandle, RuntimeError) as exc:
+            except InvalidHandle:
+                return  # the subscription or the context was destroyed: nothing to wait for
+            except RuntimeError as exc:
                 if not self._alive():
-                    return  # shutting down: the handles went away under the wait
-                self._node.get_logger().warning(
-                    f"a message could not be taken and is lost: {exc}")
-                continue
+                    return  # shutting down: the context went away under the wait
+                # One message rclpy could not take (a publisher killed mid-write); those
+                # taken before it are handled below. Pause a wake period, in case it repeats.
+                self._node.get_logger().warning(f"waiting for or taking a message failed, "
+                                                f"one is lost: {exc}")
+                time.sleep(WAKE_PERIOD_NS / 1e9)
             for msg in messages:
                 try:
                     self._handle(msg)

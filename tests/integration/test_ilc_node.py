@@ -37,7 +37,8 @@ def waypoint_file(tmp_path):
 def test_lockstep_learning_equals_offline_and_persists(ros_domain, tmp_path, waypoint_file,
                                                        probe):
     # The paper's P-type under the PD loop it learns with: the gain override reaches the
-    # controller and the ILC's model as a gains file, or the numbers would differ.
+    # controller as a gains file (or the errors would differ) and the ILC's model (or its
+    # convergence bound would: 0.78 with ki = 0, 0.99 with the PI).
     pd_loop = {"ki": 0.0}
     config = ExperimentConfig(mode="lockstep", law="p", gains=pd_loop,
                               trajectory=str(waypoint_file), trials=3)
@@ -57,6 +58,9 @@ def test_lockstep_learning_equals_offline_and_persists(ros_domain, tmp_path, way
     # The table of trial 4 and the history of the three trials persist in table_dir.
     stored = json.loads((tables / f"{tid}.json").read_text())
     assert stored["trial"] == 4 and len(stored["history"]) == 3
+    bounds = [h["convergence_bound"] for h in stored["history"]]
+    assert bounds == pytest.approx([offline["convergence_bound"]] * 3, abs=1e-12)
+    assert offline["convergence_bound"] < 0.8
 
     # A new run continues from the persisted table (published for its trial 1) ...
     _, again = run_stack(ExperimentConfig(mode="lockstep", gains=pd_loop,

@@ -17,6 +17,8 @@ from pneumatic_joint_control.joint_controller import default_gains, load_gains
     ({"kii": 0.0}, "unknown gain key"),
     ({"ki": -1.0}, "kp, ki and kd must be >= 0"),
     ({"kp": "stiff"}, "must be a finite number"),
+    ({"kp": 0.0}, "kp must be > 0"),
+    (["ki", 0.0], "gains must be a mapping"),
 ])
 def test_bad_overrides_are_refused_with_the_key(gains, message):
     with pytest.raises(ValueError, match=message):
@@ -31,10 +33,11 @@ def test_overrides_apply_on_the_joints_own_gains():
 
 def test_the_gains_file_of_the_nodes_reads_back_as_the_offline_gains(tmp_path):
     config = ExperimentConfig(profile="hand_axis", gains={"ki": 0.0, "kd": 0.1})
-    path = write_gains(config, tmp_path, "/arm/j1")
-    assert path.name == "controller_gains_arm_j1.yaml"
+    path = write_gains(config, tmp_path)
     assert load_gains(path, "hand_axis") == config.controller_gains("hand_axis")
-    assert write_gains(ExperimentConfig(), tmp_path, None) is None  # shipped gains: no file
+    other = write_gains(ExperimentConfig(profile="hand_axis", gains={"ki": 0.0}), tmp_path)
+    assert other != path and load_gains(path, "hand_axis").kd == 0.1  # none overwritten
+    assert write_gains(ExperimentConfig(), tmp_path) is None  # shipped gains: no file
 
 
 def test_cli_gain_option():
