@@ -49,6 +49,10 @@ APPROACH_TOLERANCE = 1e-3
 APPROACH_LIMIT_FRACTION = 0.25
 #: Shortest approach move, s.
 MIN_APPROACH_TIME = 0.5
+# A trial with more of its samples played late (caught up) than this is not complete: under a
+# load burst (measured: 1,079 of 6,801 late in one realtime trial, e_max 3.6° against 0.7°
+# around it) the trial is not the repeating one the next should learn from.
+CATCH_UP_BUDGET = 0.01
 
 
 @dataclass(frozen=True, slots=True)
@@ -394,8 +398,11 @@ class TrialSequencer:
         result = None
         if k == last:
             missed = traj.samples - self._samples
-            result = self._result(f"{missed} of {traj.samples} samples skipped (late cycles)"
-                                  if missed else "")
+            reason = f"{missed} of {traj.samples} samples skipped (late cycles)" if missed else ""
+            if not reason and self._caught_up > CATCH_UP_BUDGET * traj.samples:
+                reason = (f"{self._caught_up} of {traj.samples} samples played late (more "
+                          f"than {CATCH_UP_BUDGET:.0%})")
+            result = self._result(reason)
             if self._trial < self._repetitions:
                 self._begin_transition(traj.end_angle)
             else:

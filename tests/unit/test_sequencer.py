@@ -287,11 +287,12 @@ def test_realtime_trial_time_skips_are_reported():
 def test_realtime_late_cycles_within_the_catch_up_limit_keep_the_trial_complete():
     """A cycle 3.1 ms late passes two samples: with catch_up_limit 3 they are played in that
     cycle, in order, with its measurement and a third of its period each, and the trial
-    keeps all 141 samples (it can teach). A 10 ms stall (9 samples) is beyond the limit:
-    skipped, the trial incomplete."""
+    keeps all its samples (it can teach: 2 of 641 is within the 1 % budget). A 10 ms stall
+    (9 samples) is beyond the limit: skipped, the trial incomplete."""
+    traj = rest_move([(0.1, 0.0), (0.2, 0.1), (0.1, 0.0)], 0.12, DT)
     ctl = RecordingController()
     seq = TrialSequencer(ctl, DT, rest_time=REST, catch_up_limit=3)
-    seq.start(TRAJ, 2, False, 0.0)
+    seq.start(traj, 2, False, 0.0)
     for stall in (3.1e-3, 10e-3):
         until_trial_start(seq)
         ks = [seq.step(AT_REST, dt=DT, trial_time=0.0).sample.k]
@@ -305,17 +306,36 @@ def test_realtime_late_cycles_within_the_catch_up_limit_keep_the_trial_complete(
                 late = (out, ctl.calls[calls:])
             ks += [s.k for s in (*out.caught_up, out.sample)]
         result = out.result
-        assert ks == sorted(set(ks)) and ks[-1] == TRAJ.samples - 1
+        assert ks == sorted(set(ks)) and ks[-1] == traj.samples - 1
         if stall < 5e-3:
             caught, calls = late
             assert [s.k for s in caught.caught_up] == [10, 11] and caught.sample.k == 12
             assert [c[3] for c in calls] == pytest.approx([stall / 3] * 3)
-            assert result.complete and result.samples == len(ks) == TRAJ.samples
+            assert result.complete and result.samples == len(ks) == traj.samples
             assert result.caught_up == 2
         else:
             assert late is None
-            assert not result.complete and "9 of 141 samples skipped" in result.abort_reason
-            assert result.samples == len(ks) == TRAJ.samples - 9
+            assert not result.complete
+            assert f"9 of {traj.samples} samples skipped" in result.abort_reason
+            assert result.samples == len(ks) == traj.samples - 9
+
+
+def test_a_trial_with_more_than_the_budget_played_late_is_not_complete():
+    """Every third cycle 2.1 ms late (one sample caught up each): a third of the samples
+    played late, far over the 1 % budget: all samples there, but not complete."""
+    seq = TrialSequencer(RecordingController(), DT, rest_time=REST, catch_up_limit=3)
+    seq.start(TRAJ, 1, False, 0.0)
+    until_trial_start(seq)
+    out = seq.step(AT_REST, dt=DT, trial_time=0.0)
+    t, cycles = 0.0, 0
+    while out.result is None:
+        cycles += 1
+        period = 2.1e-3 if cycles % 3 == 0 else 1e-3
+        t += period
+        out = seq.step(AT_REST, dt=period, trial_time=t)
+    result = out.result
+    assert result.samples == TRAJ.samples and result.caught_up > 0.2 * TRAJ.samples
+    assert not result.complete and "played late (more than 1%)" in result.abort_reason
 
 
 def test_catch_up_limit_must_be_a_whole_number():
