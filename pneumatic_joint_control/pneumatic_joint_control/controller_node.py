@@ -271,11 +271,11 @@ class ControllerNode(Node):
     # --- realtime ----------------------------------------------------------------------------
     def _realtime_cycle(self, now: float, period: float) -> None:
         msg = take_latest(self._state_sub)
-        if msg is not None:
-            self._last_state = msg
-            self._latest = (msg, now)
-        latest = self._latest
-        with self._lock:
+        with self._lock:  # also over the publishing: it reads the sequencer's run
+            if msg is not None:
+                self._last_state = msg
+                self._latest = (msg, now)
+            latest = self._latest
             if latest is None:
                 return
             msg, received = latest
@@ -293,13 +293,13 @@ class ControllerNode(Node):
                 out = self.sequencer.step(_measurement(msg), dt=period, now=now)
                 command = ValveCommand(step=msg.step, mass_flow_1=out.mass_flow_1,
                                        mass_flow_2=out.mass_flow_2)
-        command.header.stamp = self.get_clock().now().to_msg()
-        self.command_pub.publish(command)
-        if result is not None:
-            self.get_logger().error(f"trial {result.trial} aborted: {result.abort_reason}")
-            self._publish_result(result)
-        if out is not None:
-            self._publish_step_outputs(out)
+            command.header.stamp = self.get_clock().now().to_msg()
+            self.command_pub.publish(command)
+            if result is not None:
+                self.get_logger().error(f"trial {result.trial} aborted: {result.abort_reason}")
+                self._publish_result(result)
+            if out is not None:
+                self._publish_step_outputs(out)
 
     def _publish_timing(self) -> None:
         s = self.loop.recorder.take_stats()

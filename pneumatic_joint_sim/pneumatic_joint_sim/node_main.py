@@ -42,6 +42,11 @@ def run_node(factory: Callable[[], Node], name: str,
     except config_errors as exc:
         print(f"{name}: {exc}", file=sys.stderr)
         return 2
+    except Exception:
+        if rclpy.ok():
+            raise
+        # SIGINT shut the context down while the node was still being built (seen on a loaded
+        # machine: "RCLError: context is invalid" from a create_* call): a clean stop.
     finally:
         if node is not None:
             shutdown = getattr(node, "shutdown", None)
