@@ -310,13 +310,14 @@ def plant_gone(client: StackClient, stack: JointStack, seen: list, sig: int,
         watch = into_trial(client, stack, seen, tid, spurious)
         if watch is None:
             continue
-        answers = sum(t.trial == 2 for t in seen)
+        known = len(seen)
         stopped = stop_node(stack, "plant", sig)
         stopped.check(sig)
         client.spin_until(lambda r=results, a=aborts: len(client.results) > r
                           and aborted_events(client) > a, 10,
                           f"the trial aborted after the plant's {sig.name}")
-        client.spin_until(lambda a=answers: sum(t.trial == 2 for t in seen) > a, 10,
+        after = client.results[-1].trial + 1
+        client.spin_until(lambda k=known, j=after: any(t.trial == j for t in seen[k:]), 10,
                           "the ILC's answer to the aborted trial")
         spin_for(client, 0.2, "more zero-flow commands")
         watch.close()
@@ -331,6 +332,12 @@ def plant_gone(client: StackClient, stack: JointStack, seen: list, sig: int,
                           "the controller on the new plant", stack.check_running)
         client.node.destroy_subscription(sub)
         latency, pause, closed = watch.closed_after()
+        first = client.results[results]
+        if first.trial != 1 or not first.abort_reason.startswith("watchdog"):
+            # Trial 1 had ended before the signal took effect (a loaded machine delays this
+            # test's steps): not the case under test. Again, with the new plant.
+            spurious.append(f"trial 1 ended first ({first.abort_reason or 'complete'})")
+            continue
         if latency > 0.0:
             return {"sig": sig, "aborted": client.results[results], "latency": latency,
                     "pause": pause, "closed": closed, "spurious": spurious, "stopped": stopped}
