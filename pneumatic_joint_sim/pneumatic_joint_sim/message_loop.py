@@ -14,7 +14,6 @@ rclpy has no public wait-set API; this uses the one its executors are built on
 
 from __future__ import annotations
 
-import threading
 import time
 import traceback
 from collections.abc import Callable
@@ -22,12 +21,12 @@ from collections.abc import Callable
 from rclpy.exceptions import InvalidHandle
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 
-from pneumatic_joint_sim.realtime_loop import loop_subscription
+from pneumatic_joint_sim.realtime_loop import LoopThread, loop_subscription
 
 WAKE_PERIOD_NS = 100_000_000  # the loop checks for stop() and shutdown every 0.1 s
 
 
-class MessageLoop:
+class MessageLoop(LoopThread):
     """Calls ``handle(msg)`` for every message of ``topic`` in arrival order, on its own thread.
 
     The subscription is a :func:`~pneumatic_joint_sim.realtime_loop.loop_subscription` (no
@@ -41,18 +40,7 @@ class MessageLoop:
         self._node = node
         self._handle = handle
         self.subscription = loop_subscription(node, msg_type, topic, qos)
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name=f"message-loop {topic}",
-                                        daemon=True)
-
-    def start(self) -> None:
-        self._thread.start()
-
-    def stop(self) -> None:
-        """End the loop and wait for it (at most one wake period and one ``handle``)."""
-        self._stop.set()
-        if self._thread.is_alive() and threading.current_thread() is not self._thread:
-            self._thread.join(timeout=2.0)
+        super().__init__(f"message-loop {topic}")  # stop() waits one wake period at most
 
     def _alive(self) -> bool:
         return not self._stop.is_set() and self._node.context.ok()

@@ -76,7 +76,29 @@ class PeriodRecorder:
         )
 
 
-class RealtimeLoop:
+class LoopThread:
+    """A daemon thread that runs ``_run`` from :meth:`start` until :meth:`stop` (which waits
+    for it); ``_run`` checks ``_stop``. The base of the nodes' loops."""
+
+    STOP_WAIT = 2.0  # s: the longest stop() waits for the thread
+
+    def __init__(self, name: str) -> None:
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, name=name, daemon=True)
+
+    def start(self) -> None:
+        self._thread.start()
+
+    def stop(self) -> None:
+        self._stop.set()
+        if self._thread.is_alive() and threading.current_thread() is not self._thread:
+            self._thread.join(timeout=self.STOP_WAIT)
+
+    def _run(self) -> None:
+        raise NotImplementedError
+
+
+class RealtimeLoop(LoopThread):
     """Calls ``cycle(now, period)`` every ``period`` seconds on a dedicated thread.
 
     ``now`` is the monotonic time of the cycle's start, ``period`` the measured time since the
@@ -95,16 +117,7 @@ class RealtimeLoop:
         self._cycle = cycle
         self._alive = alive
         self.recorder = PeriodRecorder(period)
-        self._stop = threading.Event()
-        self._thread = threading.Thread(target=self._run, name="realtime-loop", daemon=True)
-
-    def start(self) -> None:
-        self._thread.start()
-
-    def stop(self) -> None:
-        self._stop.set()
-        if self._thread.is_alive() and threading.current_thread() is not self._thread:
-            self._thread.join(timeout=1.0)
+        super().__init__("realtime-loop")
 
     def _run(self) -> None:
         period = self.period
