@@ -221,17 +221,22 @@ class RecorderNode(Node):
         taken = 0
         for topic, sub in list(self._recorded.items()):
             for _ in range(self.queue_depth):
-                try:
-                    with sub.handle:
-                        result = sub.handle.take_message(sub.msg_type, sub.raw)
-                except RuntimeError as exc:  # a publisher killed mid-write: that one is lost
-                    self.get_logger().warning(f"{topic}: a message could not be taken: {exc}")
-                    continue
+                result = self._take(topic, sub)
                 if result is None:
                     break
                 self._on_message(topic, *result)
                 taken += 1
         return taken
+
+    def _take(self, topic: str, sub):
+        """(raw message, info) of the next message queued on ``sub``, or None when none is (or
+        rclpy cannot take it: a publisher killed mid-write; that one is logged and lost)."""
+        try:
+            with sub.handle:
+                return sub.handle.take_message(sub.msg_type, sub.raw)
+        except RuntimeError as exc:
+            self.get_logger().warning(f"{topic}: a message could not be taken: {exc}")
+            return None
 
     def drain(self, limit_s: float = DRAIN_LIMIT_S) -> int:
         """Take and write every message the middleware holds for our subscriptions, up to
@@ -243,8 +248,7 @@ class RecorderNode(Node):
         pending = dict(self._recorded)
         while pending and time.monotonic() < deadline:
             for topic, sub in list(pending.items()):
-                with sub.handle:
-                    result = sub.handle.take_message(sub.msg_type, sub.raw)
+                result = self._take(topic, sub)
                 if result is not None and self._on_message(topic, *result):
                     taken += 1
                 else:
