@@ -15,11 +15,11 @@ from pathlib import Path
 
 import numpy as np
 
-from pneumatic_joint_sim.realtime_loop import RealtimeLoop
+from pneumatic_joint_sim.realtime_loop import DEFAULT_PRIORITY, RealtimeLoop
 
 
 def bare_loop_periods(seconds: float) -> np.ndarray:
-    loop = RealtimeLoop(1e-3, lambda now, period: None)
+    loop = RealtimeLoop(1e-3, lambda now, period: None, priority=DEFAULT_PRIORITY)
     loop.start()
     time.sleep(seconds)
     loop.stop()

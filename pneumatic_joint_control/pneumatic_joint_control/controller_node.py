@@ -13,9 +13,13 @@ Modes:
   ``table_wait_timeout`` s wall time, then the trial runs on the previous table and says so),
   so lockstep results do not depend on the machine's speed. The states are taken by a thread
   of their own (``message_loop``), not by the executor.
-- ``realtime``: a 1 kHz loop on absolute deadlines takes the latest state itself (not through
-  the executor, see ``realtime_loop``), computes with it and the measured period and publishes;
-  no fresh state for ``watchdog_timeout`` -> zero flow, the trial aborted.
+- ``realtime``: the plant's 1 kHz wall-clock loop sets the pace (the cycle of a synchronous
+  bus): each state is answered as it arrives, on the message loop's thread (SCHED_FIFO by
+  default), and the plant integrates with that answer if it arrives within
+  ``command_delay_steps`` periods. The measured time step and the trial time are those of
+  the plant's steps, so a plant that fell behind makes the trial skip (or play late) the
+  samples it passed. The arrival periods are published on ``loop_timing``. No fresh state
+  for ``watchdog_timeout`` -> zero flow, the trial aborted.
 """
 
 from __future__ import annotations
@@ -53,7 +57,12 @@ from pneumatic_joint_msgs.srv import RunTrajectory
 from pneumatic_joint_sim.message_loop import MessageLoop
 from pneumatic_joint_sim.node_main import run_node
 from pneumatic_joint_sim.profile import ProfileError, load_profile
-from pneumatic_joint_sim.realtime_loop import RealtimeLoop, loop_subscription, take_latest
+from pneumatic_joint_sim.realtime_loop import (
+    DEFAULT_PRIORITY,
+    MAX_PRIORITY,
+    PeriodRecorder,
+    make_process_realtime,
+)
 from pneumatic_joint_sim.ros_parameters import ParamSpec, declare_parameters
 from pneumatic_joint_sim.topic_qos import (
     LATCHED_QOS,
@@ -88,6 +97,11 @@ PARAMETERS = [
               "table of the next trial before running it without, s.", 0.0, 60.0),
     ParamSpec("timing_report_period", 1.0, "Realtime: period of the loop_timing report, s.",
               0.1, 60.0, read_only=True),
+    ParamSpec("realtime_priority", DEFAULT_PRIORITY, "Realtime: SCHED_FIFO priority of every "
+              "thread of the process (its 1 kHz loop, the executor, the middleware's threads "
+              "that deliver the loop's messages); 0: normal scheduling. Needs CAP_SYS_NICE or "
+              "an rtprio limit; without either the node runs normally scheduled and says so.",
+              0, MAX_PRIORITY, read_only=True),
 ]
 
 
@@ -114,8 +128,8 @@ class ControllerNode(Node):
         self._answered: tuple[int, ValveCommand] | None = None  # lockstep: last step answered
         self._pending: PlantState | None = None  # lockstep: a state held for a table
         self._wait_started = 0.0
-        self._latest: tuple[PlantState, float] | None = None  # realtime: state, receive time
         self._last_state: PlantState | None = None
+        self._last_arrival: float | None = None  # realtime: wall time the last state came
         self._last_answer_time = 0.0
 
         self.command_pub = self.create_publisher(ValveCommand, "valve_command",
@@ -127,9 +141,11 @@ class ControllerNode(Node):
         if self.mode == "lockstep":
             self.state_loop = MessageLoop(self, PlantState, "plant_state",
                                           STREAM_SUBSCRIPTION_QOS, self._on_state)
-        else:  # taken by the loop thread
-            self._state_sub = loop_subscription(self, PlantState, "plant_state",
-                                                STREAM_SUBSCRIPTION_QOS)
+        else:  # the watchdog looks every period, also when no state comes
+            self.arrivals = PeriodRecorder(self.dt)
+            self.state_loop = MessageLoop(
+                self, PlantState, "plant_state", STREAM_SUBSCRIPTION_QOS,
+                self._on_realtime_state, wake_period=self.dt, on_wake=self._watch_plant)
         self.create_subscription(FeedforwardTable, "feedforward_table", self._on_table,
                                  LATCHED_QOS)
         self.create_service(RunTrajectory, "run_trajectory", self._on_run)
@@ -138,12 +154,11 @@ class ControllerNode(Node):
             # Wall time: simulated time stands still while the plant waits for us.
             self.create_timer(0.01, self._check_table_wait,
                               clock=Clock(clock_type=ClockType.STEADY_TIME))
-            self.state_loop.start()
         else:
+            self.get_logger().info(make_process_realtime(p["realtime_priority"]))
             self.timing_pub = self.create_publisher(LoopTiming, "loop_timing", 10)
-            self.loop = RealtimeLoop(self.dt, self._realtime_cycle, self.context.ok)
             self.create_timer(p["timing_report_period"], self._publish_timing)
-            self.loop.start()
+        self.state_loop.start()
         self.get_logger().info(
             f"controller for '{self.profile.name}' in {self.mode} mode at {p['rate_hz']:.0f} Hz "
             f"(kp {gains.kp}, ki {gains.ki}, kd {gains.kd}, k_p {gains.pressure_gain} 1/s)")
@@ -269,40 +284,52 @@ class ControllerNode(Node):
                 self._release_pending()
 
     # --- realtime ----------------------------------------------------------------------------
-    def _realtime_cycle(self, now: float, period: float) -> None:
-        msg = take_latest(self._state_sub)
+    def _on_realtime_state(self, msg: PlantState) -> None:
+        """(Loop thread.) Answer a state at once, in the plant's time."""
+        now = time.monotonic()
         with self._lock:  # also over the publishing: it reads the sequencer's run
-            if msg is not None:
-                self._last_state = msg
-                self._latest = (msg, now)
-            latest = self._latest
-            if latest is None:
+            last = self._last_state
+            if last is not None and msg.step == last.step:
+                return  # a repeated state: answered already
+            if last is not None and msg.step < last.step:
+                last = None  # steps only grow: a restarted plant, counting from 0 again
+            if self._last_arrival is not None:
+                self.arrivals.record(now - self._last_arrival)
+            self._last_state, self._last_arrival = msg, now
+            steps = 1 if last is None else msg.step - last.step
+            out = self.sequencer.step(_measurement(msg), dt=steps * self.dt,
+                                      now=msg.step * self.dt)
+            command = ValveCommand(step=msg.step, mass_flow_1=out.mass_flow_1,
+                                   mass_flow_2=out.mass_flow_2)
+            command.header.stamp = self.get_clock().now().to_msg()
+            self.command_pub.publish(command)
+            self._publish_step_outputs(out)
+
+    def _watch_plant(self) -> None:
+        """(Loop thread, every wake-up.) No state for ``watchdog_timeout``: valves closed, a
+        running trial aborted."""
+        with self._lock:
+            if self._last_arrival is None:
                 return
-            msg, received = latest
-            age = now - received
-            if age > self.get_parameter("watchdog_timeout").value:
-                running = self.sequencer.phase in ("approach", "rest", "trial")
-                result = self.sequencer.abort(f"watchdog: no plant state for {age * 1e3:.0f} ms")
-                if running:
-                    self._publish_event("aborted", result.abort_reason if result else
-                                        f"watchdog: no plant state for {age * 1e3:.0f} ms")
-                command = ValveCommand(step=msg.step)  # zero flow: valves closed
-                out = None
-            else:
-                result = None
-                out = self.sequencer.step(_measurement(msg), dt=period, now=now)
-                command = ValveCommand(step=msg.step, mass_flow_1=out.mass_flow_1,
-                                       mass_flow_2=out.mass_flow_2)
+            age = time.monotonic() - self._last_arrival
+            if age <= self.get_parameter("watchdog_timeout").value:
+                return
+            running = self.sequencer.phase in ("approach", "rest", "trial")
+            reason = f"watchdog: no plant state for {age * 1e3:.0f} ms"
+            result = self.sequencer.abort(reason)
+            if running:
+                self._publish_event("aborted", reason)
+                where = f"trial {result.trial}" if result else "approach or rest"
+                self.get_logger().error(f"run aborted in its {where}: {reason}")
+            command = ValveCommand(step=self._last_state.step)  # zero flow: valves closed
             command.header.stamp = self.get_clock().now().to_msg()
             self.command_pub.publish(command)
             if result is not None:
-                self.get_logger().error(f"trial {result.trial} aborted: {result.abort_reason}")
                 self._publish_result(result)
-            if out is not None:
-                self._publish_step_outputs(out)
 
     def _publish_timing(self) -> None:
-        s = self.loop.recorder.take_stats()
+        with self._lock:
+            s = self.arrivals.take_stats()
         msg = LoopTiming(loop="controller", target_period=s.target_period, cycles=s.cycles,
                          late_cycles=s.late_cycles, period_mean=s.period_mean,
                          period_p50=s.period_p50, period_p99=s.period_p99,
@@ -347,10 +374,7 @@ class ControllerNode(Node):
             + (f", {r.caught_up} samples played late (caught up)" if r.caught_up else ""))
 
     def shutdown(self) -> None:
-        if self.mode == "realtime":
-            self.loop.stop()
-        else:
-            self.state_loop.stop()
+        self.state_loop.stop()
 
 
 def _measurement(msg: PlantState) -> Measurement:

@@ -9,4 +9,6 @@ float64 period_p50         # s
 float64 period_p99         # s
 float64 period_max         # s
 float64 jitter_std         # standard deviation of the period, s
-uint64 missed_commands     # plant: steps without a fresh command (valves closed)
+uint64 missed_commands     # plant: steps without a fresh command (valves closed), since the start
+uint64 late_commands       # plant (realtime): steps integrated with an older command than the
+                           # one due (it had not arrived in time), since the start

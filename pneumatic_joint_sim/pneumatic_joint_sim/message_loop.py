@@ -1,7 +1,8 @@
 """A thread that handles every message of one subscription, woken by the middleware.
 
 Used by the plant and the controller in ``lockstep`` mode, where each step is one message
-each way: the lockstep counterpart of :class:`~pneumatic_joint_sim.realtime_loop.RealtimeLoop`.
+each way, and by the controller in ``realtime`` mode, where it answers each of the plant's
+states as it arrives (the plant's wall-clock loop sets the pace).
 The executor rebuilds a wait set of every timer, service, parameter service and guard condition
 of the node for each callback and runs it as a task; this loop waits on a wait set of its one
 subscription only and takes the messages itself. Measured on this 2-core VM: an rclpy echo
@@ -23,7 +24,7 @@ from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 
 from pneumatic_joint_sim.realtime_loop import LoopThread, loop_subscription
 
-WAKE_PERIOD_NS = 100_000_000  # the loop checks for stop() and shutdown every 0.1 s
+WAKE_PERIOD = 0.1  # s: by default the loop checks for stop() and shutdown every 0.1 s
 
 
 class MessageLoop(LoopThread):
@@ -34,11 +35,20 @@ class MessageLoop(LoopThread):
     logged and lost; an exception of ``handle`` is logged with its traceback and the loop goes
     on: no node dies of one message. Once the node's context is shut down (SIGINT) the loop
     ends quietly.
+
+    ``on_wake()``, if given, is called after every wake-up, with or without messages, at
+    least every ``wake_period`` seconds: a watchdog for a silent publisher.
     """
 
-    def __init__(self, node, msg_type, topic: str, qos, handle: Callable[[object], None]) -> None:
+    def __init__(self, node, msg_type, topic: str, qos, handle: Callable[[object], None],
+                 wake_period: float = WAKE_PERIOD,
+                 on_wake: Callable[[], None] | None = None) -> None:
+        if not 0 < wake_period <= WAKE_PERIOD:
+            raise ValueError(f"wake_period must be in (0, {WAKE_PERIOD}] s, got {wake_period!r}")
         self._node = node
         self._handle = handle
+        self._wake_ns = round(wake_period * 1e9)
+        self._on_wake = on_wake
         self.subscription = loop_subscription(node, msg_type, topic, qos)
         super().__init__(f"message-loop {topic}")  # stop() waits one wake period at most
 
@@ -56,7 +66,7 @@ class MessageLoop(LoopThread):
                         wait_set = _rclpy.WaitSet(1, 0, 0, 0, 0, 0, context.handle)
                     wait_set.clear_entities()
                     wait_set.add_subscription(sub.handle)
-                    wait_set.wait(WAKE_PERIOD_NS)
+                    wait_set.wait(self._wake_ns)
                     while (taken := sub.handle.take_message(sub.msg_type, sub.raw)) is not None:
                         messages.append(taken[0])
             except InvalidHandle:
@@ -68,12 +78,19 @@ class MessageLoop(LoopThread):
                 # taken before it are handled below. Pause a wake period, in case it repeats.
                 self._node.get_logger().warning(f"waiting for or taking a message failed, "
                                                 f"one is lost: {exc}")
-                time.sleep(WAKE_PERIOD_NS / 1e9)
+                time.sleep(self._wake_ns / 1e9)
             for msg in messages:
-                try:
-                    self._handle(msg)
-                except Exception:  # logged; the loop serves the next message
-                    if not self._alive():
-                        return
-                    self._node.get_logger().error(
-                        f"handling a message failed:\n{traceback.format_exc()}")
+                if not self._call(self._handle, msg):
+                    return
+            if self._on_wake is not None and not self._call(self._on_wake):
+                return
+
+    def _call(self, function: Callable, *args) -> bool:
+        """Run one callback; an exception is logged (the loop goes on). False: shutting down."""
+        try:
+            function(*args)
+        except Exception:
+            if not self._alive():
+                return False
+            self._node.get_logger().error(f"handling a message failed:\n{traceback.format_exc()}")
+        return True

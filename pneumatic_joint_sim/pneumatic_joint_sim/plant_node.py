@@ -11,8 +11,13 @@ Modes:
   repeats the current state; a connected controller that stays silent for ``command_timeout``
   seconds (wall time) gets the step done with the valves closed, counted and logged. The
   commands are taken by a thread of their own (``message_loop``), not by the executor.
-- ``realtime``: a 1 kHz wall-clock loop takes the latest command itself (not through the
-  executor, see ``realtime_loop``) and integrates with it; a command older than
+- ``realtime``: a 1 kHz wall-clock loop (``realtime_loop``) sets the pace of the stack, like
+  the cycle of a synchronous fieldbus. Each cycle it takes the commands that arrived (itself,
+  not through the executor), integrates step n -> n+1 with the command that answers the state
+  of step n + 1 - ``command_delay_steps`` and publishes the state of n+1. A command that has
+  not arrived in time is replaced by the newest older one and counted late, so the loop's
+  delay is the same for every step and a trial repeats as long as the commands keep their
+  deadline (with a delay of 1 the integration is that of lockstep). No command for
   ``command_timeout`` means valves closed. Loop timing is published on ``loop_timing``.
 """
 
@@ -30,10 +35,18 @@ from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
 from pneumatic_joint_msgs.msg import LoopTiming, PlantState, ValveCommand
+from pneumatic_joint_sim.command_buffer import CommandBuffer
 from pneumatic_joint_sim.message_loop import MessageLoop
 from pneumatic_joint_sim.node_main import run_node
 from pneumatic_joint_sim.profile import ProfileError, load_profile
-from pneumatic_joint_sim.realtime_loop import RealtimeLoop, loop_subscription, take_latest
+from pneumatic_joint_sim.realtime_loop import (
+    DEFAULT_PRIORITY,
+    MAX_PRIORITY,
+    RealtimeLoop,
+    loop_subscription,
+    make_process_realtime,
+    take_all,
+)
 from pneumatic_joint_sim.ros_parameters import ParamSpec, declare_parameters
 from pneumatic_joint_sim.sensor_noise import NoiseLevels
 from pneumatic_joint_sim.simulator import PlantSimulator
@@ -69,6 +82,12 @@ PARAMETERS = [
               "valves close, s (0: 0.02). Lockstep: wall time a connected controller may take "
               "to answer a step before it is done with the valves closed, s (0: 10).",
               0.0, 60.0),
+    ParamSpec("command_delay_steps", 2, "Realtime: steps between a state and the integration "
+              "that uses its answer: step n -> n+1 is integrated with the command answering "
+              "step n + 1 - this (1: the state just published, as in lockstep; the controller "
+              "then has one period for its round trip). A late answer is replaced by the newest "
+              "older command and counted (loop_timing.late_commands).", 1, 100,
+              read_only=True),
     ParamSpec("joint_state_decimation", 10, "Publish sensor_msgs/JointState every N steps.",
               1, 1000, read_only=True),
     ParamSpec("clock_decimation", 10, "Lockstep: publish /clock every N steps (the states "
@@ -76,6 +95,11 @@ PARAMETERS = [
               "share).", 1, 1000, read_only=True),
     ParamSpec("timing_report_period", 1.0, "Realtime: period of the loop_timing report, s.",
               0.1, 60.0, read_only=True),
+    ParamSpec("realtime_priority", DEFAULT_PRIORITY, "Realtime: SCHED_FIFO priority of every "
+              "thread of the process (its 1 kHz loop, the executor, the middleware's threads "
+              "that deliver the loop's messages); 0: normal scheduling. Needs CAP_SYS_NICE or "
+              "an rtprio limit; without either the node runs normally scheduled and says so.",
+              0, MAX_PRIORITY, read_only=True),
 ]
 
 # Defaults of command_timeout, s. Lockstep is generous: the controller may hold a step for a few
@@ -110,10 +134,9 @@ class PlantNode(Node):
         self.profile = profile
         self.decimation = p["joint_state_decimation"]
         self.clock_decimation = p["clock_decimation"]
-        self.missed_commands = 0
+        self.missed_commands = 0  # lockstep: steps done with the valves closed
         self._lock = threading.Lock()  # the loop thread and the executor share the sim
-        self._latest_command = (0.0, 0.0)
-        self._latest_command_time = -math.inf
+        self.commands = CommandBuffer(p["command_delay_steps"])  # realtime
         self._last_published = None  # lockstep: (step, wall time) of the state last published
         # Steps (and sim time) keep counting across a reset, so /clock never runs backwards.
         self._step_offset = 0
@@ -137,6 +160,7 @@ class PlantNode(Node):
             self._publish_state()
             self.command_loop.start()
         else:
+            self.get_logger().info(make_process_realtime(p["realtime_priority"]))
             self.timing_pub = self.create_publisher(LoopTiming, "loop_timing", 10)
             self.loop = RealtimeLoop(self.dt, self._realtime_cycle, self.context.ok)
             self.create_timer(p["timing_report_period"], self._publish_timing)
@@ -202,18 +226,11 @@ class PlantNode(Node):
 
     # --- realtime ----------------------------------------------------------------------------
     def _realtime_cycle(self, now: float, _period: float) -> None:
-        msg = take_latest(self._command_sub)
-        if msg is not None:
-            self._latest_command = (msg.mass_flow_1, msg.mass_flow_2)
-            self._latest_command_time = now
+        arrived = take_all(self._command_sub)
         with self._lock:
-            if now - self._latest_command_time <= self._command_timeout():
-                command = self._latest_command
-            else:
-                command = (0.0, 0.0)
-                if self._latest_command_time > -math.inf:
-                    self.missed_commands += 1
-            self.sim.advance(command, self._load())
+            self.commands.receive(arrived, now)
+            flows = self.commands.due(self.step, now, self._command_timeout())
+            self.sim.advance(flows, self._load())
             self._publish_state()
 
     def _publish_timing(self) -> None:
@@ -222,7 +239,8 @@ class PlantNode(Node):
                          late_cycles=s.late_cycles, period_mean=s.period_mean,
                          period_p50=s.period_p50, period_p99=s.period_p99,
                          period_max=s.period_max, jitter_std=s.jitter_std,
-                         missed_commands=self.missed_commands)
+                         missed_commands=self.commands.missed,
+                         late_commands=self.commands.late)
         msg.header.stamp = self.get_clock().now().to_msg()
         self.timing_pub.publish(msg)
 
@@ -241,6 +259,11 @@ class PlantNode(Node):
     def shutdown(self) -> None:
         if self.mode == "realtime":
             self.loop.stop()
+            c = self.commands
+            self.get_logger().info(
+                f"{self.step} steps: {c.late} with a late command (the newest older one held; "
+                f"steps late: {c.lateness_summary()}), {c.missed} with the valves closed (no "
+                "command)")
         else:
             self.command_loop.stop()
 

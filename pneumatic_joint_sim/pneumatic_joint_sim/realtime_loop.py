@@ -1,21 +1,23 @@
 """A periodic loop on absolute wall-clock deadlines, with honest timing statistics.
 
-Used by the plant and the controller in ``realtime`` mode. A best-effort ROS timer drifts and
-hides late cycles; this loop sleeps to absolute deadlines (``time.sleep`` on Python >= 3.11 uses
-``clock_nanosleep`` and releases the GIL, so the executor thread keeps serving callbacks), so a
-late cycle does not shift the ones after it. If the loop falls behind by more than a few periods
-it skips the missed deadlines instead of bursting to catch up, and counts them as late.
+Used by the plant in ``realtime`` mode (its clock sets the pace of the stack: the controller
+answers each state as it arrives). A best-effort ROS timer drifts and hides late cycles; this
+loop sleeps to absolute deadlines (``time.sleep`` on Python >= 3.11 uses ``clock_nanosleep``
+and releases the GIL, so the executor thread keeps serving callbacks), so a late cycle does not
+shift the ones after it. If the loop falls behind by more than a few periods it skips the
+missed deadlines instead of bursting to catch up, and counts them as late.
 
-The 1 kHz input of a loop (the plant's commands, the controller's states) is taken by the loop
-thread itself (:func:`take_latest` on a :func:`loop_subscription`), not by
-the executor: rclpy's executor spends several hundred µs of Python per message (it rebuilds its
-wait set and runs a task each time), holding the GIL, so at 1 kHz its thread used about half a
-core in each process and delayed the loop thread's wake-ups. With the input taken in the loop,
-the executor only serves services, parameters and the timing report.
+The 1 kHz input of the loop (the plant's commands) is taken by the loop thread itself
+(:func:`take_all` on a :func:`loop_subscription`), not by the executor: rclpy's executor
+spends several hundred µs of Python per message (it rebuilds its wait set and runs a task each
+time), holding the GIL, so at 1 kHz its thread used about half a core in each process and
+delayed the loop thread's wake-ups. With the input taken in the loop, the executor only serves
+services, parameters and the timing report.
 """
 
 from __future__ import annotations
 
+import os
 import threading
 import time
 from collections.abc import Callable
@@ -25,6 +27,42 @@ import numpy as np
 from rclpy.callback_groups import CallbackGroup
 
 LATE_FACTOR = 1.5  # a period longer than 1.5 x the target counts as a late cycle
+# SCHED_FIFO priority of the realtime nodes by default: the one ros2_control's controller
+# manager asks for its update loop (its userdoc, "Determinism").
+DEFAULT_PRIORITY = 50
+MAX_PRIORITY = 99
+
+
+def make_process_realtime(priority: int) -> str:
+    """Put every thread of this process under SCHED_FIFO at ``priority`` (0: leave them).
+
+    A SCHED_FIFO thread runs before every normally scheduled thread on its core as soon as it
+    wakes. All threads, not only the 1 kHz loop: the middleware's own threads receive the
+    loop's messages and wake the loop, and under normal scheduling the other processes (the
+    ILC, a recorder, a build) delayed them. Measured on this 2-core VM, a realtime stack
+    whose loop thread alone was SCHED_FIFO integrated 10.7 % of its steps with a late command,
+    2.4 % with every thread of plant and controller under SCHED_FIFO. Threads started later
+    (the node's loops, new middleware threads) inherit the policy from the thread that starts
+    them. What is left is the time the host takes from the guest.
+
+    Returns:
+        What the process runs under, for the node's log: "SCHED_FIFO priority N (k threads)",
+        or "normal scheduling ..." with the reason when the policy could not be set (no
+        CAP_SYS_NICE and no rtprio limit, or not Linux): the node then runs, less punctually.
+    """
+    if isinstance(priority, bool) or not isinstance(priority, int) \
+            or not 0 <= priority <= MAX_PRIORITY:
+        raise ValueError(f"priority must be an integer in [0, {MAX_PRIORITY}], got {priority!r}")
+    if priority == 0:
+        return "normal scheduling (realtime priority 0)"
+    try:
+        threads = [int(tid) for tid in os.listdir("/proc/self/task")]
+        for tid in threads:
+            os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
+    except (AttributeError, OSError) as exc:
+        return (f"normal scheduling: SCHED_FIFO priority {priority} refused ({exc}); grant "
+                "CAP_SYS_NICE or an rtprio limit (ulimit -r) for punctual cycles")
+    return f"SCHED_FIFO priority {priority} ({len(threads)} threads)"
 
 
 @dataclass(frozen=True)
@@ -145,7 +183,7 @@ class RealtimeLoop(LoopThread):
 
 
 class TakenByLoop(CallbackGroup):
-    """Callback group of subscriptions that a loop thread reads itself with :func:`take_latest`:
+    """Callback group of subscriptions that a loop thread reads itself (:func:`take_all`):
     no executor waits on them or runs their callbacks."""
 
     def can_execute(self, entity) -> bool:
@@ -163,16 +201,16 @@ def _never_called(_msg) -> None:
 
 
 def loop_subscription(node, msg_type, topic: str, qos):
-    """A subscription of ``node`` that only a loop thread reads, with :func:`take_latest`."""
+    """A subscription of ``node`` that only a loop thread reads (:func:`take_all`)."""
     return node.create_subscription(msg_type, topic, _never_called, qos,
                                     callback_group=TakenByLoop())
 
 
-def take_latest(subscription):
-    """The newest message queued on ``subscription`` (older ones are dropped), or None."""
-    latest = None
+def take_all(subscription) -> list:
+    """Every message queued on ``subscription``, oldest first (empty if none)."""
+    messages = []
     handle, msg_type, raw = subscription.handle, subscription.msg_type, subscription.raw
     with handle:
         while (taken := handle.take_message(msg_type, raw)) is not None:
-            latest = taken[0]
-    return latest
+            messages.append(taken[0])
+    return messages

@@ -9,7 +9,7 @@ import pytest
 from rclpy.node import Node
 from std_msgs.msg import UInt64
 
-from pneumatic_joint_sim.message_loop import WAKE_PERIOD_NS, MessageLoop
+from pneumatic_joint_sim.message_loop import WAKE_PERIOD, MessageLoop
 from pneumatic_joint_sim.topic_qos import STREAM_PUBLISHER_QOS, TRIAL_QOS
 
 pytestmark = pytest.mark.integration
@@ -52,4 +52,34 @@ def test_every_message_in_order_a_failing_one_is_logged_and_the_loop_goes_on(ros
     assert handled == [i for i in range(300) if i != 7]
     assert threads == {"message-loop loop_test"}
     assert not loop._thread.is_alive()
-    assert stop_time < 2 * WAKE_PERIOD_NS / 1e9 + 0.5
+    assert stop_time < 2 * WAKE_PERIOD + 0.5
+
+
+def test_on_wake_runs_without_messages_as_a_watchdog(ros_context):
+    """No publisher at all: the loop still wakes every wake_period and calls on_wake (the
+    realtime controller's plant watchdog runs there)."""
+    node = Node("loop_watchdog", context=ros_context)
+    wakes = []
+    loop = MessageLoop(node, UInt64, "loop_silent", TRIAL_QOS, lambda _msg: None,
+                       wake_period=0.005, on_wake=lambda: wakes.append(time.monotonic()))
+    try:
+        loop.start()
+        deadline = time.monotonic() + 30.0
+        while len(wakes) < 20:
+            assert time.monotonic() < deadline, f"on_wake called {len(wakes)} times"
+            time.sleep(0.01)
+    finally:
+        loop.stop()
+        node.destroy_node()
+    assert not loop._thread.is_alive()
+
+
+def test_a_wake_period_out_of_range_is_refused(ros_context):
+    node = Node("loop_bad_wake", context=ros_context)
+    try:
+        for bad in (0.0, -1.0, 1.0):
+            with pytest.raises(ValueError, match="wake_period"):
+                MessageLoop(node, UInt64, "loop_bad", TRIAL_QOS, lambda _msg: None,
+                            wake_period=bad)
+    finally:
+        node.destroy_node()

@@ -8,7 +8,7 @@ import pytest
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
-from pneumatic_joint_msgs.msg import PlantState, ValveCommand
+from pneumatic_joint_msgs.msg import LoopTiming, PlantState, ValveCommand
 
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 pytestmark = pytest.mark.integration
@@ -82,3 +82,35 @@ def test_realtime_plant_closes_valves_without_commands(launch, probe):
     assert max(m.pressure_1 for m in seen) - min(m.pressure_1 for m in seen) < 1.0
     steps = [m.step for m in seen]
     assert steps == sorted(steps)
+
+
+def test_realtime_plant_integrates_each_step_with_the_answer_to_its_state(launch, probe):
+    """Realtime, command_delay_steps 1: step n -> n+1 wants the answer to state n. The probe
+    answers only the even states (odd ones are left unanswered, as if their answers were
+    late), so every odd step must be counted late, with the newest older command held; the
+    count comes from the plant process, on its loop_timing report."""
+    launch("pneumatic_joint_sim", "plant",
+           params={"mode": "realtime", "command_delay_steps": 1, "timing_report_period": 0.2})
+    pub = probe.node.create_publisher(ValveCommand, "valve_command", QOS)
+    reports: list[LoopTiming] = []
+    probe.node.create_subscription(LoopTiming, "loop_timing", reports.append, QOS)
+    skipped: list[int] = []
+    answered: list[int] = []
+
+    def on_state(msg: PlantState) -> None:
+        if msg.step % 2:
+            if answered:
+                skipped.append(msg.step)
+            return
+        answered.append(msg.step)
+        pub.publish(ValveCommand(step=msg.step, mass_flow_1=1e-6, mass_flow_2=-1e-6))
+
+    sub = probe.node.create_subscription(PlantState, "plant_state", on_state, QOS)
+    probe.spin_until(lambda: len(skipped) >= 500, 30.0, "500 unanswered realtime states")
+    probe.node.destroy_subscription(sub)
+    stopped = len(reports)
+    # A report taken after the skipped states were integrated (the loop is at 1 kHz).
+    probe.spin_until(lambda: len(reports) >= stopped + 2, 10.0, "two more timing reports")
+    plant = [r for r in reports[stopped + 1:] if r.loop == "plant"][-1]
+    assert plant.late_commands >= len(skipped), (plant.late_commands, len(skipped))
+    assert plant.cycles > 0

@@ -1,0 +1,89 @@
+"""The realtime plant's valve commands, applied by the step they answer (a synchronous bus).
+
+In realtime mode the plant's wall-clock loop is the cycle of the stack: it publishes the state
+of step n, the controller answers it with a command stamped n, and the plant integrates
+step n -> n+1 with the answer to the state of step ``n + 1 - delay_steps``. Applying commands by
+step, not "the latest that arrived", makes the loop's delay the same for every step, so a
+trial repeats from one to the next (the learning needs that) as long as the answers keep their
+deadline; with ``delay_steps`` = 1 the integration is the lockstep one. An answer that has not
+arrived in time is replaced by the newest older command and counted late, by how many steps.
+
+ROS-free (duck-typed commands with ``step``, ``mass_flow_1`` and ``mass_flow_2``), so it is
+tested on its own and the plant node only feeds it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import Counter, deque
+from collections.abc import Iterable
+from typing import Protocol
+
+VALVES_CLOSED = (0.0, 0.0)
+
+
+class Command(Protocol):
+    step: int
+    mass_flow_1: float
+    mass_flow_2: float
+
+
+class CommandBuffer:
+    """Commands received and not yet due, and the one in use.
+
+    Args:
+        delay_steps: Steps between a state and the integration that uses its answer (>= 1).
+
+    Attributes:
+        late: Steps integrated with an older command than the one due.
+        missed: Steps integrated with the valves closed because no command had come for
+            longer than the timeout (after the first command; none before it).
+        lateness: Late steps by how many steps the command used was older than due.
+    """
+
+    def __init__(self, delay_steps: int) -> None:
+        if isinstance(delay_steps, bool) or not isinstance(delay_steps, int) or delay_steps < 1:
+            raise ValueError(f"delay_steps must be an integer >= 1, got {delay_steps!r}")
+        self.delay_steps = delay_steps
+        self.late = 0
+        self.missed = 0
+        self.lateness: Counter[int] = Counter()
+        self._queued: deque[Command] = deque(maxlen=1000)
+        self._held: Command | None = None
+        self._last_arrival = -math.inf
+
+    def receive(self, commands: Iterable[Command], now: float) -> None:
+        """Commands taken at wall time ``now`` (s), in arrival order."""
+        for command in commands:
+            self._last_arrival = now
+            if self._queued and command.step <= self._queued[-1].step:
+                # Steps only grow: a smaller one answers another plant's states (this one
+                # restarted, counting from 0) or repeats one; start over from it.
+                self._queued.clear()
+            self._queued.append(command)
+
+    def due(self, step: int, now: float, timeout: float) -> tuple[float, float]:
+        """Valve mass flows (kg/s) for integrating ``step`` -> ``step + 1`` at wall time ``now``.
+
+        The answer to the state of ``step + 1 - delay_steps``; if it has not arrived, the
+        newest older command (counted late); no command for longer than ``timeout`` (s):
+        valves closed (counted missed).
+        """
+        if now - self._last_arrival > timeout:
+            if self._last_arrival > -math.inf:
+                self.missed += 1
+            return VALVES_CLOSED
+        wanted = step + 1 - self.delay_steps
+        while self._queued and self._queued[0].step <= wanted:
+            self._held = self._queued.popleft()
+        if self._held is None:
+            return VALVES_CLOSED  # only answers to later states yet (start-up)
+        if self._held.step != wanted:
+            self.late += 1
+            self.lateness[wanted - self._held.step] += 1
+        return (self._held.mass_flow_1, self._held.mass_flow_2)
+
+    def lateness_summary(self, limit: int = 8) -> str:
+        """E.g. "112 by 1, 38 by 2" (late steps by steps late, the first ``limit``)."""
+        return ", ".join(f"{n} by {steps}" for steps, n in sorted(self.lateness.items())[:limit]) \
+            or "none"
