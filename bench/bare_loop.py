@@ -1,9 +1,10 @@
 """The baseline of the realtime benchmark: a bare absolute-deadline 1 kHz loop (the stack's own
-:class:`RealtimeLoop` with an empty cycle).
+:class:`RealtimeLoop` with an empty cycle), in a process of its own scheduled as the stack's
+realtime nodes are (every thread SCHED_FIFO at the default priority, if the machine allows).
 
-``python -m bench.bare_loop S`` runs it for S seconds in a process of its own and writes the
-periods (s, float64) to stdout, so it can run beside a stack (same machine load, none of the
-stack's processes).
+``python -m bench.bare_loop S`` runs it for S seconds and writes the periods (s, float64) to
+stdout, so it can run alone or beside a stack (same machine load, none of the stack's
+processes).
 """
 
 from __future__ import annotations
@@ -15,19 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
-from pneumatic_joint_sim.realtime_loop import DEFAULT_PRIORITY, RealtimeLoop
+from pneumatic_joint_sim.realtime_loop import DEFAULT_PRIORITY, RealtimeLoop, make_process_realtime
 
 
-def bare_loop_periods(seconds: float) -> np.ndarray:
-    loop = RealtimeLoop(1e-3, lambda now, period: None, priority=DEFAULT_PRIORITY)
-    loop.start()
-    time.sleep(seconds)
-    loop.stop()
-    return loop.recorder.periods()
-
-
-class BesideLoop:
-    """:func:`bare_loop_periods` in a process of its own, started now; :meth:`periods` waits."""
+class BareLoop:
+    """The bare loop in a process of its own, started now; :meth:`periods` waits for it."""
 
     def __init__(self, seconds: float) -> None:
         self._proc = subprocess.Popen([sys.executable, "-m", "bench.bare_loop", str(seconds)],
@@ -39,5 +32,14 @@ class BesideLoop:
         return np.frombuffer(out, dtype=np.float64)
 
 
+def _main(seconds: float) -> np.ndarray:
+    make_process_realtime(DEFAULT_PRIORITY)  # what the realtime nodes do (a refusal is fine)
+    loop = RealtimeLoop(1e-3, lambda now, period: None)
+    loop.start()
+    time.sleep(seconds)
+    loop.stop()
+    return loop.recorder.periods()
+
+
 if __name__ == "__main__":
-    sys.stdout.buffer.write(bare_loop_periods(float(sys.argv[1])).tobytes())
+    sys.stdout.buffer.write(_main(float(sys.argv[1])).tobytes())

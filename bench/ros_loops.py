@@ -17,7 +17,7 @@ from domain_coordinator import domain_id
 from rclpy.executors import SingleThreadedExecutor
 from std_msgs.msg import UInt64
 
-from bench.bare_loop import BesideLoop, bare_loop_periods
+from bench.bare_loop import BareLoop
 from bench.machine import CpuShares
 from bench.pingpong import QOS
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
@@ -161,7 +161,7 @@ def realtime_windows(context, seconds: float,
     client.node.create_subscription(LoopTiming, "loop_timing", windows.append, 100)
     try:
         start_sine(stack, client, False, repetitions=10)
-        beside, cpu = BesideLoop(seconds), CpuShares()
+        beside, cpu = BareLoop(seconds), CpuShares()
         windows.clear()
         t0 = time.monotonic()
         client.spin_until(lambda: time.monotonic() - t0 > seconds, seconds + 30, "timing")
@@ -171,13 +171,23 @@ def realtime_windows(context, seconds: float,
         stack.stop()
 
 
+def _late_command_fraction(windows: list[LoopTiming]) -> float:
+    """Share of the plant's steps integrated with a late command over ``windows`` (the plant
+    counts them since its start)."""
+    plant = [w for w in windows if w.loop == "plant"]
+    if len(plant) < 2:
+        return float("nan")
+    steps = sum(w.cycles for w in plant[1:])
+    return round((plant[-1].late_commands - plant[0].late_commands) / steps, 5)
+
+
 def run_realtime(seconds: float) -> dict:
     share = seconds / REALTIME_ROUNDS
     bare, beside, windows, rounds = [], [], [], []
     with ros_session() as (context, tmp):
         for _ in range(REALTIME_ROUNDS):
             cpu = CpuShares()
-            bare.append(bare_loop_periods(share))
+            bare.append(BareLoop(share).periods())
             cpu_bare = cpu.read()
             got, periods, cpu_stack = realtime_windows(context, share, tmp)
             beside.append(periods)
@@ -186,6 +196,7 @@ def run_realtime(seconds: float) -> dict:
             rounds.append({"bare_p99_ms": round(_window_p99(bare[-1]) * 1e3, 3),
                            "beside_p99_ms": round(_window_p99(periods) * 1e3, 3),
                            "controller": _window_stats(ctl),
+                           "late_command_fraction": _late_command_fraction(got),
                            "cpu_shares_bare_alone": cpu_bare, "cpu_shares_stack": cpu_stack})
     base, near = _stats(np.concatenate(bare)), _stats(np.concatenate(beside))
     controller = _window_stats([w for w in windows if w.loop == "controller"])
@@ -198,21 +209,26 @@ def run_realtime(seconds: float) -> dict:
         rows.append((name, f["p50_ms"], f["p99_ms"], f["max_ms"], f["late_fraction"],
                      round(f["p99_ms"] / base["p99_ms"], 2)))
     rows.append(("rounds: p99 ms bare alone, beside,", "controller", "ctl late",
-                 "ctl / alone", "others' busy", "steal"))
+                 "ctl / alone", "late commands", "others' busy", "steal"))
     for i, r in enumerate(rounds, 1):
         rows.append((f"  {i}: {r['bare_p99_ms']}, {r['beside_p99_ms']}", r["controller"]["p99_ms"],
                      r["controller"]["late_fraction"],
                      round(r["controller"]["p99_ms"] / r["bare_p99_ms"], 2),
+                     r["late_command_fraction"],
                      r["cpu_shares_bare_alone"]["busy"], r["cpu_shares_stack"]["steal"]))
     return {"bare_loop": base, "bare_loop_beside_stack": near, "controller_loop": controller,
             "plant_loop": plant, "rounds": rounds,
             "p99_ratio": round(controller["p99_ms"] / base["p99_ms"], 3),
             "p99_ratio_to_beside": round(controller["p99_ms"] / near["p99_ms"], 3),
+            # each round's stack counts from its own start: the mean of the rounds
+            "late_command_fraction": round(float(np.mean(
+                [r["late_command_fraction"] for r in rounds])), 5),
             "goals": {"p99_ratio_max": 1.2, "late_fraction_max": 0.005},
             "note": f"{REALTIME_ROUNDS} rounds of (bare loop alone, then the stack with a bare "
                     "loop in a process beside it); p99: median of 1 s windows (the nodes' "
                     "loop_timing windows; the same estimator for the bare loops), late: "
-                    "pooled; late = period > 1.5 ms; others' busy: the CPUs' busy share while "
-                    "the bare loop ran alone (other people's processes), steal: the host's share "
-                    "while the stack ran",
+                    "pooled; late = period > 1.5 ms; late commands: the plant's steps "
+                    "integrated with an older command than the one due; others' busy: the "
+                    "CPUs' busy share while the bare loop ran alone (other people's processes), "
+                    "steal: the host's share while the stack ran",
             "table": rows}
