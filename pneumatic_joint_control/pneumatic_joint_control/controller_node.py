@@ -89,10 +89,11 @@ PARAMETERS = [
               0.01, 600.0),
     ParamSpec("watchdog_timeout", 0.02, "Realtime: age of the latest plant state after which "
               "the valves close and a running trial is aborted, s.", 0.002, 1.0),
-    ParamSpec("catch_up_limit", 10, "Realtime: a late cycle that passed at most this many "
-              "trial samples plays them with its measurement (the trial stays complete and "
-              "can teach); a longer stall skips them and the trial is not learned from. 0: "
-              "always skip.", 0, 100, read_only=True),
+    ParamSpec("catch_up_limit", 10, "Realtime: trial samples whose plant states never reached "
+              "the controller (it stalled longer than its queue of 10 states) are played with "
+              "the next measurement if they are at most this many (the trial stays complete "
+              "and can teach); more are skipped and the trial is not learned from. 0: always "
+              "skip.", 0, 100, read_only=True),
     ParamSpec("table_wait_timeout", 5.0, "Lockstep: longest wall time to wait for the ILC's "
               "table of the next trial before running it without, s.", 0.0, 60.0),
     ParamSpec("timing_report_period", 1.0, "Realtime: period of the loop_timing report, s.",

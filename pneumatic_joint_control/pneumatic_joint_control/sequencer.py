@@ -95,8 +95,9 @@ class TrialResultData:
         e_rms: RMS of e over the samples run, rad.
         table_trial: Trial of the table applied; 0 = none.
         table_source: "none", "matched" or "previous".
-        caught_up: Samples played late (realtime): passed by a late cycle and run in it, with
-            its measurement, instead of being skipped (see ``TrialSequencer``).
+        caught_up: Samples played late (realtime): passed by a step that came more than one
+            sample after the one before (plant states lost in a stall) and run in it, with its
+            measurement, instead of being skipped (see ``TrialSequencer``).
     """
 
     trial: int
@@ -387,9 +388,10 @@ class TrialSequencer:
         caught_up: tuple[TrialSampleData, ...] = ()
         passed = k - self._k_next
         if 0 < passed <= self.catch_up_limit:
-            # A late cycle passed `passed` samples. Play them now, with this measurement and
-            # the cycle's time split evenly, so the trial keeps every sample (and can teach)
-            # instead of losing them; a longer stall is skipped and leaves the trial incomplete.
+            # This step came `passed` samples late (in realtime: plant states were lost in a
+            # stall). Play them now, with this measurement and the step's time split evenly,
+            # so the trial keeps every sample (and can teach) instead of losing them; a longer
+            # stall is skipped and leaves the trial incomplete.
             if dt is not None:
                 dt /= passed + 1
             caught_up = tuple(self._play(j, meas, dt)[1] for j in range(self._k_next, k))
