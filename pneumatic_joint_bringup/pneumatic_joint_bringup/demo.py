@@ -19,7 +19,12 @@ from pathlib import Path
 
 from domain_coordinator import domain_id
 
-from pneumatic_joint_bringup.experiment import key_value, print_trial
+from pneumatic_joint_bringup.experiment import (
+    add_watchdog_option,
+    key_value,
+    print_trial,
+    watchdog_timeout,
+)
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig, report, resolve_trajectory
 from pneumatic_joint_bringup.report import load_trials_from_bag, write_report
 from pneumatic_joint_bringup.stack import run_stack
@@ -52,10 +57,12 @@ def main(argv=None) -> int:
                         help="record every topic of the stack (plant_state, valve_command too)")
     parser.add_argument("--runs", type=Path, default=Path("runs"),
                         help="where runs/<timestamp>/ and runs/tables go")
+    add_watchdog_option(parser)
     args = parser.parse_args(argv)
     try:
         config = ExperimentConfig(mode=args.mode, law=args.law, profile=args.profile,
-                                  trials=args.trials, gains=dict(args.gain))
+                                  trials=args.trials, gains=dict(args.gain),
+                                  watchdog_timeout=watchdog_timeout(args))
     except ValueError as exc:
         parser.error(str(exc))  # exits 2 with the usage line, before anything is started
     run_dir = args.runs / time.strftime("%Y%m%d-%H%M%S")
@@ -81,6 +88,10 @@ def main(argv=None) -> int:
     print(f"demo: e_max {first['e_max_deg']:.4f} deg (trial {first['trial']}) -> "
           f"{last['e_max_deg']:.4f} deg (trial {last['trial']}), "
           f"{time.monotonic() - started:.0f} s")
+    if len(trials) < config.trials:
+        print(f"demo: only {len(trials)} of {config.trials} trials ran: the run was aborted "
+              f"(see {run_dir / 'logs'}; in realtime mode a stall of the plant longer than "
+              "the watchdog does that, --watchdog-ms 100 tolerates more)")
     print(f"demo: bag {run_dir / 'bag'}\ndemo: report {markdown} (plots beside it)")
     return 0
 

@@ -59,9 +59,7 @@ def parse_args(argv=None) -> tuple[ExperimentConfig, argparse.Namespace]:
     parser.add_argument("--no-friction", action="store_true", help="plant friction off")
     parser.add_argument("--no-learning", action="store_true")
     parser.add_argument("--seed", type=int, default=0)
-    parser.add_argument("--watchdog-ms", type=float,
-                        help="realtime: the controller's plant-state watchdog, ms (default 20; "
-                        "a loaded shared machine may stall the plant's states for longer)")
+    add_watchdog_option(parser)
     parser.add_argument("--output", type=Path, help="JSON report path (default: stdout only)")
     parser.add_argument("--log-dir", type=Path, help="node logs (ROS modes)")
     parser.add_argument("--table-dir", type=Path,
@@ -72,9 +70,20 @@ def parse_args(argv=None) -> tuple[ExperimentConfig, argparse.Namespace]:
                               profile=args.profile, trajectory=args.trajectory,
                               trials=args.trials, learning=not args.no_learning,
                               noise=args.noise, friction=not args.no_friction, seed=args.seed,
-                              watchdog_timeout=None if args.watchdog_ms is None
-                              else args.watchdog_ms / 1000.0)
+                              watchdog_timeout=watchdog_timeout(args))
     return config, args
+
+
+def add_watchdog_option(parser: argparse.ArgumentParser) -> None:
+    """``--watchdog-ms`` (experiment and demo); read it back with :func:`watchdog_timeout`."""
+    parser.add_argument("--watchdog-ms", type=float,
+                        help="realtime: the controller's plant-state watchdog, ms (default 20; "
+                        "a loaded shared machine may stall the plant's states for longer)")
+
+
+def watchdog_timeout(args: argparse.Namespace) -> float | None:
+    """The ``--watchdog-ms`` given, in s, or None (the controller's default)."""
+    return None if args.watchdog_ms is None else args.watchdog_ms / 1000.0
 
 
 def print_trial(entry: dict) -> None:

@@ -53,3 +53,14 @@ def test_demo_refuses_a_bad_gain_before_it_starts_anything(tmp_path, capsys):
     assert stop.value.code == 2
     assert "unknown gain key(s) ['kii']" in capsys.readouterr().err
     assert not (tmp_path / "runs").exists()
+
+
+def test_watchdog_option_of_cli_and_demo(tmp_path, capsys):
+    config, _ = parse_args(["--mode", "realtime", "--watchdog-ms", "100"])
+    assert config.watchdog_timeout == pytest.approx(0.1)
+    assert parse_args([])[0].watchdog_timeout is None  # the controller's default (20 ms)
+    with pytest.raises(SystemExit) as stop:  # 0.5 ms: below the controller's 2 ms floor
+        demo_main(["--mode", "realtime", "--watchdog-ms", "0.5", "--runs", str(tmp_path / "r")])
+    assert stop.value.code == 2
+    assert "watchdog_timeout must be 0.002..10 s" in capsys.readouterr().err
+    assert not (tmp_path / "r").exists()
