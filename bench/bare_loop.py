@@ -33,7 +33,8 @@ class BareLoop:
 
 
 def _main(seconds: float) -> np.ndarray:
-    make_process_realtime(DEFAULT_PRIORITY)  # what the realtime nodes do (a refusal is fine)
+    # What the realtime nodes do; said on stderr (the periods go to stdout): a refusal is fine.
+    print(f"bare loop: {make_process_realtime(DEFAULT_PRIORITY)}", file=sys.stderr)
     loop = RealtimeLoop(1e-3, lambda now, period: None)
     loop.start()
     time.sleep(seconds)

@@ -17,9 +17,10 @@ Modes:
   bus): each state is answered as it arrives, on the message loop's thread (SCHED_FIFO by
   default), and the plant integrates with that answer if it arrives within
   ``command_delay_steps`` periods. The measured time step and the trial time are those of
-  the plant's steps, so a plant that fell behind makes the trial skip (or play late) the
-  samples it passed. The arrival periods are published on ``loop_timing``. No fresh state
-  for ``watchdog_timeout`` -> zero flow, the trial aborted.
+  the plant's steps, so states lost in a stall (more than the subscription's depth) make the
+  trial play late or skip the samples passed. The arrival periods are published on
+  ``loop_timing``. No fresh state for ``watchdog_timeout`` -> zero flow, the run aborted;
+  the next state then starts afresh (a new plant, or the old one back).
 """
 
 from __future__ import annotations
@@ -58,9 +59,9 @@ from pneumatic_joint_sim.message_loop import MessageLoop
 from pneumatic_joint_sim.node_main import run_node
 from pneumatic_joint_sim.profile import ProfileError, load_profile
 from pneumatic_joint_sim.realtime_loop import (
-    DEFAULT_PRIORITY,
-    MAX_PRIORITY,
+    REALTIME_PRIORITY_PARAMETER,
     PeriodRecorder,
+    loop_timing_message,
     make_process_realtime,
 )
 from pneumatic_joint_sim.ros_parameters import ParamSpec, declare_parameters
@@ -90,19 +91,16 @@ PARAMETERS = [
     ParamSpec("watchdog_timeout", 0.02, "Realtime: age of the latest plant state after which "
               "the valves close and a running trial is aborted, s.", 0.002, 1.0),
     ParamSpec("catch_up_limit", 10, "Realtime: trial samples whose plant states never reached "
-              "the controller (it stalled longer than its queue of 10 states) are played with "
-              "the next measurement if they are at most this many (the trial stays complete "
-              "and can teach); more are skipped and the trial is not learned from. 0: always "
-              "skip.", 0, 100, read_only=True),
+              "the controller (it stalled longer than its queue of "
+              f"{STREAM_SUBSCRIPTION_QOS.depth} states) are played with the next measurement "
+              "if they are at most this many (the trial stays complete and can teach); more "
+              "are skipped and the trial is not learned from. 0: always skip.", 0, 100,
+              read_only=True),
     ParamSpec("table_wait_timeout", 5.0, "Lockstep: longest wall time to wait for the ILC's "
               "table of the next trial before running it without, s.", 0.0, 60.0),
     ParamSpec("timing_report_period", 1.0, "Realtime: period of the loop_timing report, s.",
               0.1, 60.0, read_only=True),
-    ParamSpec("realtime_priority", DEFAULT_PRIORITY, "Realtime: SCHED_FIFO priority of every "
-              "thread of the process (its 1 kHz loop, the executor, the middleware's threads "
-              "that deliver the loop's messages); 0: normal scheduling. Needs CAP_SYS_NICE or "
-              "an rtprio limit; without either the node runs normally scheduled and says so.",
-              0, MAX_PRIORITY, read_only=True),
+    REALTIME_PRIORITY_PARAMETER,
 ]
 
 
@@ -131,6 +129,7 @@ class ControllerNode(Node):
         self._wait_started = 0.0
         self._last_state: PlantState | None = None
         self._last_arrival: float | None = None  # realtime: wall time the last state came
+        self._plant_lost = False  # realtime: the watchdog fired since the last state
         self._last_answer_time = 0.0
 
         self.command_pub = self.create_publisher(ValveCommand, "valve_command",
@@ -289,13 +288,14 @@ class ControllerNode(Node):
         """(Loop thread.) Answer a state at once, in the plant's time."""
         now = time.monotonic()
         with self._lock:  # also over the publishing: it reads the sequencer's run
-            last = self._last_state
+            last = None if self._plant_lost else self._last_state
             if last is not None and msg.step == last.step:
                 return  # a repeated state: answered already
             if last is not None and msg.step < last.step:
                 last = None  # steps only grow: a restarted plant, counting from 0 again
-            if self._last_arrival is not None:
+            if last is not None:  # not across a restart or a silence: no period of seconds
                 self.arrivals.record(now - self._last_arrival)
+            self._plant_lost = False
             self._last_state, self._last_arrival = msg, now
             steps = 1 if last is None else msg.step - last.step
             out = self.sequencer.step(_measurement(msg), dt=steps * self.dt,
@@ -315,6 +315,7 @@ class ControllerNode(Node):
             age = time.monotonic() - self._last_arrival
             if age <= self.get_parameter("watchdog_timeout").value:
                 return
+            self._plant_lost = True
             running = self.sequencer.phase in ("approach", "rest", "trial")
             reason = f"watchdog: no plant state for {age * 1e3:.0f} ms"
             result = self.sequencer.abort(reason)
@@ -330,13 +331,9 @@ class ControllerNode(Node):
 
     def _publish_timing(self) -> None:
         with self._lock:
-            s = self.arrivals.take_stats()
-        msg = LoopTiming(loop="controller", target_period=s.target_period, cycles=s.cycles,
-                         late_cycles=s.late_cycles, period_mean=s.period_mean,
-                         period_p50=s.period_p50, period_p99=s.period_p99,
-                         period_max=s.period_max, jitter_std=s.jitter_std)
-        msg.header.stamp = self.get_clock().now().to_msg()
-        self.timing_pub.publish(msg)
+            stats = self.arrivals.take_stats()
+        self.timing_pub.publish(loop_timing_message("controller", stats,
+                                                    self.get_clock().now().to_msg()))
 
     # --- helpers -----------------------------------------------------------------------------
     def _publish_step_outputs(self, out: StepOutput) -> None:

@@ -117,8 +117,9 @@ class TrialResultData:
 class StepOutput:
     """Result of one sequencer step: valve commands (kg/s) and what to publish.
 
-    ``caught_up``: samples of the k a late realtime cycle passed, played in this step before
-    ``sample`` (in order; empty unless ``catch_up_limit`` > 0)."""
+    ``caught_up``: samples passed since the previous step (realtime: plant states lost in a
+    stall), played in this step before ``sample`` (in order; empty unless ``catch_up_limit``
+    > 0)."""
 
     mass_flow_1: float
     mass_flow_2: float
@@ -303,8 +304,9 @@ class TrialSequencer:
                 running trial, s; the trial plays sample k = round(trial_time/dt), never one
                 already played and at most N-1 (so the result always comes). None (lockstep):
                 k advances by one per step.
-            now: Realtime alternative to ``trial_time``: a monotonic clock reading of this
-                step, s. The sequencer remembers ``now`` of the step that emitted k = 0 and
+            now: Realtime alternative to ``trial_time``: the time of this step on a clock
+                that never runs backwards (the controller node: the plant's step × period),
+                s. The sequencer remembers ``now`` of the step that emitted k = 0 and
                 uses ``trial_time = now - that``. Ignored when ``trial_time`` is given.
 
         Returns:

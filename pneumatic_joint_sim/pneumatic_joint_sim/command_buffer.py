@@ -51,15 +51,32 @@ class CommandBuffer:
         self._queued: deque[Command] = deque(maxlen=1000)
         self._held: Command | None = None
         self._last_arrival = -math.inf
+        self._first_step = 0  # answers to earlier states are not taken (see restart)
 
-    def receive(self, commands: Iterable[Command], now: float) -> None:
-        """Commands taken at wall time ``now`` (s), in arrival order."""
+    def receive(self, commands: Iterable[Command], now: float, step: int) -> None:
+        """Commands taken at wall time ``now`` (s), in arrival order; ``step``: the plant's
+        current step (the last state published).
+
+        A command answers a published state, so one for a later step answers another plant's
+        states (this plant restarted and counts from 0 again, the old controller's answers
+        are still in flight) and is ignored, as is one for a state before the newest
+        answered (out of order) or before a :meth:`restart`. A second answer to the same
+        state replaces the first: the newest answer counts (the controller's watchdog closes
+        the valves that way).
+        """
         for command in commands:
+            if not self._first_step <= command.step <= step:
+                continue
             self._last_arrival = now
-            if self._queued and command.step <= self._queued[-1].step:
-                # Steps only grow: a smaller one answers another plant's states (this one
-                # restarted, counting from 0) or repeats one; start over from it.
-                self._queued.clear()
+            newest = self._queued[-1] if self._queued else self._held
+            if newest is not None and command.step < newest.step:
+                continue
+            if newest is not None and command.step == newest.step:
+                if self._queued:
+                    self._queued[-1] = command
+                else:
+                    self._held = command
+                continue
             self._queued.append(command)
 
     def due(self, step: int, now: float, timeout: float) -> tuple[float, float]:
@@ -67,21 +84,32 @@ class CommandBuffer:
 
         The answer to the state of ``step + 1 - delay_steps``; if it has not arrived, the
         newest older command (counted late); no command for longer than ``timeout`` (s):
-        valves closed (counted missed).
+        valves closed (counted missed), and what was held is dropped (a command from before
+        a silence is never applied after it).
         """
         if now - self._last_arrival > timeout:
             if self._last_arrival > -math.inf:
                 self.missed += 1
+            self._held = None
+            self._queued.clear()
             return VALVES_CLOSED
         wanted = step + 1 - self.delay_steps
         while self._queued and self._queued[0].step <= wanted:
             self._held = self._queued.popleft()
         if self._held is None:
-            return VALVES_CLOSED  # only answers to later states yet (start-up)
+            return VALVES_CLOSED  # no answer yet to a state up to the one wanted (start-up)
         if self._held.step != wanted:
             self.late += 1
             self.lateness[wanted - self._held.step] += 1
         return (self._held.mass_flow_1, self._held.mass_flow_2)
+
+    def restart(self, first_step: int) -> None:
+        """Forget every command, and take none that answers a state before ``first_step``
+        (the plant was reset: answers to its old states must not drive the new one; the
+        valves stay closed until a new state is answered)."""
+        self._queued.clear()
+        self._held = None
+        self._first_step = first_step
 
     def lateness_summary(self, limit: int = 8) -> str:
         """E.g. "112 by 1, 38 by 2" (late steps by steps late, the first ``limit``)."""

@@ -92,5 +92,6 @@ class MessageLoop(LoopThread):
         except Exception:
             if not self._alive():
                 return False
-            self._node.get_logger().error(f"handling a message failed:\n{traceback.format_exc()}")
+            what = "handling a message" if args else "on_wake"
+            self._node.get_logger().error(f"{what} failed:\n{traceback.format_exc()}")
         return True

@@ -40,10 +40,10 @@ from pneumatic_joint_sim.message_loop import MessageLoop
 from pneumatic_joint_sim.node_main import run_node
 from pneumatic_joint_sim.profile import ProfileError, load_profile
 from pneumatic_joint_sim.realtime_loop import (
-    DEFAULT_PRIORITY,
-    MAX_PRIORITY,
+    REALTIME_PRIORITY_PARAMETER,
     RealtimeLoop,
     loop_subscription,
+    loop_timing_message,
     make_process_realtime,
     take_all,
 )
@@ -95,11 +95,7 @@ PARAMETERS = [
               "share).", 1, 1000, read_only=True),
     ParamSpec("timing_report_period", 1.0, "Realtime: period of the loop_timing report, s.",
               0.1, 60.0, read_only=True),
-    ParamSpec("realtime_priority", DEFAULT_PRIORITY, "Realtime: SCHED_FIFO priority of every "
-              "thread of the process (its 1 kHz loop, the executor, the middleware's threads "
-              "that deliver the loop's messages); 0: normal scheduling. Needs CAP_SYS_NICE or "
-              "an rtprio limit; without either the node runs normally scheduled and says so.",
-              0, MAX_PRIORITY, read_only=True),
+    REALTIME_PRIORITY_PARAMETER,
 ]
 
 # Defaults of command_timeout, s. Lockstep is generous: the controller may hold a step for a few
@@ -136,7 +132,8 @@ class PlantNode(Node):
         self.clock_decimation = p["clock_decimation"]
         self.missed_commands = 0  # lockstep: steps done with the valves closed
         self._lock = threading.Lock()  # the loop thread and the executor share the sim
-        self.commands = CommandBuffer(p["command_delay_steps"])  # realtime
+        if self.mode == "realtime":
+            self.commands = CommandBuffer(p["command_delay_steps"])
         self._last_published = None  # lockstep: (step, wall time) of the state last published
         # Steps (and sim time) keep counting across a reset, so /clock never runs backwards.
         self._step_offset = 0
@@ -228,29 +225,29 @@ class PlantNode(Node):
     def _realtime_cycle(self, now: float, _period: float) -> None:
         arrived = take_all(self._command_sub)
         with self._lock:
-            self.commands.receive(arrived, now)
+            self.commands.receive(arrived, now, self.step)
             flows = self.commands.due(self.step, now, self._command_timeout())
             self.sim.advance(flows, self._load())
             self._publish_state()
 
     def _publish_timing(self) -> None:
-        s = self.loop.recorder.take_stats()
-        msg = LoopTiming(loop="plant", target_period=s.target_period, cycles=s.cycles,
-                         late_cycles=s.late_cycles, period_mean=s.period_mean,
-                         period_p50=s.period_p50, period_p99=s.period_p99,
-                         period_max=s.period_max, jitter_std=s.jitter_std,
-                         missed_commands=self.commands.missed,
-                         late_commands=self.commands.late)
-        msg.header.stamp = self.get_clock().now().to_msg()
+        msg = loop_timing_message("plant", self.loop.recorder.take_stats(),
+                                  self.get_clock().now().to_msg(),
+                                  missed_commands=self.commands.missed,
+                                  late_commands=self.commands.late)
         self.timing_pub.publish(msg)
 
     # --- services ----------------------------------------------------------------------------
     def _on_reset(self, _request, response: Trigger.Response) -> Trigger.Response:
         with self._lock:
-            self._step_offset = self.step + 1  # a new step: no cached answer applies
-            self.sim.reset()
             if self.mode == "lockstep":
+                self._step_offset = self.step + 1  # a new step: no cached answer applies
+                self.sim.reset()
                 self._publish_state()
+            else:  # the next state (step + 1) is the first of the reset joint
+                self.commands.restart(self.step + 1)
+                self._step_offset = self.step
+                self.sim.reset()
         response.success = True
         response.message = "joint returned to its initial state"
         self.get_logger().info(response.message)

@@ -17,6 +17,7 @@ services, parameters and the timing report.
 
 from __future__ import annotations
 
+import contextlib
 import os
 import threading
 import time
@@ -26,11 +27,20 @@ from dataclasses import dataclass
 import numpy as np
 from rclpy.callback_groups import CallbackGroup
 
+from pneumatic_joint_msgs.msg import LoopTiming
+from pneumatic_joint_sim.ros_parameters import ParamSpec
+
 LATE_FACTOR = 1.5  # a period longer than 1.5 x the target counts as a late cycle
 # SCHED_FIFO priority of the realtime nodes by default: the one ros2_control's controller
 # manager asks for its update loop (its userdoc, "Determinism").
 DEFAULT_PRIORITY = 50
 MAX_PRIORITY = 99
+#: The realtime nodes' parameter for :func:`make_process_realtime`.
+REALTIME_PRIORITY_PARAMETER = ParamSpec(
+    "realtime_priority", DEFAULT_PRIORITY, "Realtime: SCHED_FIFO priority of every thread of "
+    "the process (its 1 kHz loop, the executor, the middleware's threads that deliver the "
+    "1 kHz messages); 0: normal scheduling. Needs CAP_SYS_NICE or an rtprio limit; without "
+    "either the node runs normally scheduled and says so.", 0, MAX_PRIORITY, read_only=True)
 
 
 def make_process_realtime(priority: int) -> str:
@@ -58,7 +68,8 @@ def make_process_realtime(priority: int) -> str:
     try:
         threads = [int(tid) for tid in os.listdir("/proc/self/task")]
         for tid in threads:
-            os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
+            with contextlib.suppress(ProcessLookupError):  # the thread ended meanwhile
+                os.sched_setscheduler(tid, os.SCHED_FIFO, os.sched_param(priority))
     except (AttributeError, OSError) as exc:
         return (f"normal scheduling: SCHED_FIFO priority {priority} refused ({exc}); grant "
                 "CAP_SYS_NICE or an rtprio limit (ulimit -r) for punctual cycles")
@@ -114,6 +125,16 @@ class PeriodRecorder:
         )
 
 
+def loop_timing_message(loop: str, stats: LoopStats, stamp, **counts) -> LoopTiming:
+    """The ``loop_timing`` report of one window (``counts``: the plant's command counters)."""
+    msg = LoopTiming(loop=loop, target_period=stats.target_period, cycles=stats.cycles,
+                     late_cycles=stats.late_cycles, period_mean=stats.period_mean,
+                     period_p50=stats.period_p50, period_p99=stats.period_p99,
+                     period_max=stats.period_max, jitter_std=stats.jitter_std, **counts)
+    msg.header.stamp = stamp
+    return msg
+
+
 class LoopThread:
     """A daemon thread that runs ``_run`` from :meth:`start` until :meth:`stop` (which waits
     for it); ``_run`` checks ``_stop``. The base of the nodes' loops."""
@@ -140,7 +161,7 @@ class RealtimeLoop(LoopThread):
     """Calls ``cycle(now, period)`` every ``period`` seconds on a dedicated thread.
 
     ``now`` is the monotonic time of the cycle's start, ``period`` the measured time since the
-    previous cycle's start (the controller integrates with it). ``alive`` (a node's
+    previous cycle's start. ``alive`` (a node's
     ``context.ok``): when a cycle raises while it is false (SIGINT shut the context down before
     the node stopped its loop), the loop ends quietly.
     """

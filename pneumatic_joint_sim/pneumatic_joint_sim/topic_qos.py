@@ -9,8 +9,9 @@ from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 # 1.5 k steps/s) runs of ~90. 10,000 samples (~7-10 s, ~2 MB) of history cost nothing on the
 # loop and let a lagging reader catch up.
 STREAM_PUBLISHER_QOS = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
-# The loop's own input: lockstep has one sample in flight at a time (each handled, in order),
-# realtime takes the newest.
+# The loops' own input: lockstep has one sample in flight at a time; in realtime the controller
+# answers every state and the plant takes every command, in order (a stall longer than this
+# depth loses the oldest: the controller then plays or skips the samples passed).
 STREAM_SUBSCRIPTION_QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 # /trial_sample and /trial_result: every sample of a trial is learned from; 10 s of samples.
 TRIAL_QOS = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)

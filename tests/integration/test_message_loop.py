@@ -64,9 +64,11 @@ def test_on_wake_runs_without_messages_as_a_watchdog(ros_context):
                        wake_period=0.005, on_wake=lambda: wakes.append(time.monotonic()))
     try:
         loop.start()
-        deadline = time.monotonic() + 30.0
+        # 20 wakes take 0.1 s at 5 ms; 2 s is a generous bound under load, and far below
+        # the 2 s that the default wake period (0.1 s) would need.
+        deadline = time.monotonic() + 2.0
         while len(wakes) < 20:
-            assert time.monotonic() < deadline, f"on_wake called {len(wakes)} times"
+            assert time.monotonic() < deadline, f"on_wake called {len(wakes)} times in 2 s"
             time.sleep(0.01)
     finally:
         loop.stop()

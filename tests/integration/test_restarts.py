@@ -796,6 +796,7 @@ def test_recorders_stopped_and_killed_mid_run(ros_context, tmp_path):
     print(f"SIGKILL: recovered {total} messages, the last one received {ago} before the "
           f"kill; files {sizes} bytes")
     # The chunked file holds only complete chunks (what came after the last one is lost),
-    # fastwrite (nearly) all.
-    assert total["fastwrite"] > total["killed"]
+    # fastwrite (nearly) all: its last message is the later one. (Not the totals: how far each
+    # niced recorder had got through the stream is the load's doing; seen 16,497 fastwrite
+    # against 16,912 chunked while the machine was busy.)
     assert last["fastwrite"] > last["killed"]
