@@ -14,6 +14,7 @@ from pneumatic_joint_control.trajectory import (
     load_waypoints_yaml,
     validate,
 )
+from pneumatic_joint_ilc.laws import COMMON_DEFAULTS, UNSET
 from pneumatic_joint_sim.profile import JointProfile
 from pneumatic_joint_sim.sensor_noise import NoiseLevels
 
@@ -21,6 +22,8 @@ MODES = ("offline", "lockstep", "realtime")
 #: Sensor noise of "noise on" (issue figures): angle 0.005° RMS, pressures 500 Pa RMS.
 NOISE_ON = NoiseLevels(angle_std=math.radians(0.005), pressure_std=500.0)
 MAX_DURATION = 120.0  # s, as the controller node's default max_duration
+# The ILC node's law parameters, by the type of their declared values.
+DECLARED_LAW_PARAMETERS = {**COMMON_DEFAULTS, **UNSET}
 
 
 @dataclass(frozen=True)
@@ -50,8 +53,15 @@ class ExperimentConfig:
     def __post_init__(self) -> None:
         if self.mode not in MODES:
             raise ValueError(f"mode must be one of {MODES}, got {self.mode!r}")
-        if self.watchdog_timeout is not None and not 0.002 <= self.watchdog_timeout <= 10.0:
-            raise ValueError(f"watchdog_timeout must be 0.002..10 s, got {self.watchdog_timeout}")
+        if self.watchdog_timeout is not None and not 0.002 <= self.watchdog_timeout <= 1.0:
+            # the range of the controller's watchdog_timeout parameter
+            raise ValueError(f"watchdog_timeout must be 0.002..1 s, got {self.watchdog_timeout}")
+        # A whole number for a real-valued law parameter (q_cutoff_hz=20): the offline law
+        # takes it, a node's parameter of type double refuses an integer; make both agree.
+        object.__setattr__(self, "law_params", {
+            key: float(value) if isinstance(DECLARED_LAW_PARAMETERS.get(key), float)
+            and isinstance(value, int) and not isinstance(value, bool) else value
+            for key, value in self.law_params.items()})
         if not 1 <= self.trials <= 10_000:
             raise ValueError(f"trials must be 1..10000, got {self.trials}")
         try:  # a bad override is an error here, not in a node later

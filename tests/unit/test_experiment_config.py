@@ -62,5 +62,14 @@ def test_watchdog_option_of_cli_and_demo(tmp_path, capsys):
     with pytest.raises(SystemExit) as stop:  # 0.5 ms: below the controller's 2 ms floor
         demo_main(["--mode", "realtime", "--watchdog-ms", "0.5", "--runs", str(tmp_path / "r")])
     assert stop.value.code == 2
-    assert "watchdog_timeout must be 0.002..10 s" in capsys.readouterr().err
+    assert "watchdog_timeout must be 0.002..1 s" in capsys.readouterr().err
     assert not (tmp_path / "r").exists()
+
+
+def test_whole_numbers_for_real_law_parameters_become_floats():
+    """The ILC node declares q_cutoff_hz a double and refuses an integer; the offline law
+    takes either: the config makes them agree (integers stay integers where declared so)."""
+    config, _ = parse_args(["--law", "feedback", "--law-param", "q_cutoff_hz=20",
+                            "--law-param", "delay=8", "--law-param", "gain=1"])
+    assert config.law_params == {"q_cutoff_hz": 20.0, "delay": 8, "gain": 1.0}
+    assert [type(v) for v in config.law_params.values()] == [float, int, float]
