@@ -130,6 +130,7 @@ class ControllerNode(Node):
         self._last_state: PlantState | None = None
         self._last_arrival: float | None = None  # realtime: wall time the last state came
         self._plant_lost = False  # realtime: the watchdog fired since the last state
+        self._late_in_trial = 0  # realtime: states of this trial integrated with a late command
         self._last_answer_time = 0.0
 
         self.command_pub = self.create_publisher(ValveCommand, "valve_command",
@@ -300,6 +301,11 @@ class ControllerNode(Node):
             steps = 1 if last is None else msg.step - last.step
             out = self.sequencer.step(_measurement(msg), dt=steps * self.dt,
                                       now=msg.step * self.dt)
+            played = (*out.caught_up, out.sample) if out.sample is not None else ()
+            if played:
+                if played[0].k == 0:
+                    self._late_in_trial = 0
+                self._late_in_trial += msg.command_age > 0
             command = ValveCommand(step=msg.step, mass_flow_1=out.mass_flow_1,
                                    mass_flow_2=out.mass_flow_2)
             command.header.stamp = self.get_clock().now().to_msg()
@@ -369,7 +375,9 @@ class ControllerNode(Node):
             f"trial {r.trial}: e_max {math.degrees(r.e_max):.4f} deg, e_rms "
             f"{math.degrees(r.e_rms):.4f} deg, {'complete' if r.complete else r.abort_reason}, "
             f"table {r.table_source}"
-            + (f", {r.caught_up} samples played late (caught up)" if r.caught_up else ""))
+            + (f", {r.caught_up} samples played late (caught up)" if r.caught_up else "")
+            + (f", {self._late_in_trial} states integrated with a late command"
+               if self.mode == "realtime" else ""))
 
     def shutdown(self) -> None:
         self.state_loop.stop()

@@ -5,3 +5,5 @@ float64 angle              # joint angle phi, rad
 float64 velocity           # joint velocity dphi/dt, rad/s
 float64 pressure_1         # chamber 1 pressure p_1 (absolute), Pa
 float64 pressure_2         # chamber 2 pressure p_2 (absolute), Pa
+uint32 command_age         # realtime: steps by which the command integrated into this state
+                           # was older than the one due (0: on time; always 0 in lockstep)

@@ -36,6 +36,8 @@ class CommandBuffer:
 
     Attributes:
         late: Steps integrated with an older command than the one due.
+        last_lateness: Steps by which the command of the last :meth:`due` was older than the
+            one due (0: on time, or the valves closed for want of any).
         missed: Steps integrated with the valves closed because no command had come for
             longer than the timeout (after the first command; none before it).
         lateness: Late steps by how many steps the command used was older than due.
@@ -52,6 +54,7 @@ class CommandBuffer:
         self._held: Command | None = None
         self._last_arrival = -math.inf
         self._first_step = 0  # answers to earlier states are not taken (see restart)
+        self.last_lateness = 0
 
     def receive(self, commands: Iterable[Command], now: float, step: int) -> None:
         """Commands taken at wall time ``now`` (s), in arrival order; ``step``: the plant's
@@ -87,6 +90,7 @@ class CommandBuffer:
         valves closed (counted missed), and what was held is dropped (a command from before
         a silence is never applied after it).
         """
+        self.last_lateness = 0
         if now - self._last_arrival > timeout:
             if self._last_arrival > -math.inf:
                 self.missed += 1
@@ -99,8 +103,9 @@ class CommandBuffer:
         if self._held is None:
             return VALVES_CLOSED  # no answer yet to a state up to the one wanted (start-up)
         if self._held.step != wanted:
+            self.last_lateness = wanted - self._held.step
             self.late += 1
-            self.lateness[wanted - self._held.step] += 1
+            self.lateness[self.last_lateness] += 1
         return (self._held.mass_flow_1, self._held.mass_flow_2)
 
     def restart(self, first_step: int) -> None:

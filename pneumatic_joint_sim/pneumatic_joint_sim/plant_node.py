@@ -178,7 +178,9 @@ class PlantNode(Node):
             else self.get_clock().now().to_msg()
         if self.mode == "lockstep" and k % self.clock_decimation == 0:
             self.clock_pub.publish(Clock(clock=stamp))
-        msg = PlantState(step=k, angle=angle, velocity=velocity, pressure_1=p1, pressure_2=p2)
+        msg = PlantState(step=k, angle=angle, velocity=velocity, pressure_1=p1, pressure_2=p2,
+                         command_age=self.commands.last_lateness if self.mode == "realtime"
+                         else 0)
         msg.header.stamp = stamp
         msg.header.frame_id = "joint"
         self.state_pub.publish(msg)

@@ -96,8 +96,11 @@ def test_realtime_plant_integrates_each_step_with_the_answer_to_its_state(launch
     probe.node.create_subscription(LoopTiming, "loop_timing", reports.append, QOS)
     skipped: list[int] = []
     answered: list[int] = []
+    ages: dict[int, int] = {}
 
     def on_state(msg: PlantState) -> None:
+        if answered:
+            ages[msg.step] = msg.command_age
         if msg.step % 2:
             if answered:
                 skipped.append(msg.step)
@@ -114,3 +117,11 @@ def test_realtime_plant_integrates_each_step_with_the_answer_to_its_state(launch
     plant = [r for r in reports[stopped + 1:] if r.loop == "plant"][-1]
     assert plant.late_commands >= len(skipped), (plant.late_commands, len(skipped))
     assert plant.cycles > 0
+    # Each state says how late its command was: every even state follows an unanswered odd
+    # one (at least 1 step late); an odd state follows an answered even one (0 when that
+    # answer kept its deadline, else 2 or more: never 1). An off-by-one in the
+    # step the plant wants would shift this pattern.
+    even = [age for step, age in ages.items() if step % 2 == 0 and step > answered[0] + 2]
+    odd = [age for step, age in ages.items() if step % 2 and step > answered[0] + 2]
+    assert even and all(age >= 1 for age in even)
+    assert odd and 1 not in odd and 0 in odd, sorted(set(odd))

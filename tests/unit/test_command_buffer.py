@@ -37,11 +37,14 @@ def test_a_late_answer_is_replaced_by_the_newest_older_one_and_counted():
     assert buffer.due(2, now=0.0, timeout=TIMEOUT) == flows(1)  # on time
     # The answers to 2 and 3 come late: steps 3 and 4 hold the answer to 1, by 1 and 2 steps.
     assert buffer.due(3, now=1e-3, timeout=TIMEOUT) == flows(1)
+    assert buffer.last_lateness == 1
     assert buffer.due(4, now=2e-3, timeout=TIMEOUT) == flows(1)
+    assert buffer.last_lateness == 2
     buffer.receive([answer(2), answer(3), answer(4)], now=3e-3, step=4)
     # Step 5 wants the answer to 4; 2 and 3 are passed over, never applied late.
     assert buffer.due(5, now=3e-3, timeout=TIMEOUT) == flows(4)
     assert buffer.late == 2 and dict(buffer.lateness) == {1: 1, 2: 1}
+    assert buffer.last_lateness == 0  # the last due() was on time
     assert buffer.lateness_summary() == "1 by 1, 1 by 2"
 
 
