@@ -109,7 +109,8 @@ def test_size_splitting_writes_numbered_files_listed_in_the_metadata(tmp_path):
             time_type = store.types["builtin_interfaces/msg/Time"]
             msg = store.types[PLANT_STATE](
                 header=header_type(stamp=time_type(sec=i, nanosec=7), frame_id="joint"), step=i,
-                angle=i * 1e-3, velocity=-i * 1e-2, pressure_1=4e5 + i, pressure_2=4e5 - i)
+                angle=i * 1e-3, velocity=-i * 1e-2, pressure_1=4e5 + i, pressure_2=4e5 - i,
+                command_age=i % 5)
             topic, type_name = "/plant_state", PLANT_STATE
         data = bytes(store.serialize_cdr(msg, type_name))
         t = T0 + i * 1_000_000
