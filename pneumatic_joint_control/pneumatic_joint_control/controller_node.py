@@ -301,9 +301,9 @@ class ControllerNode(Node):
             steps = 1 if last is None else msg.step - last.step
             out = self.sequencer.step(_measurement(msg), dt=steps * self.dt,
                                       now=msg.step * self.dt)
-            played = (*out.caught_up, out.sample) if out.sample is not None else ()
-            if played:
-                if played[0].k == 0:
+            if out.sample is not None:  # a trial step: count its state's late command
+                first = out.caught_up[0] if out.caught_up else out.sample
+                if first.k == 0:
                     self._late_in_trial = 0
                 self._late_in_trial += msg.command_age > 0
             command = ValveCommand(step=msg.step, mass_flow_1=out.mass_flow_1,

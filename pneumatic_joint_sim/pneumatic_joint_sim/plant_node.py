@@ -244,12 +244,12 @@ class PlantNode(Node):
         with self._lock:
             if self.mode == "lockstep":
                 self._step_offset = self.step + 1  # a new step: no cached answer applies
-                self.sim.reset()
-                self._publish_state()
             else:  # the next state (step + 1) is the first of the reset joint
                 self.commands.restart(self.step + 1)
                 self._step_offset = self.step
-                self.sim.reset()
+            self.sim.reset()
+            if self.mode == "lockstep":
+                self._publish_state()
         response.success = True
         response.message = "joint returned to its initial state"
         self.get_logger().info(response.message)
