@@ -55,9 +55,13 @@ def run_offline(config: ExperimentConfig,
         r = out.result
         if r is None:
             continue
-        if config.learning and r.complete:
-            record, _ = learner.learn(tid, r.trial, u, e, feedback, r.e_max, r.e_rms)
-            sequencer.offer_table(tid, r.trial + 1, record.torque)
+        if config.learning:
+            if r.complete and learner.screen_trial(tid, r.e_rms) is None:
+                record, _ = learner.learn(tid, r.trial, u, e, feedback, r.e_max, r.e_rms)
+                table = record.torque
+            else:  # as the ILC node: the next trial runs on the table this one had
+                table = learner.first_table(tid, n)
+            sequencer.offer_table(tid, r.trial + 1, table)
         entry = trial_entry(r, started)
         trials.append(entry)
         if on_trial is not None:

@@ -7,10 +7,12 @@ Service ``forget_table`` (ForgetTable) drops one trajectory's table and history.
 Per trial j of a run with learning on: the samples are assembled by k (gaps, duplicates and
 out-of-order samples are detected); a complete trial gives the table of trial j+1,
 ``u_{j+1} = Q(u_j + L e_j)`` (eq. 18-19) with u_j the feedforward the controller actually
-applied. An incomplete or aborted trial teaches nothing: the previous table is published again
-for trial j+1 and the reason logged. Tables are kept per trajectory id, persisted (atomically)
-with their learning history, and reloaded on start; a "started" run event is answered with the
-table for trial 1 (the persisted one, or zeros), so a new run continues where the last stopped.
+applied. An incomplete or aborted trial teaches nothing, nor does a complete one that a
+disturbance hit (its RMS error a multiple of the last learned trial's, ``disturbance_ratio``):
+the previous table is published again for trial j+1 and the reason logged. Tables are kept per
+trajectory id, persisted (atomically) with their learning history, and reloaded on start; a
+"started" run event is answered with the table for trial 1 (the persisted one, or zeros), so a
+new run continues where the last stopped.
 The 1 kHz samples are taken on a thread of their own (``message_loop``), the rest by the
 executor; both under one lock.
 """
@@ -31,7 +33,12 @@ from rclpy.node import Node
 
 from pneumatic_joint_control.joint_controller import GainsError, load_gains
 from pneumatic_joint_ilc.laws import ConvergenceError
-from pneumatic_joint_ilc.learner import IterativeLearner, build_learning
+from pneumatic_joint_ilc.learner import (
+    DEFAULT_DISTURBANCE_LIMIT,
+    DEFAULT_DISTURBANCE_RATIO,
+    IterativeLearner,
+    build_learning,
+)
 from pneumatic_joint_ilc.table_store import TableStore, TableStoreError
 from pneumatic_joint_ilc.trial_assembler import AssembledTrial, TrialAssembler
 from pneumatic_joint_msgs.msg import FeedforwardTable, RunEvent, TrialResult, TrialSample
@@ -84,6 +91,14 @@ PARAMETERS = [
     ParamSpec("table_dir", "", "Directory of the persisted tables (empty: "
               "$ROS_HOME/pneumatic_joint_ilc/tables, ROS_HOME defaulting to ~/.ros).",
               read_only=True),
+    ParamSpec("disturbance_ratio", DEFAULT_DISTURBANCE_RATIO, "A complete trial whose RMS "
+              "error exceeds this multiple of the last learned trial's is taken as disturbed "
+              "(a stall, a bump: nothing that repeats) and not learned from; 0: learn from "
+              "every complete trial; else > 1 (at or below 1 a converging run would skip "
+              "most trials).", 0.0, 100.0, read_only=True),
+    ParamSpec("disturbance_limit", DEFAULT_DISTURBANCE_LIMIT, "At most this many disturbed "
+              "trials in a row are skipped; the next is learned from (the plant changed).",
+              1, 1000, read_only=True),
     *LAW_PARAMETERS,
 ]
 LAW_PARAMETER_NAMES = {s.name for s in LAW_PARAMETERS}
@@ -105,7 +120,8 @@ class IlcNode(Node):
         self.dt = 1.0 / p["rate_hz"]
         law, bound = self._build_law(p)  # refuses a non-convergent configuration
         self.learner = IterativeLearner(
-            law, bound, self.dt, TableStore(Path(p["table_dir"] or default_table_dir())))
+            law, bound, self.dt, TableStore(Path(p["table_dir"] or default_table_dir())),
+            disturbance_ratio=p["disturbance_ratio"], disturbance_limit=p["disturbance_limit"])
         for problem in self.learner.problems:
             self.get_logger().error(f"table store: {problem}")
         self.add_on_set_parameters_callback(self._on_set_law_parameters)
@@ -162,6 +178,7 @@ class IlcNode(Node):
             self._pending_result = None
             if not msg.learning:
                 return
+            self.learner.new_run(msg.trajectory_id)
             record = self.learner.tables.get(msg.trajectory_id)
             if record is not None:
                 self.get_logger().info(f"continuing the learned table of {msg.trajectory_id} "
@@ -219,8 +236,10 @@ class IlcNode(Node):
         trial = self.assembler.finish(msg.trial, msg.trajectory_id, msg.expected_samples,
                                       msg.complete, msg.abort_reason)
         self.assembler = TrialAssembler()
-        if not isinstance(trial, AssembledTrial):
-            self.get_logger().warning(f"trial {msg.trial} not learned from: {trial.reason}")
+        reason = (self.learner.screen_trial(msg.trajectory_id, msg.e_rms)
+                  if isinstance(trial, AssembledTrial) else trial.reason)
+        if reason is not None:
+            self.get_logger().warning(f"trial {msg.trial} not learned from: {reason}")
             # Always answer: the next trial runs on the table this one had (the learned one,
             # or zeros before anything was learned). A realtime controller waits for it.
             unchanged = self.learner.first_table(msg.trajectory_id, msg.expected_samples)

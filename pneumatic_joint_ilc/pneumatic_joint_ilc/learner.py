@@ -2,10 +2,13 @@
 
 ROS-free, so the ILC node and the offline experiment learn with the same code and give the
 same tables for the same trials. A table belongs to one trajectory id and is never applied to
-another; only complete trials are learned from.
+another; only complete trials are learned from, and not those a disturbance hit
+(:meth:`IterativeLearner.screen_trial`).
 """
 
 from __future__ import annotations
+
+import math
 
 import numpy as np
 
@@ -37,6 +40,14 @@ def build_learning(profile: JointProfile, gains: ControllerGains, dt: float, law
     return built, check_convergence(built, model)
 
 
+#: A complete trial whose RMS error exceeds this multiple of the last learned trial's is taken
+#: as disturbed (0: learn from every complete trial). Converging learning lowers the error from
+#: trial to trial, sensor noise moves it by ~10 %; a doubling is something that does not repeat.
+DEFAULT_DISTURBANCE_RATIO = 2.0
+#: At most this many disturbed trials in a row are skipped; the next one is learned from.
+DEFAULT_DISTURBANCE_LIMIT = 2
+
+
 class IterativeLearner:
     """Tables per trajectory id, learned trial after trial with ``law``.
 
@@ -45,11 +56,27 @@ class IterativeLearner:
         bound: Its convergence bound on the closed-loop model (reported in the history).
         dt: Sample period of the trials, s.
         store: Where tables persist; None keeps them in memory only.
+        disturbance_ratio: See :meth:`screen_trial` (> 1; 0 turns the rule off).
+        disturbance_limit: See :meth:`screen_trial` (>= 1).
     """
 
     def __init__(self, law: LearningLaw, bound: float, dt: float,
-                 store: TableStore | None = None) -> None:
+                 store: TableStore | None = None,
+                 disturbance_ratio: float = DEFAULT_DISTURBANCE_RATIO,
+                 disturbance_limit: int = DEFAULT_DISTURBANCE_LIMIT) -> None:
+        if not (disturbance_ratio == 0 or (math.isfinite(disturbance_ratio)
+                                            and disturbance_ratio > 1)):
+            # at or below 1 a converging run would skip most of its trials
+            raise ValueError(f"disturbance_ratio must be 0 (off) or > 1, got "
+                             f"{disturbance_ratio!r}")
+        if isinstance(disturbance_limit, bool) or not isinstance(disturbance_limit, int) \
+                or disturbance_limit < 1:
+            raise ValueError(f"disturbance_limit must be an integer >= 1, got "
+                             f"{disturbance_limit!r}")
         self.law, self.bound, self.dt, self.store = law, bound, dt, store
+        self.disturbance_ratio = float(disturbance_ratio)
+        self.disturbance_limit = disturbance_limit
+        self._skipped: dict[str, int] = {}  # disturbed trials skipped in a row, per trajectory
         self.tables: dict[str, TableRecord] = {}
         self.problems: list[str] = []
         if store is not None:
@@ -64,6 +91,40 @@ class IterativeLearner:
         if record is not None and record.torque.size == samples:
             return record.torque
         return np.zeros(samples)
+
+    def new_run(self, trajectory_id: str) -> None:
+        """A run of ``trajectory_id`` starts: no disturbed trial of an earlier run counts
+        towards ``disturbance_limit``."""
+        self._skipped.pop(trajectory_id, None)
+
+    def screen_trial(self, trajectory_id: str, e_rms: float) -> str | None:
+        """Check a complete trial with RMS error ``e_rms`` (rad) before learning from it.
+
+        Returns None (learn from it), or the reason it is taken as disturbed and skipped: the
+        next trial should run on the same table (:meth:`first_table`).
+
+        A trial whose RMS error exceeds ``disturbance_ratio`` times that of the last trial
+        learned from was hit by something that does not repeat (in realtime on a shared
+        machine: a stall that held commands stale through a breakaway). Learning from it would
+        teach the next trials a correction for that, and several trials after it would pay.
+        At most ``disturbance_limit`` trials in a row are skipped: an error that stays up means
+        the plant has changed, and the next trial is learned from. (Going back to the table
+        before the last update instead did worse where measured: with sensor noise and the
+        default tuning 1.7x in 20 trials against 10.2x, it alternated good and bad trials.)
+        """
+        record = self.tables.get(trajectory_id)
+        if self.disturbance_ratio == 0 or record is None or not record.history:
+            return None
+        reference = record.history[-1]
+        skipped = self._skipped.get(trajectory_id, 0)
+        # NaN (a stored history without the figure) compares false: learned from
+        if not e_rms > self.disturbance_ratio * reference["e_rms"] \
+                or skipped >= self.disturbance_limit:
+            return None
+        self._skipped[trajectory_id] = skipped + 1
+        return (f"disturbed: e_rms {math.degrees(e_rms):.4f} deg > {self.disturbance_ratio:g} x "
+                f"{math.degrees(reference['e_rms']):.4f} deg of trial {reference['trial']} "
+                f"(skipped {skipped + 1} of at most {self.disturbance_limit} in a row)")
 
     def learn(self, trajectory_id: str, trial: int, u: np.ndarray, e: np.ndarray,
               feedback: np.ndarray, e_max: float, e_rms: float) -> tuple[TableRecord, str | None]:
@@ -88,11 +149,13 @@ class IterativeLearner:
                              sample_period=self.dt, delay=self.law.delay, law=self.law.name,
                              torque=torque, history=history)
         self.tables[trajectory_id] = record
+        self._skipped.pop(trajectory_id, None)
         return record, self._persist(record)
 
     def forget(self, trajectory_id: str) -> bool:
         """Drop a trajectory's table and history (memory and disk); True if there was one."""
         existed = self.tables.pop(trajectory_id, None) is not None
+        self._skipped.pop(trajectory_id, None)
         if self.store is not None:
             existed = self.store.forget(trajectory_id) or existed
         return existed

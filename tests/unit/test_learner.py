@@ -1,0 +1,79 @@
+"""The learner's rule for disturbed trials (IterativeLearner.screen_trial), ROS-free."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from pneumatic_joint_ilc.laws import PTypeLaw
+from pneumatic_joint_ilc.learner import IterativeLearner
+from pneumatic_joint_ilc.table_store import TableStore
+
+N = 50
+TID = "7f3a"
+
+
+def learner(**kwargs) -> IterativeLearner:
+    return IterativeLearner(PTypeLaw(gain=1.0, delay=0), 0.5, 1e-3, **kwargs)
+
+
+def learn(lrn: IterativeLearner, trial: int, e_rms: float) -> np.ndarray:
+    e = np.full(N, e_rms)
+    record, problem = lrn.learn(TID, trial, lrn.first_table(TID, N), e, np.zeros(N),
+                                e_rms, e_rms)
+    assert problem is None
+    return record.torque
+
+
+def test_a_trial_far_worse_than_the_last_learned_is_skipped_at_most_limit_times(tmp_path):
+    lrn = learner(store=TableStore(tmp_path), disturbance_ratio=2.0, disturbance_limit=2)
+    assert lrn.screen_trial(TID, 1.0) is None  # nothing learned yet: no reference
+    table = learn(lrn, 1, 0.01)
+    assert lrn.screen_trial(TID, 0.02) is None  # exactly the ratio: learned from
+    reason = lrn.screen_trial(TID, 0.03)
+    assert "disturbed" in reason and "> 2 x" in reason and "trial 1" in reason
+    assert "skipped 1 of at most 2" in reason
+    assert "skipped 2 of at most 2" in lrn.screen_trial(TID, 0.05)
+    np.testing.assert_array_equal(lrn.first_table(TID, N), table)  # the same table again
+    stored = learner(store=TableStore(tmp_path)).tables[TID]
+    assert [h["trial"] for h in stored.history] == [1]  # nothing written for a skipped trial
+    assert lrn.screen_trial(TID, 0.05) is None  # third in a row: the plant changed, learn
+    learn(lrn, 4, 0.05)
+    assert lrn.screen_trial(TID, 0.09) is None  # the reference is now trial 4's
+    assert "trial 4" in lrn.screen_trial(TID, 0.11)
+    learn(lrn, 6, 0.04)  # learning resets the count
+    assert "skipped 1 of" in lrn.screen_trial(TID, 0.1)
+    lrn.new_run(TID)  # so does a new run: a run's first trial is not a second in a row
+    assert "skipped 1 of" in lrn.screen_trial(TID, 0.1)
+    assert lrn.screen_trial("beef", 1.0) is None  # per trajectory
+
+
+def test_the_rule_off_and_forgetting_a_table():
+    off = learner(disturbance_ratio=0.0)
+    learn(off, 1, 0.01)
+    assert off.screen_trial(TID, 100.0) is None
+    lrn = learner()
+    learn(lrn, 1, 0.01)
+    assert lrn.screen_trial(TID, 1.0) is not None
+    lrn.forget(TID)
+    assert lrn.screen_trial(TID, 1.0) is None  # no table, no reference
+
+
+def test_the_reference_survives_a_restart(tmp_path):
+    first = learner(store=TableStore(tmp_path))
+    learn(first, 1, 0.01)
+    again = learner(store=TableStore(tmp_path))  # reloads the table and its history
+    assert again.screen_trial(TID, 0.03) is not None
+    assert again.screen_trial(TID, 0.015) is None
+
+
+@pytest.mark.parametrize("kwargs, match", [
+    ({"disturbance_ratio": -1.0}, "disturbance_ratio"),
+    ({"disturbance_ratio": 1.0}, "0 \\(off\\) or > 1"),
+    ({"disturbance_ratio": float("nan")}, "disturbance_ratio"),
+    ({"disturbance_limit": 0}, "disturbance_limit"),
+    ({"disturbance_limit": 1.5}, "disturbance_limit"),
+])
+def test_bad_rule_parameters_are_refused(kwargs, match):
+    with pytest.raises(ValueError, match=match):
+        learner(**kwargs)
