@@ -20,7 +20,9 @@ Modes:
   the plant's steps, so states lost in a stall (more than the subscription's depth) make the
   trial play late or skip the samples passed. The arrival periods are published on
   ``loop_timing``. No fresh state for ``watchdog_timeout`` -> zero flow, the run aborted;
-  the next state then starts afresh (a new plant, or the old one back).
+  the next state then starts afresh (a new plant, or the old one back). The silence is
+  counted in the controller's own waking time (``silence_watchdog``), so a pause of the
+  controller's process is not taken for the plant's.
 """
 
 from __future__ import annotations
@@ -44,6 +46,7 @@ from pneumatic_joint_control.joint_controller import (
     load_gains,
 )
 from pneumatic_joint_control.sequencer import StepOutput, TrialSequencer
+from pneumatic_joint_control.silence_watchdog import SilenceWatchdog
 from pneumatic_joint_control.trajectory import TrajectoryError, from_request
 from pneumatic_joint_msgs.msg import (
     FeedforwardTable,
@@ -73,6 +76,9 @@ from pneumatic_joint_sim.topic_qos import (
 )
 
 MAX_REPETITIONS = 10_000
+# Realtime watchdog: one wake-up counts at most this many periods of the plant's silence (a
+# longer gap between wake-ups is a pause of this process, not the plant's).
+OWN_PAUSE_PERIODS = 5
 
 PARAMETERS = [
     ParamSpec("profile", "default_joint", "Joint profile (nominal model): a name in "
@@ -88,8 +94,10 @@ PARAMETERS = [
               0.0, 60.0, read_only=True),
     ParamSpec("max_duration", 120.0, "Longest trajectory a request may ask for, s.",
               0.01, 600.0),
-    ParamSpec("watchdog_timeout", 0.02, "Realtime: age of the latest plant state after which "
-              "the valves close and a running trial is aborted, s.", 0.002, 1.0),
+    ParamSpec("watchdog_timeout", 0.02, "Realtime: silence of the plant (no state) after "
+              "which the valves close and a running trial is aborted, s; counted while the "
+              "controller is awake, a pause of its own process adds at most "
+              f"{OWN_PAUSE_PERIODS} periods.", 0.002, 1.0),
     ParamSpec("catch_up_limit", 10, "Realtime: trial samples whose plant states never reached "
               "the controller (it stalled longer than its queue of "
               f"{STREAM_SUBSCRIPTION_QOS.depth} states) are played with the next measurement "
@@ -130,6 +138,8 @@ class ControllerNode(Node):
         self._last_state: PlantState | None = None
         self._last_arrival: float | None = None  # realtime: wall time the last state came
         self._plant_lost = False  # realtime: the watchdog fired since the last state
+        # realtime: the plant's silence, not counting pauses of this process (a few periods)
+        self._silence = SilenceWatchdog(max_step=OWN_PAUSE_PERIODS * self.dt)
         self._late_in_trial = 0  # realtime: states of this trial integrated with a late command
         self._last_answer_time = 0.0
 
@@ -298,6 +308,7 @@ class ControllerNode(Node):
                 self.arrivals.record(now - self._last_arrival)
             self._plant_lost = False
             self._last_state, self._last_arrival = msg, now
+            self._silence.heard(now)
             steps = 1 if last is None else msg.step - last.step
             out = self.sequencer.step(_measurement(msg), dt=steps * self.dt,
                                       now=msg.step * self.dt)
@@ -315,15 +326,18 @@ class ControllerNode(Node):
     def _watch_plant(self) -> None:
         """(Loop thread, every wake-up.) No state for ``watchdog_timeout``: valves closed, a
         running trial aborted."""
+        now = time.monotonic()
         with self._lock:
-            if self._last_arrival is None:
+            silent = self._silence.wake(now)
+            if self._last_arrival is None \
+                    or silent <= self.get_parameter("watchdog_timeout").value:
                 return
-            age = time.monotonic() - self._last_arrival
-            if age <= self.get_parameter("watchdog_timeout").value:
-                return
+            age = now - self._last_arrival
             self._plant_lost = True
             running = self.sequencer.phase in ("approach", "rest", "trial")
-            reason = f"watchdog: no plant state for {age * 1e3:.0f} ms"
+            reason = f"watchdog: no plant state for {age * 1e3:.0f} ms" + (
+                f" ({silent * 1e3:.0f} ms of it awake: this process was paused too)"
+                if age - silent > OWN_PAUSE_PERIODS * self.dt else "")
             result = self.sequencer.abort(reason)
             if running:
                 self._publish_event("aborted", reason)
