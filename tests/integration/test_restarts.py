@@ -313,12 +313,16 @@ def plant_gone(client: StackClient, stack: JointStack, seen: list, sig: int,
         known = len(seen)
         stopped = stop_node(stack, "plant", sig)
         stopped.check(sig)
-        client.spin_until(lambda r=results, a=aborts: len(client.results) > r
-                          and aborted_events(client) > a, 10,
-                          f"the trial aborted after the plant's {sig.name}")
-        after = client.results[-1].trial + 1
-        client.spin_until(lambda k=known, j=after: any(t.trial == j for t in seen[k:]), 10,
-                          "the ILC's answer to the aborted trial")
+        client.spin_until(lambda a=aborts: aborted_events(client) > a, 10,
+                          f"the run aborted after the plant's {sig.name}")
+        # The aborted trial's result follows the event; none if the watchdog had tripped in
+        # the approach (with the plant alive, after into_trial looked: the case below).
+        with contextlib.suppress(TimeoutError):
+            client.spin_until(lambda r=results: len(client.results) > r, 2, "the result")
+        if len(client.results) > results:
+            after = client.results[-1].trial + 1
+            client.spin_until(lambda k=known, j=after: any(t.trial == j for t in seen[k:]), 10,
+                              "the ILC's answer to the aborted trial")
         spin_for(client, 0.2, "more zero-flow commands")
         watch.close()
         # A new plant (after the SIGKILL too, with its stale shared-memory segment): the
@@ -332,6 +336,9 @@ def plant_gone(client: StackClient, stack: JointStack, seen: list, sig: int,
                           "the controller on the new plant", stack.check_running)
         client.node.destroy_subscription(sub)
         latency, pause, closed = watch.closed_after()
+        if len(client.results) == results:
+            spurious.append(f"{client.events[-1].message} (in the approach)")
+            continue  # not the case under test. Again, with the new plant.
         first = client.results[results]
         if first.trial != 1 or not first.abort_reason.startswith("watchdog"):
             # Trial 1 had ended before the signal took effect (a loaded machine delays this
@@ -764,8 +771,9 @@ def test_recorders_stopped_and_killed_mid_run(ros_context, tmp_path):
     # k = 0 on; results and tables a prefix of what the test received (how far into the run
     # depends on how far the niced recorder had got, which the load decides).
     assert [m.k for _, m in messages["/trial_sample"] if m.trial == 1] == list(range(n))
+    # (a starved recorder may not have got to trial 2 by its cut: then there is none of it)
     ks = [m.k for _, m in messages["/trial_sample"] if m.trial == 2]
-    assert ks[0] == 0
+    assert ks == list(range(len(ks)))
     results = [(m.trial, m.e_max, m.complete) for _, m in messages["/trial_result"]]
     assert results[:1] == [(1, client.results[0].e_max, True)]
     assert results == [(r.trial, r.e_max, r.complete) for r in client.results[:len(results)]]
