@@ -20,8 +20,9 @@ from pathlib import Path
 from domain_coordinator import domain_id
 
 from pneumatic_joint_bringup.experiment import (
+    aborted_note,
+    add_tuning_options,
     add_watchdog_option,
-    key_value,
     print_trial,
     watchdog_timeout,
 )
@@ -45,11 +46,7 @@ def main(argv=None) -> int:
     parser.add_argument("--law", default="feedback",
                         help="learning law: feedback (default), p (the paper's), pd, "
                              "norm_optimal")
-    parser.add_argument("--gain", action="append", type=key_value, default=[],
-                        metavar="KEY=VALUE",
-                        help="override a controller gain (config/controller.yaml keys, SI); "
-                        "--law p --gain ki=0: the paper's P-type with the PD loop it learns "
-                        "under")
+    add_tuning_options(parser)
     parser.add_argument("--profile", default="default_joint")
     parser.add_argument("--fresh", action="store_true",
                         help="forget the learned table of the trajectory first")
@@ -62,6 +59,7 @@ def main(argv=None) -> int:
     try:
         config = ExperimentConfig(mode=args.mode, law=args.law, profile=args.profile,
                                   trials=args.trials, gains=dict(args.gain),
+                                  law_params=dict(args.law_param),
                                   watchdog_timeout=watchdog_timeout(args))
     except ValueError as exc:
         parser.error(str(exc))  # exits 2 with the usage line, before anything is started
@@ -82,18 +80,20 @@ def main(argv=None) -> int:
                                 else list(DEMO_TOPICS))
     result = report(config, tid, trials, wall_time_s=round(time.monotonic() - started, 1))
     (run_dir / "report.json").write_text(json.dumps(result, indent=2) + "\n")
-    markdown = write_report(load_trials_from_bag(run_dir / "bag"), run_dir,
-                            title=f"ILC demo: {config.law} law, {config.mode}")
-    first, last = trials[0], trials[-1]
-    print(f"demo: e_max {first['e_max_deg']:.4f} deg (trial {first['trial']}) -> "
-          f"{last['e_max_deg']:.4f} deg (trial {last['trial']}), "
-          f"{time.monotonic() - started:.0f} s")
-    if len(trials) < config.trials:
-        print(f"demo: only {len(trials)} of {config.trials} trials ran: the run was aborted "
-              f"(see {run_dir / 'logs'}; in realtime mode a stall of the plant longer than "
-              "the watchdog does that, --watchdog-ms 100 tolerates more)")
-    print(f"demo: bag {run_dir / 'bag'}\ndemo: report {markdown} (plots beside it)")
-    return 0
+    note = aborted_note(len(trials), config.trials, run_dir / "logs")
+    if trials:  # a run aborted before its first trial ended has nothing to plot
+        markdown = write_report(load_trials_from_bag(run_dir / "bag"), run_dir,
+                                title=f"ILC demo: {config.law} law, {config.mode}")
+        first, last = trials[0], trials[-1]
+        print(f"demo: e_max {first['e_max_deg']:.4f} deg (trial {first['trial']}) -> "
+              f"{last['e_max_deg']:.4f} deg (trial {last['trial']}), "
+              f"{time.monotonic() - started:.0f} s")
+    if note is not None:
+        print(f"demo: {note}")
+    print(f"demo: bag {run_dir / 'bag'}")
+    if trials:
+        print(f"demo: report {markdown} (plots beside it)")
+    return 0 if note is None else 1
 
 
 if __name__ == "__main__":

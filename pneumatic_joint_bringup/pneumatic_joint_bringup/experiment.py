@@ -8,7 +8,9 @@
 ``offline`` composes the cores in this process (no ROS); ``lockstep`` and ``realtime`` start
 the real node executables as separate processes and drive them through ``run_trajectory``.
 Writes a JSON report ``{"mode", "law", "profile", "trajectory_id", "trials": [{"trial",
-"e_max_deg", "e_rms_deg", "complete"}, ...], ...}`` and prints one line per trial.
+"e_max_deg", "e_rms_deg", "complete"}, ...], ...}`` and prints one line per trial. Exit
+status 0; 1 when the run was aborted before all its trials (the report holds those that ran);
+2 for a bad configuration or a failure to run.
 """
 
 from __future__ import annotations
@@ -44,13 +46,7 @@ def parse_args(argv=None) -> tuple[ExperimentConfig, argparse.Namespace]:
     parser.add_argument("--law", default="p", choices=sorted(LAW_DEFAULTS),
                         help="p (the paper's P-type, the default), pd, feedback "
                         "(feedback-error learning, the project's best) or norm_optimal")
-    parser.add_argument("--law-param", action="append", type=key_value, default=[],
-                        metavar="KEY=VALUE", help="override a parameter of the law")
-    parser.add_argument("--gain", action="append", type=key_value, default=[],
-                        metavar="KEY=VALUE",
-                        help="override a controller gain of the joint (config/controller.yaml "
-                        "keys, SI), for the controller and the ILC's model; e.g. ki=0 runs a "
-                        "PD position loop, under which the P-type law learns")
+    add_tuning_options(parser)
     parser.add_argument("--profile", default="default_joint")
     parser.add_argument("--trajectory", default="rest_move",
                         help="preset (rest_move, sine) or a waypoint YAML file")
@@ -74,6 +70,19 @@ def parse_args(argv=None) -> tuple[ExperimentConfig, argparse.Namespace]:
     return config, args
 
 
+def add_tuning_options(parser: argparse.ArgumentParser) -> None:
+    """``--law-param`` and ``--gain`` (experiment and demo), both repeatable KEY=VALUE."""
+    parser.add_argument("--law-param", action="append", type=key_value, default=[],
+                        metavar="KEY=VALUE", help="override a parameter of the law")
+    parser.add_argument("--gain", action="append", type=key_value, default=[],
+                        metavar="KEY=VALUE",
+                        help="override a controller gain of the joint (config/controller.yaml "
+                        "keys, SI), for the controller and the ILC's model; e.g. ki=0 runs a "
+                        "PD position loop, under which the P-type law learns; kd=3 "
+                        "pressure_gain=500 the stiction-damped loop, on which the feedback law "
+                        "learns fastest (with gain=0.5)")
+
+
 def add_watchdog_option(parser: argparse.ArgumentParser) -> None:
     """``--watchdog-ms`` (experiment and demo); read it back with :func:`watchdog_timeout`."""
     parser.add_argument("--watchdog-ms", type=float,
@@ -84,6 +93,17 @@ def add_watchdog_option(parser: argparse.ArgumentParser) -> None:
 def watchdog_timeout(args: argparse.Namespace) -> float | None:
     """The ``--watchdog-ms`` given, in s, or None (the controller's default)."""
     return None if args.watchdog_ms is None else args.watchdog_ms / 1000.0
+
+
+def aborted_note(ran: int, wanted: int, log_dir: Path | None) -> str | None:
+    """What to tell the user when a run ended after ``ran`` of ``wanted`` trials, else None."""
+    if ran >= wanted:
+        return None
+    return (f"only {ran} of {wanted} trials ran: the run was aborted ("
+            + (f"the controller's log in {log_dir} says why; " if log_dir else
+               "--log-dir DIR keeps the nodes' logs, the controller's says why; ")
+            + "in realtime mode a stall of the plant longer than the watchdog does that, "
+            "--watchdog-ms 100 tolerates more)")
 
 
 def print_trial(entry: dict) -> None:
@@ -122,6 +142,10 @@ def main(argv=None) -> int:
         args.output.parent.mkdir(parents=True, exist_ok=True)
         args.output.write_text(text + "\n")
         print(f"report: {args.output}")
+    note = aborted_note(len(result["trials"]), config.trials, args.log_dir)
+    if note is not None:  # the report holds the trials that ran; the exit status says so
+        print(f"experiment: {note}", file=sys.stderr)
+        return 1
     return 0
 
 

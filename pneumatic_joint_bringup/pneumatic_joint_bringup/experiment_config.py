@@ -15,7 +15,8 @@ from pneumatic_joint_control.trajectory import (
     validate,
 )
 from pneumatic_joint_ilc.laws import COMMON_DEFAULTS, UNSET
-from pneumatic_joint_sim.profile import JointProfile
+from pneumatic_joint_ilc.learner import build_learning
+from pneumatic_joint_sim.profile import JointProfile, load_profile
 from pneumatic_joint_sim.sensor_noise import NoiseLevels
 
 MODES = ("offline", "lockstep", "realtime")
@@ -71,6 +72,14 @@ class ExperimentConfig:
         if "kp" in self.gains and not overridden.kp > 0:
             raise ValueError("controller gains: kp must be > 0 (the loop needs a position gain, "
                              "and the ILC's model of it)")
+        # The law the ILC builds (also without learning: the node starts with it): refused
+        # here, not by a node later.
+        profile = load_profile(self.profile)
+        try:
+            build_learning(profile, self.controller_gains(profile.name), self.dt, self.law,
+                           self.law_params)
+        except ValueError as exc:  # unknown law or parameter, bad value, bound >= 1
+            raise ValueError(f"learning law: {exc}") from None
 
     def controller_gains(self, profile_name: str) -> ControllerGains:
         """The shipped gains of the joint ``profile_name`` with ``gains`` applied."""

@@ -28,6 +28,15 @@ kp: 9.375            # N m/rad        3 J w²
 ki: 39.0625          # N m/(rad s)    J w³
 kd: 0.75             # N m s/rad      3 J w
 pressure_gain: 150.0 # 1/s            k_i of eq. 9, both chambers
+# The stiction-damped loop (controller_stiction_damped.yaml, for the fastest learning; README,
+#   Results): just after a breakaway the Stribeck friction falls with speed at up to
+#   (tau_s - tau_c) sqrt(2) exp(-1/2) / omega_s = 2.57 N m s/rad, more than kd + b = 0.8
+#   damps, so the motion there is locally unstable and repeats poorly from trial to trial; it
+#   is what holds the feedback-error law at 55x in 20 trials. kd = 3 damps it (kd + b = 3.05);
+#   kd/J = 150 1/s then needs the pressure loop at 500 1/s to keep near the rule above (3.3x; phase
+#   margin ~40° instead of ~70°). With the law's gain 0.5 the same trajectory learns 136x in
+#   20 trials, and a command held stale in realtime matters far less. The defaults here stay
+#   the paper-like loop (trial 1 ~1.7°; the P-type figures are measured on it).
 # |tau| limit (PI + ILC), N m. null: the largest torque whose demands stay inside the
 # pressure clamps around p_m: 2 V_spec min(p_supply - margin - p_m, p_m - p_atm - margin)
 # = 5.6 N m for the default joint. The anti-windup acts at this limit.

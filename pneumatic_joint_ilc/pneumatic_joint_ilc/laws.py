@@ -441,7 +441,9 @@ LAW_DEFAULTS: dict[str, dict[str, object]] = {
     # at 30 Hz: monotone on the nonlinear plant, 55x in 20 trials and 470x in 200 (with the
     # controller's integral deadband). Above γ ~0.85 trial 3 overshoots trial 2; a Gaussian Q
     # of the same cutoff attenuates the breakaway torques more and learns slower (41x); the
-    # cutoff no longer limits above 30 Hz (60 Hz: the same figures).
+    # cutoff no longer limits above 30 Hz (60 Hz: the same figures). On the stiction-damped
+    # loop (controller.yaml: kd 3, pressure gain 500) γ = 0.5 is the monotone one: 136x in 20
+    # trials (0.6: 250x, but steps up by 1.2x; 0.4: 69x); γ 0.8 overshoots there (33x).
     "feedback": {"gain": 0.8, "delay": 10, "q_filter": "butterworth", "q_order": 4,
                  "q_cutoff_hz": 30.0},
     # λ = 3e-4 and a 7 Hz Q: monotone on the nonlinear plant, whose stiction makes the

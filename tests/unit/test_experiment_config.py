@@ -7,7 +7,7 @@ import dataclasses
 import pytest
 
 from pneumatic_joint_bringup.demo import main as demo_main
-from pneumatic_joint_bringup.experiment import parse_args
+from pneumatic_joint_bringup.experiment import aborted_note, parse_args
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.stack import write_gains
 from pneumatic_joint_control.joint_controller import default_gains, load_gains
@@ -26,16 +26,18 @@ def test_bad_overrides_are_refused_with_the_key(gains, message):
 
 
 def test_overrides_apply_on_the_joints_own_gains():
-    hand = ExperimentConfig(profile="hand_axis", gains={"ki": 0.0}).controller_gains("hand_axis")
+    config = ExperimentConfig(profile="hand_axis", law="feedback", gains={"ki": 0.0})
+    hand = config.controller_gains("hand_axis")
     assert hand == dataclasses.replace(default_gains("hand_axis"), ki=0.0)
     assert hand.kp != default_gains().kp  # the hand axis' kp, not the default joint's
 
 
 def test_the_gains_file_of_the_nodes_reads_back_as_the_offline_gains(tmp_path):
-    config = ExperimentConfig(profile="hand_axis", gains={"ki": 0.0, "kd": 0.1})
+    config = ExperimentConfig(profile="hand_axis", law="feedback", gains={"ki": 0.0, "kd": 0.1})
     path = write_gains(config, tmp_path)
     assert load_gains(path, "hand_axis") == config.controller_gains("hand_axis")
-    other = write_gains(ExperimentConfig(profile="hand_axis", gains={"ki": 0.0}), tmp_path)
+    other = write_gains(ExperimentConfig(profile="hand_axis", law="feedback",
+                                         gains={"ki": 0.0}), tmp_path)
     assert other != path and load_gains(path, "hand_axis").kd == 0.1  # none overwritten
     assert write_gains(ExperimentConfig(), tmp_path) is None  # shipped gains: no file
 
@@ -53,6 +55,26 @@ def test_demo_refuses_a_bad_gain_before_it_starts_anything(tmp_path, capsys):
     assert stop.value.code == 2
     assert "unknown gain key(s) ['kii']" in capsys.readouterr().err
     assert not (tmp_path / "runs").exists()
+
+
+@pytest.mark.parametrize("param, message", [
+    ("gainz=1", "unknown ILC parameter(s) ['gainz']"),
+    ("gain=3", "fails the convergence check"),  # the bound is named, not just "bad"
+])
+def test_demo_and_cli_refuse_a_bad_law_parameter_before_they_start_anything(
+        tmp_path, capsys, param, message):
+    with pytest.raises(SystemExit) as stop:
+        demo_main(["--law-param", param, "--runs", str(tmp_path / "runs")])
+    assert stop.value.code == 2
+    assert message in capsys.readouterr().err
+    assert not (tmp_path / "runs").exists()
+    with pytest.raises(ValueError, match="learning law"):  # in the config: nothing started
+        parse_args(["--mode", "lockstep", "--law", "feedback", "--law-param", param])
+    with pytest.raises(ValueError, match="learning law"):  # the node starts with it anyway
+        ExperimentConfig(law="feedback", learning=False, law_params=dict([param.split("=")]))
+    # the stiction-damped loop's law (README, Results) passes
+    assert parse_args(["--law", "feedback", "--gain", "kd=3", "--gain", "pressure_gain=500",
+                       "--law-param", "gain=0.5"])[0].law_params == {"gain": 0.5}
 
 
 def test_watchdog_option_of_cli_and_demo(tmp_path, capsys):
@@ -73,3 +95,10 @@ def test_whole_numbers_for_real_law_parameters_become_floats():
                             "--law-param", "delay=8", "--law-param", "gain=1"])
     assert config.law_params == {"q_cutoff_hz": 20.0, "delay": 8, "gain": 1.0}
     assert [type(v) for v in config.law_params.values()] == [float, int, float]
+
+
+def test_an_aborted_run_is_named_with_where_to_look(tmp_path):
+    assert aborted_note(20, 20, tmp_path) is None
+    note = aborted_note(0, 20, tmp_path / "logs")
+    assert "only 0 of 20 trials ran" in note and str(tmp_path / "logs") in note
+    assert "--watchdog-ms" in note

@@ -6,15 +6,19 @@ both give the same numbers), so these are the product's learning figures.
 
 from __future__ import annotations
 
+import math
+from pathlib import Path
+
 import numpy as np
 import pytest
+import yaml
 
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.offline import run_offline
 from pneumatic_joint_control.joint_controller import default_gains
 from pneumatic_joint_ilc.laws import LAW_DEFAULTS, FeedbackErrorLaw, check_convergence, make_law
 from pneumatic_joint_ilc.models import ClosedLoopModel
-from pneumatic_joint_sim.profile import JointProfile
+from pneumatic_joint_sim.profile import JointProfile, load_profile
 
 
 def e_max(report: dict) -> np.ndarray:
@@ -36,6 +40,30 @@ def test_feedback_law_learns_the_friction_monotonically(feedback_run):
     assert em[19] <= em[0] / 50
     assert rms[19] <= rms[0] / 100
     # no bad learning transient
+    assert np.all(em[1:] <= 1.1 * em[:-1]), em
+
+
+# The stiction-damped loop (README, Results), as shipped for the nodes, with its law's gain.
+STICTION_DAMPED_FILE = Path(__file__).resolve().parents[2] / "pneumatic_joint_control" / \
+    "config" / "controller_stiction_damped.yaml"
+STICTION_DAMPED_LAW = {"gain": 0.5}
+
+
+def test_feedback_law_on_the_stiction_damped_loop_learns_a_hundredfold():
+    """Just after a breakaway the friction falls with speed faster than the loop damps it
+    (d tau_f/d omega < -(k_d + b)): the motion there is locally unstable, and the default
+    loop's learning stalls at ~55x in 20 trials on it. With k_d + b above the steepest slope the
+    feedback-error law reaches the issue's 100x in 20 trials (136x), monotonically."""
+    gains = yaml.safe_load(STICTION_DAMPED_FILE.read_text())
+    friction = load_profile("default_joint").friction
+    # max over omega of (tau_s - tau_c) d/d omega exp(-(omega/omega_s)^2), at omega_s/sqrt 2
+    steepest = ((friction.static - friction.coulomb) * math.sqrt(2.0) * math.exp(-0.5)
+                / friction.stribeck_velocity)
+    assert default_gains().kd + friction.viscous < steepest < gains["kd"] + friction.viscous
+    em = e_max(run_offline(ExperimentConfig(law="feedback", trials=20, gains=gains,
+                                            law_params=STICTION_DAMPED_LAW)))
+    assert 1.0 < em[0] < 3.0
+    assert em[19] <= em[0] / 120
     assert np.all(em[1:] <= 1.1 * em[:-1]), em
 
 
