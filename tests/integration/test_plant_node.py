@@ -89,8 +89,11 @@ def test_realtime_plant_integrates_each_step_with_the_answer_to_its_state(launch
     answers only the even states (odd ones are left unanswered, as if their answers were
     late), so every odd step must be counted late, with the newest older command held; the
     count comes from the plant process, on its loop_timing report."""
+    # A long command timeout: a stall of this (normally scheduled) probe must not close the
+    # valves, which would make a state's command_age 0 (no command) instead of its lateness.
     launch("pneumatic_joint_sim", "plant",
-           params={"mode": "realtime", "command_delay_steps": 1, "timing_report_period": 0.2})
+           params={"mode": "realtime", "command_delay_steps": 1, "timing_report_period": 0.2,
+                   "command_timeout": 5.0})
     pub = probe.node.create_publisher(ValveCommand, "valve_command", QOS)
     reports: list[LoopTiming] = []
     probe.node.create_subscription(LoopTiming, "loop_timing", reports.append, QOS)
