@@ -27,10 +27,11 @@ def test_a_realtime_trial_tracks_as_the_lockstep_one(ros_domain, tmp_path):
     the remaining difference: the extra step of command_delay_steps 2 and the steps that
     missed their answer and held the one before)."""
     # A stall of the plant over the watchdog aborts the trial on this shared VM: 100 ms, and
-    # one more try if it happens anyway (the test is about the numbers, not about stalls).
+    # more tries if it happens anyway (the test is about the numbers, not about stalls; runs
+    # aborted in the approach by a ~100 ms stall of the plant's loop: README, realtime).
     config = ExperimentConfig(mode="realtime", trials=1, learning=False, watchdog_timeout=0.1)
     expected = run_offline(dataclasses.replace(config, mode="offline"))["trials"][0]["e_max_deg"]
-    for attempt in range(2):
+    for attempt in range(4):
         log_dir = tmp_path / f"logs{attempt}"
         _, trials = run_stack(config, log_dir)
         if trials and trials[0]["complete"]:

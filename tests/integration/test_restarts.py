@@ -757,7 +757,7 @@ def test_recorders_stopped_and_killed_mid_run(ros_context, tmp_path):
     # Counts agree: the recorder's own, metadata.yaml, the MCAP summary, both readers.
     assert f"recorder: bag {bag} ({count} messages)" in interrupted.process.output()
     assert meta["message_count"] == count == sum(counts.values())
-    assert {t: len(m) for t, m in messages.items()} == counts
+    assert {t: len(m) for t, m in messages.items()} == {t: c for t, c in counts.items() if c}
     assert set(counts) == set(RECORDED)
     # Nothing received after the recorder's cut (when its signal handler ran: after the
     # signal, before it closed; under load that can be much later than the signal), no gap
@@ -770,15 +770,17 @@ def test_recorders_stopped_and_killed_mid_run(ros_context, tmp_path):
     # Trial 1 whole (its samples, result and tables as the test received them), trial 2 from
     # k = 0 on; results and tables a prefix of what the test received (how far into the run
     # depends on how far the niced recorder had got, which the load decides).
-    assert [m.k for _, m in messages["/trial_sample"] if m.trial == 1] == list(range(n))
-    # (a starved recorder may not have got to trial 2 by its cut: then there is none of it)
+    # (A starved recorder may not have got through trial 1 by its cut: then the bag ends
+    # earlier, still gap-free from k = 0; seen once on a fast run, no trial result yet.)
+    ks1 = [m.k for _, m in messages["/trial_sample"] if m.trial == 1]
     ks = [m.k for _, m in messages["/trial_sample"] if m.trial == 2]
-    assert ks == list(range(len(ks)))
+    assert ks1 == list(range(len(ks1))) and ks == list(range(len(ks)))
+    assert not ks or len(ks1) == n  # trial 2 in the bag: trial 1 whole
     results = [(m.trial, m.e_max, m.complete) for _, m in messages["/trial_result"]]
-    assert results[:1] == [(1, client.results[0].e_max, True)]
     assert results == [(r.trial, r.e_max, r.complete) for r in client.results[:len(results)]]
+    assert not ks or results[:1] == [(1, client.results[0].e_max, True)]
     tables = [(m.trial, list(m.torque)) for _, m in messages["/feedforward_table"]]
-    assert len(tables) >= 2 and tables == [(t.trial, list(t.torque)) for t in seen[:len(tables)]]
+    assert tables and tables == [(t.trial, list(t.torque)) for t in seen[:len(tables)]]
     assert [m.event for _, m in messages["/run_event"]] == ["started"]
 
     # --- SIGKILL -----------------------------------------------------------------------------
