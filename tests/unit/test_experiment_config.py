@@ -7,7 +7,7 @@ import dataclasses
 import pytest
 
 from pneumatic_joint_bringup.demo import main as demo_main
-from pneumatic_joint_bringup.experiment import aborted_note, parse_args
+from pneumatic_joint_bringup.experiment import aborted_note, key_value, parse_args
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.stack import write_gains
 from pneumatic_joint_control.joint_controller import default_gains, load_gains
@@ -71,7 +71,7 @@ def test_demo_and_cli_refuse_a_bad_law_parameter_before_they_start_anything(
     with pytest.raises(ValueError, match="learning law"):  # in the config: nothing started
         parse_args(["--mode", "lockstep", "--law", "feedback", "--law-param", param])
     with pytest.raises(ValueError, match="learning law"):  # the node starts with it anyway
-        ExperimentConfig(law="feedback", learning=False, law_params=dict([param.split("=")]))
+        ExperimentConfig(law="feedback", learning=False, law_params=dict([key_value(param)]))
     # the stiction-damped loop's law (README, Results) passes
     assert parse_args(["--law", "feedback", "--gain", "kd=3", "--gain", "pressure_gain=500",
                        "--law-param", "gain=0.5"])[0].law_params == {"gain": 0.5}
