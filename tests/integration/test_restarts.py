@@ -771,12 +771,13 @@ def test_recorders_stopped_and_killed_mid_run(ros_context, tmp_path):
     # k = 0 on; results and tables a prefix of what the test received (how far into the run
     # depends on how far the niced recorder had got, which the load decides).
     # (A starved recorder may not have got through trial 1 by its cut: then the bag ends
-    # earlier, still gap-free from k = 0; seen once on a fast run, no trial result yet.)
+    # earlier, still gap-free from k = 0, and holds no trial result yet; seen on a fast run
+    # and in CI, the bag's last sample k = 216 while the run was half way through trial 2.)
     ks1 = [m.k for _, m in messages["/trial_sample"] if m.trial == 1]
     ks = [m.k for _, m in messages["/trial_sample"] if m.trial == 2]
     assert ks1 == list(range(len(ks1))) and ks == list(range(len(ks)))
     assert not ks or len(ks1) == n  # trial 2 in the bag: trial 1 whole
-    results = [(m.trial, m.e_max, m.complete) for _, m in messages["/trial_result"]]
+    results = [(m.trial, m.e_max, m.complete) for _, m in messages.get("/trial_result", [])]
     assert results == [(r.trial, r.e_max, r.complete) for r in client.results[:len(results)]]
     assert not ks or results[:1] == [(1, client.results[0].e_max, True)]
     tables = [(m.trial, list(m.torque)) for _, m in messages["/feedforward_table"]]
