@@ -2,12 +2,14 @@
 
 The node executables are started from the colcon install space exactly where ``ros2 run``
 looks (``install/<pkg>/lib/<pkg>/<exe>``), on the ROS domain reserved for this test session,
-with discovery limited to localhost. They are stopped with SIGINT (SIGKILL would leave Fast DDS
-shared-memory segments behind that disturb later runs) and must exit cleanly.
+with discovery and data on the loopback interface only (tools/fastdds_loopback.xml). They are
+stopped with SIGINT and must exit cleanly.
 """
 
 from __future__ import annotations
 
+import contextlib
+import os
 import signal
 import time
 from collections.abc import Callable
@@ -51,6 +53,20 @@ class TestNode:
     def destroy(self) -> None:
         self.executor.shutdown()
         self.node.destroy_node()
+
+
+def open_files(pid: int) -> set[str]:
+    """What the file descriptors of process ``pid`` point to (paths, ``socket:[inode]``)."""
+    files = set()
+    for fd in Path(f"/proc/{pid}/fd").iterdir():
+        with contextlib.suppress(OSError):  # closed meanwhile
+            files.add(os.readlink(fd))
+    return files
+
+
+def fastdds_shm_files(pid: int) -> set[str]:
+    """The Fast DDS shared-memory files (segments, ports, their locks) process ``pid`` has open."""
+    return {f for f in open_files(pid) if f.startswith("/dev/shm/") and "fastrtps" in f}
 
 
 def new_context(domain_id: int):

@@ -12,12 +12,9 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import time
 from pathlib import Path
-
-from domain_coordinator import domain_id
 
 from pneumatic_joint_bringup.experiment import (
     aborted_note,
@@ -28,7 +25,7 @@ from pneumatic_joint_bringup.experiment import (
 )
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig, report, resolve_trajectory
 from pneumatic_joint_bringup.report import load_trials_from_bag, write_report
-from pneumatic_joint_bringup.stack import run_stack
+from pneumatic_joint_bringup.stack import own_domain, run_stack
 from pneumatic_joint_ilc.table_store import TableStore
 from pneumatic_joint_sim.profile import load_profile
 
@@ -72,9 +69,7 @@ def main(argv=None) -> int:
     print(f"demo: {config.trials} trials of the default trajectory, law {config.law}, "
           f"{config.mode} mode; plant, controller, ilc and recorder as processes", flush=True)
     started = time.monotonic()
-    with domain_id() as domain:
-        os.environ["ROS_DOMAIN_ID"] = str(domain)
-        os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    with own_domain():
         tid, trials = run_stack(config, run_dir / "logs", print_trial, table_dir=tables,
                                 bag=run_dir / "bag", bag_topics=None if args.record_all
                                 else list(DEMO_TOPICS))

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
 import tempfile
 from pathlib import Path
@@ -117,13 +116,9 @@ def print_trial(entry: dict) -> None:
 def run(config: ExperimentConfig, args: argparse.Namespace) -> dict:
     if config.mode == "offline":
         return run_offline(config, print_trial)
-    from domain_coordinator import domain_id
+    from pneumatic_joint_bringup.stack import own_domain, run_stack
 
-    from pneumatic_joint_bringup.stack import run_stack
-
-    with tempfile.TemporaryDirectory(prefix="ilc_tables_") as fresh, domain_id() as domain:
-        os.environ["ROS_DOMAIN_ID"] = str(domain)
-        os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+    with tempfile.TemporaryDirectory(prefix="ilc_tables_") as fresh, own_domain():
         log_dir = args.log_dir or Path(fresh) / "logs"
         tid, trials = run_stack(config, log_dir, print_trial,
                                 table_dir=args.table_dir or Path(fresh))

@@ -36,6 +36,7 @@ from datetime import datetime
 from pathlib import Path
 
 import rclpy
+from rclpy.event_handler import QoSSubscriptionMatchedInfo, SubscriptionEventCallbacks
 from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.node import Node
 from rclpy.qos import (
@@ -182,11 +183,19 @@ class RecorderNode(Node):
             type_hash = advertised.pop()
         self.writer.add_topic(topic, type_name, [offered_qos(q) for q in offers], type_hash)
         qos = subscription_qos(offers, self.queue_depth)
+        # A subscription in the graph is not yet connected to the publishers (discovery goes
+        # on): what a publisher sent before that is not in the bag. Say when it is connected.
+        matched = SubscriptionEventCallbacks(matched=functools.partial(self._on_matched, topic))
         self._recorded[topic] = self.create_subscription(
-            msg_type, topic, functools.partial(self._on_message, topic), qos, raw=True)
+            msg_type, topic, functools.partial(self._on_message, topic), qos, raw=True,
+            event_callbacks=matched)
         self.get_logger().info(
             f"recording {topic} [{type_name}] ({ReliabilityPolicy(qos.reliability).name.lower()}"
             f", {DurabilityPolicy(qos.durability).name.lower()})")
+
+    def _on_matched(self, topic: str, info: QoSSubscriptionMatchedInfo) -> None:
+        if info.current_count_change > 0:
+            self.get_logger().info(f"{topic}: {info.current_count} publisher(s) connected")
 
     def _check_new_publishers(self, topic: str, publishers) -> None:
         qos = self._recorded[topic].qos_profile

@@ -3,14 +3,18 @@ and the client that drives it through the ``run_trajectory`` service."""
 
 from __future__ import annotations
 
+import contextlib
 import hashlib
+import os
+import re
 import time
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import asdict
 from pathlib import Path
 
 import rclpy
 import yaml
+from domain_coordinator import domain_id
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
@@ -26,6 +30,18 @@ from pneumatic_joint_sim.topic_qos import TRIAL_QOS
 # the ILC computes between trials, when the loop waits for it anyway): on a 2-core machine a
 # lower CPU priority keeps them from taking the loop's core. Their queues hold 10 s of samples.
 OFF_PATH_NICENESS = 5
+# What a run's record is made of (relative names): the recorder must be connected to their
+# publishers before the run starts, or their first messages are missing from the bag (the
+# ILC's table publisher connected 3 s after the others in a test).
+RUN_RECORD_TOPICS = ("trial_sample", "trial_result", "run_event", "feedforward_table")
+
+
+def recorder_connected(recorder: NodeProcess, topics) -> bool:
+    """Whether the recorder process has logged a connected publisher for each of ``topics``
+    (absolute names, as it logs them)."""
+    output = recorder.output()
+    return all(re.search(rf"{re.escape(topic)}: \d+ publisher\(s\) connected", output)
+               for topic in topics)
 
 
 class JointStack:
@@ -46,12 +62,18 @@ class JointStack:
         # /clock is global by nature; a namespaced lockstep stack keeps its time to itself.
         remaps = {"/clock": f"{namespace.rstrip('/')}/clock"} if namespace else None
         self.processes: list[NodeProcess] = []
+        self.recorder: NodeProcess | None = None
+        self.record_topics: list[str] = []  # absolute: what the recorder must connect to
         if bag is not None:  # first, so that it sees everything from the first message on
             params = {"output": str(bag)}
             if bag_topics:
                 params["topics"] = "[" + ",".join(bag_topics) + "]"
-            self.processes.append(NodeProcess("pneumatic_joint_bringup", "recorder", log_dir,
-                                              params, namespace, remaps, OFF_PATH_NICENESS))
+            self.recorder = NodeProcess("pneumatic_joint_bringup", "recorder", log_dir, params,
+                                        namespace, remaps, OFF_PATH_NICENESS)
+            self.processes.append(self.recorder)
+            prefix = f"/{namespace.strip('/')}/" if namespace else "/"
+            self.record_topics = [prefix + t for t in RUN_RECORD_TOPICS
+                                  if bag_topics is None or t in bag_topics]
         self.processes.append(NodeProcess("pneumatic_joint_sim", "plant", log_dir, plant,
                                           namespace, remaps))
         controller = {"mode": mode, "profile": config.profile, "rest_time": config.rest_time}
@@ -87,6 +109,27 @@ class JointStack:
         order = [p for p in self.processes if p.name != "recorder"] + \
                 [p for p in self.processes if p.name == "recorder"]
         return {p.name: p.stop() for p in order}
+
+
+@contextlib.contextmanager
+def own_domain() -> Iterator[int]:
+    """A ROS domain no other process on this machine uses, set in the environment that the
+    node processes inherit, for the duration of the block (the environment as it was after)."""
+    before = {key: os.environ.get(key)
+              for key in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")}
+    with domain_id() as domain:
+        os.environ["ROS_DOMAIN_ID"] = str(domain)
+        # tools/ros_env.sh sets the loopback-only Fast DDS profile (and SUBNET, so that
+        # rmw_fastrtps keeps it); without it, at least stay on this machine.
+        os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+        try:
+            yield domain
+        finally:
+            for key, value in before.items():
+                if value is None:
+                    os.environ.pop(key, None)
+                else:
+                    os.environ[key] = value
 
 
 def write_gains(config: ExperimentConfig, log_dir: Path) -> Path | None:
@@ -134,10 +177,11 @@ class StackClient:
         self.first_step: int | None = None
         self.last_step = 0
         self.client = self.node.create_client(RunTrajectory, f"{prefix}run_trajectory")
-        self.node.create_subscription(TrialResult, f"{prefix}trial_result",
-                                      self.results.append, TRIAL_QOS)
-        self.node.create_subscription(RunEvent, f"{prefix}run_event", self.events.append,
-                                      TRIAL_QOS)
+        self._follow = [
+            self.node.create_subscription(TrialResult, f"{prefix}trial_result",
+                                          self.results.append, TRIAL_QOS),
+            self.node.create_subscription(RunEvent, f"{prefix}run_event", self.events.append,
+                                          TRIAL_QOS)]
         self._state_sub = None
         self.watch_states()
 
@@ -164,12 +208,16 @@ class StackClient:
 
     def wait_ready(self, ilc: bool = True, timeout: float = 30.0, check=None) -> None:
         """Until the controller's service is up, the plant steps (in lockstep only a connected
-        controller's answers make it step) and (with ``ilc``) the ILC listens to the runs."""
+        controller's answers make it step), this client's result and event subscriptions are
+        connected to their publisher, and (with ``ilc``) the ILC listens to the runs."""
         node, prefix = self.node, self.prefix
 
         def ready() -> bool:
             stepping = self.first_step is not None and self.last_step >= self.first_step + 5
-            return (self.client.service_is_ready() and stepping and (
+            # Our own subscriptions connected to the controller's publishers, not only in the
+            # graph: a result sent before the connection is lost (discovery can take seconds).
+            following = all(sub.get_publisher_count() > 0 for sub in self._follow)
+            return (self.client.service_is_ready() and stepping and following and (
                 not ilc or (node.count_subscribers(f"{prefix}run_event") >= 2
                 and node.count_subscribers(f"{prefix}trial_result") >= 2)))
 
@@ -248,6 +296,10 @@ def run_stack(config: ExperimentConfig, log_dir: Path, on_trial=None, namespace=
     client = StackClient(context, namespace or "")
     try:
         client.wait_ready(check=stack.check_running)
+        if stack.recorder is not None:
+            client.spin_until(lambda: recorder_connected(stack.recorder, stack.record_topics),
+                              30, "the recorder to connect to the run's publishers",
+                              stack.check_running)
         return client.run(run_request(config), timeout, on_trial, stack.check_running)
     finally:
         client.destroy()

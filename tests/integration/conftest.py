@@ -18,9 +18,11 @@ def ros_domain():
     """A ROS_DOMAIN_ID no other process on this machine uses, for the whole session."""
     if not (INSTALL / "pneumatic_joint_sim" / "lib").exists():
         pytest.fail("the workspace is not built: run the README's test command (make test)")
+    if not os.environ.get("FASTRTPS_DEFAULT_PROFILES_FILE"):
+        pytest.fail("the loopback-only Fast DDS profile is not set: run the README's test "
+                    "command (make test), or source tools/ros_env.sh")
     with domain_id() as reserved:
         os.environ["ROS_DOMAIN_ID"] = str(reserved)
-        os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
         yield reserved
 
 

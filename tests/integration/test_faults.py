@@ -54,7 +54,7 @@ def test_plant_killed_mid_trial_aborts_it_and_a_new_plant_works(realtime_stack, 
     assert "watchdog" in aborted.abort_reason
     assert aborted.samples < aborted.expected_samples
     client.spin_until(lambda: any(e.event == "aborted" for e in events), 10, "RunEvent aborted")
-    # After SIGKILL (stale shared memory left behind) a new plant still works.
+    # After SIGKILL a new plant still works.
     fresh = NodeProcess("pneumatic_joint_sim", "plant", tmp_path / "logs",
                         {"mode": "realtime"})
     stack.processes.append(fresh)

@@ -16,8 +16,9 @@ watchdog is a wall-clock matter).
   table and learns on;
 - recorder stopped with SIGINT: the bag is complete up to the signal; SIGKILLed: no summary and
   no metadata.yaml, and what a linear MCAP read recovers is a gap-free prefix of the stream;
-- after every SIGKILL the node started again works although Fast DDS leaves the dead process'
-  shared-memory segments in /dev/shm.
+- after every SIGKILL the node started again works. (The stack's Fast DDS profile uses no
+  shared memory, so a killed node leaves no segment in /dev/shm behind: checked for every node
+  stopped here.)
 """
 
 from __future__ import annotations
@@ -26,7 +27,6 @@ import contextlib
 import itertools
 import json
 import math
-import os
 import re
 import signal
 import time
@@ -35,6 +35,7 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+import rclpy
 import yaml
 from mcap.exceptions import EndOfFile, McapError
 from mcap.reader import NonSeekingReader, make_reader
@@ -47,12 +48,13 @@ from std_srvs.srv import Trigger
 from pneumatic_joint_bringup.bag_writer import DEFAULT_CHUNK_SIZE
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.processes import NodeProcess
-from pneumatic_joint_bringup.stack import JointStack, StackClient
+from pneumatic_joint_bringup.stack import JointStack, StackClient, own_domain, recorder_connected
 from pneumatic_joint_control.trajectory import from_request
 from pneumatic_joint_ilc.table_store import TableRecord, TableStore
 from pneumatic_joint_msgs.msg import FeedforwardTable, TrialSample, ValveCommand
 from pneumatic_joint_msgs.srv import RunTrajectory
 from pneumatic_joint_sim.profile import load_profile
+from ros_harness import fastdds_shm_files, new_context
 
 pytestmark = pytest.mark.integration
 
@@ -78,46 +80,23 @@ def expected_code(sig: int) -> int:
 
 @dataclass
 class Stopped:
-    """A node stopped by a test: its exit code, the process, and the Fast DDS shared-memory
-    segments it had created that are still in /dev/shm afterwards."""
+    """A node stopped by a test: its exit code and the process."""
 
     code: int
     process: NodeProcess
-    stale: set[Path]
 
     def check(self, sig: int) -> None:
         assert self.code == expected_code(sig), self.process.output()[-2000:]
-        # A clean exit removes the node's own segment. SIGKILL leaves it behind (the stale
-        # segments DESIGN section 2 warns about: the case a restart must survive) until a
-        # Fast DDS process starting on this machine removes it as a zombie, which may be
-        # another one's at any moment: not asserted, reported (stale_report).
-        if sig == signal.SIGINT:
-            assert not self.stale, self.stale
-
-
-def stale_report(stopped: Stopped) -> str:
-    return f"{len(stopped.stale)} left, {sum(p.exists() for p in stopped.stale)} still there"
-
-
-def own_shm_segments(pid: int) -> set[Path]:
-    """The shared-memory segments a Fast DDS process created: it holds their lock files
-    ``<segment>_el`` open (port segments, ``fastrtps_port*``, are shared by all)."""
-    segments = set()
-    for fd in Path(f"/proc/{pid}/fd").iterdir():
-        with contextlib.suppress(OSError):
-            target = os.readlink(fd)
-            if re.fullmatch(r"/dev/shm/fastrtps_[0-9a-f]+_el", target):
-                segments.add(Path(target[:-3]))
-    return segments
 
 
 def stop_process(stack: JointStack, process: NodeProcess, sig: int) -> Stopped:
-    """Stop a node process of ``stack`` with ``sig`` and take it out."""
-    segments = own_shm_segments(process.pid)
-    assert segments, f"{process.name} has no shared-memory segment of its own"
+    """Stop a node process of ``stack`` with ``sig`` and take it out. The node, alive until
+    now, used no shared memory (tools/fastdds_loopback.xml): a SIGKILL leaves none behind."""
+    shm = fastdds_shm_files(process.pid)
+    assert not shm, f"{process.name} uses Fast DDS shared memory: {sorted(shm)}"
     code = process.stop(sig)
     stack.processes.remove(process)
-    return Stopped(code, process, {s for s in segments if s.exists()})
+    return Stopped(code, process)
 
 
 def stop_node(stack: JointStack, name: str, sig: int) -> Stopped:
@@ -169,11 +148,21 @@ class Progress:
         self.client.node.destroy_subscription(self._sub)
 
 
-def watch_tables(client: StackClient) -> list[FeedforwardTable]:
-    tables: list[FeedforwardTable] = []
-    client.node.create_subscription(FeedforwardTable, "feedforward_table", tables.append,
-                                    TABLES_SEEN)
-    return tables
+class TablesSeen(list):
+    """The FeedforwardTables the test process receives, in order."""
+
+    def __init__(self, client: StackClient) -> None:
+        super().__init__()
+        self._sub = client.node.create_subscription(FeedforwardTable, "feedforward_table",
+                                                    self.append, TABLES_SEEN)
+
+    def connected(self) -> bool:
+        """Connected to a table publisher (before that, all but its latest table are lost)."""
+        return self._sub.get_publisher_count() > 0
+
+
+def watch_tables(client: StackClient) -> TablesSeen:
+    return TablesSeen(client)
 
 
 def stored(tables: Path, tid: str) -> dict:
@@ -325,9 +314,8 @@ def plant_gone(client: StackClient, stack: JointStack, seen: list, sig: int,
                               "the ILC's answer to the aborted trial")
         spin_for(client, 0.2, "more zero-flow commands")
         watch.close()
-        # A new plant (after the SIGKILL too, with its stale shared-memory segment): the
-        # controller takes its states once its commands answer fresh steps again (until then
-        # the watchdog would abort a run at once).
+        # A new plant (after the SIGKILL too): the controller takes its states once its
+        # commands answer fresh steps again (until then the watchdog would abort a run at once).
         stack.processes.append(stopped.process.respawn())
         steps: set[int] = set()
         sub = client.node.create_subscription(ValveCommand, "valve_command",
@@ -347,7 +335,7 @@ def plant_gone(client: StackClient, stack: JointStack, seen: list, sig: int,
             continue
         if latency > 0.0:
             return {"sig": sig, "aborted": client.results[results], "latency": latency,
-                    "pause": pause, "closed": closed, "spurious": spurious, "stopped": stopped}
+                    "pause": pause, "closed": closed, "spurious": spurious}
         # The valves were closed when the plant's last state came: the watchdog had tripped
         # with the plant alive just before the signal. Again, with the new plant.
         spurious.append(f"{client.results[results].abort_reason} (before the {sig.name})")
@@ -395,7 +383,7 @@ def test_plant_gone_mid_trial_closes_the_valves_and_nothing_is_learned(ros_conte
               f"after {aborted.samples} of {aborted.expected_samples} samples; zero flow "
               f"{latency * 1e3:.1f} ms after the last plant state came (longest pause of "
               f"the commands meanwhile {phase['pause'] * 1e3:.1f} ms); spurious aborts: "
-              f"{phase['spurious']}; stale segments {stale_report(phase['stopped'])}")
+              f"{phase['spurious']}")
         assert not aborted.complete and "watchdog: no plant state for" in aborted.abort_reason
         assert 0 < aborted.samples < aborted.expected_samples, sig.name
         # The valves close (zero flow) once the newest state is older than the watchdog
@@ -456,6 +444,7 @@ def ilc_restarted(client: StackClient, stack: JointStack, tables: Path, seen: li
 
 def check_ilc_restarted(phase: dict) -> None:
     sig, tid, before, results = phase["sig"], phase["tid"], phase["before"], phase["results"]
+    phase["stopped"].check(sig)
     learned = [h["trial"] for h in phase["after"]["history"]]
     first = learned[1]  # the first trial the new ILC learned from
     results = results[:first + 1]
@@ -463,7 +452,7 @@ def check_ilc_restarted(phase: dict) -> None:
     sources = [(r.table_trial, r.table_source) for r in results]
     print(f"\n{sig.name}: e_max {degrees(e)} deg, tables {sources}, new ILC learned from "
           f"{learned[1:]} (missed {first - 3} trials), served "
-          f"{[t.trial for t in phase['served']]}; stale segments {stale_report(phase['stopped'])}")
+          f"{[t.trial for t in phase['served']]}")
     what = f"ILC {sig.name}"
     assert [r.trial for r in results] == list(range(1, first + 2)), what
     assert all(r.complete for r in results), what
@@ -526,9 +515,9 @@ def test_ilc_restarted_mid_trial_reloads_its_tables_and_learning_goes_on(ros_con
     last one the old ILC's learning drove. Nothing is learned from trial 2.
 
     The new ILC may miss a trial or more: it needs seconds to start (and discovery) and, after
-    a SIGKILL, it takes over the dead one's Fast DDS participant id and shared-memory ports,
-    and its 1 kHz TrialSample stream may stall for seconds (seen: 4 trials, about 8 s) before
-    the backlog comes in. The run goes on meanwhile, on the same table.
+    a SIGKILL, it takes over the dead one's Fast DDS participant id (while the stack still used
+    shared memory, also its ports: its 1 kHz TrialSample stream once stalled for 4 trials,
+    about 8 s, before the backlog came in). The run goes on meanwhile, on the same table.
     """
     # table_wait_timeout: how long the controller holds a trial for a table the new ILC
     # does not send.
@@ -580,8 +569,7 @@ def controller_restarted(client: StackClient, stack: JointStack, tables: Path, s
     return {"sig": sig, "tid": tid, "before": before, "after": stored(tables, tid),
             "old_table": old_table, "old_results": old_results,
             "served": [t for t in seen[known:] if t.trajectory_id == tid],
-            "results": results_of(client, tid), "log": controller.output(),
-            "stopped": stopped}
+            "results": results_of(client, tid), "log": controller.output()}
 
 
 def check_controller_restarted(phase: dict) -> None:
@@ -589,7 +577,7 @@ def check_controller_restarted(phase: dict) -> None:
     e = [r.e_max for r in results]
     print(f"\n{sig.name}: e_max {degrees(e)} deg, tables "
           f"{[(r.table_trial, r.table_source) for r in results]}, served "
-          f"{[t.trial for t in phase['served']]}; stale segments {stale_report(phase['stopped'])}")
+          f"{[t.trial for t in phase['served']]}")
     what = f"controller {sig.name}"
     # The old controller finished trial 1 only; trial 2 died with it (no result).
     assert phase["old_results"] == 1 and [r.trial for r in results] == [1, 1, 2], what
@@ -626,10 +614,6 @@ RECORDED = ("/plant_state", "/valve_command", "/joint_states", "/clock", "/trial
             "/trial_result", "/feedforward_table", "/run_event")
 
 
-def recorder_subscribed(client: StackClient, topics, node: str = "recorder") -> bool:
-    return all(any(info.node_name == node
-                   for info in client.node.get_subscriptions_info_by_topic(topic))
-               for topic in topics)
 
 
 def assert_gap_free(messages: dict[str, list]) -> None:
@@ -679,7 +663,19 @@ def recover(path: Path) -> tuple[dict[str, list], type]:
     return messages, type(None)
 
 
-def test_recorders_stopped_and_killed_mid_run(ros_context, tmp_path):
+@pytest.fixture
+def own_domain_context():
+    """A context on a ROS domain of the test's own (the nodes it starts inherit it): the
+    endpoints of nodes an earlier test killed linger in discovery until their participant's
+    lease ends (20 s), and a recorder "connected" to a dead controller's /trial_result missed
+    the live one's first result (seen twice in full runs of the suite)."""
+    with own_domain() as domain:
+        context = new_context(domain)
+        yield context
+        rclpy.shutdown(context=context)
+
+
+def test_recorders_stopped_and_killed_mid_run(own_domain_context, tmp_path):
     """Three recorders on one lockstep run: "stopped" (default storage preset) gets SIGINT in
     the middle of trial 2; "killed" (default preset: MCAP chunks of 768 KiB, held in memory
     until full) and "fastwrite" (storage_preset fastwrite: no chunks) get SIGKILL later, a
@@ -702,17 +698,19 @@ def test_recorders_stopped_and_killed_mid_run(ros_context, tmp_path):
             "pneumatic_joint_bringup", "recorder", tmp_path / "logs",
             {"output": str(bags[name]), "storage_preset": preset},
             remaps={"__node": f"recorder_{name}"}, niceness=5))
-    client = StackClient(ros_context)
+    client = StackClient(own_domain_context)
     seen = watch_tables(client)
     progress = None
     try:
         client.wait_ready(check=stack.check_running)
-        client.spin_until(lambda: all(recorder_subscribed(client, RECORDED, node) for node in
-                                      ("recorder", "recorder_killed", "recorder_fastwrite")),
-                          30, "the recorders to subscribe", stack.check_running)
-        # Subscribed is not yet matched with every publisher (discovery under load): settle,
-        # so that the stopped recorder's bag holds the run from its first message on.
-        spin_for(client, 1.0, "the recorders to match")
+        recorders = [p for p in stack.processes if p.name == "recorder"]
+        # Subscribed (in the graph) is not yet connected to every publisher (discovery under
+        # load): wait until each recorder says so for every topic, so that the stopped
+        # recorder's bag holds the run from its first message on; and the test's own table
+        # watch (once it alone had missed trial 1's table, the ILC's publisher connected late).
+        client.spin_until(lambda: seen.connected() and all(
+            recorder_connected(r, RECORDED) for r in recorders), 30,
+            "the recorders and the test to connect to the publishers", stack.check_running)
         response = client.start_run(short_run(50))  # ended by the stack's stop
         assert response.accepted, response.message
         n = response.samples
