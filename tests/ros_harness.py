@@ -65,8 +65,14 @@ def open_files(pid: int) -> set[str]:
 
 
 def fastdds_shm_files(pid: int) -> set[str]:
-    """The Fast DDS shared-memory files (segments, ports, their locks) process ``pid`` has open."""
-    return {f for f in open_files(pid) if f.startswith("/dev/shm/") and "fastrtps" in f}
+    """The Fast DDS shared-memory files (transport segments, ports, their locks, data-sharing
+    segments) process ``pid`` has open or mapped."""
+    mapped = set()
+    with contextlib.suppress(OSError):
+        mapped = {line.split(maxsplit=5)[-1] for line in
+                  Path(f"/proc/{pid}/maps").read_text().splitlines() if "/dev/shm/" in line}
+    return {f for f in open_files(pid) | mapped if f.startswith("/dev/shm/")
+            and ("fastrtps" in f or "fast_datasharing" in f)}
 
 
 def new_context(domain_id: int):

@@ -2,8 +2,8 @@
 
 ``ros2`` and ``launch`` are not available from PyPI, so the experiment, the demo and the
 integration tests start the installed executables (``<prefix>/lib/<pkg>/<exe>``) directly,
-with ``--ros-args``, and stop them with SIGINT: SIGKILL would leave Fast DDS shared-memory
-segments in /dev/shm that disturb later runs.
+with ``--ros-args``, and stop them with SIGINT, so that each node shuts down cleanly (a bag
+closed, a realtime plant's valves left closed).
 """
 
 from __future__ import annotations

@@ -194,7 +194,8 @@ class RecorderNode(Node):
             f", {DurabilityPolicy(qos.durability).name.lower()})")
 
     def _on_matched(self, topic: str, info: QoSSubscriptionMatchedInfo) -> None:
-        if info.current_count_change > 0:
+        if info.total_count_change > 0:  # a new match (a leave in the same event may hide it
+            # from current_count_change)
             self.get_logger().info(f"{topic}: {info.current_count} publisher(s) connected")
 
     def _check_new_publishers(self, topic: str, publishers) -> None:

@@ -40,7 +40,7 @@ def recorder_connected(recorder: NodeProcess, topics) -> bool:
     """Whether the recorder process has logged a connected publisher for each of ``topics``
     (absolute names, as it logs them)."""
     output = recorder.output()
-    return all(re.search(rf"{re.escape(topic)}: \d+ publisher\(s\) connected", output)
+    return all(re.search(rf"\]: {re.escape(topic)}: \d+ publisher\(s\) connected", output)
                for topic in topics)
 
 

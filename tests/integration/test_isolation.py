@@ -3,15 +3,18 @@
 A plant process that the test talks to over DDS is looked at through the kernel: every socket
 it holds is bound to the loopback address (or to the discovery multicast group, joined on the
 loopback interface), none to every interface or to another address of this host; it has no
-TCP socket and no Fast DDS shared-memory file open. The states it publishes reach the test
-process, so those sockets are the ones that carry the traffic.
+TCP socket and no Fast DDS shared-memory file open, and its receiving sockets have the
+profile's large buffers. The states it publishes reach the test process, so those sockets are
+the ones that carry the traffic.
 """
 
 from __future__ import annotations
 
 import ipaddress
+import re
 import socket
 import struct
+import subprocess
 from pathlib import Path
 
 import pytest
@@ -44,6 +47,21 @@ def bound_addresses(pid: int, table: str) -> list[tuple[ipaddress.IPv4Address | 
     return rows
 
 
+def receive_buffers(pid: int) -> list[int]:
+    """The receive buffer sizes (bytes, as the kernel reports them) of the process' UDP sockets
+    (iproute2's ``ss``)."""
+    out = subprocess.run(["ss", "-uanpmH"], capture_output=True, text=True, check=True).stdout
+    sizes, owner = [], False
+    for line in out.splitlines():
+        if not line.startswith("\t") and not line.startswith(" "):
+            owner = f"pid={pid}," in line
+            continue
+        match = re.search(r"skmem:\(r\d+,rb(\d+),", line)
+        if owner and match:
+            sizes.append(int(match.group(1)))
+    return sizes
+
+
 def test_a_node_talks_over_loopback_udp_only(launch, probe):
     plant = launch("pneumatic_joint_sim", "plant", params={"mode": "realtime"})
     seen: list[PlantState] = []
@@ -61,4 +79,10 @@ def test_a_node_talks_over_loopback_udp_only(launch, probe):
         assert not bound_addresses(plant.pid, table), table
     shm = fastdds_shm_files(plant.pid)
     assert not shm, sorted(shm)
+    # The profile's 4 MiB receive buffers (the kernel reports twice what was set, capped by
+    # net.core.rmem_max): on the sockets that receive the middleware's traffic.
+    rmem_max = int(Path("/proc/sys/net/core/rmem_max").read_text())
+    buffers = receive_buffers(plant.pid)
+    print(f"receive buffers: {sorted(buffers)}")
+    assert sum(b >= 2 * min(4 * 2**20, rmem_max) for b in buffers) >= 3, buffers
     assert plant.stop() == 0, plant.output()

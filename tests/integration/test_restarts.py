@@ -161,10 +161,6 @@ class TablesSeen(list):
         return self._sub.get_publisher_count() > 0
 
 
-def watch_tables(client: StackClient) -> TablesSeen:
-    return TablesSeen(client)
-
-
 def stored(tables: Path, tid: str) -> dict:
     return json.loads((tables / f"{tid}.json").read_text())
 
@@ -357,7 +353,7 @@ def test_plant_gone_mid_trial_closes_the_valves_and_nothing_is_learned(ros_conte
                        tmp_path / "logs", table_dir=tables,
                        controller_params={"watchdog_timeout": watchdog})
     client = StackClient(ros_context)
-    seen = watch_tables(client)
+    seen = TablesSeen(client)
     phases = []
     try:
         client.wait_ready(check=stack.check_running)
@@ -493,7 +489,7 @@ def run_phases(ros_context, tmp_path, restart, **stack_parameters) -> list[dict]
     one lockstep stack; the stack must end cleanly."""
     stack, tables = lockstep_stack(tmp_path, **stack_parameters)
     client = StackClient(ros_context)
-    seen = watch_tables(client)
+    seen = TablesSeen(client)
     phases = []
     try:
         client.wait_ready(check=stack.check_running)
@@ -614,8 +610,6 @@ RECORDED = ("/plant_state", "/valve_command", "/joint_states", "/clock", "/trial
             "/trial_result", "/feedforward_table", "/run_event")
 
 
-
-
 def assert_gap_free(messages: dict[str, list]) -> None:
     """Plant steps and commands go up by one (a held lockstep state is sent again: +0); the
     samples of each trial are k = 0, 1, 2 ... from its first on."""
@@ -664,7 +658,7 @@ def recover(path: Path) -> tuple[dict[str, list], type]:
 
 
 @pytest.fixture
-def own_domain_context():
+def own_domain_context(ros_domain):
     """A context on a ROS domain of the test's own (the nodes it starts inherit it): the
     endpoints of nodes an earlier test killed linger in discovery until their participant's
     lease ends (20 s), and a recorder "connected" to a dead controller's /trial_result missed
@@ -699,7 +693,7 @@ def test_recorders_stopped_and_killed_mid_run(own_domain_context, tmp_path):
             {"output": str(bags[name]), "storage_preset": preset},
             remaps={"__node": f"recorder_{name}"}, niceness=5))
     client = StackClient(own_domain_context)
-    seen = watch_tables(client)
+    seen = TablesSeen(client)
     progress = None
     try:
         client.wait_ready(check=stack.check_running)
