@@ -102,6 +102,8 @@ def test_realtime_plant_integrates_each_step_with_the_answer_to_its_state(launch
     ages: dict[int, int] = {}
 
     def on_state(msg: PlantState) -> None:
+        if not answered and pub.get_subscription_count() == 0:
+            return  # not connected to the plant yet: an answer now would be lost (age 0 after)
         if answered:
             ages[msg.step] = msg.command_age
         if msg.step % 2:
