@@ -13,7 +13,6 @@ from pathlib import Path
 
 import numpy as np
 import rclpy
-from domain_coordinator import domain_id
 from rclpy.executors import SingleThreadedExecutor
 from std_msgs.msg import UInt64
 
@@ -21,7 +20,7 @@ from bench.bare_loop import BareLoop
 from bench.machine import CpuShares
 from bench.pingpong import QOS
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
-from pneumatic_joint_bringup.stack import JointStack, StackClient
+from pneumatic_joint_bringup.stack import JointStack, StackClient, own_domain
 from pneumatic_joint_msgs.msg import LoopTiming
 from pneumatic_joint_msgs.srv import RunTrajectory
 from pneumatic_joint_sim.realtime_loop import LATE_FACTOR
@@ -31,8 +30,7 @@ from pneumatic_joint_sim.realtime_loop import LATE_FACTOR
 def ros_session():
     """A ROS domain of its own (in the environment, for the node processes), a temporary
     directory for their logs and an rclpy context on the domain: yields (context, path)."""
-    with domain_id() as domain, tempfile.TemporaryDirectory() as tmp:
-        os.environ["ROS_DOMAIN_ID"] = str(domain)
+    with own_domain(), tempfile.TemporaryDirectory() as tmp:
         context = rclpy.Context()
         rclpy.init(context=context)
         try:

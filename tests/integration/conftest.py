@@ -6,8 +6,8 @@ import os
 
 import pytest
 import rclpy
-from domain_coordinator import domain_id
 
+from pneumatic_joint_bringup.stack import own_domain
 from ros_harness import INSTALL, NodeProcess, TestNode, new_context
 
 pytestmark = pytest.mark.integration
@@ -21,8 +21,7 @@ def ros_domain():
     if not os.environ.get("FASTRTPS_DEFAULT_PROFILES_FILE"):
         pytest.fail("the loopback-only Fast DDS profile is not set: run the README's test "
                     "command (make test), or source tools/ros_env.sh")
-    with domain_id() as reserved:
-        os.environ["ROS_DOMAIN_ID"] = str(reserved)
+    with own_domain() as reserved:
         yield reserved
 
 
