@@ -27,7 +27,7 @@ def run(_seconds: float) -> dict:
         baseline.append((time.perf_counter() - t0) * 1e3)
     figures["baseline_fft_ms"] = dict(zip(map(str, SIZES), baseline, strict=True))
     for name in LAWS:
-        law, _ = build_learning(profile, gains, 1e-3, name, {})
+        law, _, _ = build_learning(profile, gains, 1e-3, name, {})
         times, peaks = [], []
         for n in SIZES:
             u, e, fb = (rng.standard_normal(n) * s for s in (0.1, 1e-3, 0.1))

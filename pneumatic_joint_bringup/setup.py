@@ -12,6 +12,7 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("config/*.yaml")),
+        ("share/" + package_name + "/trajectories", glob("trajectories/*.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
@@ -23,5 +24,6 @@ setup(
         "experiment = pneumatic_joint_bringup.experiment:main",
         "recorder = pneumatic_joint_bringup.recorder_node:main",
         "report = pneumatic_joint_bringup.report:main",
+        "suite = pneumatic_joint_bringup.suite:main",
     ]},
 )

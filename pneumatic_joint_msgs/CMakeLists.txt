@@ -4,6 +4,7 @@ project(pneumatic_joint_msgs)
 find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
+find_package(trajectory_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/PlantState.msg"
@@ -15,7 +16,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/RunEvent.msg"
   "srv/RunTrajectory.srv"
   "srv/ForgetTable.srv"
-  DEPENDENCIES std_msgs
+  DEPENDENCIES std_msgs trajectory_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

@@ -23,9 +23,10 @@ from pneumatic_joint_bringup.experiment import (
     print_trial,
     watchdog_timeout,
 )
-from pneumatic_joint_bringup.experiment_config import ExperimentConfig, report, resolve_trajectory
+from pneumatic_joint_bringup.experiment_config import ExperimentConfig, report, resolve_cycle
 from pneumatic_joint_bringup.report import load_trials_from_bag, write_report
 from pneumatic_joint_bringup.stack import own_domain, run_stack
+from pneumatic_joint_ilc.laws import DEFAULT_LAW, LAW_DEFAULTS
 from pneumatic_joint_ilc.table_store import TableStore
 from pneumatic_joint_sim.profile import load_profile
 
@@ -40,9 +41,9 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="demo", description=__doc__.split("\n")[0])
     parser.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
     parser.add_argument("--trials", type=int, default=20)
-    parser.add_argument("--law", default="feedback",
-                        help="learning law: feedback (default), p (the paper's), pd, "
-                             "norm_optimal")
+    parser.add_argument("--law", default=DEFAULT_LAW, choices=sorted(LAW_DEFAULTS),
+                        help=f"learning law (default {DEFAULT_LAW}): feedback, p (the "
+                             "paper's), pd, norm_optimal")
     add_tuning_options(parser)
     parser.add_argument("--profile", default="default_joint")
     parser.add_argument("--fresh", action="store_true",
@@ -63,7 +64,7 @@ def main(argv=None) -> int:
     run_dir = args.runs / time.strftime("%Y%m%d-%H%M%S")
     tables = args.runs / "tables"
     run_dir.mkdir(parents=True)
-    trajectory_id = resolve_trajectory(config, load_profile(config.profile)).trajectory_id
+    trajectory_id = resolve_cycle(config, load_profile(config.profile)).trajectory_id
     if args.fresh and TableStore(tables).forget(trajectory_id):
         print(f"demo: forgot the learned table of {trajectory_id}")
     print(f"demo: {config.trials} trials of the default trajectory, law {config.law}, "

@@ -23,7 +23,7 @@ from pathlib import Path
 
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig, report
 from pneumatic_joint_bringup.offline import run_offline
-from pneumatic_joint_ilc.laws import LAW_DEFAULTS
+from pneumatic_joint_ilc.laws import DEFAULT_LAW, LAW_DEFAULTS
 
 
 def key_value(text: str) -> tuple[str, object]:
@@ -42,13 +42,13 @@ def parse_args(argv=None) -> tuple[ExperimentConfig, argparse.Namespace]:
     parser = argparse.ArgumentParser(prog="experiment", description=__doc__.split("\n")[0])
     parser.add_argument("--mode", default="offline", choices=("offline", "lockstep",
                                                               "realtime"))
-    parser.add_argument("--law", default="p", choices=sorted(LAW_DEFAULTS),
-                        help="p (the paper's P-type, the default), pd, feedback "
-                        "(feedback-error learning, the project's best) or norm_optimal")
+    parser.add_argument("--law", default=DEFAULT_LAW, choices=sorted(LAW_DEFAULTS),
+                        help="feedback (feedback-error learning, the default), p (the "
+                        "paper's P-type), pd or norm_optimal (default {DEFAULT_LAW})")
     add_tuning_options(parser)
     parser.add_argument("--profile", default="default_joint")
     parser.add_argument("--trajectory", default="rest_move",
-                        help="preset (rest_move, sine) or a waypoint YAML file")
+                        help="preset (rest_move, sine) or a trajectory YAML file")
     parser.add_argument("--trials", type=int, default=20)
     parser.add_argument("--noise", action="store_true", help="sensor noise on")
     parser.add_argument("--no-friction", action="store_true", help="plant friction off")
@@ -61,7 +61,7 @@ def parse_args(argv=None) -> tuple[ExperimentConfig, argparse.Namespace]:
                         help="ILC table directory (ROS modes; default: a fresh temporary one)")
     args = parser.parse_args(argv)
     config = ExperimentConfig(mode=args.mode, law=args.law, law_params=dict(args.law_param),
-                              gains=dict(args.gain),
+                              gains=dict(args.gain), gains_file=args.gains_file,
                               profile=args.profile, trajectory=args.trajectory,
                               trials=args.trials, learning=not args.no_learning,
                               noise=args.noise, friction=not args.no_friction, seed=args.seed,
@@ -73,13 +73,14 @@ def add_tuning_options(parser: argparse.ArgumentParser) -> None:
     """``--law-param`` and ``--gain`` (experiment and demo), both repeatable KEY=VALUE."""
     parser.add_argument("--law-param", action="append", type=key_value, default=[],
                         metavar="KEY=VALUE", help="override a parameter of the law")
+    parser.add_argument("--gains-file",
+                        help="controller gains YAML (a path, or a file name in the controller "
+                        "package's config, e.g. controller_paper.yaml; default controller.yaml)")
     parser.add_argument("--gain", action="append", type=key_value, default=[],
                         metavar="KEY=VALUE",
                         help="override a controller gain of the joint (config/controller.yaml "
                         "keys, SI), for the controller and the ILC's model; e.g. ki=0 runs a "
-                        "PD position loop, under which the P-type law learns; kd=3 "
-                        "pressure_gain=500 the stiction-damped loop, on which the feedback law "
-                        "learns fastest (with gain=0.5)")
+                        "PD position loop")
 
 
 def add_watchdog_option(parser: argparse.ArgumentParser) -> None:
@@ -115,7 +116,10 @@ def print_trial(entry: dict) -> None:
 
 def run(config: ExperimentConfig, args: argparse.Namespace) -> dict:
     if config.mode == "offline":
-        return run_offline(config, print_trial)
+        result = run_offline(config, print_trial)
+        if result["convergence_note"]:
+            print(f"experiment: warning: {result['convergence_note']}", file=sys.stderr)
+        return result
     from pneumatic_joint_bringup.stack import own_domain, run_stack
 
     with tempfile.TemporaryDirectory(prefix="ilc_tables_") as fresh, own_domain():

@@ -7,14 +7,16 @@ import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from pneumatic_joint_control.joint_controller import ControllerGains, GainsError, default_gains
-from pneumatic_joint_control.trajectory import (
-    Trajectory,
-    from_request,
-    load_waypoints_yaml,
-    validate,
+from pneumatic_joint_control.joint_controller import (
+    ControllerGains,
+    GainsError,
+    default_gains_file,
+    load_gains,
 )
-from pneumatic_joint_ilc.laws import COMMON_DEFAULTS, UNSET
+from pneumatic_joint_control.trajectory import Trajectory, from_request, validate
+from pneumatic_joint_control.trajectory_file import load_trajectory_file
+from pneumatic_joint_control.trial_cycle import DEFAULT_RETURN_HOLD, trial_cycle
+from pneumatic_joint_ilc.laws import COMMON_DEFAULTS, DEFAULT_LAW, UNSET
 from pneumatic_joint_ilc.learner import build_learning
 from pneumatic_joint_sim.profile import JointProfile, load_profile
 from pneumatic_joint_sim.sensor_noise import NoiseLevels
@@ -31,15 +33,17 @@ DECLARED_LAW_PARAMETERS = {**COMMON_DEFAULTS, **UNSET}
 class ExperimentConfig:
     """One experiment. ``trajectory`` is a preset name or the path of a waypoint YAML file;
     ``law_params`` override the law's defaults (keys of ``laws.LAW_PARAMETERS[law]``);
-    ``gains`` override the joint's shipped controller gains (``ControllerGains`` fields, SI),
-    for the controller and for the ILC's model of the loop alike.
+    ``gains`` override the joint's controller gains (``ControllerGains`` fields, SI) of
+    ``gains_file`` (None: the shipped ``controller.yaml``), for the controller and for the
+    ILC's model of the loop alike.
     ``watchdog_timeout`` (s, realtime): the controller's plant-state watchdog; None keeps the
     node's default (20 ms)."""
 
     mode: str = "offline"
-    law: str = "p"
+    law: str = DEFAULT_LAW
     law_params: dict = field(default_factory=dict)
     gains: dict = field(default_factory=dict)
+    gains_file: str | None = None
     profile: str = "default_joint"
     trajectory: str = "rest_move"
     trials: int = 20
@@ -48,6 +52,7 @@ class ExperimentConfig:
     friction: bool = True
     seed: int = 0
     rest_time: float = 0.5
+    return_hold: float = DEFAULT_RETURN_HOLD
     dt: float = 1e-3
     watchdog_timeout: float | None = None
 
@@ -65,8 +70,9 @@ class ExperimentConfig:
             for key, value in self.law_params.items()})
         if not 1 <= self.trials <= 10_000:
             raise ValueError(f"trials must be 1..10000, got {self.trials}")
-        try:  # a bad override is an error here, not in a node later
+        try:  # a bad override or file is an error here, not in a node later
             overridden = ControllerGains.from_dict(self.gains)
+            self.controller_gains(load_profile(self.profile).name)
         except GainsError as exc:
             raise ValueError(f"controller gains: {exc}") from None
         if "kp" in self.gains and not overridden.kp > 0:
@@ -82,8 +88,13 @@ class ExperimentConfig:
             raise ValueError(f"learning law: {exc}") from None
 
     def controller_gains(self, profile_name: str) -> ControllerGains:
-        """The shipped gains of the joint ``profile_name`` with ``gains`` applied."""
-        return ControllerGains.from_dict({**asdict(default_gains(profile_name)), **self.gains})
+        """The gains of the joint ``profile_name`` from ``gains_file`` (a path, or a file name
+        in the controller package's config; None: the shipped ``controller.yaml``), with
+        ``gains`` applied."""
+        path = self.gains_file or "controller.yaml"
+        if not Path(path).is_file():
+            path = default_gains_file(path)
+        return ControllerGains.from_dict({**asdict(load_gains(path, profile_name)), **self.gains})
 
     @property
     def noise_levels(self) -> NoiseLevels:
@@ -95,13 +106,19 @@ class ExperimentConfig:
 
 
 def resolve_trajectory(config: ExperimentConfig, profile: JointProfile) -> Trajectory:
-    """The validated trajectory of ``config`` (a preset with default parameters, or a file)."""
+    """The validated trajectory of ``config`` (a preset with default parameters, or a
+    trajectory file)."""
     path = config.trajectory_file()
     if path is None:
         return from_request(config.trajectory, [], [], [], profile, config.dt, MAX_DURATION)
-    traj = load_waypoints_yaml(path, config.dt)
+    traj = load_trajectory_file(path, config.dt)
     validate(traj, profile, MAX_DURATION)
     return traj
+
+
+def resolve_cycle(config: ExperimentConfig, profile: JointProfile) -> Trajectory:
+    """The trial cycle the controller plays for ``config`` (its id is the tables' key)."""
+    return trial_cycle(resolve_trajectory(config, profile), profile, config.return_hold)
 
 
 def trial_entry(result, started: float) -> dict:
@@ -110,6 +127,8 @@ def trial_entry(result, started: float) -> dict:
     monotonic time the experiment started, for the elapsed time."""
     return {"trial": int(result.trial), "e_max_deg": math.degrees(result.e_max),
             "e_rms_deg": math.degrees(result.e_rms), "complete": bool(result.complete),
+            "start_error_deg": math.degrees(result.start_angle_error),
+            "start_velocity_deg_s": math.degrees(result.start_velocity),
             "table_source": result.table_source,
             "elapsed_s": round(time.monotonic() - started, 3)}
 

@@ -33,16 +33,18 @@ def run_offline(config: ExperimentConfig,
     plant = PlantSimulator(profile if config.friction else profile.without_friction(),
                            dt=config.dt, noise=config.noise_levels, seed=config.seed)
     sequencer = TrialSequencer(JointController(profile, gains, config.dt), config.dt,
-                               rest_time=config.rest_time)
-    learner = IterativeLearner(*build_learning(profile, gains, config.dt, config.law,
-                                               config.law_params), config.dt)
-    traj = resolve_trajectory(config, profile)
-    tid, n = traj.trajectory_id, traj.samples
+                               rest_time=config.rest_time, return_hold=config.return_hold)
+    law, bound, note = build_learning(profile, gains, config.dt, config.law, config.law_params)
+    # Deterministic, like lockstep: a trial skipped as disturbed would rerun bit for bit, so the
+    # disturbed-trial rule (for realtime runs on a shared machine) is off.
+    learner = IterativeLearner(law, bound, config.dt, disturbance_ratio=0.0)
+    sequencer.start(resolve_trajectory(config, profile), config.trials, config.learning,
+                    plant.measure()[0])
+    cycle = sequencer.trajectory
+    tid, n = cycle.trajectory_id, cycle.samples
     u, e, feedback = np.zeros(n), np.zeros(n), np.zeros(n)
     trials: list[dict] = []
     started = time.monotonic()
-
-    sequencer.start(traj, config.trials, config.learning, plant.measure()[0])
     if config.learning:
         sequencer.offer_table(tid, 1, learner.first_table(tid, n))
     while sequencer.phase != "done":
@@ -66,6 +68,6 @@ def run_offline(config: ExperimentConfig,
         trials.append(entry)
         if on_trial is not None:
             on_trial(entry)
-    return report(config, tid, trials, convergence_bound=learner.bound,
+    return report(config, tid, trials, convergence_bound=learner.bound, convergence_note=note,
                   wall_time_s=time.monotonic() - started,
                   simulated_time_s=plant.step_index * config.dt)

@@ -52,7 +52,7 @@ TOPICS = {"trial_sample": TRIAL_SAMPLE, "trial_result": TRIAL_RESULT, "run_event
           "feedforward_table": FEEDFORWARD_TABLE}
 FIGURES = {"fig7a": "fig7a_tracking.png", "fig7b": "fig7b_error.png",
            "fig7c": "fig7c_convergence.png"}
-TABLE_HEADER = ("trial", "e_max_deg", "e_rms_deg", "complete", "table")
+TABLE_HEADER = ("trial", "e_max_deg", "e_rms_deg", "start_error_deg", "complete", "table")
 SERIES_FIELDS = ("reference", "angle", "error", "feedforward_torque", "feedback_torque")
 
 # Figure style: one colour per role, the same in every figure.
@@ -103,6 +103,7 @@ class Trial:
     table_source: str = ""
     has_result: bool = True  # False: no trial_result recorded, figures computed from samples
     series: TrialSeries | None = None
+    start_angle_error: float | None = None  # rad, phi_d[0] - phi[0]; None: not known
 
     @property
     def e_max_deg(self) -> float:
@@ -166,7 +167,9 @@ def load_trials_from_json(path: Path | str) -> TrialData:
                 complete=_as_bool(entry.get("complete", True)),
                 trajectory_id=str(document.get("trajectory_id", "")),
                 abort_reason=str(entry.get("abort_reason", "")),
-                table_source=str(entry.get("table_source", ""))))
+                table_source=str(entry.get("table_source", "")),
+                start_angle_error=None if entry.get("start_error_deg") is None
+                else math.radians(float(entry["start_error_deg"]))))
         except (TypeError, KeyError, ValueError) as exc:
             raise ReportError(f"bad trial entry {i} in {path}: {type(exc).__name__} "
                               f"{exc}") from None
@@ -334,7 +337,8 @@ def _trials_of(run: _Run, notes: list[str]) -> list[Trial]:
                           learning=bool(r.learning), samples=int(r.samples),
                           expected_samples=int(r.expected_samples),
                           abort_reason=r.abort_reason, table_trial=int(r.table_trial),
-                          table_source=r.table_source, series=series)
+                          table_source=r.table_source, series=series,
+                          start_angle_error=float(r.start_angle_error))
             if series is None:
                 notes.append(f"trial {number}: no trial_sample messages in the bag")
             elif len(series) < trial.samples:
@@ -344,6 +348,7 @@ def _trials_of(run: _Run, notes: list[str]) -> list[Trial]:
             error = series.error
             trial = Trial(trial=number, e_max=float(np.max(np.abs(error))),
                           e_rms=float(np.sqrt(np.mean(error ** 2))), complete=False,
+                          start_angle_error=float(error[0]) if series.k[0] == 0 else None,
                           trajectory_id=run.trajectory_id, samples=len(series),
                           abort_reason="no trial_result in the bag", has_result=False,
                           series=series)
@@ -746,10 +751,11 @@ def _complete_cell(t: Trial) -> str:
 
 
 def markdown_table(trials: Iterable[Trial]) -> list[str]:
-    lines = ["| " + " | ".join(TABLE_HEADER) + " |", "|---:|---:|---:|:---|:---|"]
+    lines = ["| " + " | ".join(TABLE_HEADER) + " |", "|---:|---:|---:|---:|:---|:---|"]
     for t in trials:
-        cells = (str(t.trial), _number(t.e_max_deg), _number(t.e_rms_deg), _complete_cell(t),
-                 _table_cell(t))
+        start = "—" if t.start_angle_error is None else _number(math.degrees(t.start_angle_error))
+        cells = (str(t.trial), _number(t.e_max_deg), _number(t.e_rms_deg), start,
+                 _complete_cell(t), _table_cell(t))
         lines.append("| " + " | ".join(_cell(c) for c in cells) + " |")
     return lines
 

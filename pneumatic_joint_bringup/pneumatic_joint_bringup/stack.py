@@ -20,7 +20,6 @@ from rclpy.node import Node
 
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig, trial_entry
 from pneumatic_joint_bringup.processes import NodeProcess
-from pneumatic_joint_control.trajectory import waypoint_request_from_yaml
 from pneumatic_joint_msgs.msg import PlantState, RunEvent, TrialResult
 from pneumatic_joint_msgs.srv import RunTrajectory
 from pneumatic_joint_sim.profile import load_profile
@@ -76,7 +75,8 @@ class JointStack:
                                   if bag_topics is None or t in bag_topics]
         self.processes.append(NodeProcess("pneumatic_joint_sim", "plant", log_dir, plant,
                                           namespace, remaps))
-        controller = {"mode": mode, "profile": config.profile, "rest_time": config.rest_time}
+        controller = {"mode": mode, "profile": config.profile, "rest_time": config.rest_time,
+                      "return_hold": config.return_hold}
         if config.watchdog_timeout is not None:
             controller["watchdog_timeout"] = config.watchdog_timeout
         gains_file = write_gains(config, log_dir)
@@ -87,6 +87,9 @@ class JointStack:
             {**controller, **(controller_params or {})}, namespace, remaps))
         if ilc:
             params = {"profile": config.profile, "law": config.law, **config.law_params}
+            if mode == "lockstep":
+                # Deterministic: a trial skipped as disturbed would rerun bit for bit.
+                params["disturbance_ratio"] = 0.0
             if gains_file is not None:  # the ILC's model is of the loop the controller runs
                 params["gains_file"] = str(gains_file)
             if table_dir is not None:
@@ -133,9 +136,10 @@ def own_domain() -> Iterator[int]:
 
 
 def write_gains(config: ExperimentConfig, log_dir: Path) -> Path | None:
-    """With gain overrides in ``config``: the joint's gains with them applied, written as a
-    gains file in ``log_dir`` for the controller and the ILC; else None (shipped gains)."""
-    if not config.gains:
+    """With gain overrides or a gains file in ``config``: the joint's gains with them applied,
+    written as a gains file in ``log_dir`` for the controller and the ILC; else None (shipped
+    gains)."""
+    if not config.gains and not config.gains_file:
         return None
     gains = config.controller_gains(load_profile(config.profile).name)
     text = yaml.safe_dump(asdict(gains), sort_keys=False)
@@ -148,16 +152,14 @@ def write_gains(config: ExperimentConfig, log_dir: Path) -> Path | None:
 
 
 def run_request(config: ExperimentConfig) -> RunTrajectory.Request:
-    """The RunTrajectory request of ``config`` (a preset with defaults, or a waypoint file)."""
+    """The RunTrajectory request of ``config``: a preset with defaults, or a trajectory file's
+    text as the ``definition``."""
     request = RunTrajectory.Request(repetitions=config.trials, learning=config.learning)
     path = config.trajectory_file()
     if path is None:
         request.preset = config.trajectory
     else:
-        request.preset = "waypoints"
-        params, times, angles, _, _ = waypoint_request_from_yaml(path)
-        request.parameters, request.waypoint_times, request.waypoint_angles = \
-            params, times, angles
+        request.definition = path.read_text()
     return request
 
 

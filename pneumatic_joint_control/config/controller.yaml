@@ -1,68 +1,46 @@
-# Gains of the joint controller (pneumatic_joint_control.joint_controller.ControllerGains).
-# SI units. Top-level keys: the default joint (DESIGN section 4); `profiles` overrides them per
-# joint profile name (load_gains(path, profile_name)).
+# Gains of the joint controller (pneumatic_joint_control.joint_controller.ControllerGains), the
+# shipped default: the stiction-damped loop. SI units. Top-level keys: the default joint;
+# `profiles` overrides them per joint profile name (load_gains(path, profile_name)).
+# controller_paper.yaml holds the paper-like loop (kd 0.75, pressure gain 150) for comparison.
 #
-# Pressure loop (paper eq. 9): nu_i = pdot_i,d - k_i (p_i - p_i,d), time constant 1/k_i.
-#   k_i = 150 1/s (6.7 ms). The valve lags by 2 ms and the 1 kHz sample-and-hold adds ~0.5 ms:
-#   the loop k_i/(s (1 + 0.002 s)) crosses over near 140 rad/s with ~70° phase margin (valve
-#   17°, hold 4°), no overshoot. Faster gains help the friction-free error only slightly
-#   (tracking is carried by the analytic pressure-rate feedforward) and amplify pressure noise.
-#   The gain is discretised pole-matched, so 1/k_i is the sampled time constant too.
-#
-# Position loop: tau = J phi_dd_d + kd (phi_dot_d - phi_dot) + kp e + ki int e (eq. 10 plus
-#   flatness feedforward and damping). With the ideal inner loop the error obeys
-#   J e''' + kd e'' + kp e' + ki e = -d/dt(friction); the gains put a triple real pole at
-#   -w:  kd = 3 J w,  kp = 3 J w²,  ki = J w³  (no overshoot, a plain G for the ILC).
-#   w = 12.5 rad/s (2 Hz), because
-#   - the rate of the kd term is not fed forward to the pressure loop (see
-#     position_controller), so the damping loop's crossover kd/J = 3 w = 37.5 1/s must stay a
-#     factor ~4 below k_i = 150 1/s;
-#   - it is 40x below the valve corner (500 rad/s) and 250x below the 1 kHz Nyquist rate, so
-#     late cycles and the valve lag do not matter for it;
-#   - like the paper, the feedback alone is left with a friction error of ~1.7° on the default
-#     trajectory (paper: ~1.8°), which the ILC is there to learn away (Remark 2.1); without
-#     friction the error is ~0.005°. Faster poles cut the friction error (w = 18: 0.9°) but
-#     break the rule above.
-#   J = 0.02 kg m², w = 12.5 rad/s:
-kp: 9.375            # N m/rad        3 J w²
-ki: 39.0625          # N m/(rad s)    J w³
-kd: 0.75             # N m s/rad      3 J w
-pressure_gain: 150.0 # 1/s            k_i of eq. 9, both chambers
-# The stiction-damped loop (controller_stiction_damped.yaml, for the fastest learning; README,
-#   Results): just after a breakaway the Stribeck friction falls with speed at up to
-#   (tau_s - tau_c) sqrt(2) exp(-1/2) / omega_s = 2.57 N m s/rad, more than kd + b = 0.8
-#   damps, so the motion there is locally unstable and repeats poorly from trial to trial; it
-#   is what holds the feedback-error law at 55x in 20 trials. kd = 3 damps it (kd + b = 3.05);
-#   kd/J = 150 1/s then needs the pressure loop at 500 1/s to keep near the rule above (3.3x; phase
-#   margin ~40° instead of ~70°). With the law's gain 0.5 the same trajectory learns 136x in
-#   20 trials, and a command held stale in realtime matters far less. The defaults here stay
-#   the paper-like loop (trial 1 ~1.7°; the P-type figures are measured on it).
-# |tau| limit (PI + ILC), N m. null: the largest torque whose demands stay inside the
-# pressure clamps around p_m: 2 V_spec min(p_supply - margin - p_m, p_m - p_atm - margin)
-# = 5.6 N m for the default joint. The anti-windup acts at this limit.
+# Position loop: tau = J phi_dd_d + kd (phi_dot_d - phi_dot) + kp e + ki int e (paper eq. 10
+#   plus flatness feedforward and a velocity term). kp and ki are those of a triple real pole
+#   at 12.5 rad/s (kp = 3 J w², ki = J w³, J = 0.02 kg m²), as in the paper-like loop.
+# Damping: just after a breakaway the Stribeck friction falls with speed at up to
+#   (tau_s - tau_c) sqrt(2) exp(-1/2) / omega_s = 2.57 N m s/rad, more than a light velocity
+#   term plus the viscous friction can damp, so the motion there is locally unstable and does
+#   not repeat from trial to trial, which is what iterative learning needs. kd = 3 damps it
+#   (kd + b = 3.05 N m s/rad).
+# Pressure loop (paper eq. 9): nu_i = pdot_i,d - k_i (p_i - p_i,d). The rate of the kd term is
+#   not fed forward to the pressure loop (see position_controller), so the damping loop's
+#   crossover kd/J = 150 1/s needs a faster pressure loop: k_i = 500 1/s (3.3x; with the 2 ms
+#   valve lag, phase margin ~40°).
+# Trial 1 (no learning) tracks the default trajectory to ~2.6° (the paper-like loop: ~1.7°,
+#   paper: ~1.8°); the learned trials are what this loop is for.
+kp: 9.375             # N m/rad
+ki: 39.0625           # N m/(rad s)
+kd: 3.0               # N m s/rad
+pressure_gain: 500.0  # 1/s, k_i of eq. 9, both chambers
+# |tau| limit (PI + ILC), N m. null: the largest torque whose pressure demands stay inside the
+# clamps around p_m, 2 V_spec min(p_supply - margin - p_m, p_m - p_atm - margin) = 5.6 N m for
+# the default joint. The anti-windup acts at this limit.
 torque_limit: null
-# Pressure demands are clamped to [p_atm + margin, p_supply - margin], Pa. Twice the plant's
+# Pressure demands are clamped to [p_atm + margin, p_supply - margin], Pa: twice the plant's
 # valve fade-out band (1e4 Pa before supply/ambient), so a demand is always reachable.
 pressure_margin: 2.0e+4
-# |e| below which the PI does not integrate, rad (0.0115°). Static friction holds the joint a
-# hair off its plateau; without the deadband the integral of that residual ramps on for the
-# whole plateau, trial after trial, the feedback-error law learns the ramp into the table, and
-# dozens of trials later a plateau torque near breakaway lets the joint go early (measured:
-# the fast law collapsed from 0.02° to 0.7° at trial ~35; with it, 200 trials fall monotonically
-# to 0.004°). 2e-4 rad is far below the 0.5° stuck errors the loop has to remove in trial 1
-# (e_max 1.6866° vs 1.6863° without) and 2.3 x the angle noise of the --noise setting; 5e-5
-# rad was too small to stop the creep.
-integral_deadband: 2.0e-4
+# |e| below which the PI does not integrate, rad. 0: the PI integrates every error; the
+# feedback law's forgetting factor (pneumatic_joint_ilc) keeps the plateau torques it learns
+# from creeping towards breakaway. controller_paper.yaml keeps a deadband of 2e-4 rad.
+integral_deadband: 0.0
 
 profiles:
-  # Hand axis (J = 0.002 kg m²): the same triple pole at 12.5 rad/s, gains scaled with J, so the
-  # closed loop the ILC sees has the same shape for both joints. Its friction is large relative
-  # to its torque (paper Remark 4.1): the feedback alone leaves ~9° on the default trajectory.
+  # Hand axis (J = 0.002 kg m²): the paper-like triple pole at 12.5 rad/s, gains scaled with J.
+  # Its Stribeck slope (1.03 N m s/rad) cannot be damped within the pressure loop's bandwidth
+  # (kd/J would be ~500 1/s), so it keeps the light velocity term; its friction is large
+  # relative to its torque (paper Remark 4.1): the feedback alone leaves ~9° on the default
+  # trajectory.
   hand_axis:
     kp: 0.9375
     ki: 3.90625
     kd: 0.075
-    # No integral deadband: with it (2e-4 rad) the hand axis' breakaways are learned erratically
-    # (5.9x in 20 trials instead of 18.5x). The price: after trial ~20 its plateau torques creep
-    # up to breakaway and e_max rises again (README, Results).
-    integral_deadband: 0.0
+    pressure_gain: 150.0

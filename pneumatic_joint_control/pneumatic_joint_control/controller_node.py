@@ -47,7 +47,9 @@ from pneumatic_joint_control.joint_controller import (
 )
 from pneumatic_joint_control.sequencer import StepOutput, TrialSequencer
 from pneumatic_joint_control.silence_watchdog import SilenceWatchdog
-from pneumatic_joint_control.trajectory import TrajectoryError, from_request
+from pneumatic_joint_control.trajectory import TrajectoryError
+from pneumatic_joint_control.trajectory_file import trajectory_of_request
+from pneumatic_joint_control.trial_cycle import DEFAULT_RETURN_HOLD
 from pneumatic_joint_msgs.msg import (
     FeedforwardTable,
     LoopTiming,
@@ -84,6 +86,8 @@ PARAMETERS = [
     ParamSpec("profile", "default_joint", "Joint profile (nominal model): a name in "
               "share/pneumatic_joint_sim/config or a path to a profile YAML file.",
               read_only=True),
+    ParamSpec("joint_name", "joint", "Name of the joint (a JointTrajectory request must name "
+              "it, or no joint).", read_only=True),
     ParamSpec("gains_file", "", "Controller gains YAML (empty: share/pneumatic_joint_control/"
               "config/controller.yaml).", read_only=True),
     ParamSpec("mode", "realtime", "Timing mode.", choices=("realtime", "lockstep"),
@@ -92,6 +96,9 @@ PARAMETERS = [
               100.0, 10000.0, read_only=True),
     ParamSpec("rest_time", 0.5, "Rest phase before each trial, holding the start angle, s.",
               0.0, 60.0, read_only=True),
+    ParamSpec("return_hold", DEFAULT_RETURN_HOLD, "Hold at the start angle that ends the "
+              "trial cycle of a trajectory ending elsewhere than it starts (the learned way "
+              "back to the start), s.", 0.0, 60.0, read_only=True),
     ParamSpec("max_duration", 120.0, "Longest trajectory a request may ask for, s.",
               0.01, 600.0),
     ParamSpec("watchdog_timeout", 0.02, "Realtime: silence of the plant (no state) after "
@@ -125,11 +132,13 @@ class ControllerNode(Node):
         self.profile = load_profile(p["profile"])
         gains = load_gains(p["gains_file"] or default_gains_file(), self.profile.name)
         self.mode = p["mode"]
+        self.joint_name = p["joint_name"]
         self.dt = 1.0 / p["rate_hz"]
         # Lockstep never passes a sample (one step per state): only realtime catches up.
         self.sequencer = TrialSequencer(
             JointController(self.profile, gains, self.dt), self.dt, rest_time=p["rest_time"],
-            catch_up_limit=p["catch_up_limit"] if p["mode"] == "realtime" else 0)
+            catch_up_limit=p["catch_up_limit"] if p["mode"] == "realtime" else 0,
+            return_hold=p["return_hold"])
         # The loop thread and the executor (services, tables, timers) share the sequencer.
         self._lock = threading.Lock()
         self._answered: tuple[int, ValveCommand] | None = None  # lockstep: last step answered
@@ -180,9 +189,8 @@ class ControllerNode(Node):
         traj = None
         if reason is None:
             try:
-                traj = from_request(request.preset, request.parameters, request.waypoint_times,
-                                    request.waypoint_angles, self.profile, self.dt,
-                                    self.get_parameter("max_duration").value)
+                traj = trajectory_of_request(request, self.joint_name, self.profile, self.dt,
+                                             self.get_parameter("max_duration").value)
             except TrajectoryError as exc:
                 reason = str(exc)
         if reason is None:
@@ -195,13 +203,14 @@ class ControllerNode(Node):
                               f"{self.sequencer.repetitions}): call stop first")
                 else:
                     self.sequencer.start(traj, request.repetitions, request.learning, current)
+                    cycle = self.sequencer.trajectory
                     self._publish_event("started")
         response.accepted = reason is None
         if reason is None:
-            response.trajectory_id = traj.trajectory_id
-            response.samples = traj.samples
-            response.message = (f"running '{traj.name}' ({traj.samples} samples, "
-                                f"{traj.duration:.3f} s) x {request.repetitions}, learning "
+            response.trajectory_id = cycle.trajectory_id
+            response.samples = cycle.samples
+            response.message = (f"running '{cycle.name}' ({cycle.samples} samples, "
+                                f"{cycle.duration:.3f} s) x {request.repetitions}, learning "
                                 f"{'on' if request.learning else 'off'}")
             self.get_logger().info(response.message)
         else:
@@ -384,10 +393,13 @@ class ControllerNode(Node):
             samples=r.samples,
             expected_samples=r.expected_samples, complete=r.complete,
             abort_reason=r.abort_reason, e_max=r.e_max, e_rms=r.e_rms,
-            table_trial=r.table_trial, table_source=r.table_source))
+            table_trial=r.table_trial, table_source=r.table_source,
+            start_angle_error=r.start_angle_error, start_velocity=r.start_velocity))
         self.get_logger().info(
             f"trial {r.trial}: e_max {math.degrees(r.e_max):.4f} deg, e_rms "
-            f"{math.degrees(r.e_rms):.4f} deg, {'complete' if r.complete else r.abort_reason}, "
+            f"{math.degrees(r.e_rms):.4f} deg, start off by "
+            f"{math.degrees(r.start_angle_error):.4f} deg, "
+            f"{'complete' if r.complete else r.abort_reason}, "
             f"table {r.table_source}"
             + (f", {r.caught_up} samples played late (caught up)" if r.caught_up else "")
             + (f", {self._late_in_trial} states integrated with a late command"

@@ -42,7 +42,8 @@ class GainsError(ValueError):
 @dataclass(frozen=True)
 class ControllerGains:
     """Gains of the joint controller (SI). The defaults are those of ``config/controller.yaml``
-    for the default joint (triple pole at 12.5 rad/s, pressure loop 150 1/s).
+    for the default joint (the stiction-damped loop: kp, ki of a triple pole at 12.5 rad/s,
+    kd 3 N m s/rad, pressure loop 500 1/s).
 
     Attributes:
         kp: Proportional gain of the position PI, N m/rad.
@@ -59,11 +60,11 @@ class ControllerGains:
 
     kp: float = 9.375
     ki: float = 39.0625
-    kd: float = 0.75
-    pressure_gain: float = 150.0
+    kd: float = 3.0
+    pressure_gain: float = 500.0
     torque_limit: float | None = None
     pressure_margin: float = 2.0e4
-    integral_deadband: float = 2.0e-4
+    integral_deadband: float = 0.0
 
     def __post_init__(self) -> None:
         for f in fields(self):
@@ -126,15 +127,15 @@ def load_gains(path: str | Path, profile_name: str | None = None) -> ControllerG
         raise GainsError(f"{path}: {exc}") from None
 
 
-def default_gains_file() -> Path:
-    """The installed ``share/pneumatic_joint_control/config/controller.yaml`` (or the source)."""
+def default_gains_file(name: str = "controller.yaml") -> Path:
+    """The installed ``share/pneumatic_joint_control/config/<name>`` (or the source's)."""
     try:
         from ament_index_python.packages import get_package_share_directory
 
         share = Path(get_package_share_directory("pneumatic_joint_control"))
     except Exception:  # not installed: a plain source checkout (offline studies, unit tests)
         share = Path(__file__).resolve().parent.parent
-    return share / "config" / "controller.yaml"
+    return share / "config" / name
 
 
 def default_gains(profile_name: str | None = None) -> ControllerGains:

@@ -5,15 +5,20 @@ class, so both produce the same numbers for the same plant.
 
 A run (``start``) is::
 
-    [approach] rest | trial 1 | [approach] rest | trial 2 | ... | trial R | done
+    [approach] rest | trial 1 | rest | trial 2 | ... | trial R | done
 
 - approach: a septic move from where the joint is to the trajectory's start angle, at a
-  quarter of the joint's velocity/acceleration limits (at least ``MIN_APPROACH_TIME``). Only
-  when the two differ by more than ``APPROACH_TOLERANCE``; between trials only if the
-  trajectory does not end where it starts.
-- rest: ``rest_time`` holding the start angle, so every trial starts from rest.
-- trial: sample k = 0..N-1 of the trajectory per step, plus tau_ILC[k] of the table in use.
-  Each step emits a ``TrialSampleData``; the last one also the ``TrialResultData``.
+  quarter of the joint's velocity/acceleration limits (at least ``MIN_APPROACH_TIME``), only
+  when the two differ by more than ``APPROACH_TOLERANCE`` (``trial_cycle``).
+- rest: ``rest_time`` holding the start angle, so every trial starts from rest; after a
+  trial the feedforward holds the last value of its table (the torque the cycle's end
+  learned), so it does not jump while the joint rests.
+- trial: sample k = 0..N-1 of the trial cycle per step (the trajectory, and for one that ends
+  elsewhere than it starts the learned way back to the start: ``trial_cycle``), plus
+  tau_ILC[k] of the table in use. The controller's state is reset at k = 0, so every trial
+  starts with the same controller state. Each step emits a ``TrialSampleData``; the last one
+  also the ``TrialResultData``, with the start-state error of the trial (angle error and
+  velocity at k = 0).
 - done (after the last trial): the controller keeps holding the final reference, so the joint
   stays where the run left it, under load too, until the next start.
 - idle (before a run, after ``stop`` / ``abort``): zero valve flow. Both valves closed seal the
@@ -41,14 +46,9 @@ from dataclasses import dataclass
 import numpy as np
 
 from pneumatic_joint_control.joint_controller import JointController, Measurement, Reference
-from pneumatic_joint_control.trajectory import Trajectory, rest_move, septic_move_time
+from pneumatic_joint_control.trajectory import Trajectory
+from pneumatic_joint_control.trial_cycle import DEFAULT_RETURN_HOLD, transition, trial_cycle
 
-#: Start-angle mismatch (rad) above which the run begins with an approach move.
-APPROACH_TOLERANCE = 1e-3
-#: Fraction of the joint's velocity/acceleration limits an approach move may use.
-APPROACH_LIMIT_FRACTION = 0.25
-#: Shortest approach move, s.
-MIN_APPROACH_TIME = 0.5
 # A trial with more of its samples played late (caught up) than this is not complete: under a
 # load burst (measured: 1,079 of 6,801 late in one realtime trial, e_max 3.6° against 0.7°
 # around it) the trial is not the repeating one the next should learn from.
@@ -88,16 +88,20 @@ class TrialResultData:
         trial: Trial number, 1-based.
         trajectory_id: Id of the tracked trajectory.
         samples: Samples run in this trial.
-        expected_samples: N of the trajectory.
+        expected_samples: N of the trial cycle.
         complete: All N samples ran, in order, none skipped, no stop or abort.
         abort_reason: Why not complete; "" when complete.
-        e_max: max |e| over the samples run, rad.
-        e_rms: RMS of e over the samples run, rad.
+        e_max: max |e| over the samples run of the requested trajectory (the cycle's first
+            ``tracked_samples``), rad.
+        e_rms: RMS of e over the same samples, rad.
         table_trial: Trial of the table applied; 0 = none.
         table_source: "none", "matched" or "previous".
         caught_up: Samples played late (realtime): passed by a step that came more than one
             sample after the one before (plant states lost in a stall) and run in it, with its
             measurement, instead of being skipped (see ``TrialSequencer``).
+        start_angle_error: phi_d[0] - phi[0] of the trial, rad: how far from the start angle
+            it started.
+        start_velocity: phi_dot[0], rad/s: how far from rest it started.
     """
 
     trial: int
@@ -111,6 +115,8 @@ class TrialResultData:
     table_trial: int
     table_source: str
     caught_up: int = 0
+    start_angle_error: float = 0.0
+    start_velocity: float = 0.0
 
 
 @dataclass(frozen=True, slots=True)
@@ -138,10 +144,12 @@ class TrialSequencer:
         controller: The joint controller (its profile gives the approach limits).
         dt: Nominal sample period, s; trajectories must be sampled at it.
         rest_time: Rest before each trial, s.
+        catch_up_limit: Realtime: most samples a late step may play at once (see ``step``).
+        return_hold: Hold at the start angle that ends a trial cycle with a return, s.
     """
 
     def __init__(self, controller: JointController, dt: float, rest_time: float = 0.5,
-                 catch_up_limit: int = 0) -> None:
+                 catch_up_limit: int = 0, return_hold: float = DEFAULT_RETURN_HOLD) -> None:
         if not (math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be > 0, got {dt!r}")
         if not (math.isfinite(rest_time) and rest_time >= 0):
@@ -153,6 +161,10 @@ class TrialSequencer:
         self.dt = float(dt)
         self.rest_time = float(rest_time)
         self.catch_up_limit = catch_up_limit
+        if not (math.isfinite(return_hold) and return_hold >= 0):
+            raise ValueError(f"return_hold must be >= 0, got {return_hold!r}")
+        self.return_hold = float(return_hold)
+        self._rest_torque = 0.0
         self.phase = "idle"
         self._trajectory: Trajectory | None = None
         self._repetitions = 0
@@ -175,6 +187,8 @@ class TrialSequencer:
         self._caught_up = 0
         self._e_max = 0.0
         self._e_sq = 0.0
+        self._tracked_played = 0
+        self._start_state = (0.0, 0.0)
 
     # --- run control ------------------------------------------------------------------
     @property
@@ -189,7 +203,8 @@ class TrialSequencer:
 
     @property
     def trajectory(self) -> Trajectory | None:
-        """Trajectory of the current (or last) run."""
+        """Trial cycle of the current (or last) run (``trial_cycle``): what a trial plays and
+        its table covers; its id is the id a table belongs to."""
         return self._trajectory
 
     @property
@@ -199,7 +214,7 @@ class TrialSequencer:
 
     def start(self, trajectory: Trajectory, repetitions: int, learning: bool,
               current_angle: float) -> None:
-        """Begin a run; resets the controller's integrator and forgets all tables.
+        """Begin a run of the trial cycle of ``trajectory``; forgets all tables.
 
         A trial still running is dropped without a result: call ``stop`` first to get it.
 
@@ -216,12 +231,13 @@ class TrialSequencer:
             raise ValueError(f"repetitions must be an integer >= 1, got {repetitions!r}")
         if not math.isfinite(current_angle):
             raise ValueError(f"current angle must be finite, got {current_angle!r}")
-        self._trajectory = trajectory
+        self._trajectory = trial_cycle(trajectory, self.controller.profile, self.return_hold)
         self._repetitions = int(repetitions)
         self._learning = bool(learning)
         self._trial = 0
         self._tables.clear()
         self._table = None
+        self._rest_torque = 0.0
         self.controller.reset()
         self._begin_transition(float(current_angle))
 
@@ -326,29 +342,18 @@ class TrialSequencer:
                     self._transition_k = k + 1
                     if k + 1 >= self._move_steps:
                         self.phase = "rest"
-                out = self.controller.step(meas, transition.reference(k), dt=dt)
+                out = self.controller.step(meas, transition.reference(k), self._rest_torque,
+                                           dt=dt)
                 return StepOutput(out.mass_flow_1, out.mass_flow_2, None, None)
             self._begin_trial()
         return self._trial_step(meas, dt, trial_time, now)
 
     # --- internals --------------------------------------------------------------------
     def _begin_transition(self, from_angle: float) -> None:
-        traj = self._trajectory
-        target = traj.start_angle
-        distance = target - from_angle
-        if abs(distance) > APPROACH_TOLERANCE:
-            lim = self.controller.profile.limits
-            move = max(MIN_APPROACH_TIME, septic_move_time(
-                distance, APPROACH_LIMIT_FRACTION * lim.max_velocity,
-                APPROACH_LIMIT_FRACTION * lim.max_acceleration))
-            self._transition = rest_move([(0.0, from_angle), (self.rest_time, target)], move,
-                                         self.dt, name="approach")
-            self._move_steps = round(move / self.dt)
-            self.phase = "approach"
-        else:
-            self._transition = rest_move([(self.rest_time, target)], [], self.dt, name="rest")
-            self._move_steps = 0
-            self.phase = "rest"
+        self._transition, self._move_steps = transition(
+            from_angle, self._trajectory.start_angle, self.rest_time, self.controller.profile,
+            self.dt, "approach")
+        self.phase = "approach" if self._move_steps else "rest"
         self._transition_k = 0
         self._proceed = False
 
@@ -373,6 +378,10 @@ class TrialSequencer:
         self._caught_up = 0
         self._e_max = 0.0
         self._e_sq = 0.0
+        self._tracked_played = 0
+        # Every trial starts with the same controller state (the table holds what the
+        # integrator had built up before).
+        self.controller.reset()
         self.phase = "trial"
 
     def _trial_step(self, meas: Measurement, dt: float | None, trial_time: float | None,
@@ -407,6 +416,9 @@ class TrialSequencer:
                 reason = (f"{self._caught_up} of {traj.samples} samples played late (more "
                           f"than {CATCH_UP_BUDGET:.0%})")
             result = self._result(reason)
+            # The rest after the cycle holds the torque its end learned: the feedforward does
+            # not jump while the joint rests at the start angle.
+            self._rest_torque = self._table[0][last] if self._table is not None else 0.0
             if self._trial < self._repetitions:
                 self._begin_transition(traj.end_angle)
             else:
@@ -427,19 +439,24 @@ class TrialSequencer:
         out = self.controller.step(meas, ref, ilc, ilc_rate, dt)
         error = ref.angle - meas.angle
         self._samples += 1
-        if abs(error) > self._e_max:
-            self._e_max = abs(error)
-        self._e_sq += error * error
+        if k < traj.tracked:
+            if abs(error) > self._e_max:
+                self._e_max = abs(error)
+            self._e_sq += error * error
+            self._tracked_played += 1
+        if k == 0:
+            self._start_state = (error, meas.velocity)
         self._k_next = k + 1
         return out, TrialSampleData(self._trial, k, traj.trajectory_id, ref.angle, meas.angle,
                                     error, ilc, out.tau_feedback)
 
     def _result(self, abort_reason: str) -> TrialResultData:
         traj = self._trajectory
-        n = self._samples
+        n = self._tracked_played
         return TrialResultData(
-            trial=self._trial, trajectory_id=traj.trajectory_id, samples=n,
+            trial=self._trial, trajectory_id=traj.trajectory_id, samples=self._samples,
             expected_samples=traj.samples, complete=not abort_reason, abort_reason=abort_reason,
             e_max=self._e_max, e_rms=math.sqrt(self._e_sq / n) if n else 0.0,
             table_trial=self._table_trial, table_source=self._table_source,
-            caught_up=self._caught_up)
+            caught_up=self._caught_up, start_angle_error=self._start_state[0],
+            start_velocity=self._start_state[1])

@@ -31,10 +31,8 @@ import itertools
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
-import yaml
 
 from pneumatic_joint_control.joint_controller import Reference
 from pneumatic_joint_sim.profile import JointProfile
@@ -68,6 +66,8 @@ class Trajectory:
         velocity: phi_dot_d[k], rad/s, shape (N,).
         acceleration: phi_ddot_d[k], rad/s², shape (N,).
         jerk: phi_dddot_d[k], rad/s³, shape (N,).
+        tracked_samples: The first samples that are the requested motion, for a trial cycle
+            (``trial_cycle``) that appends a return; None: all N.
 
     The arrays are copied to read-only float64 so that ``trajectory_id`` stays the id of
     what is tracked. Equality is identity; compare ``trajectory_id`` for "same motion".
@@ -79,6 +79,7 @@ class Trajectory:
     velocity: np.ndarray
     acceleration: np.ndarray
     jerk: np.ndarray
+    tracked_samples: int | None = None
     # Python-float copies for the 1 kHz loop (indexing a list is ~10x cheaper than numpy).
     _lists: tuple = field(init=False, repr=False)
     _id: str = field(init=False, repr=False)
@@ -97,9 +98,17 @@ class Trajectory:
         if len({a.shape[0] for a in arrays}) != 1:
             raise TrajectoryError("trajectory angle, velocity, acceleration and jerk must have "
                                   f"the same length, got {[a.shape[0] for a in arrays]}")
+        n = arrays[0].shape[0]
+        tracked = self.tracked_samples
+        if tracked is not None and (isinstance(tracked, bool) or not isinstance(tracked, int)
+                                    or not 1 <= tracked <= n):
+            raise TrajectoryError(f"tracked_samples must be an integer in 1..{n}, got "
+                                  f"{tracked!r}")
         digest = hashlib.sha256(np.float64(self.dt).tobytes())
         for arr in arrays:
             digest.update(arr.tobytes())
+        if tracked is not None and tracked != n:
+            digest.update(np.int64(tracked).tobytes())
         object.__setattr__(self, "_id", digest.hexdigest()[:16])
         object.__setattr__(self, "_lists", tuple(a.tolist() for a in arrays))
 
@@ -107,6 +116,11 @@ class Trajectory:
     def samples(self) -> int:
         """Number of samples N."""
         return self.angle.shape[0]
+
+    @property
+    def tracked(self) -> int:
+        """Samples of the requested motion: ``tracked_samples``, or N."""
+        return self.samples if self.tracked_samples is None else self.tracked_samples
 
     @property
     def duration(self) -> float:
@@ -337,79 +351,6 @@ def waypoints(times: Sequence[float], angles: Sequence[float], dt: float,
         holds = [times[0] + final_hold]
     plateaus = [(max(h, 0.0), a) for h, a in zip(holds, angles, strict=True)]
     return rest_move(plateaus, move_time, dt, name=name)
-
-
-def waypoint_request_from_yaml(path: str | Path) -> tuple[list[float], list[float],
-                                                             list[float], str, float | None]:
-    """Read a waypoint file into the fields of a ``waypoints`` request.
-
-    Format (SI; ``angle_deg`` instead of ``angle`` for degrees)::
-
-        name: pick_and_place      # optional
-        dt: 0.001                 # optional, s
-        move_time: 0.8            # optional, s
-        final_hold: 1.0           # optional, s
-        waypoints:
-          - {time: 0.0, angle: 0.0}
-          - {time: 1.5, angle_deg: 60}
-
-    Returns:
-        ``(parameters, times, angles, name, dt)``: ``parameters`` is ``[move_time,
-        final_hold]`` as the ``waypoints`` preset takes it, times in s, angles in rad, ``dt``
-        None when the file gives none. A file and the request built from it give the same
-        trajectory (the same id).
-
-    Raises:
-        TrajectoryError: unreadable file, unknown keys, malformed waypoints.
-    """
-    path = Path(path)
-    try:
-        data = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as exc:
-        raise TrajectoryError(f"cannot read waypoint file {path}: {exc}") from None
-    if not isinstance(data, dict):
-        raise TrajectoryError(f"{path}: a waypoint file must be a YAML mapping")
-    unknown = set(data) - {"name", "dt", "move_time", "final_hold", "waypoints"}
-    if unknown:
-        raise TrajectoryError(f"{path}: unknown key(s) {sorted(unknown)}")
-    entries = data.get("waypoints")
-    if not isinstance(entries, list) or not entries:
-        raise TrajectoryError(f"{path}: 'waypoints' must be a non-empty list")
-    times, angles = [], []
-    for i, entry in enumerate(entries):
-        if not isinstance(entry, dict) or "time" not in entry or (
-                ("angle" in entry) == ("angle_deg" in entry)) or len(entry) != 2:
-            raise TrajectoryError(f"{path}: waypoint {i} must be {{time, angle}} or "
-                                  f"{{time, angle_deg}}, got {entry!r}")
-        times.append(_finite(entry["time"], f"{path}: waypoint {i} time"))
-        if "angle" in entry:
-            angles.append(_finite(entry["angle"], f"{path}: waypoint {i} angle"))
-        else:
-            angles.append(math.radians(_finite(entry["angle_deg"], f"{path}: waypoint {i} angle")))
-    move_time = data.get("move_time")
-    final_hold = data.get("final_hold", 0.5)
-    params = [_finite(final_hold, f"{path}: final_hold")]
-    if move_time is not None:
-        params.insert(0, _finite(move_time, f"{path}: move_time"))
-    else:
-        params = []
-        if "final_hold" in data:
-            raise TrajectoryError(f"{path}: final_hold needs move_time too")
-    file_dt = data.get("dt")
-    return params, times, angles, str(data.get("name", path.stem)), file_dt
-
-
-def load_waypoints_yaml(path: str | Path, dt: float | None = None) -> Trajectory:
-    """Read a waypoint trajectory from YAML (format: ``waypoint_request_from_yaml``).
-
-    Raises:
-        TrajectoryError: unreadable file, unknown keys, malformed waypoints.
-    """
-    params, times, angles, name, file_dt = waypoint_request_from_yaml(path)
-    move_time = params[0] if params else None
-    final_hold = params[1] if len(params) == 2 else 0.5
-    return waypoints(times, angles, dt if dt is not None else (file_dt or 1e-3),
-                     move_time=move_time, final_hold=final_hold, name=name)
 
 
 # --- the default test trajectory ---------------------------------------------------------

@@ -5,12 +5,17 @@
 profiles:
   hand_axis:
     feedback:
-      # The hand axis' friction is ~30 % of its torque (default joint ~7 %). Its breakaway
-      # torques are learned monotonically only with a slower, smoother update than the
-      # default joint's: a Gaussian Q at 10 Hz, γ 0.7, v 8 (and no integral deadband, see
-      # controller.yaml): 8.70° -> 0.47° in 20 trials (18.5x). The default joint's tuning
-      # (Butterworth 30 Hz, γ 0.8) gives 4.5x and is not monotone here; a 15 Hz Gaussian 8.5x.
+      # The hand axis' friction is ~30 % of its torque (default joint ~7 %) and its loop cannot
+      # damp the Stribeck dip (controller.yaml). Its breakaway torques are learned with a
+      # slower, smoother update than the default joint's: a Gaussian Q at 10 Hz, γ 0.7, v 8.
       gain: 0.7
       delay: 8
       q_filter: gaussian
       q_cutoff_hz: 10.0
+    p:
+      # The default joint's k_p,ILC scaled with the inertia (0.002 / 0.02 kg m²): the same
+      # loop shape, the same bound.
+      gain: 1.0
+    pd:
+      gain: 1.0
+      derivative_gain: 0.002

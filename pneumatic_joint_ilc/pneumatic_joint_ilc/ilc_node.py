@@ -32,7 +32,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 
 from pneumatic_joint_control.joint_controller import GainsError, load_gains
-from pneumatic_joint_ilc.laws import ConvergenceError
+from pneumatic_joint_ilc.laws import DEFAULT_LAW, LAW_DEFAULTS, ConvergenceError
 from pneumatic_joint_ilc.learner import (
     DEFAULT_DISTURBANCE_LIMIT,
     DEFAULT_DISTURBANCE_RATIO,
@@ -55,8 +55,9 @@ from pneumatic_joint_sim.topic_qos import LATCHED_QOS, TRIAL_QOS
 RESULT_GRACE = 1.0
 
 LAW_PARAMETERS = [
-    ParamSpec("law", "p", "Learning law: p (the paper's P-type), pd, feedback (feedback-error "
-              "learning) or norm_optimal.", choices=("p", "pd", "feedback", "norm_optimal")),
+    ParamSpec("law", DEFAULT_LAW, "Learning law: feedback (feedback-error learning, the "
+              "default), p (the paper's P-type), pd or norm_optimal.",
+              choices=tuple(sorted(LAW_DEFAULTS))),
     ParamSpec("gain", 0.0, "Learning gain: k_p,ILC on e of the P/PD-type law, N m/rad; γ on "
               "the feedback torque of the feedback law; 0: the joint's tuning "
               "(config/learning.yaml) or the law's default.",
@@ -74,6 +75,8 @@ LAW_PARAMETERS = [
               0.0, 500.0),
     ParamSpec("q_order", 0, "Order of the Butterworth Q filter (applied forward-backward); "
               "0: the joint's tuning or the law's default.", 0, 8),
+    ParamSpec("forgetting", -1.0, "Forgetting factor α of u_{j+1} = Q((1 - α) u_j + L e_j), "
+              "0 <= α < 1; -1: the joint's tuning or the law's default.", -1.0, 0.99),
     ParamSpec("error_weight", 0.0, "Norm-optimal: weight of the error norm; 0: default.",
               0.0, 1e12),
     ParamSpec("input_weight", 0.0, "Norm-optimal: weight of the table change; 0: default.",
@@ -118,7 +121,9 @@ class IlcNode(Node):
             f"{get_package_share_directory('pneumatic_joint_control')}/config/controller.yaml")
         self.gains = load_gains(gains_file, self.profile.name)
         self.dt = 1.0 / p["rate_hz"]
-        law, bound = self._build_law(p)  # refuses a non-convergent configuration
+        law, bound, note = self._build_law(p)  # refuses a non-convergent configuration
+        if note is not None:
+            self.get_logger().warning(note)
         self.learner = IterativeLearner(
             law, bound, self.dt, TableStore(Path(p["table_dir"] or default_table_dir())),
             disturbance_ratio=p["disturbance_ratio"], disturbance_limit=p["disturbance_limit"])
@@ -143,7 +148,7 @@ class IlcNode(Node):
         self.create_subscription(TrialResult, "trial_result", self._on_result, TRIAL_QOS)
         self.create_service(ForgetTable, "forget_table", self._on_forget)
         self.get_logger().info(
-            f"ilc: law {law.name}, delay {law.delay}, convergence bound {bound:.4f} (< 1), "
+            f"ilc: law {law.name}, delay {law.delay}, convergence bound {bound:.6f}, "
             f"{len(self.learner.tables)} table(s) from {self.learner.store.directory}")
         self.sample_loop.start()
 
@@ -159,12 +164,14 @@ class IlcNode(Node):
         values = {name: self.get_parameter(name).value for name in LAW_PARAMETER_NAMES}
         values.update(changed)
         try:
-            law, bound = self._build_law(values)
+            law, bound, note = self._build_law(values)
         except (ConvergenceError, ValueError) as exc:
             return SetParametersResult(successful=False, reason=str(exc))
+        if note is not None:
+            self.get_logger().warning(note)
         with self._lock:
             self.learner.set_law(law, bound)
-        self.get_logger().info(f"law now {law.name}, delay {law.delay}, bound {bound:.3f}")
+        self.get_logger().info(f"law now {law.name}, delay {law.delay}, bound {bound:.6f}")
         return SetParametersResult(successful=True)
 
     # --- runs and trials ---------------------------------------------------------------------

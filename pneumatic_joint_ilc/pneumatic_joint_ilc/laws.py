@@ -20,7 +20,7 @@ from abc import ABC, abstractmethod
 from collections.abc import Mapping
 
 import numpy as np
-from scipy import fft
+from scipy import fft, optimize
 
 from .models import ClosedLoopModel
 from .q_filters import ButterworthQ, GaussianQ, IdentityQ, QFilter
@@ -54,16 +54,24 @@ def _check_int(name: str, value, minimum: int) -> int:
     return int(value)
 
 
-def _frequency_grid(n_freq: int) -> np.ndarray:
-    """ω_i = iπ/n_freq, i = 1..n_freq, rad/sample.
+#: Lowest grid frequency, rad/sample: it stands for the limit ω -> 0. Every response here is
+#: a rational function of e^{jω}, smooth at ω = 0 once the integrator pole of a controller
+#: and the zero of G at z = 1 have cancelled, so at 1e-9 it equals its limit to ~1e-9.
+OMEGA_LIMIT_ZERO = 1e-9
+#: A bound within this of 1, reached only as ω -> 0, is "marginal" (see ``check_convergence``).
+MARGINAL_TOLERANCE = 1e-6
 
-    ω = 0 is left out: with integral action in the loop G(1) = 0, so |Q(1)(1 - L G)| = 1 at
-    DC whatever the law. The DC part of a table neither grows nor decays and does not reach
-    the error; only 0 < ω <= π decides convergence. The lowest frequency analysed, π/n_freq,
-    is one period per 2·n_freq samples: use n_freq >= N/2 to include one cycle per trial.
+
+def _frequency_grid(n_freq: int) -> np.ndarray:
+    """``OMEGA_LIMIT_ZERO`` and n_freq frequencies spaced logarithmically from 1e-6 to π.
+
+    A logarithmic grid resolves both ends: with integral action in the loop G(1) = 0, and
+    |Q (1 - L G e^{jωv})| -> |Q(1)| = 1 as ω -> 0 for a law whose L stays finite there; a
+    linear grid ω_i = iπ/n (the first point π/n) misses that approach and reports a supremum
+    below 1 that a finer grid takes back.
     """
-    n_freq = _check_int("n_freq", n_freq, 1)
-    return np.pi * np.arange(1, n_freq + 1) / n_freq
+    n_freq = _check_int("n_freq", n_freq, 2)
+    return np.concatenate([[OMEGA_LIMIT_ZERO], np.logspace(-6.0, math.log10(math.pi), n_freq)])
 
 
 class LearningLaw(ABC):
@@ -74,12 +82,18 @@ class LearningLaw(ABC):
         delay: v of eq. 13, samples.
         q: Zero-phase Q filter.
         torque_limit: Saturation of the table, N m (``update`` clips to ±torque_limit).
+        forgetting: α of the update Q((1 - α) u_j + L e_j), 0 <= α < 1: the robust ILC's
+            forgetting factor. A table entry that no error asks for decays towards zero.
     """
 
     name: str
 
-    def __init__(self, delay: int, q: QFilter, torque_limit: float) -> None:
+    def __init__(self, delay: int, q: QFilter, torque_limit: float,
+                 forgetting: float = 0.0) -> None:
         self.delay = _check_int("delay", delay, 0)
+        self.forgetting = _check_number("forgetting", forgetting, 0.0)
+        if not self.forgetting < 1.0:
+            raise ValueError(f"forgetting must be in [0, 1), got {forgetting!r}")
         if not isinstance(q, QFilter):
             raise ValueError(f"q must be a QFilter, got {q!r}")
         self.q = q
@@ -112,6 +126,10 @@ class LearningLaw(ABC):
                 raise ValueError(f"feedback must be finite, of shape {u.shape}")
         return np.clip(self._learn(u, e, feedback), -self.torque_limit, self.torque_limit)
 
+    def _kept(self, u: np.ndarray) -> np.ndarray:
+        """(1 - α) u: what the update keeps of the applied table."""
+        return u if self.forgetting == 0.0 else (1.0 - self.forgetting) * u
+
     @abstractmethod
     def _learn(self, u: np.ndarray, e: np.ndarray, feedback: np.ndarray | None) -> np.ndarray:
         """The linear step Q(u + L e) without saturation (validated inputs)."""
@@ -120,13 +138,20 @@ class LearningLaw(ABC):
     def _learning_response(self, omega: np.ndarray) -> np.ndarray:
         """L(e^{jω}) e^{jωv}: the learning operator from e_j to Δu, delay included."""
 
-    def convergence_bound(self, model: ClosedLoopModel, n_freq: int = 4096) -> float:
-        """Frequency-domain form of eq. 20a, sup_ω |Q (1 - L G e^{jωv})|.
+    def convergence_factor(self, model: ClosedLoopModel, omega: np.ndarray) -> np.ndarray:
+        """|Q(e^{jω}) (1 - α - L(e^{jω}) G(e^{jω}) e^{jωv})| at ``omega`` (rad/sample)."""
+        g = model.frequency_response(omega)
+        return np.abs(self.q.frequency_response(omega)
+                      * (1.0 - self.forgetting - self._learning_response(omega) * g))
 
-        The supremum is taken over ω_i = iπ/n_freq, i = 1..n_freq (ω = 0 excluded: see
-        ``_frequency_grid``). A value < 1 means the table converges monotonically, away from
-        the trial ends, on the given model; run it with a model other than the one a law was
-        designed on to check robustness.
+    def convergence_bound(self, model: ClosedLoopModel, n_freq: int = 4096) -> float:
+        """Frequency-domain form of eq. 20a, sup_ω |Q (1 - L G e^{jωv})|, 0 < ω <= π.
+
+        The supremum is taken over a logarithmic grid that includes ω = π and the limit
+        ω -> 0 (``_frequency_grid``). A value < 1 means the table converges monotonically,
+        away from the trial ends, on the given model; a value of 1 reached only as ω -> 0
+        (``is_marginal``) guarantees nothing for the slowest components of the table. Run it
+        with a model other than the one a law was designed on to check robustness.
 
         Args:
             model: Closed-loop model G (τ_ILC -> φ).
@@ -136,9 +161,36 @@ class LearningLaw(ABC):
             The bound, dimensionless.
         """
         omega = _frequency_grid(n_freq)
-        g = model.frequency_response(omega)
-        factor = self.q.frequency_response(omega) * (1.0 - self._learning_response(omega) * g)
-        return float(np.max(np.abs(factor)))
+        with np.errstate(divide="ignore", invalid="ignore"):
+            factor = self.convergence_factor(model, omega)
+        i = int(np.argmax(factor))
+        if 0 < i < omega.size - 1:  # an interior peak: refine it between its neighbours
+            peak = optimize.minimize_scalar(
+                lambda w: -float(self.convergence_factor(model, np.array([w]))[0]),
+                bounds=(omega[i - 1], omega[i + 1]), method="bounded",
+                options={"xatol": 1e-12 * omega[i + 1]})
+            return max(float(factor[i]), -float(peak.fun))
+        return float(factor[i])
+
+    def marginal_frequency(self, model: ClosedLoopModel, n_freq: int = 4096) -> float | None:
+        """The band edge (Hz) below which the bound is reached, when the bound is "marginal";
+        else None.
+
+        Marginal: the factor tends to 1 as ω -> 0 and exceeds 1 by at most
+        ``MARGINAL_TOLERANCE`` anywhere. That is integral action in the loop (G(1) = 0) with
+        a learning operator that stays finite at ω = 0 (P-, PD-type, norm-optimal): the
+        slowest components of the table are hardly changed by the update, so the error they
+        cause (which the loop's integrator rejects) converges, if at all, arbitrarily slowly,
+        and may even grow by up to the tolerance per trial. Components above the edge
+        converge monotonically.
+        """
+        omega = _frequency_grid(n_freq)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            factor = self.convergence_factor(model, omega)
+        if abs(factor[0] - 1.0) > MARGINAL_TOLERANCE or factor.max() > 1.0 + MARGINAL_TOLERANCE:
+            return None
+        reached = np.flatnonzero(factor >= 1.0 - MARGINAL_TOLERANCE)
+        return float(omega[reached[-1]] / (2.0 * math.pi * model.dt))
 
 
 def _shifted(e: np.ndarray, delay: int) -> np.ndarray:
@@ -162,15 +214,15 @@ class PTypeLaw(LearningLaw):
     name = "p"
 
     def __init__(self, gain: float, delay: int, q: QFilter | None = None,
-                 torque_limit: float = math.inf) -> None:
-        super().__init__(delay, IdentityQ() if q is None else q, torque_limit)
+                 torque_limit: float = math.inf, forgetting: float = 0.0) -> None:
+        super().__init__(delay, IdentityQ() if q is None else q, torque_limit, forgetting)
         self.gain = _check_number("gain", gain, 0.0, strict=True)
 
     def __repr__(self) -> str:
         return f"PTypeLaw(gain={self.gain:g}, delay={self.delay}, q={self.q!r})"
 
     def _learn(self, u: np.ndarray, e: np.ndarray, _feedback=None) -> np.ndarray:
-        return self.q.apply(u + self.gain * _shifted(e, self.delay))
+        return self.q.apply(self._kept(u) + self.gain * _shifted(e, self.delay))
 
     def _learning_response(self, omega: np.ndarray) -> np.ndarray:
         return self.gain * np.exp(1j * omega * self.delay)
@@ -194,8 +246,9 @@ class PDTypeLaw(LearningLaw):
     name = "pd"
 
     def __init__(self, kp: float, kd: float, delay: int, q: QFilter | None = None,
-                 dt: float = 1e-3, torque_limit: float = math.inf) -> None:
-        super().__init__(delay, IdentityQ() if q is None else q, torque_limit)
+                 dt: float = 1e-3, torque_limit: float = math.inf,
+                 forgetting: float = 0.0) -> None:
+        super().__init__(delay, IdentityQ() if q is None else q, torque_limit, forgetting)
         self.kp = _check_number("kp", kp, 0.0)
         self.kd = _check_number("kd", kd, 0.0)
         if self.kp == 0 and self.kd == 0:
@@ -209,7 +262,7 @@ class PDTypeLaw(LearningLaw):
     def _learn(self, u: np.ndarray, e: np.ndarray, _feedback=None) -> np.ndarray:
         shifted = _shifted(e, self.delay)
         rate = np.gradient(shifted, self.dt) if shifted.size > 1 else np.zeros_like(shifted)
-        return self.q.apply(u + self.kp * shifted + self.kd * rate)
+        return self.q.apply(self._kept(u) + self.kp * shifted + self.kd * rate)
 
     def _learning_response(self, omega: np.ndarray) -> np.ndarray:
         return (self.kp + 1j * self.kd * np.sin(omega) / self.dt) * np.exp(1j * omega * self.delay)
@@ -246,8 +299,8 @@ class FeedbackErrorLaw(LearningLaw):
 
     def __init__(self, gain: float, kp: float, ki: float, kd: float, delay: int,
                  q: QFilter | None = None, dt: float = 1e-3,
-                 torque_limit: float = math.inf) -> None:
-        super().__init__(delay, IdentityQ() if q is None else q, torque_limit)
+                 torque_limit: float = math.inf, forgetting: float = 0.0) -> None:
+        super().__init__(delay, IdentityQ() if q is None else q, torque_limit, forgetting)
         self.gain = _check_number("gain", gain, 0.0, strict=True)
         self.kp = _check_number("kp", kp, 0.0)
         self.ki = _check_number("ki", ki, 0.0)
@@ -261,7 +314,7 @@ class FeedbackErrorLaw(LearningLaw):
     def _learn(self, u: np.ndarray, e: np.ndarray, feedback: np.ndarray | None) -> np.ndarray:
         if feedback is None:
             raise ValueError("the feedback-error law needs the trial's feedback torque")
-        return self.q.apply(u + self.gain * _shifted(feedback, self.delay))
+        return self.q.apply(self._kept(u) + self.gain * _shifted(feedback, self.delay))
 
     def _learning_response(self, omega: np.ndarray) -> np.ndarray:
         z_inv = np.exp(-1j * omega)
@@ -299,8 +352,8 @@ class NormOptimalLaw(LearningLaw):
 
     def __init__(self, model: ClosedLoopModel, weight_e: float, weight_du: float,
                  q: QFilter | None = None, iterations: int = 50,
-                 torque_limit: float = math.inf) -> None:
-        super().__init__(0, IdentityQ() if q is None else q, torque_limit)
+                 torque_limit: float = math.inf, forgetting: float = 0.0) -> None:
+        super().__init__(0, IdentityQ() if q is None else q, torque_limit, forgetting)
         if not isinstance(model, ClosedLoopModel):
             raise ValueError(f"model must be a ClosedLoopModel, got {model!r}")
         self.model = model
@@ -315,7 +368,7 @@ class NormOptimalLaw(LearningLaw):
                 f"iterations={self.iterations}, q={self.q!r}, model={self.model!r})")
 
     def _learn(self, u: np.ndarray, e: np.ndarray, _feedback=None) -> np.ndarray:
-        return self.q.apply(u + self._step(e))
+        return self.q.apply(self._kept(u) + self._step(e))
 
     def _step(self, e: np.ndarray) -> np.ndarray:
         """Preconditioned CG solution of (ĜᵀĜ + λ I) Δu = Ĝᵀ e, started from Δu = 0.
@@ -401,8 +454,16 @@ def spectral_radius_estimate(law: LearningLaw, model: ClosedLoopModel, n: int,
     return math.exp(log_growth / (iterations - iterations // 2))
 
 
-def check_convergence(law: LearningLaw, model: ClosedLoopModel, limit: float = 1.0) -> float:
+def check_convergence(law: LearningLaw, model: ClosedLoopModel,
+                      limit: float = 1.0) -> tuple[float, str | None]:
     """Refuse a law whose convergence bound on ``model`` is not below ``limit``.
+
+    A marginal bound (``LearningLaw.marginal_frequency``: 1 within ``MARGINAL_TOLERANCE``,
+    reached as ω -> 0; a P-, PD-type or norm-optimal law under a loop with integral action) is
+    accepted with a warning that names the band below which nothing is guaranteed: the
+    components above it converge monotonically, those below it arbitrarily slowly or not at
+    all. Whether such a law learns in a given number of trials is a measured figure, not a
+    guarantee.
 
     Args:
         law: The learning law.
@@ -410,54 +471,53 @@ def check_convergence(law: LearningLaw, model: ClosedLoopModel, limit: float = 1
         limit: Largest acceptable bound (1 = monotonic convergence; lower for a margin).
 
     Returns:
-        The bound (< limit).
+        The bound, and None or the warning for a marginal bound.
 
     Raises:
-        ConvergenceError: bound >= limit; the message names the bound.
+        ConvergenceError: bound >= limit (and not marginal); the message names the bound.
     """
     bound = law.convergence_bound(model)
+    edge = (law.marginal_frequency(model)
+            if limit == 1.0 and bound >= 1.0 - MARGINAL_TOLERANCE else None)
+    if edge is not None:
+        return bound, (f"learning law {law!r}: sup_ω |Q (1 - L G e^(jωv))| = {bound:.9f}, "
+                       f"reached below {edge:.3g} Hz as ω -> 0 (integral action in the loop, "
+                       "G(1) = 0): no monotone-convergence guarantee for components of the "
+                       f"table slower than {1.0 / edge:.3g} s")
     if not bound < limit:
         raise ConvergenceError(
             f"learning law {law!r} fails the convergence check (eq. 20a): "
             f"sup_ω |Q (1 - L G e^(jωv))| = {bound:.6f} >= {limit:g}. Lower the gain, "
             "change the delay v or lower the Q cutoff.", bound)
-    return bound
+    return bound, None
 
 
-# Defaults of ``make_law``, tuned for the default joint on the nonlinear plant and controller
-# composed offline: the feedback-error and norm-optimal laws with the gains of
-# pneumatic_joint_control/config/controller.yaml (kp 9.375, ki 39.06, kd 0.75, pressure gain
-# 150), the P- and PD-type with the same gains but ki = 0 (below). Other joints or gains may
-# need their own values; ``check_convergence`` refuses those that violate the bound.
+# Defaults of ``make_law``: chosen on the trajectory suite (pneumatic_joint_bringup's
+# config/suite.yaml) for the default joint under its shipped loop (controller.yaml); the P- and
+# PD-type for the paper-like loop (controller_paper.yaml). Other joints take their own values
+# from config/learning.yaml; ``check_convergence`` refuses those that violate the bound.
 LAW_DEFAULTS: dict[str, dict[str, object]] = {
-    # The P-type learns under a PD position loop (ki = 0: G(0) = 1/kp); under the PI loop
-    # G(0) = 0 and it barely learns at all (README, Results). With ki = 0: gain 10, v = 35,
-    # Gaussian Q at 20 Hz: 22x e_max and 135x e_rms in 20 trials, monotone, and 200 trials
-    # end at 1.15x the least e_max. Gain 14 learns faster (32x) but drifts up from trial 20 on
-    # (3x the least e_max at 200); a 15 Hz Q holds, at 21x. Bound 0.78 on that loop.
     "p": {"gain": 10.0, "delay": 35, "q_cutoff_hz": 20.0},
     "pd": {"gain": 10.0, "derivative_gain": 0.02, "delay": 35, "q_cutoff_hz": 20.0},
-    # γ = 0.8, v = 10 (pressure loop + valve lag), Butterworth Q (order 4, forward-backward)
-    # at 30 Hz: monotone on the nonlinear plant, 55x in 20 trials and 470x in 200 (with the
-    # controller's integral deadband). Above γ ~0.85 trial 3 overshoots trial 2; a Gaussian Q
-    # of the same cutoff attenuates the breakaway torques more and learns slower (41x); the
-    # cutoff no longer limits above 30 Hz (60 Hz: the same figures). On the stiction-damped
-    # loop (controller.yaml: kd 3, pressure gain 500) γ = 0.5 is the monotone one: 136x in 20
-    # trials (0.6: 250x, but steps up by 1.2x; 0.4: 69x); γ 0.8 overshoots there (33x).
-    "feedback": {"gain": 0.8, "delay": 10, "q_filter": "butterworth", "q_order": 4,
-                 "q_cutoff_hz": 30.0},
-    # λ = 3e-4 and a 7 Hz Q: monotone on the nonlinear plant, whose stiction makes the
-    # response to table changes above ~10 Hz erratic; on a linear loop λ = 1e-5 and a
-    # 40 Hz Q learn far faster.
+    # γ = 0.5, v = 10 (pressure loop + valve lag), Butterworth Q (order 4, forward-backward)
+    # at 30 Hz. The forgetting factor 0.005 lets a table entry that no error asks for decay:
+    # on a plateau a joint held by static friction gives no error signal, and without it the
+    # learned holding torque wanders up to breakaway over the trials.
+    "feedback": {"gain": 0.5, "delay": 10, "q_filter": "butterworth", "q_order": 4,
+                 "q_cutoff_hz": 30.0, "forgetting": 0.005},
+    # λ = 3e-4 and a 7 Hz Q: stiction makes the response to table changes above ~10 Hz
+    # erratic; on a linear loop λ = 1e-5 and a 40 Hz Q learn far faster.
     "norm_optimal": {"error_weight": 1.0, "input_weight": 3e-4, "iterations": 50,
                      "q_cutoff_hz": 7.0},
 }
+#: The default law of the ILC node, the experiment command and the demo.
+DEFAULT_LAW = "feedback"
 # Parameters every law takes, with their defaults.
 COMMON_DEFAULTS: dict[str, object] = {"q_filter": "gaussian", "q_order": 2,
-                                      "torque_limit": math.inf}
+                                      "torque_limit": math.inf, "forgetting": 0.0}
 # The value of a law parameter that means "not set: use the law's default" (the node's
 # parameters cannot be absent, so they use these).
-UNSET: dict[str, object] = {"gain": 0.0, "derivative_gain": 0.0, "delay": -1,
+UNSET: dict[str, object] = {"gain": 0.0, "derivative_gain": 0.0, "delay": -1, "forgetting": -1.0,
                             "q_cutoff_hz": 0.0, "error_weight": 0.0, "input_weight": 0.0,
                             "iterations": 0, "q_filter": "", "q_order": 0}
 PARAMETER_NAMES = frozenset(UNSET) | frozenset(COMMON_DEFAULTS)
@@ -488,7 +548,8 @@ def make_law(name: str, params: Mapping[str, object], model: ClosedLoopModel | N
       frequency, Hz; ``q_order``: the Butterworth order of one pass;
     - ``error_weight``, ``input_weight``, ``iterations``: the norm-optimal law's weight_e
       (1/rad²), weight_du (1/(N m)²) and CG iteration limit;
-    - ``torque_limit``: table saturation, N m (or the ``torque_limit`` argument).
+    - ``torque_limit``: table saturation, N m (or the ``torque_limit`` argument);
+    - ``forgetting``: α of Q((1 - α) u + L e), 0 <= α < 1.
 
     A value of None or its ``UNSET`` value (0, -1 for the delay, "" for the filter) selects
     the joint's ``tuning``, else the law's default (``LAW_DEFAULTS``). Parameters that the
@@ -527,13 +588,14 @@ def make_law(name: str, params: Mapping[str, object], model: ClosedLoopModel | N
     limit = _check_number("torque_limit", p["torque_limit"], 0.0, strict=True, allow_inf=True)
     q = _make_q(p["q_filter"], _check_number("q_cutoff_hz", p["q_cutoff_hz"], 0.0, strict=True),
                 p["q_order"], dt)
+    forgetting = p["forgetting"]
     if name == "p":
         return PTypeLaw(_check_number("gain", p["gain"], 0.0, strict=True),
-                        _check_int("delay", p["delay"], 0), q, limit)
+                        _check_int("delay", p["delay"], 0), q, limit, forgetting)
     if name == "pd":
         return PDTypeLaw(_check_number("gain", p["gain"], 0.0),
                          _check_number("derivative_gain", p["derivative_gain"], 0.0),
-                         _check_int("delay", p["delay"], 0), q, dt, limit)
+                         _check_int("delay", p["delay"], 0), q, dt, limit, forgetting)
     if model is None:
         raise ValueError(f"law {name!r} needs a closed-loop model")
     if name == "feedback":
@@ -541,9 +603,9 @@ def make_law(name: str, params: Mapping[str, object], model: ClosedLoopModel | N
             raise ValueError("law 'feedback' needs a model built from the controller gains")
         return FeedbackErrorLaw(_check_number("gain", p["gain"], 0.0, strict=True),
                                 *model.feedback_gains, _check_int("delay", p["delay"], 0), q,
-                                dt, limit)
+                                dt, limit, forgetting)
     if not math.isclose(model.dt, dt, rel_tol=1e-9):
         raise ValueError(f"the model's sample period {model.dt:g} s differs from dt {dt:g} s")
     return NormOptimalLaw(model, _check_number("error_weight", p["error_weight"], 0.0, strict=True),
                           _check_number("input_weight", p["input_weight"], 0.0, strict=True),
-                          q, _check_int("iterations", p["iterations"], 1), limit)
+                          q, _check_int("iterations", p["iterations"], 1), limit, forgetting)

@@ -21,8 +21,9 @@ from pneumatic_joint_sim.profile import JointProfile
 
 
 def build_learning(profile: JointProfile, gains: ControllerGains, dt: float, law: str,
-                   law_params: dict) -> tuple[LearningLaw, float]:
-    """The law ``law`` for the closed loop of ``gains`` on ``profile``, and its bound.
+                   law_params: dict) -> tuple[LearningLaw, float, str | None]:
+    """The law ``law`` for the closed loop of ``gains`` on ``profile``, its bound, and None or
+    the warning of a marginal bound (``check_convergence``).
 
     Parameters not in ``law_params`` (or set to their ``UNSET`` value) take the joint's tuning
     (``config/learning.yaml``), else the law's defaults. The table is limited to the torque
@@ -37,7 +38,7 @@ def build_learning(profile: JointProfile, gains: ControllerGains, dt: float, law
     tuning = joint_law_defaults(profile.name, law) if law in LAW_DEFAULTS else {}
     built = make_law(law, {"torque_limit": profile.max_torque, **law_params}, model, dt,
                      tuning=tuning)
-    return built, check_convergence(built, model)
+    return (built, *check_convergence(built, model))
 
 
 #: A complete trial whose RMS error exceeds this multiple of the last learned trial's is taken

@@ -3,10 +3,13 @@ uint32 trial               # trial number j within the run, 1-based
 string trajectory_id
 bool learning              # the run feeds the ILC (RunTrajectory.learning)
 uint32 samples             # samples streamed in this trial
-uint32 expected_samples    # samples of the trajectory
+uint32 expected_samples    # samples of the trial cycle (the trajectory, and for one that ends
+                           # elsewhere than it starts, the learned return to its start)
 bool complete              # all samples ran; false after an abort, a watchdog or a stop
 string abort_reason        # empty when complete
-float64 e_max              # max |e| over the trial, rad
-float64 e_rms              # RMS of e over the trial, rad
+float64 e_max              # max |e| over the trial's samples of the trajectory, rad
+float64 e_rms              # RMS of e over the same samples, rad
 uint32 table_trial         # trial of the FeedforwardTable applied; 0 = none
 string table_source        # "none", "matched" (table for this trial) or "previous" (older table)
+float64 start_angle_error  # phi_d[0] - phi[0]: how far from the start angle the trial started, rad
+float64 start_velocity     # phi_dot[0]: how far from rest the trial started, rad/s

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -18,13 +19,13 @@ pytestmark = pytest.mark.integration
 
 WAYPOINTS = """\
 name: short_pick_and_place
-move_time: 0.5
-final_hold: 0.4
-waypoints:
-  - {time: 0.0, angle_deg: 0.0}
-  - {time: 0.8, angle_deg: 40.0}
-  - {time: 1.8, angle_deg: 0.0}
+preset: waypoints
+start: {angle_deg: 0.0, hold: 0.3}
+segments:
+  - {angle_deg: 40.0, move_time: 0.5, hold: 0.5}
+  - {angle_deg: 0.0, move_time: 0.5, hold: 0.4}
 """
+SUITE = Path(__file__).resolve().parents[2] / "pneumatic_joint_bringup" / "trajectories"
 
 
 @pytest.fixture
@@ -36,16 +37,18 @@ def waypoint_file(tmp_path):
 
 def test_lockstep_learning_equals_offline_and_persists(ros_domain, tmp_path, waypoint_file,
                                                        probe):
-    # The paper's P-type under the PD loop it learns with: the gain override reaches the
-    # controller as a gains file (or the errors would differ) and the ILC's model (or its
-    # convergence bound would: 0.78 with ki = 0, 0.99 with the PI).
+    # The paper's P-type under the PD loop it learns with (the paper-like gains file, ki = 0):
+    # file and override reach the controller as a gains file (or the errors would differ) and
+    # the ILC's model (or its convergence bound would: 0.78 with ki = 0, 1 with the PI).
     pd_loop = {"ki": 0.0}
-    config = ExperimentConfig(mode="lockstep", law="p", gains=pd_loop,
+    paper = "controller_paper.yaml"
+    config = ExperimentConfig(mode="lockstep", law="p", gains=pd_loop, gains_file=paper,
                               trajectory=str(waypoint_file), trials=3)
     tables = tmp_path / "tables"
     tid, lockstep = run_stack(config, tmp_path / "logs", table_dir=tables, timeout=300)
     offline = run_offline(ExperimentConfig(mode="offline", law="p", gains=pd_loop,
-                                           trajectory=str(waypoint_file), trials=3))
+                                           gains_file=paper, trajectory=str(waypoint_file),
+                                           trials=3))
     assert tid == offline["trajectory_id"]
     assert [t["trial"] for t in lockstep] == [1, 2, 3]
     for ros, off in zip(lockstep, offline["trials"], strict=True):
@@ -63,13 +66,32 @@ def test_lockstep_learning_equals_offline_and_persists(ros_domain, tmp_path, way
     assert offline["convergence_bound"] < 0.8
 
     # A new run continues from the persisted table (published for its trial 1) ...
-    _, again = run_stack(ExperimentConfig(mode="lockstep", gains=pd_loop,
-                                          trajectory=str(waypoint_file), trials=1),
+    _, again = run_stack(ExperimentConfig(mode="lockstep", law="p", gains=pd_loop,
+                                          gains_file=paper, trajectory=str(waypoint_file),
+                                          trials=1),
                          tmp_path / "logs2", table_dir=tables, timeout=300)
     assert again[0]["table_source"] == "matched"
     assert again[0]["e_max_deg"] < lockstep[0]["e_max_deg"]
     stored = json.loads((tables / f"{tid}.json").read_text())
     assert len(stored["history"]) == 4
+
+
+@pytest.mark.parametrize("name", ["open_waypoints", "small_moves"])
+def test_lockstep_equals_offline_on_suite_trajectories(ros_domain, tmp_path, name):
+    """The shipped defaults (law, loop, trial protocol) on two suite trajectories, one that
+    ends elsewhere than it starts (its trial cycle carries the learned return): the lockstep
+    stack's per-trial errors and start-state errors are the offline path's to 1e-9 rad."""
+    config = ExperimentConfig(mode="lockstep", trajectory=str(SUITE / f"{name}.yaml"),
+                              trials=3)
+    tid, lockstep = run_stack(config, tmp_path / "logs", table_dir=tmp_path / "tables",
+                              timeout=300)
+    offline = run_offline(ExperimentConfig(trajectory=config.trajectory, trials=3))
+    assert tid == offline["trajectory_id"]
+    for ros, off in zip(lockstep, offline["trials"], strict=True):
+        assert ros["complete"] and off["complete"]
+        for key in ("e_max_deg", "e_rms_deg", "start_error_deg"):
+            assert abs(math.radians(ros[key] - off[key])) < 1e-9, (key, ros, off)
+    assert lockstep[2]["e_max_deg"] < lockstep[0]["e_max_deg"]
 
 
 def test_forget_table_service_and_reload(launch, probe, tmp_path, waypoint_file):

@@ -478,10 +478,12 @@ def check_ilc_restarted(phase: dict) -> None:
     assert sources[first] == (first + 1, "matched"), what
     # The error goes on falling instead of starting over: every trial on the reloaded table
     # far below trial 1 (zeros give about trial 1's error), and the first trial on the new
-    # ILC's table below trial 2, the last one the old ILC's learning drove.
-    assert e[1] < e[0], what
-    assert all(x < e[0] for x in e[2:]), what
-    assert e[first] < e[1], what
+    # ILC's table below trial 2, the last one the old ILC's learning drove. In RMS: a trial's
+    # e_max can be its start error, the end error of the trial before.
+    rms = [r.e_rms for r in results]
+    assert rms[1] < rms[0], what
+    assert all(x < rms[0] for x in rms[2:]), what
+    assert rms[first] < rms[1], what
 
 
 def run_phases(ros_context, tmp_path, restart, **stack_parameters) -> list[dict]:

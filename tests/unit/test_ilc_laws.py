@@ -15,6 +15,7 @@ import pytest
 
 from pneumatic_joint_ilc.laws import (
     LAW_DEFAULTS,
+    MARGINAL_TOLERANCE,
     ConvergenceError,
     NormOptimalLaw,
     PDTypeLaw,
@@ -135,9 +136,38 @@ def test_with_measurement_noise_the_floor_holds(model, disturbance, case):
 
 
 def test_convergence_bound_of_the_defaults(model):
+    # Under the PI loop (integral action, G(1) = 0) the laws whose L stays finite at ω = 0 have
+    # a bound of 1 in the limit ω -> 0: accepted as marginal, with the band named.
     for name in ("p", "pd", "norm_optimal"):
         law = make_law(name, {}, model, DT)
-        assert check_convergence(law, model) < 1.0
+        bound, note = check_convergence(law, model)
+        assert abs(bound - 1.0) <= MARGINAL_TOLERANCE
+        assert note is not None and "no monotone-convergence guarantee" in note
+    bound, note = check_convergence(make_law("feedback", {}, model, DT), model)
+    assert bound < 0.9 and note is None
+
+
+def _old_linear_grid_bound(law, model, n_freq=4096):
+    """The bound as the linear grid ω_i = iπ/n, i >= 1, evaluated it."""
+    return float(np.max(law.convergence_factor(model, np.pi * np.arange(1, n_freq + 1) / n_freq)))
+
+
+def test_bound_is_never_taken_back_by_a_finer_grid(model):
+    """The P-type under the PI loop: the old linear grid reported a bound below 1 (it starts at
+    π/4096); finer grids approach 1; the logarithmic grid with the ω -> 0 limit reports 1."""
+    law = make_law("p", {}, model, DT)
+    old = _old_linear_grid_bound(law, model)
+    assert old < 0.999  # what the old grid printed
+    fine = _old_linear_grid_bound(law, model, 2**20)
+    assert old < fine
+    bound = law.convergence_bound(model)
+    assert bound >= fine and bound >= 1.0 - MARGINAL_TOLERANCE
+    edge = law.marginal_frequency(model)
+    assert edge is not None and edge < 0.01  # Hz: only components slower than 100 s
+    # A law with a real margin: the bound is at least every finer grid's value.
+    feedback = make_law("feedback", {}, model, DT)
+    assert feedback.convergence_bound(model) >= _old_linear_grid_bound(feedback, model, 2**20)
+    assert feedback.marginal_frequency(model) is None
 
 
 def test_too_large_gain_is_refused_with_the_bound_in_the_message(model, disturbance):
@@ -155,7 +185,7 @@ def test_too_large_gain_is_refused_with_the_bound_in_the_message(model, disturba
 
 def test_limit_gives_a_margin(model):
     law = _p_law()
-    bound = check_convergence(law, model)
+    bound, _ = check_convergence(law, model)
     with pytest.raises(ConvergenceError, match=re.escape(f"{bound:.6f}")):
         check_convergence(law, model, limit=bound)
 
@@ -201,7 +231,7 @@ def test_pd_law_adds_the_central_difference_of_the_error():
 
 def test_pd_law_converges_on_the_loop(model, disturbance):
     law = make_law("pd", LINEAR_PI_TUNING, model, DT)
-    assert check_convergence(law, model) < 1.0
+    assert check_convergence(law, model)[0] < 1.0 + MARGINAL_TOLERANCE
     e_max, _ = _run(law, model, disturbance, 20)
     assert e_max[0] / e_max[20] >= 10
 

@@ -6,19 +6,19 @@ both give the same numbers), so these are the product's learning figures.
 
 from __future__ import annotations
 
-import math
+import json
 from pathlib import Path
 
 import numpy as np
 import pytest
-import yaml
 
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.offline import run_offline
-from pneumatic_joint_control.joint_controller import default_gains
+from pneumatic_joint_bringup.suite import load_suite, markdown, readme_block, run_case
+from pneumatic_joint_control.joint_controller import default_gains_file, load_gains
 from pneumatic_joint_ilc.laws import LAW_DEFAULTS, FeedbackErrorLaw, check_convergence, make_law
 from pneumatic_joint_ilc.models import ClosedLoopModel
-from pneumatic_joint_sim.profile import JointProfile, load_profile
+from pneumatic_joint_sim.profile import JointProfile
 
 
 def e_max(report: dict) -> np.ndarray:
@@ -29,80 +29,76 @@ def e_rms(report: dict) -> np.ndarray:
     return np.array([t["e_rms_deg"] for t in report["trials"]])
 
 
-@pytest.fixture(scope="module")
-def feedback_run() -> dict:
-    return run_offline(ExperimentConfig(law="feedback", trials=20))
+SUITE_RESULTS = Path(__file__).resolve().parents[2] / "docs" / "results" / "suite.json"
 
 
-def test_feedback_law_learns_the_friction_monotonically(feedback_run):
-    em, rms = e_max(feedback_run), e_rms(feedback_run)
-    assert 1.0 < em[0] < 3.0  # trial 1 is the feedback alone (paper: ~1.8°)
-    assert em[19] <= em[0] / 50
-    assert rms[19] <= rms[0] / 100
-    # no bad learning transient
+def _suite_run(law: str, case: str) -> dict:
+    runs = json.loads(SUITE_RESULTS.read_text())["runs"]
+    return next(r for r in runs if r["law"] == law and r["case"] == case)
+
+
+@pytest.mark.parametrize("law, case", [
+    ("feedback", "default_rest_move"),
+    ("feedback", "open_waypoints"),
+    ("feedback", "default_rest_move@hand_axis"),
+    ("p_pd_loop", "closed_waypoints"),
+])
+def test_suite_figures_are_the_committed_ones(law, case):
+    """The suite is deterministic: rerun offline, every trial's e_max, e_rms and start error
+    equals docs/results/suite.json (which the README's tables are rendered from) to 1e-6°."""
+    cases, laws = load_suite()
+    (spec,) = [c for c in cases if c["name"] == case]
+    row = run_case((law, laws[law], spec, len(_suite_run(law, case)["trials"])))
+    committed = _suite_run(law, case)
+    for ran, kept in zip(row["trials"], committed["trials"], strict=True):
+        for key in ("e_max_deg", "e_rms_deg", "start_error_deg"):
+            assert ran[key] == pytest.approx(kept[key], abs=1e-6), (key, ran, kept)
+
+
+def test_feedback_law_learns_the_default_trajectory_monotonically():
+    em = e_max(run_offline(ExperimentConfig(trials=20)))
+    assert 2.0 < em[0] < 3.0  # trial 1 is the stiction-damped feedback alone
+    assert em[19] <= em[0] / 80
     assert np.all(em[1:] <= 1.1 * em[:-1]), em
 
 
-# The stiction-damped loop (README, Results), as shipped for the nodes, with its law's gain.
-STICTION_DAMPED_FILE = Path(__file__).resolve().parents[2] / "pneumatic_joint_control" / \
-    "config" / "controller_stiction_damped.yaml"
-STICTION_DAMPED_LAW = {"gain": 0.5}
-
-
-def test_feedback_law_on_the_stiction_damped_loop_learns_a_hundredfold():
-    """Just after a breakaway the friction falls with speed faster than the loop damps it
-    (d tau_f/d omega < -(k_d + b)): the motion there is locally unstable, and the default
-    loop's learning stalls at ~55x in 20 trials on it. With k_d + b above the steepest slope the
-    feedback-error law reaches the issue's 100x in 20 trials (136x), monotonically."""
-    gains = yaml.safe_load(STICTION_DAMPED_FILE.read_text())
-    friction = load_profile("default_joint").friction
-    # max over omega of (tau_s - tau_c) d/d omega exp(-(omega/omega_s)^2), at omega_s/sqrt 2
-    steepest = ((friction.static - friction.coulomb) * math.sqrt(2.0) * math.exp(-0.5)
-                / friction.stribeck_velocity)
-    assert default_gains().kd + friction.viscous < steepest < gains["kd"] + friction.viscous
-    em = e_max(run_offline(ExperimentConfig(law="feedback", trials=20, gains=gains,
-                                            law_params=STICTION_DAMPED_LAW)))
-    assert 1.0 < em[0] < 3.0
-    assert em[19] <= em[0] / 120
-    assert np.all(em[1:] <= 1.1 * em[:-1]), em
-
-
-def test_hand_axis_learns_tenfold_with_its_own_tuning():
-    """Paper Remark 4.1: the hand axis (friction ~30 % of its torque) with the Q of
-    config/learning.yaml learns its ~9° friction error down 10x in 20 trials, monotonically."""
-    em = e_max(run_offline(ExperimentConfig(law="feedback", profile="hand_axis", trials=20)))
-    assert em[0] > 5.0  # the feedback alone: far worse than the default joint
-    assert em[19] <= em[0] / 10
-    assert np.all(em[1:] <= 1.1 * em[:-1]), em
+def test_with_sensor_noise_the_error_settles_to_a_floor_and_stays():
+    """100 trials with sensor noise: after the learning transient the error stays at its floor,
+    the noise's spread around it, and does not drift up."""
+    em = e_max(run_offline(ExperimentConfig(trials=100, noise=True)))
+    assert em[-1] <= em[0] / 10
+    floor = np.median(em[50:])
+    assert np.max(em[50:]) <= 2.0 * floor, em
+    assert np.median(em[75:]) <= 1.25 * np.median(em[25:50]), em
 
 
 def test_the_papers_p_type_learns_under_a_pd_position_loop():
-    """The paper's P-type (``l[k] = k_p,ILC``) with the position loop's integrator off
-    (``ki = 0`` for the controller and the ILC's model): 20x e_max and 30x e_rms in 20 trials
-    (issue figures), no bad transient. The PD loop alone leaves more than the PI (the
-    friction's plateau offsets stay), still inside the paper's range."""
-    report = run_offline(ExperimentConfig(law="p", gains={"ki": 0.0}, trials=20))
+    """The paper's P-type (``l[k] = k_p,ILC``) with the paper-like loop's integrator off
+    (``ki = 0`` for the controller and the ILC's model) learns the default trajectory 20x."""
+    report = run_offline(ExperimentConfig(law="p", gains_file="controller_paper.yaml",
+                                          gains={"ki": 0.0}, trials=20))
     em, rms = e_max(report), e_rms(report)
-    assert 1.0 < em[0] < 3.0
     assert em[19] <= em[0] / 20
     assert rms[19] <= rms[0] / 30
     assert np.all(em[1:] <= 1.1 * em[:-1]), em
-    assert report["convergence_bound"] < 1.0
+    assert report["convergence_bound"] < 1.0 and report["convergence_note"] is None
 
 
-def test_the_papers_p_type_under_the_pi_loop_stays_bounded():
-    """Documented limitation: under the PI loop (G(0) = 0) the P-type does not learn within
-    20 trials on this plant (stiction winds the table up on the plateaus); it must at least
-    stay bounded."""
-    em = e_max(run_offline(ExperimentConfig(law="p", trials=20)))
+def test_the_papers_p_type_under_the_pi_loop_is_marginal_and_stays_bounded():
+    """Under the PI loop (G(1) = 0) the P-type's bound is 1 as ω -> 0: accepted with the
+    warning, and on this plant it does not learn within 20 trials; it must stay bounded."""
+    report = run_offline(ExperimentConfig(law="p", gains_file="controller_paper.yaml",
+                                          trials=20))
+    assert "no monotone-convergence guarantee" in report["convergence_note"]
+    em = e_max(report)
     assert np.all(em < 3 * em[0])
 
 
 def test_feedback_law_learns_fastest_where_the_p_type_is_slowest():
     """1 - L G of the feedback law (gain 1, no delay) is the loop's sensitivity: near 0 at low
-    frequency, where the P-type's factor tends to 1 (G(0) = 0)."""
+    frequency, where the P-type's factor tends to 1 (G(0) = 0), on the paper-like PI loop."""
     profile = JointProfile()
-    g = default_gains()
+    g = load_gains(default_gains_file("controller_paper.yaml"))
     model = ClosedLoopModel.from_gains(profile, g.kp, g.ki, g.kd, g.pressure_gain, 1e-3)
     law = FeedbackErrorLaw(1.0, g.kp, g.ki, g.kd, delay=0, dt=1e-3)
     omega = 2 * np.pi * np.array([0.1, 0.2, 0.5]) * 1e-3  # 0.1..0.5 Hz in rad/sample
@@ -112,9 +108,22 @@ def test_feedback_law_learns_fastest_where_the_p_type_is_slowest():
     p_factor = np.abs(1 - p_type._learning_response(omega) * model.frequency_response(omega))
     assert np.all(p_factor > 0.8), p_factor
     default = make_law("feedback", {}, model, 1e-3)
-    assert check_convergence(default, model) < 1.0
+    assert check_convergence(default, model) == (pytest.approx(default.convergence_bound(model)),
+                                                 None)
     with pytest.raises(ValueError, match="feedback torque"):
         default.update(np.zeros(10), np.zeros(10))
     table = default.update(np.zeros(200), np.zeros(200), feedback=np.full(200, 0.3))
     # a constant feedback torque is learned as a constant table, scaled by the gain γ
     assert np.allclose(table, LAW_DEFAULTS["feedback"]["gain"] * 0.3)
+    # and forgotten by the forgetting factor α where the feedback no longer asks for it
+    again = default.update(table, np.zeros(200), feedback=np.zeros(200))
+    assert np.allclose(again, (1.0 - LAW_DEFAULTS["feedback"]["forgetting"]) * table)
+
+
+def test_readme_shows_the_suite_table_of_the_committed_results():
+    """The README's suite block and docs/results/suite.md are rendered from suite.json."""
+    document = json.loads(SUITE_RESULTS.read_text())
+    readme = (SUITE_RESULTS.parents[2] / "README.md").read_text()
+    assert readme_block(document["runs"]) in readme
+    rendered = markdown(document["runs"], document["trials"])
+    assert (SUITE_RESULTS.parent / "suite.md").read_text() == rendered

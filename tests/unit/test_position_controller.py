@@ -23,6 +23,8 @@ from pneumatic_joint_control.trajectory import DEFAULT_REST_MOVE
 from pneumatic_joint_sim.profile import JointProfile, load_profile
 
 DT = 1e-3
+PAPER_GAINS_FILE = Path(__file__).resolve().parents[2] / "pneumatic_joint_control" / "config" \
+    / "controller_paper.yaml"
 GAINS_FILE = Path(__file__).resolve().parents[2] / "pneumatic_joint_control" / "config" / \
     "controller.yaml"
 
@@ -156,19 +158,32 @@ def test_torque_capacity():
 def test_gains_file_matches_the_defaults_and_overrides_per_profile():
     assert load_gains(GAINS_FILE) == ControllerGains()
     assert load_gains(GAINS_FILE, "default_joint") == ControllerGains()
-    hand = load_gains(GAINS_FILE, "hand_axis")
-    # Same triple pole, gains scaled with the inertia ratio 0.002/0.02.
+    paper = load_gains(PAPER_GAINS_FILE)
+    # Both joints' paper-like loops: the same triple pole, gains scaled with the inertia ratio.
     ratio = load_profile("hand_axis").inertia / load_profile("default_joint").inertia
-    for key in ("kp", "ki", "kd"):
-        assert getattr(hand, key) == pytest.approx(ratio * getattr(ControllerGains(), key))
-    assert hand.pressure_gain == ControllerGains().pressure_gain
+    for hand in (load_gains(GAINS_FILE, "hand_axis"), load_gains(PAPER_GAINS_FILE, "hand_axis")):
+        for key in ("kp", "ki", "kd"):
+            assert getattr(hand, key) == pytest.approx(ratio * getattr(paper, key))
+        assert hand.pressure_gain == paper.pressure_gain
 
 
-def test_default_gains_are_a_triple_pole():
-    g, j, w = ControllerGains(), JointProfile().inertia, 12.5
+def test_paper_gains_are_a_triple_pole():
+    g, j, w = load_gains(PAPER_GAINS_FILE), JointProfile().inertia, 12.5
     # J s³ + kd s² + kp s + ki = J (s + w)³
     np.testing.assert_allclose([g.kd, g.kp, g.ki], [3 * j * w, 3 * j * w**2, j * w**3])
     assert g.kd / j <= g.pressure_gain / 4  # damping loop well inside the pressure loop
+
+
+def test_default_gains_damp_the_stribeck_dip():
+    """kd + b above the steepest slope of the Stribeck friction, the damping loop inside the
+    pressure loop, kp and ki those of the paper-like loop."""
+    g, profile = ControllerGains(), JointProfile()
+    f = profile.friction
+    steepest = (f.static - f.coulomb) * math.sqrt(2.0) * math.exp(-0.5) / f.stribeck_velocity
+    assert g.kd + f.viscous > steepest
+    assert g.kd / profile.inertia <= g.pressure_gain / 3
+    paper = load_gains(PAPER_GAINS_FILE)
+    assert (g.kp, g.ki) == (paper.kp, paper.ki)
 
 
 @pytest.mark.parametrize("data, match", [

@@ -25,6 +25,7 @@ from pneumatic_joint_bringup import report as rep
 from pneumatic_joint_bringup.bag_writer import Rosbag2McapWriter, qos_profile_dict
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig, trial_entry
 from pneumatic_joint_bringup.experiment_config import report as experiment_report
+from pneumatic_joint_ilc.laws import DEFAULT_LAW
 from pneumatic_joint_msgs.msg import FeedforwardTable, RunEvent, TrialResult, TrialSample
 
 N = 100  # samples per trial
@@ -340,7 +341,8 @@ def test_error_figure_takes_those_present(tmp_path):
 def test_json_report_gives_table_and_convergence_only(tmp_path):
     started = time.monotonic()
     entries = [trial_entry(SimpleNamespace(trial=j, e_max=s["e_max"], e_rms=s["e_rms"],
-                                           complete=s["complete"], table_source="matched"),
+                                           complete=s["complete"], table_source="matched",
+                                           start_angle_error=1e-4 * j, start_velocity=0.0),
                            started)
                for j, s in enumerate(default_run()[:6], 1)]
     document = experiment_report(ExperimentConfig(trials=6), "traj-json", entries,
@@ -349,12 +351,13 @@ def test_json_report_gives_table_and_convergence_only(tmp_path):
     source.write_text(json.dumps(document))
     data = rep.load_trials_from_json(source)
     assert not data.has_series and data.kind == "json" and data.trajectory_id == "traj-json"
-    assert data.info["law"] == "p" and data.info["mode"] == "offline"
+    assert data.info["law"] == DEFAULT_LAW and data.info["mode"] == "offline"
     path = rep.write_report(data, tmp_path / "out")
     rows = rep.parse_markdown_table(path.read_text())
-    assert [(int(r["trial"]), float(r["e_max_deg"]), float(r["e_rms_deg"]), r["complete"],
-             r["table"]) for r in rows] == [
+    assert [(int(r["trial"]), float(r["e_max_deg"]), float(r["e_rms_deg"]),
+             float(r["start_error_deg"]), r["complete"], r["table"]) for r in rows] == [
         (e["trial"], round(e["e_max_deg"], 4), round(e["e_rms_deg"], 4),
+         float(rep._number(math.degrees(1e-4 * e['trial']))),
          "yes" if e["complete"] else "no (stopped)" if "abort_reason" in e else "no",
          "matched") for e in entries]
     assert sorted(p.name for p in path.parent.iterdir()) == ["fig7c_convergence.png",
@@ -369,7 +372,8 @@ def test_markdown_cells_are_escaped_and_parse_back():
                       table_trial=3)
     (row,) = rep.parse_markdown_table("\n".join(rep.markdown_table([trial])))
     assert row == {"trial": "1", "e_max_deg": f"{math.degrees(1e-6):.3e}",
-                   "e_rms_deg": "0.0000", "complete": "no (watchdog | no state)",
+                   "e_rms_deg": "0.0000", "start_error_deg": "—",
+                   "complete": "no (watchdog | no state)",
                    "table": "previous (trial 3)"}
 
 

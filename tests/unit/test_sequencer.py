@@ -13,8 +13,9 @@ from pneumatic_joint_control.joint_controller import (
     JointController,
     Measurement,
 )
-from pneumatic_joint_control.sequencer import APPROACH_LIMIT_FRACTION, TrialSequencer
+from pneumatic_joint_control.sequencer import TrialSequencer
 from pneumatic_joint_control.trajectory import default_rest_move, rest_move
+from pneumatic_joint_control.trial_cycle import APPROACH_LIMIT_FRACTION, MIN_APPROACH_TIME
 from pneumatic_joint_sim.profile import JointProfile
 
 DT = 1e-3
@@ -116,12 +117,44 @@ def test_approach_move_within_limits():
     assert np.sum(angles == TRAJ.start_angle) >= round(REST / DT)
 
 
-def test_between_trials_approach_when_the_trajectory_does_not_return():
+def test_a_trajectory_that_does_not_return_is_played_with_its_learned_way_back():
+    """The trial cycle: the trajectory, a return move to its start and the return hold; the
+    trial's figures are those of the trajectory's samples, the stream covers the cycle."""
     traj = rest_move([(0.01, 0.0), (0.01, 0.2)], 0.05, DT)
     seq, _ = make()
     seq.start(traj, 2, False, 0.0)
-    run_trial(seq)
-    assert seq.phase == "approach"
+    cycle = seq.trajectory
+    assert cycle.tracked == traj.samples < cycle.samples
+    assert cycle.trajectory_id != traj.trajectory_id
+    np.testing.assert_array_equal(cycle.angle[:traj.samples], traj.angle)
+    assert cycle.end_angle == traj.start_angle and cycle.velocity[-1] == 0.0
+    assert cycle.samples - traj.samples >= round((MIN_APPROACH_TIME + seq.return_hold) / DT)
+    outs = run_trial(seq)
+    samples = [o.sample for o in outs]
+    assert [s.k for s in samples] == list(range(cycle.samples))
+    r = outs[-1].result
+    errors = np.array([s.error for s in samples[:traj.samples]])
+    assert r.e_max == pytest.approx(np.max(np.abs(errors)))
+    assert r.e_rms == pytest.approx(math.sqrt(np.mean(errors**2)))
+    assert (r.samples, r.expected_samples) == (cycle.samples, cycle.samples)
+    assert seq.phase == "rest"  # the cycle ended at the start: no approach before trial 2
+
+
+def test_every_trial_starts_with_the_same_controller_state_and_reports_its_start_error():
+    seq, ctl = make()
+    seq.start(TRAJ, 2, False, 0.0)
+    off = Measurement(0.01, 0.02, PROFILE.p_mean, PROFILE.p_mean)
+    while seq.phase != "trial":
+        seq.step(off)  # the integrator winds up on the rest's error
+    assert ctl.position.tau_feedback != 0.0
+    first = None
+    while first is None or first.result is None:
+        first = seq.step(off)
+        if first.sample is not None and first.sample.k == 0:
+            # reset at k = 0: only the proportional and velocity terms act in this step
+            assert ctl.position.integral == pytest.approx(-0.01 * DT)
+    r = first.result
+    assert r.start_angle_error == pytest.approx(-0.01) and r.start_velocity == 0.02
 
 
 def test_stop_and_abort():

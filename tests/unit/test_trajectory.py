@@ -132,28 +132,6 @@ def test_id_is_stable_and_sensitive():
     assert trajectory.default_rest_move(2e-3).trajectory_id != a.trajectory_id
 
 
-def test_waypoint_file(tmp_path):
-    path = tmp_path / "moves.yaml"
-    path.write_text("name: pick\nmove_time: 0.5\nfinal_hold: 0.3\nwaypoints:\n"
-                    "  - {time: 0.2, angle: 0.0}\n  - {time: 1.0, angle_deg: 30}\n")
-    traj = trajectory.load_waypoints_yaml(path)
-    assert traj.name == "pick" and traj.dt == DT
-    assert traj.end_angle == pytest.approx(math.radians(30))
-    assert traj.duration == pytest.approx(1.3)
-    for text, match in (("waypoints: []\n", "non-empty"),
-                        ("waypoints:\n  - {time: 0}\n", "waypoint 0"),
-                        ("waypoints:\n  - {time: 0, angle: 1, angle_deg: 2}\n", "waypoint 0"),
-                        ("speed: 3\nwaypoints:\n  - {time: 0, angle: 0}\n", "unknown"),
-                        ("[1, 2]\n", "mapping"),
-                        ("waypoints: [{time: 1, angle: 0}, {time: 0.5, angle: 1}]\n",
-                         "increasing")):
-        path.write_text(text)
-        with pytest.raises(TrajectoryError, match=match):
-            trajectory.load_waypoints_yaml(path)
-    with pytest.raises(TrajectoryError, match="cannot read"):
-        trajectory.load_waypoints_yaml(tmp_path / "missing.yaml")
-
-
 # --- requests and validation ---------------------------------------------------------------
 def request(preset="rest_move", parameters=(), times=(), angles=(), max_duration=60.0,
             profile=PROFILE, dt=DT):

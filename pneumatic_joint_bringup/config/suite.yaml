@@ -1,0 +1,29 @@
+# The public trajectory suite: every learning law runs on every trajectory here
+# (python -m pneumatic_joint_bringup.suite). A trajectory is a file of ../trajectories; a case
+# names the joint profile it runs on.
+cases:
+  - {trajectory: default_rest_move.yaml, profile: default_joint}
+  - {trajectory: open_waypoints.yaml, profile: default_joint}
+  - {trajectory: closed_waypoints.yaml, profile: default_joint}
+  - {trajectory: slow_long_plateaus.yaml, profile: default_joint}
+  - {trajectory: velocity_limit.yaml, profile: default_joint}
+  - {trajectory: small_moves.yaml, profile: default_joint}
+  - {trajectory: small_steps_open.yaml, profile: default_joint}
+  - {trajectory: sine_60deg_0p5hz.yaml, profile: default_joint}
+  - {trajectory: sine_offset.yaml, profile: default_joint}
+  - {trajectory: mixed_fast_slow.yaml, profile: default_joint}
+  - {trajectory: long_60s.yaml, profile: default_joint}
+  - {trajectory: default_rest_move.yaml, profile: hand_axis}
+  - {trajectory: open_waypoints.yaml, profile: hand_axis}
+  - {trajectory: small_moves.yaml, profile: hand_axis}
+  - {trajectory: sine_60deg_0p5hz.yaml, profile: hand_axis}
+# The laws of the suite: a learning law with its parameters (law_params) and the controller
+# gains it runs under: a gains file of the controller package (gains_file; default
+# controller.yaml, the shipped loop) and overrides of its values (gains).
+laws:
+  feedback: {law: feedback}
+  norm_optimal: {law: norm_optimal}
+  # The paper's P-type under the paper-like PI loop, and under the same loop without its
+  # integrator (a PD loop: G(0) = 1/kp instead of 0).
+  p_paper_loop: {law: p, gains_file: controller_paper.yaml}
+  p_pd_loop: {law: p, gains_file: controller_paper.yaml, gains: {ki: 0.0}}

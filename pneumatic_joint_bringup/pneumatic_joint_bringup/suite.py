@@ -1,0 +1,248 @@
+"""The trajectory suite: every law on every suite trajectory, offline, in one table.
+
+    suite [--trials 20] [--laws feedback,p_paper_loop] [--cases default_rest_move,...] \\
+        [--output-dir docs/results] [--jobs 2]
+
+The suite (``config/suite.yaml``) lists trajectory files (``trajectories/``) with the joint each
+runs on, and the laws with the controller gains each runs under. Each (law, case) is an offline
+experiment (plant with friction, no plant reset, the shipped trial protocol). Writes
+``suite.json`` (every trial of every run) and ``suite.md`` (one row per run: e_max(1),
+e_max(N), e_max(1)/e_max(N), e_rms(3)/e_rms(1), the worst step e_max(j+1)/e_max(j), the
+largest start-state error after trial 1; then the median and worst per law).
+"""
+
+from __future__ import annotations
+
+import argparse
+import itertools
+import json
+import statistics
+import sys
+from concurrent.futures import ProcessPoolExecutor
+from pathlib import Path
+
+import yaml
+
+from pneumatic_joint_bringup.experiment_config import ExperimentConfig
+from pneumatic_joint_bringup.offline import run_offline
+
+
+def share_dir() -> Path:
+    """The installed ``share/pneumatic_joint_bringup`` (or the source package's folder)."""
+    try:
+        from ament_index_python.packages import get_package_share_directory
+
+        return Path(get_package_share_directory("pneumatic_joint_bringup"))
+    except Exception:  # not installed: a plain source checkout (unit tests)
+        return Path(__file__).resolve().parent.parent
+
+
+def load_suite(path: Path | None = None) -> tuple[list[dict], dict[str, dict]]:
+    """The suite's cases (``{"name", "trajectory": path, "profile"}``) and laws
+    (name -> ``{"law", "law_params", "gains_file", "gains"}``).
+
+    Raises:
+        ValueError: an unreadable or malformed suite file, naming what is wrong.
+    """
+    share = share_dir()
+    path = path or share / "config" / "suite.yaml"
+    try:
+        data = yaml.safe_load(path.read_text())
+    except (OSError, yaml.YAMLError) as exc:
+        raise ValueError(f"cannot read the suite {path}: {exc}") from None
+    if not isinstance(data, dict) or not isinstance(data.get("cases"), list) \
+            or not isinstance(data.get("laws"), dict):
+        raise ValueError(f"{path}: needs a list 'cases' and a mapping 'laws'")
+    cases = []
+    for i, case in enumerate(data["cases"]):
+        if not isinstance(case, dict) or set(case) != {"trajectory", "profile"}:
+            raise ValueError(f"{path}: cases[{i}] must be {{trajectory, profile}}")
+        file = share / "trajectories" / case["trajectory"]
+        name = Path(case["trajectory"]).stem
+        if case["profile"] != "default_joint":
+            name = f"{name}@{case['profile']}"
+        cases.append({"name": name, "trajectory": str(file), "profile": case["profile"]})
+    laws = {}
+    for name, spec in data["laws"].items():
+        if not isinstance(spec, dict) or "law" not in spec \
+                or set(spec) - {"law", "law_params", "gains_file", "gains"}:
+            raise ValueError(f"{path}: laws.{name} must be {{law, law_params?, gains_file?, "
+                             "gains?}")
+        laws[name] = {"law": spec["law"], "law_params": dict(spec.get("law_params") or {}),
+                      "gains_file": spec.get("gains_file"), "gains": dict(spec.get("gains") or {})}
+    return cases, laws
+
+
+def run_case(job: tuple[str, dict, dict, int]) -> dict:
+    """One (law, case) run offline: its row of the suite."""
+    law_name, law, case, trials = job
+    config = ExperimentConfig(law=law["law"], law_params=law["law_params"],
+                              gains_file=law["gains_file"], gains=law["gains"],
+                              profile=case["profile"],
+                              trajectory=case["trajectory"], trials=trials)
+    try:
+        report = run_offline(config)
+    except ValueError as exc:  # a law refused for this joint (its bound), a bad file
+        return {"law": law_name, "case": case["name"], "refused": str(exc)}
+    return {"law": law_name, "case": case["name"], **figures(report["trials"]),
+            "convergence_bound": report["convergence_bound"],
+            "trials": [{key: t[key] for key in ("trial", "e_max_deg", "e_rms_deg",
+                                                 "start_error_deg", "complete")}
+                       for t in report["trials"]]}
+
+
+def figures(trials: list[dict]) -> dict:
+    """The suite's figures of one run (errors in degrees)."""
+    e_max = [t["e_max_deg"] for t in trials]
+    e_rms = [t["e_rms_deg"] for t in trials]
+    steps = [b / a for a, b in itertools.pairwise(e_max) if a > 0]
+    return {"e_max_first_deg": e_max[0], "e_max_last_deg": e_max[-1],
+            "reduction": e_max[0] / e_max[-1] if e_max[-1] > 0 else float("inf"),
+            "rms_ratio_3": e_rms[2] / e_rms[0] if len(e_rms) >= 3 and e_rms[0] > 0 else None,
+            "worst_step": max(steps) if steps else None,
+            "max_start_error_deg": max((abs(t["start_error_deg"]) for t in trials[1:]),
+                                       default=0.0),
+            "complete": all(t["complete"] for t in trials)}
+
+
+def _fmt(value, spec: str) -> str:
+    return "–" if value is None else format(value, spec)
+
+
+def markdown(rows: list[dict], trials: int) -> str:
+    """The suite table in Markdown: per law the median and the worst case, then per run."""
+    return summary_markdown(rows) + "\n" + runs_markdown(rows, trials)
+
+
+def runs_markdown(rows: list[dict], trials: int) -> str:
+    """One row per (law, trajectory) run."""
+    lines = [f"| law | trajectory | e_max(1) ° | e_max({trials}) ° | e_max(1)/e_max({trials}) | "
+             "e_rms(3)/e_rms(1) | worst step | max start error ° |",
+             "|---|---|---:|---:|---:|---:|---:|---:|"]
+    for r in rows:
+        if "refused" in r:
+            lines.append(f"| {r['law']} | {r['case']} | refused: {r['refused']} |||||| ")
+            continue
+        lines.append(f"| {r['law']} | {r['case']} | {r['e_max_first_deg']:.4f} | "
+                     f"{r['e_max_last_deg']:.4f} | {r['reduction']:.1f}× | "
+                     f"{_fmt(r['rms_ratio_3'], '.3f')} | {_fmt(r['worst_step'], '.2f')} | "
+                     f"{r['max_start_error_deg']:.4f} |")
+    return "\n".join(lines) + "\n"
+
+
+def summary_markdown(rows: list[dict]) -> str:
+    """Per law and joint: the median and the worst run."""
+    lines = ["| law | joint | runs | median e_max(1)/e_max(N) | worst | median "
+             "e_rms(3)/e_rms(1) | largest step e_max(j+1)/e_max(j) |",
+             "|---|---|---:|---:|---:|---:|---:|"]
+    for law, joint, group in summary_groups([r for r in rows if "refused" not in r]):
+        red = [r["reduction"] for r in group]
+        rms = [r["rms_ratio_3"] for r in group if r["rms_ratio_3"] is not None]
+        step = [r["worst_step"] for r in group if r["worst_step"] is not None]
+        lines.append(f"| {law} | {joint} | {len(group)} | {statistics.median(red):.1f}× | "
+                     f"{min(red):.1f}× | {_fmt(statistics.median(rms) if rms else None, '.3f')} "
+                     f"| {_fmt(max(step) if step else None, '.2f')} |")
+    return "\n".join(lines) + "\n"
+
+
+def summary_groups(rows: list[dict]):
+    """(law, joint, rows) per law and joint profile, in the order of the rows."""
+    keys: dict[tuple[str, str], list[dict]] = {}
+    for r in rows:
+        joint = r["case"].partition("@")[2] or "default_joint"
+        keys.setdefault((r["law"], joint), []).append(r)
+    return [(law, joint, group) for (law, joint), group in keys.items()]
+
+
+README_BEGIN = "<!-- suite summary: generated by python -m pneumatic_joint_bringup.suite -->"
+README_END = "<!-- end of suite summary -->"
+
+
+def readme_block(rows: list[dict]) -> str:
+    """The README's suite block: the summary table between its markers."""
+    return f"{README_BEGIN}\n{summary_markdown(rows)}{README_END}"
+
+
+def update_readme(path: Path, rows: list[dict]) -> None:
+    """Replace the suite block of the README at ``path`` (it must have the markers)."""
+    text = path.read_text()
+    begin, end = text.find(README_BEGIN), text.find(README_END)
+    if begin < 0 or end < begin:
+        raise ValueError(f"{path} has no suite block ({README_BEGIN!r} ... {README_END!r})")
+    path.write_text(text[:begin] + readme_block(rows) + text[end + len(README_END):])
+
+
+def _names(text: str | None) -> list[str] | None:
+    return None if text is None else [n for n in text.split(",") if n]
+
+
+def main(argv=None) -> int:
+    parser = argparse.ArgumentParser(prog="suite", description=__doc__.split("\n")[0])
+    parser.add_argument("--trials", type=int, default=20)
+    parser.add_argument("--laws", help="comma-separated law names of the suite (default: all)")
+    parser.add_argument("--cases", help="comma-separated case names (default: all)")
+    parser.add_argument("--suite", type=Path, help="suite file (default: the shipped one)")
+    parser.add_argument("--output-dir", type=Path, default=Path("docs/results"))
+    parser.add_argument("--jobs", type=int, default=2, help="parallel processes")
+    parser.add_argument("--render", action="store_true",
+                        help="run nothing: render suite.md (and --readme) from the suite.json "
+                        "in --output-dir")
+    parser.add_argument("--readme", type=Path,
+                        help="also replace the suite block of this README")
+    args = parser.parse_args(argv)
+    if args.render:
+        try:
+            document = json.loads((args.output_dir / "suite.json").read_text())
+            write_tables(args, document["runs"], document["trials"], write_json=False)
+        except (OSError, ValueError, KeyError) as exc:
+            print(f"suite: {exc}", file=sys.stderr)
+            return 2
+        return 0
+    try:
+        cases, laws = load_suite(args.suite)
+        wanted_laws, wanted_cases = _names(args.laws), _names(args.cases)
+        for wanted, known, what in ((wanted_laws, laws, "law"),
+                                    (wanted_cases, [c["name"] for c in cases], "case")):
+            unknown = sorted(set(wanted or []) - set(known))
+            if unknown:
+                raise ValueError(f"unknown {what}(s) {unknown}; known: {sorted(known)}")
+        jobs = [(name, law, case, args.trials) for name, law in laws.items()
+                if wanted_laws is None or name in wanted_laws
+                for case in cases if wanted_cases is None or case["name"] in wanted_cases]
+        with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
+            rows = []
+            for row in pool.map(run_case, jobs):
+                if "refused" in row:
+                    print(f"{row['law']:14s} {row['case']:32s} refused: {row['refused']}")
+                else:
+                    print(f"{row['law']:14s} {row['case']:32s} {row['e_max_first_deg']:8.4f} "
+                          f"-> {row['e_max_last_deg']:8.4f} deg  {row['reduction']:7.1f}x  "
+                          f"worst step {_fmt(row['worst_step'], '.2f')}", flush=True)
+                rows.append(row)
+    except (ValueError, OSError) as exc:
+        print(f"suite: {exc}", file=sys.stderr)
+        return 2
+    try:
+        write_tables(args, rows, args.trials, write_json=True)
+    except (OSError, ValueError) as exc:
+        print(f"suite: {exc}", file=sys.stderr)
+        return 2
+    return 0
+
+
+def write_tables(args: argparse.Namespace, rows: list[dict], trials: int,
+                 write_json: bool) -> None:
+    """suite.json (when ``write_json``), suite.md and the README block (``--readme``)."""
+    args.output_dir.mkdir(parents=True, exist_ok=True)
+    if write_json:
+        (args.output_dir / "suite.json").write_text(json.dumps(
+            {"trials": trials, "runs": rows}, indent=1) + "\n")
+    (args.output_dir / "suite.md").write_text(markdown(rows, trials))
+    if args.readme is not None:
+        update_readme(args.readme, rows)
+    print(f"suite: {args.output_dir / 'suite.md'}"
+          + (f", {args.readme}" if args.readme is not None else ""))
+
+
+if __name__ == "__main__":
+    sys.exit(main())

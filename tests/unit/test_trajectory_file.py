@@ -1,0 +1,153 @@
+"""The trajectory file format, JointTrajectory points and the RunTrajectory request."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+from types import SimpleNamespace
+
+import numpy as np
+import pytest
+
+from pneumatic_joint_control import trajectory
+from pneumatic_joint_control.trajectory import TrajectoryError, validate
+from pneumatic_joint_control.trajectory_file import (
+    MAX_POINTS,
+    from_joint_trajectory,
+    load_trajectory_file,
+    parse_trajectory_text,
+    trajectory_of_request,
+)
+from pneumatic_joint_sim.profile import JointProfile
+
+DT = 1e-3
+PROFILE = JointProfile()
+SUITE = Path(__file__).resolve().parents[2] / "pneumatic_joint_bringup" / "trajectories"
+
+
+def test_waypoints_file_is_the_rest_move_it_describes(tmp_path):
+    path = tmp_path / "pick.yaml"
+    path.write_text("preset: waypoints\nstart: {angle_deg: 5, hold: 0.3}\nsegments:\n"
+                    "  - {angle_deg: 45, move_time: 0.7, hold: 0.8}\n"
+                    "  - {angle: -0.5, move_time: 0.5}\n")
+    traj = load_trajectory_file(path)
+    same = trajectory.rest_move([(0.3, math.radians(5)), (0.8, math.radians(45)), (0.0, -0.5)],
+                                [0.7, 0.5], DT)
+    assert traj.name == "pick" and traj.trajectory_id == same.trajectory_id
+    assert traj.duration == pytest.approx(0.3 + 0.7 + 0.8 + 0.5)
+
+
+def test_rest_move_and_sine_files():
+    default = parse_trajectory_text("preset: rest_move\n")
+    assert default.trajectory_id == trajectory.DEFAULT_REST_MOVE.trajectory_id
+    plateaus = parse_trajectory_text(
+        "preset: rest_move\nmove_time: [0.4, 0.6]\nplateaus:\n  - {hold: 0.2, angle: 0}\n"
+        "  - {hold: 0.1, angle_deg: 10}\n  - {hold: 0.3, angle: 0}\n")
+    assert plateaus.duration == pytest.approx(0.2 + 0.4 + 0.1 + 0.6 + 0.3)
+    wave = parse_trajectory_text("preset: sine\namplitude_deg: 30\nfrequency: 1\ncycles: 2\n"
+                                 "offset_deg: 10\n", DT)
+    same = trajectory.sine(math.radians(30), 1.0, 2.0, math.radians(10), DT)
+    assert wave.trajectory_id == same.trajectory_id
+
+
+@pytest.mark.parametrize("text, match", [
+    ("[1, 2]\n", "mapping"),
+    ("preset: spline\n", "preset"),
+    ("preset: waypoints\nsegments: []\n", "non-empty"),
+    ("preset: waypoints\nsegments:\n  - {angle: 1}\n", "move_time is missing"),
+    ("preset: waypoints\nsegments:\n  - {angle: 1, angle_deg: 2, move_time: 1}\n", "not both"),
+    ("preset: waypoints\nspeed: 3\nsegments:\n  - {angle: 1, move_time: 1}\n", "unknown"),
+    ("preset: waypoints\nsegments:\n  - {angle_deg: x, move_time: 1}\n", "number"),
+    ("preset: sine\nfrequency: 1\ncycles: 1\n", "amplitude"),
+    ("preset: sine\namplitude: 0.1\ncycles: 1\n", "frequency is missing"),
+    ("preset: rest_move\nmove_time: 1\n", "needs plateaus"),
+    ("preset: rest_move\ndt: 0.002\n", "sampled at"),
+    ("preset: [unclosed\n", "not valid YAML"),
+])
+def test_bad_files_get_the_reason(text, match):
+    with pytest.raises(TrajectoryError, match=match):
+        parse_trajectory_text(text, DT)
+
+
+def test_unreadable_file_names_it(tmp_path):
+    with pytest.raises(TrajectoryError, match="cannot read"):
+        load_trajectory_file(tmp_path / "missing.yaml")
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("preset: nope\n")
+    with pytest.raises(TrajectoryError, match=r"bad\.yaml"):
+        load_trajectory_file(bad)
+
+
+def test_every_suite_trajectory_is_valid_for_its_joint():
+    names = sorted(p.name for p in SUITE.glob("*.yaml"))
+    assert len(names) >= 10
+    for path in SUITE.glob("*.yaml"):
+        validate(load_trajectory_file(path, DT), PROFILE, 120.0)
+
+
+def test_joint_trajectory_is_c3_through_its_points():
+    times, positions = [0.0, 0.5, 1.2, 2.0], [0.0, 0.4, 0.5, -0.2]
+    traj = from_joint_trajectory(times, positions, None, DT)
+    for t, p in zip(times, positions, strict=True):
+        assert traj.angle[round(t / DT)] == pytest.approx(p, abs=1e-12)
+    # interior velocities: mean of the slopes where they agree in sign, else a stop
+    assert traj.velocity[500] == pytest.approx(0.5 * (0.8 + 0.5 / 3.5), rel=1e-9)
+    assert traj.velocity[1200] == pytest.approx(0.0, abs=1e-12)
+    # continuous to the jerk: no sample-to-sample step larger than its derivative allows
+    for key, rate in (("angle", "velocity"), ("velocity", "acceleration"),
+                      ("acceleration", "jerk")):
+        step = np.max(np.abs(np.diff(getattr(traj, key))))
+        assert step <= 1.01 * np.max(np.abs(getattr(traj, rate))) * DT + 1e-12, key
+    assert traj.acceleration[500] == pytest.approx(0.0, abs=1e-9)
+    validate(traj, PROFILE, 10.0)  # at rest at both ends
+    given = from_joint_trajectory([0.0, 1.0, 2.0], [0.0, 0.5, 1.0], [0.0, 0.7, 0.0], DT)
+    assert given.velocity[1000] == pytest.approx(0.7)
+
+
+def test_joint_trajectory_errors():
+    with pytest.raises(TrajectoryError, match="at least 2"):
+        from_joint_trajectory([0.0], [0.0], None, DT)
+    with pytest.raises(TrajectoryError, match="increase"):
+        from_joint_trajectory([0.0, 1.0, 1.0], [0.0, 0.1, 0.2], None, DT)
+    with pytest.raises(TrajectoryError, match="at most"):
+        from_joint_trajectory([0.0] * (MAX_POINTS + 1), [0.0] * (MAX_POINTS + 1), None, DT)
+    # a last point in motion is not at rest: validate says so
+    moving = from_joint_trajectory([0.0, 1.0], [0.0, 0.5], [0.0, 0.5], DT)
+    with pytest.raises(TrajectoryError, match="at rest"):
+        validate(moving, PROFILE, 10.0)
+
+
+def _point(t, position, velocity=None):
+    stamp = SimpleNamespace(sec=int(t), nanosec=round((t % 1) * 1e9))
+    return SimpleNamespace(positions=[position],
+                           velocities=[] if velocity is None else [velocity],
+                           time_from_start=stamp)
+
+
+def _request(points=(), names=(), definition="", preset="", parameters=()):
+    return SimpleNamespace(joint_trajectory=SimpleNamespace(points=list(points),
+                                                            joint_names=list(names)),
+                           definition=definition, preset=preset, parameters=list(parameters),
+                           waypoint_times=[], waypoint_angles=[])
+
+
+def test_request_takes_one_trajectory_source():
+    points = [_point(0.0, 0.0), _point(1.5, 0.3), _point(3.0, 0.0)]
+    traj = trajectory_of_request(_request(points, ["joint"]), "joint", PROFILE, DT, 60.0)
+    assert traj.samples == 3001 and traj.angle[1500] == pytest.approx(0.3)
+    text = (SUITE / "open_waypoints.yaml").read_text()
+    by_text = trajectory_of_request(_request(definition=text), "joint", PROFILE, DT, 60.0)
+    assert by_text.trajectory_id == load_trajectory_file(SUITE / "open_waypoints.yaml",
+                                                         DT).trajectory_id
+    preset = trajectory_of_request(_request(), "joint", PROFILE, DT, 60.0)
+    assert preset.trajectory_id == trajectory.DEFAULT_REST_MOVE.trajectory_id
+    with pytest.raises(TrajectoryError, match="one of"):
+        trajectory_of_request(_request(points, definition=text), "joint", PROFILE, DT, 60.0)
+    with pytest.raises(TrajectoryError, match="names joints"):
+        trajectory_of_request(_request(points, ["elbow"]), "joint", PROFILE, DT, 60.0)
+    with pytest.raises(TrajectoryError, match="velocities for every point"):
+        trajectory_of_request(_request([_point(0.0, 0.0, 0.0), _point(1.0, 0.1)]), "joint",
+                              PROFILE, DT, 60.0)
+    fast = [_point(0.0, 0.0), _point(0.1, 1.5), _point(0.2, 0.0)]
+    with pytest.raises(TrajectoryError, match="over the limit"):
+        trajectory_of_request(_request(fast), "joint", PROFILE, DT, 60.0)
