@@ -23,7 +23,6 @@ cases:
 laws:
   feedback: {law: feedback}
   norm_optimal: {law: norm_optimal}
-  # The paper's P-type under the paper-like PI loop, and under the same loop without its
-  # integrator (a PD loop: G(0) = 1/kp instead of 0).
+  # The paper's P-type under the shipped loop, and under the paper-like PI loop (paper eq. 10).
+  p: {law: p}
   p_paper_loop: {law: p, gains_file: controller_paper.yaml}
-  p_pd_loop: {law: p, gains_file: controller_paper.yaml, gains: {ki: 0.0}}

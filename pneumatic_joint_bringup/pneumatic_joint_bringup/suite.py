@@ -8,7 +8,8 @@ runs on, and the laws with the controller gains each runs under. Each (law, case
 experiment (plant with friction, no plant reset, the shipped trial protocol). Writes
 ``suite.json`` (every trial of every run) and ``suite.md`` (one row per run: e_max(1),
 e_max(N), e_max(1)/e_max(N), e_rms(3)/e_rms(1), the worst step e_max(j+1)/e_max(j), the
-largest start-state error after trial 1; then the median and worst per law).
+largest start-state error after trial 1 and that of the last trial; first the median and the
+worst per law).
 """
 
 from __future__ import annotations
@@ -102,7 +103,14 @@ def figures(trials: list[dict]) -> dict:
             "worst_step": max(steps) if steps else None,
             "max_start_error_deg": max((abs(t["start_error_deg"]) for t in trials[1:]),
                                        default=0.0),
+            "last_start_error_deg": abs(trials[-1]["start_error_deg"]),
             "complete": all(t["complete"] for t in trials)}
+
+
+def refigured(rows: list[dict]) -> list[dict]:
+    """The rows with their figures computed again from their trials (a JSON of an older
+    version of ``figures`` renders as a current one)."""
+    return [row if "refused" in row else {**row, **figures(row["trials"])} for row in rows]
 
 
 def _fmt(value, spec: str) -> str:
@@ -117,16 +125,16 @@ def markdown(rows: list[dict], trials: int) -> str:
 def runs_markdown(rows: list[dict], trials: int) -> str:
     """One row per (law, trajectory) run."""
     lines = [f"| law | trajectory | e_max(1) ° | e_max({trials}) ° | e_max(1)/e_max({trials}) | "
-             "e_rms(3)/e_rms(1) | worst step | max start error ° |",
-             "|---|---|---:|---:|---:|---:|---:|---:|"]
+             f"e_rms(3)/e_rms(1) | worst step | largest start error ° | start error({trials}) ° |",
+             "|---|---|---:|---:|---:|---:|---:|---:|---:|"]
     for r in rows:
         if "refused" in r:
-            lines.append(f"| {r['law']} | {r['case']} | refused: {r['refused']} |||||| ")
+            lines.append(f"| {r['law']} | {r['case']} | refused: {r['refused']} ||||||| ")
             continue
         lines.append(f"| {r['law']} | {r['case']} | {r['e_max_first_deg']:.4f} | "
                      f"{r['e_max_last_deg']:.4f} | {r['reduction']:.1f}× | "
                      f"{_fmt(r['rms_ratio_3'], '.3f')} | {_fmt(r['worst_step'], '.2f')} | "
-                     f"{r['max_start_error_deg']:.4f} |")
+                     f"{r['max_start_error_deg']:.4f} | {r['last_start_error_deg']:.4f} |")
     return "\n".join(lines) + "\n"
 
 
@@ -193,7 +201,8 @@ def main(argv=None) -> int:
     if args.render:
         try:
             document = json.loads((args.output_dir / "suite.json").read_text())
-            write_tables(args, document["runs"], document["trials"], write_json=False)
+            write_tables(args, refigured(document["runs"]), document["trials"],
+                         write_json=False)
         except (OSError, ValueError, KeyError) as exc:
             print(f"suite: {exc}", file=sys.stderr)
             return 2

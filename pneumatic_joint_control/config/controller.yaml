@@ -1,11 +1,18 @@
 # Gains of the joint controller (pneumatic_joint_control.joint_controller.ControllerGains), the
-# shipped default: the stiction-damped loop. SI units. Top-level keys: the default joint;
-# `profiles` overrides them per joint profile name (load_gains(path, profile_name)).
-# controller_paper.yaml holds the paper-like loop (kd 0.75, pressure gain 150) for comparison.
+# shipped default: the stiction-damped loop for learning. SI units. Top-level keys: the default
+# joint; `profiles` overrides them per joint profile name (load_gains(path, profile_name)).
+# controller_paper.yaml holds the paper-like PI loop (ki 39.06, kd 0.75, pressure gain 150).
 #
 # Position loop: tau = J phi_dd_d + kd (phi_dot_d - phi_dot) + kp e + ki int e (paper eq. 10
-#   plus flatness feedforward and a velocity term). kp and ki are those of a triple real pole
-#   at 12.5 rad/s (kp = 3 J w², ki = J w³, J = 0.02 kg m²), as in the paper-like loop.
+#   plus flatness feedforward and a velocity term). kp is that of the paper-like loop (a
+#   triple real pole at 12.5 rad/s: kp = 3 J w², J = 0.02 kg m²).
+# No integral action (ki = 0): the learned table supplies what an integrator would, the steady
+#   torque against friction, and supplies it the same way in every trial. An integrator's
+#   state on a plateau where static friction holds the joint depends on the trial's history,
+#   so the next breakaway comes at another moment in every trial, which is what the learning
+#   cannot follow (on the suite: median 58x in 20 trials with ki 39, 111x without). The price:
+#   without learning (and in the first trial of a trajectory) the friction's offsets on the
+#   plateaus stay.
 # Damping: just after a breakaway the Stribeck friction falls with speed at up to
 #   (tau_s - tau_c) sqrt(2) exp(-1/2) / omega_s = 2.57 N m s/rad, more than a light velocity
 #   term plus the viscous friction can damp, so the motion there is locally unstable and does
@@ -15,10 +22,10 @@
 #   not fed forward to the pressure loop (see position_controller), so the damping loop's
 #   crossover kd/J = 150 1/s needs a faster pressure loop: k_i = 500 1/s (3.3x; with the 2 ms
 #   valve lag, phase margin ~40°).
-# Trial 1 (no learning) tracks the default trajectory to ~2.6° (the paper-like loop: ~1.7°,
+# Trial 1 (no learning) tracks the default trajectory to ~2.3° (the paper-like loop: ~1.7°,
 #   paper: ~1.8°); the learned trials are what this loop is for.
 kp: 9.375             # N m/rad
-ki: 39.0625           # N m/(rad s)
+ki: 0.0               # N m/(rad s)
 kd: 3.0               # N m s/rad
 pressure_gain: 500.0  # 1/s, k_i of eq. 9, both chambers
 # |tau| limit (PI + ILC), N m. null: the largest torque whose pressure demands stay inside the
@@ -28,19 +35,15 @@ torque_limit: null
 # Pressure demands are clamped to [p_atm + margin, p_supply - margin], Pa: twice the plant's
 # valve fade-out band (1e4 Pa before supply/ambient), so a demand is always reachable.
 pressure_margin: 2.0e+4
-# |e| below which the PI does not integrate, rad. 0: the PI integrates every error; the
-# feedback law's forgetting factor (pneumatic_joint_ilc) keeps the plateau torques it learns
-# from creeping towards breakaway. controller_paper.yaml keeps a deadband of 2e-4 rad.
+# |e| below which the PI does not integrate, rad (no integrator here; controller_paper.yaml
+# keeps a deadband of 2e-4 rad).
 integral_deadband: 0.0
 
 profiles:
-  # Hand axis (J = 0.002 kg m²): the paper-like triple pole at 12.5 rad/s, gains scaled with J.
-  # Its Stribeck slope (1.03 N m s/rad) cannot be damped within the pressure loop's bandwidth
-  # (kd/J would be ~500 1/s), so it keeps the light velocity term; its friction is large
-  # relative to its torque (paper Remark 4.1): the feedback alone leaves ~9° on the default
-  # trajectory.
+  # Hand axis (J = 0.002 kg m²): the default joint's gains scaled with J (the same kd/J).
+  # Its Stribeck slope (1.03 N m s/rad) is steeper than this kd (damping it fully would need
+  # kd/J ~500 1/s, beyond the pressure loop); its friction is large relative to its torque
+  # (paper Remark 4.1).
   hand_axis:
     kp: 0.9375
-    ki: 3.90625
-    kd: 0.075
-    pressure_gain: 150.0
+    kd: 0.3

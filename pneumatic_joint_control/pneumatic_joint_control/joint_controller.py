@@ -42,8 +42,8 @@ class GainsError(ValueError):
 @dataclass(frozen=True)
 class ControllerGains:
     """Gains of the joint controller (SI). The defaults are those of ``config/controller.yaml``
-    for the default joint (the stiction-damped loop: kp, ki of a triple pole at 12.5 rad/s,
-    kd 3 N m s/rad, pressure loop 500 1/s).
+    for the default joint (the stiction-damped loop for learning: kp of a triple pole at
+    12.5 rad/s, no integral action, kd 3 N m s/rad, pressure loop 500 1/s).
 
     Attributes:
         kp: Proportional gain of the position PI, N m/rad.
@@ -59,7 +59,7 @@ class ControllerGains:
     """
 
     kp: float = 9.375
-    ki: float = 39.0625
+    ki: float = 0.0
     kd: float = 3.0
     pressure_gain: float = 500.0
     torque_limit: float | None = None

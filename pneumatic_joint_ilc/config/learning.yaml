@@ -5,13 +5,10 @@
 profiles:
   hand_axis:
     feedback:
-      # The hand axis' friction is ~30 % of its torque (default joint ~7 %) and its loop cannot
-      # damp the Stribeck dip (controller.yaml). Its breakaway torques are learned with a
-      # slower, smoother update than the default joint's: a Gaussian Q at 10 Hz, γ 0.7, v 8.
-      gain: 0.7
-      delay: 8
-      q_filter: gaussian
-      q_cutoff_hz: 10.0
+      # The hand axis' friction is ~30 % of its torque (default joint ~7 %) and its loop does
+      # not damp the Stribeck dip fully (controller.yaml): a smaller γ than the default
+      # joint's (0.5) keeps its breakaways from being overcorrected.
+      gain: 0.3
     p:
       # The default joint's k_p,ILC scaled with the inertia (0.002 / 0.02 kg m²): the same
       # loop shape, the same bound.

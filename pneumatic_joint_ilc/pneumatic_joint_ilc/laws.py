@@ -500,11 +500,9 @@ LAW_DEFAULTS: dict[str, dict[str, object]] = {
     "p": {"gain": 10.0, "delay": 35, "q_cutoff_hz": 20.0},
     "pd": {"gain": 10.0, "derivative_gain": 0.02, "delay": 35, "q_cutoff_hz": 20.0},
     # γ = 0.5, v = 10 (pressure loop + valve lag), Butterworth Q (order 4, forward-backward)
-    # at 30 Hz. The forgetting factor 0.005 lets a table entry that no error asks for decay:
-    # on a plateau a joint held by static friction gives no error signal, and without it the
-    # learned holding torque wanders up to breakaway over the trials.
+    # at 30 Hz.
     "feedback": {"gain": 0.5, "delay": 10, "q_filter": "butterworth", "q_order": 4,
-                 "q_cutoff_hz": 30.0, "forgetting": 0.005},
+                 "q_cutoff_hz": 30.0},
     # λ = 3e-4 and a 7 Hz Q: stiction makes the response to table changes above ~10 Hz
     # erratic; on a linear loop λ = 1e-5 and a 40 Hz Q learn far faster.
     "norm_optimal": {"error_weight": 1.0, "input_weight": 3e-4, "iterations": 50,

@@ -14,19 +14,22 @@ def _law(profile_name, law, params):
     return build_learning(profile, default_gains(profile.name), 1e-3, law, params)[0]
 
 
-def test_the_hand_axis_gets_its_own_q_and_the_default_joint_the_law_defaults():
+def test_the_hand_axis_gets_its_own_gain_and_the_default_joint_the_law_defaults():
     hand = _law("hand_axis", "feedback", {})
     default = _law("default_joint", "feedback", {})
-    assert hand.q.cutoff_hz == pytest.approx(joint_law_defaults("hand_axis", "feedback")
-                                             ["q_cutoff_hz"])
-    assert hand.q.cutoff_hz != pytest.approx(LAW_DEFAULTS["feedback"]["q_cutoff_hz"])
-    assert default.q.cutoff_hz == pytest.approx(LAW_DEFAULTS["feedback"]["q_cutoff_hz"])
+    assert hand.gain == pytest.approx(joint_law_defaults("hand_axis", "feedback")["gain"])
+    assert hand.gain != pytest.approx(LAW_DEFAULTS["feedback"]["gain"])
+    assert default.gain == pytest.approx(LAW_DEFAULTS["feedback"]["gain"])
+    # what the tuning does not name comes from the law's defaults
+    assert hand.q.cutoff_hz == pytest.approx(LAW_DEFAULTS["feedback"]["q_cutoff_hz"])
+    assert _law("hand_axis", "p", {}).gain == pytest.approx(
+        joint_law_defaults("hand_axis", "p")["gain"])
 
 
 def test_an_explicit_parameter_beats_the_tuning_and_unset_values_do_not():
-    assert _law("hand_axis", "feedback", {"q_cutoff_hz": 12.0}).q.cutoff_hz == pytest.approx(12.0)
+    assert _law("hand_axis", "feedback", {"gain": 0.2}).gain == pytest.approx(0.2)
     unset = _law("hand_axis", "feedback", dict(UNSET))  # what the node passes when not set
-    assert unset.q.cutoff_hz == pytest.approx(10.0)
+    assert unset.gain == pytest.approx(joint_law_defaults("hand_axis", "feedback")["gain"])
 
 
 @pytest.mark.parametrize("text, message", [

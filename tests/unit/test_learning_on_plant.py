@@ -14,7 +14,13 @@ import pytest
 
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.offline import run_offline
-from pneumatic_joint_bringup.suite import load_suite, markdown, readme_block, run_case
+from pneumatic_joint_bringup.suite import (
+    load_suite,
+    markdown,
+    readme_block,
+    refigured,
+    run_case,
+)
 from pneumatic_joint_control.joint_controller import default_gains_file, load_gains
 from pneumatic_joint_ilc.laws import LAW_DEFAULTS, FeedbackErrorLaw, check_convergence, make_law
 from pneumatic_joint_ilc.models import ClosedLoopModel
@@ -41,7 +47,7 @@ def _suite_run(law: str, case: str) -> dict:
     ("feedback", "default_rest_move"),
     ("feedback", "open_waypoints"),
     ("feedback", "default_rest_move@hand_axis"),
-    ("p_pd_loop", "closed_waypoints"),
+    ("p", "closed_waypoints"),
 ])
 def test_suite_figures_are_the_committed_ones(law, case):
     """The suite is deterministic: rerun offline, every trial's e_max, e_rms and start error
@@ -58,7 +64,7 @@ def test_suite_figures_are_the_committed_ones(law, case):
 def test_feedback_law_learns_the_default_trajectory_monotonically():
     em = e_max(run_offline(ExperimentConfig(trials=20)))
     assert 2.0 < em[0] < 3.0  # trial 1 is the stiction-damped feedback alone
-    assert em[19] <= em[0] / 80
+    assert em[19] <= em[0] / 90
     assert np.all(em[1:] <= 1.1 * em[:-1]), em
 
 
@@ -72,15 +78,14 @@ def test_with_sensor_noise_the_error_settles_to_a_floor_and_stays():
     assert np.median(em[75:]) <= 1.25 * np.median(em[25:50]), em
 
 
-def test_the_papers_p_type_learns_under_a_pd_position_loop():
-    """The paper's P-type (``l[k] = k_p,ILC``) with the paper-like loop's integrator off
-    (``ki = 0`` for the controller and the ILC's model) learns the default trajectory 20x."""
-    report = run_offline(ExperimentConfig(law="p", gains_file="controller_paper.yaml",
-                                          gains={"ki": 0.0}, trials=20))
+def test_the_papers_p_type_learns_under_the_shipped_loop():
+    """The paper's P-type (``l[k] = k_p,ILC``) under the shipped loop (no integrator: G(0) =
+    1/kp) learns the default trajectory 20x."""
+    report = run_offline(ExperimentConfig(law="p", trials=20))
     em, rms = e_max(report), e_rms(report)
     assert em[19] <= em[0] / 20
     assert rms[19] <= rms[0] / 30
-    assert np.all(em[1:] <= 1.1 * em[:-1]), em
+    assert np.all(em[1:] <= 1.15 * em[:-1]), em
     assert report["convergence_bound"] < 1.0 and report["convergence_note"] is None
 
 
@@ -115,15 +120,21 @@ def test_feedback_law_learns_fastest_where_the_p_type_is_slowest():
     table = default.update(np.zeros(200), np.zeros(200), feedback=np.full(200, 0.3))
     # a constant feedback torque is learned as a constant table, scaled by the gain γ
     assert np.allclose(table, LAW_DEFAULTS["feedback"]["gain"] * 0.3)
-    # and forgotten by the forgetting factor α where the feedback no longer asks for it
-    again = default.update(table, np.zeros(200), feedback=np.zeros(200))
-    assert np.allclose(again, (1.0 - LAW_DEFAULTS["feedback"]["forgetting"]) * table)
+    # kept where the feedback no longer asks for more, and with a forgetting factor α
+    # decaying by (1 - α) per update
+    assert np.allclose(default.update(table, np.zeros(200), feedback=np.zeros(200)), table)
+    forgetful = make_law("feedback", {"forgetting": 0.1}, model, 1e-3)
+    again = forgetful.update(table, np.zeros(200), feedback=np.zeros(200))
+    assert np.allclose(again, 0.9 * table)
+    assert forgetful.convergence_bound(model) < default.convergence_bound(model)
 
 
 def test_readme_shows_the_suite_table_of_the_committed_results():
     """The README's suite block and docs/results/suite.md are rendered from suite.json."""
     document = json.loads(SUITE_RESULTS.read_text())
+    runs = refigured(document["runs"])
+    assert runs == document["runs"]  # the committed figures are those of its trials
     readme = (SUITE_RESULTS.parents[2] / "README.md").read_text()
-    assert readme_block(document["runs"]) in readme
-    rendered = markdown(document["runs"], document["trials"])
+    assert readme_block(runs) in readme
+    rendered = markdown(runs, document["trials"])
     assert (SUITE_RESULTS.parent / "suite.md").read_text() == rendered

@@ -158,13 +158,14 @@ def test_torque_capacity():
 def test_gains_file_matches_the_defaults_and_overrides_per_profile():
     assert load_gains(GAINS_FILE) == ControllerGains()
     assert load_gains(GAINS_FILE, "default_joint") == ControllerGains()
-    paper = load_gains(PAPER_GAINS_FILE)
-    # Both joints' paper-like loops: the same triple pole, gains scaled with the inertia ratio.
+    # In both files the hand axis has the default joint's gains scaled with the inertia ratio
+    # (the same loop shape), and the same pressure loop.
     ratio = load_profile("hand_axis").inertia / load_profile("default_joint").inertia
-    for hand in (load_gains(GAINS_FILE, "hand_axis"), load_gains(PAPER_GAINS_FILE, "hand_axis")):
+    for path in (GAINS_FILE, PAPER_GAINS_FILE):
+        joint, hand = load_gains(path), load_gains(path, "hand_axis")
         for key in ("kp", "ki", "kd"):
-            assert getattr(hand, key) == pytest.approx(ratio * getattr(paper, key))
-        assert hand.pressure_gain == paper.pressure_gain
+            assert getattr(hand, key) == pytest.approx(ratio * getattr(joint, key)), path
+        assert hand.pressure_gain == joint.pressure_gain
 
 
 def test_paper_gains_are_a_triple_pole():
@@ -176,14 +177,13 @@ def test_paper_gains_are_a_triple_pole():
 
 def test_default_gains_damp_the_stribeck_dip():
     """kd + b above the steepest slope of the Stribeck friction, the damping loop inside the
-    pressure loop, kp and ki those of the paper-like loop."""
+    pressure loop, kp that of the paper-like loop, no integrator (the table learns its part)."""
     g, profile = ControllerGains(), JointProfile()
     f = profile.friction
     steepest = (f.static - f.coulomb) * math.sqrt(2.0) * math.exp(-0.5) / f.stribeck_velocity
     assert g.kd + f.viscous > steepest
     assert g.kd / profile.inertia <= g.pressure_gain / 3
-    paper = load_gains(PAPER_GAINS_FILE)
-    assert (g.kp, g.ki) == (paper.kp, paper.ki)
+    assert (g.kp, g.ki) == (load_gains(PAPER_GAINS_FILE).kp, 0.0)
 
 
 @pytest.mark.parametrize("data, match", [
