@@ -198,6 +198,9 @@ class ControllerNode(Node):
                 current = None if self._last_state is None else self._last_state.angle
                 if current is None:
                     reason = "no plant state received yet: is the plant running?"
+                elif not math.isfinite(current):
+                    reason = (f"the last plant state's angle is {current}: no run starts from "
+                              "a failed sensor")
                 elif self.sequencer.phase in ("approach", "rest", "trial"):
                     reason = (f"a run is in progress (trial {self.sequencer.trial} of "
                               f"{self.sequencer.repetitions}): call stop first")
@@ -248,7 +251,15 @@ class ControllerNode(Node):
             problem = self.sequencer.offer_table(msg.trajectory_id, msg.trial, torque)
             if problem is None and self.mode == "lockstep":
                 self._release_pending()
-        if problem is not None:
+        if problem is None:
+            return
+        traj = self.sequencer.trajectory
+        if (self.sequencer.phase == "done" and traj is not None
+                and msg.trajectory_id == traj.trajectory_id
+                and msg.trial == self.sequencer.repetitions + 1):
+            # What the ILC learned from the run's last trial: persisted there for a next run.
+            self.get_logger().debug(f"table for trial {msg.trial} after the run's last trial")
+        else:
             self.get_logger().warning(f"feedforward table for trial {msg.trial} ignored: "
                                       f"{problem}")
 
@@ -261,7 +272,17 @@ class ControllerNode(Node):
                 self.command_pub.publish(self._answered[1])  # the plant repeated the state
                 return
             if self._answered is not None and msg.step < self._answered[0]:
-                return  # an old state, overtaken
+                if msg.step + 1 >= self._answered[0]:
+                    return  # an old state, overtaken
+                # The plant went back (a new plant, or its reset): serve it from here on; a
+                # run cannot go on across it.
+                reason = (f"the plant went back from step {self._answered[0]} to {msg.step} "
+                          "(restarted or reset)")
+                self.get_logger().warning(reason)
+                self._answered = None
+                result = self._abort_run(reason)
+                if result is not None:
+                    self._publish_result(result)
             self._pending = msg
             self._release_pending()
 
@@ -343,15 +364,10 @@ class ControllerNode(Node):
                 return
             age = now - self._last_arrival
             self._plant_lost = True
-            running = self.sequencer.phase in ("approach", "rest", "trial")
             reason = f"watchdog: no plant state for {age * 1e3:.0f} ms" + (
                 f" ({silent * 1e3:.0f} ms of it awake: this process was paused too)"
                 if age - silent > OWN_PAUSE_PERIODS * self.dt else "")
-            result = self.sequencer.abort(reason)
-            if running:
-                self._publish_event("aborted", reason)
-                where = f"trial {result.trial}" if result else "approach or rest"
-                self.get_logger().error(f"run aborted in its {where}: {reason}")
+            result = self._abort_run(reason)
             command = ValveCommand(step=self._last_state.step)  # zero flow: valves closed
             command.header.stamp = self.get_clock().now().to_msg()
             self.command_pub.publish(command)
@@ -365,6 +381,17 @@ class ControllerNode(Node):
                                                     self.get_clock().now().to_msg()))
 
     # --- helpers -----------------------------------------------------------------------------
+    def _abort_run(self, reason: str):
+        """End a run in progress with ``reason`` (lock held): the run event and the log; the
+        caller publishes the returned result of the trial cut short, if any."""
+        running = self.sequencer.phase in ("approach", "rest", "trial")
+        result = self.sequencer.abort(reason)
+        if running:
+            self._publish_event("aborted", reason)
+            where = f"trial {result.trial}" if result else "approach or rest"
+            self.get_logger().error(f"run aborted in its {where}: {reason}")
+        return result
+
     def _publish_step_outputs(self, out: StepOutput) -> None:
         for s in (*out.caught_up, out.sample):
             if s is None:

@@ -2,15 +2,17 @@
 
 It spins the node on the SingleThreadedExecutor. (rclpy's experimental EventsExecutor would
 cost less per callback, but with the 7.1.6 wheel here its timers did not fire and the process
-ignored SIGINT and SIGTERM, so it is not used.) A configuration error (bad profile, gains or
-parameter) ends the process with exit code 2 and a one-line message instead of a traceback;
-SIGINT ends it cleanly with 0. A message rclpy fails to take is logged and lost; the node
-spins on.
+ignored SIGINT and SIGTERM, so it is not used.) A configuration error at start (bad profile,
+gains or parameter) ends the process with exit code 2 and a one-line message instead of a
+traceback; SIGINT ends it cleanly with 0. Once running, nothing a message or a request brings
+ends the node: a message rclpy fails to take is logged and lost, a callback that raises is
+logged with its traceback, and the node spins on.
 """
 
 from __future__ import annotations
 
 import sys
+import traceback
 from collections.abc import Callable
 
 import rclpy
@@ -24,24 +26,14 @@ def run_node(factory: Callable[[], Node], name: str,
     rclpy.init(args=args)
     node = None
     try:
-        node = factory()
-        while True:
-            try:
-                rclpy.spin(node)
-                break
-            except RuntimeError as exc:
-                # rclpy failed to take one message (seen in CI when the publisher was
-                # SIGKILLed mid-write, and when a take races the SIGINT shutdown; also
-                # ros/joint_state_publisher#117). One lost message is not worth the node:
-                # say so and spin on, unless the context is already shut down.
-                if not node.context.ok():
-                    break
-                node.get_logger().warning(f"a message could not be taken and is lost: {exc}")
+        try:
+            node = factory()
+        except config_errors as exc:  # only start-up configuration ends the process with 2
+            print(f"{name}: {exc}", file=sys.stderr)
+            return 2
+        spin(node)
     except (KeyboardInterrupt, ExternalShutdownException):
         pass
-    except config_errors as exc:
-        print(f"{name}: {exc}", file=sys.stderr)
-        return 2
     except Exception:
         if rclpy.ok():
             raise
@@ -55,3 +47,26 @@ def run_node(factory: Callable[[], Node], name: str,
             node.destroy_node()
         rclpy.try_shutdown()
     return 0
+
+
+def spin(node: Node) -> None:
+    """Spin until shutdown; a callback that raises is logged and the node spins on."""
+    while True:
+        try:
+            rclpy.spin(node)
+            return
+        except (KeyboardInterrupt, ExternalShutdownException):
+            raise
+        except RuntimeError as exc:
+            # rclpy failed to take one message (seen in CI when the publisher was SIGKILLed
+            # mid-write, and when a take races the SIGINT shutdown; also
+            # ros/joint_state_publisher#117). One lost message is not worth the node: say so
+            # and spin on, unless the context is already shut down.
+            if not node.context.ok():
+                return
+            node.get_logger().warning(f"a message could not be taken and is lost: {exc}")
+        except Exception as exc:  # a message or request handler failed: not worth the node
+            if not node.context.ok():
+                return
+            node.get_logger().error("a callback failed and was skipped: "
+                                    + "".join(traceback.format_exception(exc)).rstrip())

@@ -29,6 +29,8 @@ import threading
 import time
 
 from builtin_interfaces.msg import Time
+from rclpy.clock import Clock as NodeClock
+from rclpy.clock import ClockType
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
@@ -153,7 +155,10 @@ class PlantNode(Node):
             f"noise {'on' if p['noise'] else 'off'}")
         if self.mode == "lockstep":
             self.clock_pub = self.create_publisher(Clock, "/clock", STREAM_PUBLISHER_QOS)
-            self.create_timer(LOCKSTEP_REPEAT_PERIOD, self._lockstep_watch)
+            # Wall time: under use_sim_time the node clock is this plant's own /clock, which
+            # stands still while the plant waits for a command.
+            self.create_timer(LOCKSTEP_REPEAT_PERIOD, self._lockstep_watch,
+                              clock=NodeClock(clock_type=ClockType.STEADY_TIME))
             self._publish_state()
             self.command_loop.start()
         else:

@@ -118,3 +118,26 @@ def test_two_namespaced_stacks_run_side_by_side_without_crosstalk(stack):
     assert [r.trajectory_id for r in elbow.results] == [calls["elbow"].trajectory_id]
     assert math.degrees(wrist.results[0].e_max) < 0.05
     assert math.degrees(elbow.results[0].e_max) > 0.3
+
+
+def test_a_failed_sensor_state_gets_a_reason_not_a_crash(launch, probe):
+    """A PlantState with a non-finite angle (a failed sensor, or a forged message) and then a
+    run request: refused with the reason; the controller stays up and serves the next one."""
+    from rclpy.qos import QoSProfile, ReliabilityPolicy
+
+    from pneumatic_joint_msgs.msg import PlantState
+
+    controller = launch("pneumatic_joint_control", "controller", params={"mode": "lockstep"})
+    pub = probe.node.create_publisher(PlantState, "plant_state",
+                                      QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
+    probe.spin_until(lambda: pub.get_subscription_count() > 0, 30, "the controller's state sub")
+    client = probe.node.create_client(RunTrajectory, "run_trajectory")
+    for angle in (NAN, INF):
+        for _ in range(50):  # until the controller has taken the state
+            pub.publish(PlantState(step=0, angle=angle, velocity=0.0, pressure_1=4e5,
+                                   pressure_2=4e5))
+            response = probe.call(client, request())
+            if "no plant state" not in response.message:
+                break
+        assert not response.accepted and "angle" in response.message, response.message
+        assert controller.running(), controller.output()[-2000:]

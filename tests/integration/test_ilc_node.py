@@ -92,6 +92,9 @@ def test_lockstep_equals_offline_on_suite_trajectories(ros_domain, tmp_path, nam
         for key in ("e_max_deg", "e_rms_deg", "start_error_deg"):
             assert abs(math.radians(ros[key] - off[key])) < 1e-9, (key, ros, off)
     assert lockstep[2]["e_max_deg"] < lockstep[0]["e_max_deg"]
+    # The table the ILC learned from the last trial (for a next run) is no warning.
+    controller_log = "".join(p.read_text() for p in (tmp_path / "logs").glob("*controller*"))
+    assert "trial 3" in controller_log and "ignored" not in controller_log
 
 
 def test_forget_table_service_and_reload(launch, probe, tmp_path, waypoint_file):

@@ -55,6 +55,17 @@ def test_lockstep_runs_are_identical_and_physical(launch, probe):
     assert first[-1][1] > 0.0, "p1 > p2 must turn the joint positive"
 
 
+def test_lockstep_plant_under_use_sim_time_still_repeats_and_steps(launch, probe):
+    """use_sim_time (the usual launch pattern) makes the node clock the plant's own /clock,
+    which stands still while it waits: its repeat of an unanswered state runs on wall time,
+    so a controller that joins after the first state still gets one and the plant steps."""
+    plant = launch("pneumatic_joint_sim", "plant",
+                   params={"mode": "lockstep", "use_sim_time": True})
+    states = drive_lockstep(probe, 100)
+    assert [s[0] for s in states] == list(range(100))
+    assert plant.stop() == 0, plant.output()
+
+
 def test_reset_service_returns_the_joint_to_its_initial_state(launch, probe):
     launch("pneumatic_joint_sim", "plant", params={"mode": "lockstep"})
     states = drive_lockstep(probe, 300)

@@ -525,6 +525,47 @@ def test_ilc_restarted_mid_trial_reloads_its_tables_and_learning_goes_on(ros_con
         check_ilc_restarted(phase)
 
 
+def test_lockstep_plant_restarted_mid_trial_is_served(ros_context, tmp_path):
+    """A lockstep plant stopped (SIGINT) in trial 2 and started again: it counts its steps
+    from 0 again. The controller recognises the plant going back, aborts the run with the
+    reason and serves the new plant at once: its steps follow each other, and a new run is
+    accepted and gives its results."""
+    stack, _ = lockstep_stack(tmp_path)
+    client = StackClient(ros_context)
+    try:
+        client.wait_ready(check=stack.check_running)
+        response = client.start_run(short_run(3))
+        assert response.accepted, response.message
+        progress = Progress(client, response.trajectory_id)
+        client.spin_until(lambda: progress.reached(2, 1), 120, "trial 2 under way",
+                          stack.check_running)
+        progress.close()
+        stopped, _ = replace(stack, "plant", signal.SIGINT)
+        stopped.check(signal.SIGINT)
+        client.spin_until(lambda: any(e.event == "aborted" for e in client.events), 30,
+                          "the run aborted", stack.check_running)
+        aborted = [e for e in client.events if e.event == "aborted"][-1]
+        assert "plant went back" in aborted.message, aborted.message
+        # The new plant steps at the pace of the controller's answers, not once per its 10 s
+        # command timeout: a few hundred steps within seconds.
+        client.first_step = None
+        client.watch_states()
+        client.spin_until(lambda: client.first_step is not None
+                          and client.last_step >= client.first_step + 300, 15,
+                          "the new plant stepping", stack.check_running)
+        client.wait_ready(check=stack.check_running)
+        known = len(client.results)
+        again = client.start_run(short_run(1))
+        assert again.accepted, again.message
+        client.spin_until(lambda: len(client.results) > known, 60, "the new run's result",
+                          stack.check_running)
+        assert client.results[-1].complete
+    finally:
+        client.destroy()
+        codes = stack.stop()
+    assert all(code == 0 for code in codes.values()), codes
+
+
 # --- controller ------------------------------------------------------------------------------
 def endpoint_gids(client: StackClient, topic: str, node_name: str) -> set[bytes]:
     return {bytes(info.endpoint_gid) for info in client.node.get_publishers_info_by_topic(topic)
