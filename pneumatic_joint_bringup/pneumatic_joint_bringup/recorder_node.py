@@ -16,9 +16,9 @@ is written by :class:`~pneumatic_joint_bringup.bag_writer.Rosbag2McapWriter` in 
   the message when the middleware gives none), publish time = the publisher's source
   timestamp. Wall time, also in lockstep: simulated time is in the recorded ``/clock`` and the
   messages' header stamps, and wall time keeps the bag ordered the way it was received.
-- Stop with SIGINT (or SIGTERM): the node stops spinning, takes every message the middleware
-  received before the signal (not those that keep arriving from a running stack), closes the
-  bag (MCAP summary, metadata.yaml), prints its path and exits 0.
+- Stop with SIGINT (or SIGTERM, or SIGHUP: a closed terminal): the node stops spinning, takes
+  every message the middleware received before the signal (not those that keep arriving from
+  a running stack), closes the bag (MCAP summary, metadata.yaml), prints its path and exits 0.
   rclpy's own signal handler is not installed (it would shut the context down before the bag is
   closed).
 - The bag path comes only from the ``output`` parameter, never from a message.
@@ -55,6 +55,7 @@ from pneumatic_joint_bringup.bag_writer import (
     qos_profile_dict,
     type_description_hash,
 )
+from pneumatic_joint_sim.node_main import STOP_SIGNALS
 from pneumatic_joint_sim.ros_parameters import ParamSpec, declare_parameters
 
 # The topics of one joint stack (relative: they follow the node's namespace) and /clock.
@@ -285,7 +286,7 @@ def main(args=None) -> int:
     # Our own handlers: rclpy's would shut the context down (and raise in spin) before the bag
     # is closed; here SIGINT only ends the spin loop and the bag is closed below.
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    previous = {sig: signal.signal(sig, on_signal) for sig in (signal.SIGINT, signal.SIGTERM)}
+    previous = {sig: signal.signal(sig, on_signal) for sig in STOP_SIGNALS}
     code = 0
     try:
         node = RecorderNode()

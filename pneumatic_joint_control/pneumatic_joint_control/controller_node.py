@@ -61,7 +61,7 @@ from pneumatic_joint_msgs.msg import (
 )
 from pneumatic_joint_msgs.srv import RunTrajectory
 from pneumatic_joint_sim.message_loop import MessageLoop
-from pneumatic_joint_sim.node_main import run_node
+from pneumatic_joint_sim.node_main import run_node, wait_for_acks
 from pneumatic_joint_sim.profile import ProfileError, load_profile
 from pneumatic_joint_sim.realtime_loop import (
     REALTIME_PRIORITY_PARAMETER,
@@ -111,6 +111,9 @@ PARAMETERS = [
               "if they are at most this many (the trial stays complete and can teach); more "
               "are skipped and the trial is not learned from. 0: always skip.", 0, 100,
               read_only=True),
+    ParamSpec("plant_timeout", 2.0, "Lockstep: wall time without a plant state after which a "
+              "run in progress is aborted (a waiting plant repeats its state every 50 ms), s.",
+              0.1, 600.0),
     ParamSpec("table_wait_timeout", 5.0, "Lockstep: longest wall time to wait for the ILC's "
               "table of the next trial before running it without, s.", 0.0, 60.0),
     ParamSpec("timing_report_period", 1.0, "Realtime: period of the loop_timing report, s.",
@@ -145,7 +148,7 @@ class ControllerNode(Node):
         self._pending: PlantState | None = None  # lockstep: a state held for a table
         self._wait_started = 0.0
         self._last_state: PlantState | None = None
-        self._last_arrival: float | None = None  # realtime: wall time the last state came
+        self._last_arrival: float | None = None  # wall time the last state came
         self._plant_lost = False  # realtime: the watchdog fired since the last state
         # realtime: the plant's silence, not counting pauses of this process (a few periods)
         self._silence = SilenceWatchdog(max_step=OWN_PAUSE_PERIODS * self.dt)
@@ -172,7 +175,7 @@ class ControllerNode(Node):
         self.create_service(Trigger, "stop", self._on_stop)
         if self.mode == "lockstep":
             # Wall time: simulated time stands still while the plant waits for us.
-            self.create_timer(0.01, self._check_table_wait,
+            self.create_timer(0.01, self._check_lockstep_waits,
                               clock=Clock(clock_type=ClockType.STEADY_TIME))
         else:
             self.get_logger().info(make_process_realtime(p["realtime_priority"]))
@@ -267,7 +270,7 @@ class ControllerNode(Node):
     def _on_state(self, msg: PlantState) -> None:
         """(Loop thread.) Answer a state of the plant."""
         with self._lock:
-            self._last_state = msg
+            self._last_state, self._last_arrival = msg, time.monotonic()
             if self._answered is not None and msg.step == self._answered[0]:
                 self.command_pub.publish(self._answered[1])  # the plant repeated the state
                 return
@@ -310,6 +313,21 @@ class ControllerNode(Node):
         self._answered = (msg.step, command)
         self.command_pub.publish(command)
         self._publish_step_outputs(out)
+
+    def _check_lockstep_waits(self) -> None:
+        """(Timer, wall time.) The plant's silence and the wait for a table."""
+        with self._lock:
+            silent = None if self._last_arrival is None else time.monotonic() - self._last_arrival
+            limit = self.get_parameter("plant_timeout").value
+            if silent is not None and silent > limit \
+                    and self.sequencer.phase in ("approach", "rest", "trial"):
+                # A waiting lockstep plant repeats its state every few tens of ms: this long a
+                # silence is a plant gone.
+                result = self._abort_run(f"no plant state for {silent:.1f} s (lockstep)")
+                self._pending = None
+                if result is not None:
+                    self._publish_result(result)
+        self._check_table_wait()
 
     def _check_table_wait(self) -> None:
         timeout = self.get_parameter("table_wait_timeout").value
@@ -433,7 +451,23 @@ class ControllerNode(Node):
                if self.mode == "realtime" else ""))
 
     def shutdown(self) -> None:
+        """Deactivate, as a ros2_control controller does: the run ended ("stopped", with the
+        result of a trial cut short) and zero flow commanded, then the loop thread stopped."""
         self.state_loop.stop()
+        with self._lock:
+            running = self.sequencer.phase in ("approach", "rest", "trial")
+            result = self.sequencer.stop("the controller was shut down")
+            if running:
+                self._publish_event("stopped", "the controller was shut down")
+                self.get_logger().info("shut down in a run: run stopped, valves closed")
+            if result is not None:
+                self._publish_result(result)
+            # Zero flow, the valves' safe state, answering the newest state of the plant.
+            last = self._last_state
+            command = ValveCommand(step=last.step if last is not None else 0)
+            command.header.stamp = self.get_clock().now().to_msg()
+            self.command_pub.publish(command)
+        wait_for_acks(self.command_pub, self.event_pub, self.result_pub)
 
 
 def _measurement(msg: PlantState) -> Measurement:

@@ -4,7 +4,7 @@ Paper eq. 10 is a pure PI, ``tau_PI = k_p e + k_I int e dt`` with ``e = phi_d - 
 through the (fast) pressure loop on the inertia J, it gives the loop
 ``J s² + k_p s + k_I`` per s: no damping term at all, so the closed loop oscillates and only the
 pressure-loop lag and friction keep it stable. This module deviates from the paper on purpose
-(as DESIGN section 5 asks) and computes
+and computes
 
     tau_fb = J phi_dd_d + k_d (phi_d_d - phi_d) + k_p e + k_I int e dt
 

@@ -21,6 +21,7 @@ from __future__ import annotations
 
 import math
 import os
+import re
 import sys
 import threading
 import time
@@ -32,6 +33,7 @@ from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 
 from pneumatic_joint_control.joint_controller import GainsError, load_gains
+from pneumatic_joint_control.trajectory import MAX_SAMPLES
 from pneumatic_joint_ilc.laws import DEFAULT_LAW, LAW_DEFAULTS, ConvergenceError
 from pneumatic_joint_ilc.learner import (
     DEFAULT_DISTURBANCE_LIMIT,
@@ -53,6 +55,8 @@ from pneumatic_joint_sim.topic_qos import LATCHED_QOS, TRIAL_QOS
 # of them, not from the result: under load the samples (another topic, or through a relay)
 # can lag the result by seconds, and they are complete all the same.
 RESULT_GRACE = 1.0
+#: A trajectory id: the first 16 hex digits of a SHA-256 (``Trajectory.trajectory_id``).
+TRAJECTORY_ID = re.compile(r"[0-9a-f]{16}")
 
 LAW_PARAMETERS = [
     ParamSpec("law", DEFAULT_LAW, "Learning law: feedback (feedback-error learning, the "
@@ -135,6 +139,7 @@ class IlcNode(Node):
         self._lock = threading.Lock()
         self.assembler = TrialAssembler()
         self.run: RunEvent | None = None
+        self._started: RunEvent | None = None  # the last run seen to start (results of it count)
         self._pending_result: TrialResult | None = None
         self._pending_since = 0.0
         self._grace_over = False
@@ -180,7 +185,11 @@ class IlcNode(Node):
             if msg.event != "started":
                 self.run = None
                 return
-            self.run = msg
+            problem = self._run_problem(msg)
+            if problem is not None:
+                self.get_logger().warning(f"run event ignored: {problem}")
+                return
+            self.run = self._started = msg
             self.assembler = TrialAssembler()
             self._pending_result = None
             if not msg.learning:
@@ -207,8 +216,36 @@ class IlcNode(Node):
             if pending is not None and self.assembler.samples >= pending.expected_samples:
                 self._finish(pending)
 
+    def _run_problem(self, msg: RunEvent) -> str | None:
+        """Why a "started" event cannot be a run of this stack's controller, or None."""
+        if not TRAJECTORY_ID.fullmatch(msg.trajectory_id):
+            return f"trajectory id {msg.trajectory_id!r} is not 16 hex digits"
+        if not 1 <= msg.samples <= MAX_SAMPLES:
+            return f"{msg.samples} samples per trial, outside 1..{MAX_SAMPLES}"
+        if not math.isclose(msg.sample_period, self.dt, rel_tol=1e-9):
+            return f"sample period {msg.sample_period} s, this ILC learns at {self.dt} s"
+        return None
+
+    def _result_problem(self, msg: TrialResult) -> str | None:
+        """Why a result is not one of the run this ILC saw start, or None."""
+        run = self._started
+        if run is None:
+            return "no run was seen to start"
+        if (msg.trajectory_id, msg.expected_samples) != (run.trajectory_id, run.samples):
+            return (f"it is for trajectory {msg.trajectory_id!r} of {msg.expected_samples} "
+                    f"samples, the run is {run.trajectory_id!r} of {run.samples}")
+        if not 1 <= msg.trial <= run.repetitions:
+            return f"trial {msg.trial} is outside the run's 1..{run.repetitions}"
+        if not (math.isfinite(msg.e_max) and math.isfinite(msg.e_rms)):
+            return f"non-finite figures (e_max {msg.e_max}, e_rms {msg.e_rms})"
+        return None
+
     def _on_result(self, msg: TrialResult) -> None:
         with self._lock:
+            problem = self._result_problem(msg)
+            if problem is not None:
+                self.get_logger().warning(f"trial result {msg.trial} ignored: {problem}")
+                return
             if not msg.learning:
                 self.assembler = TrialAssembler()
                 return

@@ -2,7 +2,7 @@
 
 The controller streams ``TrialSample`` (trial, k, trajectory id, reference, angle, error,
 feedforward torque) at the control rate and ends a trial with a ``TrialResult``. Only a trial
-received completely and in order may feed the learning (DESIGN section 6): a gap, a duplicate
+received completely and in order may feed the learning: a gap, a duplicate
 or an out-of-order sample, a change of trial or trajectory in the middle, an abort, a
 non-finite value or a sample count other than expected makes it an ``IncompleteTrial``.
 """

@@ -1,4 +1,4 @@
-# Default joint (DESIGN section 4): a cobot swivel drive, ~6 N m at 6 bar difference.
+# Default joint: a cobot swivel drive, ~6 N m at 6 bar difference.
 # SI units; keys ending in _deg are degrees.
 name: default_joint
 v_spec: 1.0e-5          # specific displacement A_eff r_eff, m³/rad

@@ -25,7 +25,7 @@ SINE = RunTrajectory.Request(preset="sine", parameters=[0.3, 0.2, 2.0], repetiti
 
 @pytest.fixture
 def realtime_stack(ros_context, tmp_path):
-    # This shared VM has scheduling spikes of tens of ms (DESIGN section 2): with the default
+    # This shared VM has scheduling spikes of tens of ms: with the default
     # 20 ms watchdog a trial can abort with the plant alive. The test is about a dead plant.
     stack = JointStack(ExperimentConfig(mode="realtime"), tmp_path / "logs", ilc=False,
                        controller_params={"watchdog_timeout": 0.2})
@@ -157,3 +157,48 @@ def test_lost_trial_samples_are_detected_and_do_not_corrupt_learning(ros_context
     # Learned from trial 2 (and trial 3 if the ILC saved it before it was stopped), never 1.
     learned = [h["trial"] for h in json.loads((tables / f"{tid}.json").read_text())["history"]]
     assert learned[0] == 2 and 1 not in learned, learned
+
+
+def test_forged_runs_and_results_do_not_crash_or_teach_the_ilc(launch, probe, tmp_path):
+    """Forged messages on the ILC's topics, as a user's script on the domain would send them:
+    a "started" event of 2^32-1 samples (a 32 GiB table) or a non-hex id, results of another
+    size or with infinite figures. Each is ignored with a warning; the ILC stays up, learns
+    nothing, and still answers a real run's start with its table."""
+    from pneumatic_joint_msgs.msg import TrialResult
+    from pneumatic_joint_sim.topic_qos import TRIAL_QOS
+
+    tables = tmp_path / "tables"
+    ilc = launch("pneumatic_joint_ilc", "ilc", params={"table_dir": str(tables)})
+    events = probe.node.create_publisher(RunEvent, "run_event", LATCHED_QOS)
+    results = probe.node.create_publisher(TrialResult, "trial_result", TRIAL_QOS)
+    seen: list[FeedforwardTable] = []
+    probe.node.create_subscription(FeedforwardTable, "feedforward_table", seen.append,
+                                   LATCHED_QOS)
+    probe.spin_until(lambda: events.get_subscription_count() > 0
+                     and results.get_subscription_count() > 0, 30, "the ILC's subscriptions")
+    tid = "0123456789abcdef"
+    for forged in (RunEvent(event="started", trajectory_id=tid, repetitions=3,
+                            samples=2**32 - 1, sample_period=1e-3, learning=True),
+                   RunEvent(event="started", trajectory_id="../../x", repetitions=3,
+                            samples=100, sample_period=1e-3, learning=True)):
+        events.publish(forged)
+        deadline = time.monotonic() + 0.5
+        probe.spin_until(lambda end=deadline: time.monotonic() > end, 5)
+    real = RunEvent(event="started", trajectory_id=tid, repetitions=3, samples=100,
+                    sample_period=1e-3, learning=True)
+    events.publish(real)
+    probe.spin_until(lambda: any(t.trajectory_id == tid for t in seen), 10, "the table")
+    for forged in (TrialResult(trial=1, trajectory_id=tid, learning=True, samples=2**32 - 1,
+                               expected_samples=2**32 - 1, complete=True),
+                   TrialResult(trial=1, trajectory_id=tid, learning=True, samples=100,
+                               expected_samples=100, complete=True, e_max=float("inf"),
+                               e_rms=0.1)):
+        results.publish(forged)
+    t0 = time.monotonic()
+    probe.spin_until(lambda: time.monotonic() - t0 > 1.5, 5)  # past the result grace
+    assert ilc.running(), ilc.output()[-3000:]
+    output = ilc.output()
+    assert "run event ignored" in output and "16 hex digits" in output
+    assert output.count("trial result 1 ignored") == 2, output[-3000:]
+    assert not (tables / f"{tid}.json").exists(), "nothing is learned from a forged trial"
+    assert [t.trial for t in seen if t.trajectory_id == tid] == [1]

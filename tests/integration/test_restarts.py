@@ -54,6 +54,7 @@ from pneumatic_joint_ilc.table_store import TableRecord, TableStore
 from pneumatic_joint_msgs.msg import FeedforwardTable, TrialSample, ValveCommand
 from pneumatic_joint_msgs.srv import RunTrajectory
 from pneumatic_joint_sim.profile import load_profile
+from pneumatic_joint_sim.topic_qos import STREAM_SUBSCRIPTION_QOS
 from ros_harness import fastdds_shm_files, new_context
 
 pytestmark = pytest.mark.integration
@@ -560,6 +561,71 @@ def test_lockstep_plant_restarted_mid_trial_is_served(ros_context, tmp_path):
         client.spin_until(lambda: len(client.results) > known, 60, "the new run's result",
                           stack.check_running)
         assert client.results[-1].complete
+    finally:
+        client.destroy()
+        codes = stack.stop()
+    assert all(code == 0 for code in codes.values()), codes
+
+
+def test_lockstep_run_ends_when_the_plant_is_gone(ros_context, tmp_path):
+    """A lockstep plant killed mid-trial: after ``plant_timeout`` of wall time without a
+    state the controller aborts the run with the reason (it stayed "in progress" forever)."""
+    stack, _ = lockstep_stack(tmp_path, plant_timeout=1.0)
+    client = StackClient(ros_context)
+    try:
+        client.wait_ready(check=stack.check_running)
+        response = client.start_run(short_run(3))
+        assert response.accepted, response.message
+        progress = Progress(client, response.trajectory_id)
+        client.spin_until(lambda: progress.reached(1, 100), 120, "trial 1 under way",
+                          stack.check_running)
+        progress.close()
+        killed = time.monotonic()
+        stop_node(stack, "plant", signal.SIGKILL).check(signal.SIGKILL)
+        client.spin_until(lambda: any(e.event == "aborted" for e in client.events), 10,
+                          "the run aborted")
+        assert time.monotonic() - killed < 5.0
+        aborted = [e for e in client.events if e.event == "aborted"][-1]
+        assert "no plant state for" in aborted.message, aborted.message
+        client.spin_until(lambda: any(r.trial == 1 and not r.complete for r in client.results),
+                          10, "the cut trial's result")
+    finally:
+        client.destroy()
+        codes = stack.stop()
+    assert all(code == 0 for code in codes.values()), codes
+
+
+@pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP],
+                         ids=lambda sig: sig.name)
+def test_controller_stopped_mid_run_ends_it_with_zero_flow(ros_context, tmp_path, sig):
+    """The controller stopped in trial 2 of 5 by SIGINT, SIGTERM or SIGHUP (a closed
+    terminal) deactivates as a ros2_control controller does: exit 0, the run ended
+    ("stopped", with the cut trial's result) and zero flow its last command."""
+    stack, _ = lockstep_stack(tmp_path)
+    client = StackClient(ros_context)
+    latest: dict[str, ValveCommand] = {}
+    client.node.create_subscription(ValveCommand, "valve_command",
+                                    lambda msg: latest.update(command=msg),
+                                    STREAM_SUBSCRIPTION_QOS)
+    try:
+        client.wait_ready(check=stack.check_running)
+        response = client.start_run(short_run(5))
+        assert response.accepted, response.message
+        progress = Progress(client, response.trajectory_id)
+        client.spin_until(lambda: progress.reached(2, 100), 120, "trial 2 under way",
+                          stack.check_running)
+        progress.close()
+        before = latest["command"]
+        assert (before.mass_flow_1, before.mass_flow_2) != (0.0, 0.0), "flow before the stop"
+        stopped = stop_node(stack, "controller", sig)
+        assert stopped.code == 0, stopped.process.output()[-2000:]
+        client.spin_until(lambda: any(e.event == "stopped" for e in client.events), 10,
+                          "the run's stopped event")
+        spin_for(client, 0.5, "the last commands")
+        last = latest["command"]
+        assert (last.mass_flow_1, last.mass_flow_2) == (0.0, 0.0)
+        cut = [r for r in client.results if r.trial == 2]
+        assert cut and not cut[-1].complete and "shut down" in cut[-1].abort_reason
     finally:
         client.destroy()
         codes = stack.stop()
