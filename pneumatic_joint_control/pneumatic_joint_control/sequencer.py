@@ -266,7 +266,9 @@ class TrialSequencer:
             torque: tau_ILC[k], N m, shape (N,).
 
         Returns:
-            None if stored, else why it was ignored.
+            None if stored, else why it was ignored: no run, learning off, another trajectory,
+            a bad trial number, shape or value, a torque beyond the drive's, or a trial other
+            than the next one (or the running one).
         """
         traj = self._trajectory
         if traj is None or self.phase in ("idle", "done"):
@@ -284,6 +286,14 @@ class TrialSequencer:
         bad = ~np.isfinite(table)
         if bad.any():
             return f"table has non-finite values (first at sample {int(np.flatnonzero(bad)[0])})"
+        peak, drive = float(np.max(np.abs(table))), self.controller.profile.max_torque
+        if peak > drive:
+            return f"table reaches {peak:.4g} N m, more than the drive's {drive:.4g} N m"
+        if trial > min(self._trial + 1, self._repetitions):
+            # Only the next trial's table is kept: a store that others could fill at will
+            # would not be bounded.
+            return (f"table for trial {trial}: the run is at trial {self._trial} of "
+                    f"{self._repetitions}, only the next trial's table is taken")
         # Central differences inside, one-sided at the ends: the pressure-rate feedforward.
         rate = np.gradient(table, traj.dt)
         self._tables[int(trial)] = (table.tolist(), rate.tolist())

@@ -183,7 +183,8 @@ class IlcNode(Node):
     def _on_run_event(self, msg: RunEvent) -> None:
         with self._lock:
             if msg.event != "started":
-                self.run = None
+                if self.run is not None and msg.trajectory_id == self.run.trajectory_id:
+                    self.run = None  # the run ended; an end of another run changes nothing
                 return
             problem = self._run_problem(msg)
             if problem is not None:
@@ -306,6 +307,13 @@ class IlcNode(Node):
             torque=np.asarray(torque, dtype=float)))
 
     def _on_forget(self, request: ForgetTable.Request, response: ForgetTable.Response):
+        with self._lock:
+            in_use = self.run is not None and self.run.trajectory_id == request.trajectory_id
+        if in_use:
+            response.success = False
+            response.message = (f"the table of {request.trajectory_id} is in use by the run in "
+                                "progress: stop the run first")
+            return response
         try:
             with self._lock:
                 existed = self.learner.forget(request.trajectory_id)

@@ -15,7 +15,7 @@ from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.processes import NodeProcess
 from pneumatic_joint_bringup.stack import JointStack, StackClient
 from pneumatic_joint_msgs.msg import FeedforwardTable, RunEvent, TrialSample
-from pneumatic_joint_msgs.srv import RunTrajectory
+from pneumatic_joint_msgs.srv import ForgetTable, RunTrajectory
 from pneumatic_joint_sim.topic_qos import LATCHED_QOS
 
 pytestmark = pytest.mark.integration
@@ -202,3 +202,13 @@ def test_forged_runs_and_results_do_not_crash_or_teach_the_ilc(launch, probe, tm
     assert output.count("trial result 1 ignored") == 2, output[-3000:]
     assert not (tables / f"{tid}.json").exists(), "nothing is learned from a forged trial"
     assert [t.trial for t in seen if t.trajectory_id == tid] == [1]
+    # The table of the run in progress cannot be forgotten (the next trial would write it
+    # back); once the run has ended it can.
+    forget = probe.node.create_client(ForgetTable, "forget_table")
+    busy = probe.call(forget, ForgetTable.Request(trajectory_id=tid))
+    assert not busy.success and "in use by the run in progress" in busy.message
+    events.publish(RunEvent(event="finished", trajectory_id=tid, repetitions=3, samples=100,
+                            sample_period=1e-3, learning=True))
+    deadline = time.monotonic() + 0.5
+    probe.spin_until(lambda: time.monotonic() > deadline, 5)
+    assert probe.call(forget, ForgetTable.Request(trajectory_id=tid)).success

@@ -531,7 +531,9 @@ def test_lockstep_plant_restarted_mid_trial_is_served(ros_context, tmp_path):
     from 0 again. The controller recognises the plant going back, aborts the run with the
     reason and serves the new plant at once: its steps follow each other, and a new run is
     accepted and gives its results."""
-    stack, _ = lockstep_stack(tmp_path)
+    # A plant_timeout longer than the new plant's start-up: the step going back is what ends
+    # the run here, not the silence.
+    stack, _ = lockstep_stack(tmp_path, plant_timeout=60.0)
     client = StackClient(ros_context)
     try:
         client.wait_ready(check=stack.check_running)
@@ -684,8 +686,16 @@ def check_controller_restarted(phase: dict) -> None:
           f"{[(r.table_trial, r.table_source) for r in results]}, served "
           f"{[t.trial for t in phase['served']]}")
     what = f"controller {sig.name}"
-    # The old controller finished trial 1 only; trial 2 died with it (no result).
-    assert phase["old_results"] == 1 and [r.trial for r in results] == [1, 1, 2], what
+    # The old controller finished trial 1 only. Stopped by SIGINT it ended the run first and
+    # reported trial 2 as cut short; killed, trial 2 died with it (no result).
+    old = results[:phase["old_results"]]
+    if sig == signal.SIGINT:
+        assert [(r.trial, r.complete) for r in old] == [(1, True), (2, False)], what
+        assert "shut down" in old[1].abort_reason, what
+    else:
+        assert [(r.trial, r.complete) for r in old] == [(1, True)], what
+    results = [old[0], *results[phase["old_results"]:]]
+    assert [r.trial for r in results] == [1, 1, 2], what
     assert all(r.complete for r in results), what
     assert [h["trial"] for h in phase["before"]["history"]] == [1], what
     # The ILC served the learned table for the new run's trial 1: the one of before the kill
@@ -698,9 +708,11 @@ def check_controller_restarted(phase: dict) -> None:
     assert [(r.table_trial, r.table_source) for r in results[1:]] == \
         [(1, "matched"), (2, "matched")], what
     # Learning goes on: the new run's trial 1 starts where the learning was (far below the
-    # first trial's error), its trial 2 learned from it is lower again.
-    assert e[1] < e[0], what
-    assert e[2] < e[1], what
+    # first trial's error), its trial 2 learned from it is lower again. In RMS: a trial's
+    # e_max can be its start error.
+    rms = [r.e_rms for r in results]
+    assert rms[1] < rms[0], what
+    assert rms[2] < rms[1], what
     assert [h["trial"] for h in phase["after"]["history"]] == [1, 1, 2], what
     assert "controller for" in phase["log"], what
 

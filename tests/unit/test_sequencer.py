@@ -288,6 +288,23 @@ def test_invalid_tables_are_ignored(args, reason):
     assert all(o.sample.feedforward_torque == 0.0 for o in outs)
 
 
+def test_tables_beyond_the_drive_or_for_later_trials_are_refused():
+    """A table of more torque than the drive has, or for a trial after the next one (a store
+    anyone on the network could fill), is not taken."""
+    seq, _ = make()
+    seq.start(TRAJ, 3, True, 0.0)
+    drive = PROFILE.max_torque
+    got = seq.offer_table(TRAJ.trajectory_id, 1, np.full(TRAJ.samples, 1e6))
+    assert got is not None and "more than the drive's" in got
+    assert seq.offer_table(TRAJ.trajectory_id, 1, np.full(TRAJ.samples, drive)) is None
+    got = seq.offer_table(TRAJ.trajectory_id, 2, table(0.1))
+    assert got is not None and "only the next trial's table" in got
+    until_trial_start(seq)
+    run_trial(seq)
+    assert seq.offer_table(TRAJ.trajectory_id, 2, table(0.1)) is None
+    assert "only the next" in seq.offer_table(TRAJ.trajectory_id, 4, table(0.1))
+
+
 def test_tables_refused_without_learning_or_run():
     seq, _ = make()
     assert seq.offer_table(TRAJ.trajectory_id, 1, table(0.1)) == "no run in progress"
