@@ -135,6 +135,8 @@ class ControllerNode(Node):
         self.profile = load_profile(p["profile"])
         gains = load_gains(p["gains_file"] or default_gains_file(), self.profile.name)
         self.mode = p["mode"]
+        self._plant_timing = (PlantState.TIMING_LOCKSTEP if self.mode == "lockstep"
+                              else PlantState.TIMING_REALTIME)
         self.joint_name = p["joint_name"]
         self.dt = 1.0 / p["rate_hz"]
         # Lockstep never passes a sample (one step per state): only realtime catches up.
@@ -204,6 +206,11 @@ class ControllerNode(Node):
                 elif not math.isfinite(current):
                     reason = (f"the last plant state's angle is {current}: no run starts from "
                               "a failed sensor")
+                elif self._last_state.timing_mode != self._plant_timing:
+                    plant = ("lockstep" if self._last_state.timing_mode
+                             == PlantState.TIMING_LOCKSTEP else "realtime")
+                    reason = (f"the plant runs in {plant} mode, this controller in "
+                              f"{self.mode}: start both with the same mode parameter")
                 elif self.sequencer.phase in ("approach", "rest", "trial"):
                     reason = (f"a run is in progress (trial {self.sequencer.trial} of "
                               f"{self.sequencer.repetitions}): call stop first")

@@ -1,4 +1,6 @@
 # Measured state of the joint at simulation step `step` (paper eq. 4), as the sensors see it.
+uint8 TIMING_LOCKSTEP = 0  # the plant steps once per command and owns simulated time
+uint8 TIMING_REALTIME = 1  # the plant steps on its 1 kHz wall-clock loop
 std_msgs/Header header     # stamp: time of step k (sim time in lockstep)
 uint64 step                # step index k since the plant started (or was reset)
 float64 angle              # joint angle phi, rad
@@ -7,3 +9,5 @@ float64 pressure_1         # chamber 1 pressure p_1 (absolute), Pa
 float64 pressure_2         # chamber 2 pressure p_2 (absolute), Pa
 uint32 command_age         # realtime: steps by which the command integrated into this state
                            # was older than the one due (0: on time; always 0 in lockstep)
+uint8 timing_mode          # the plant's timing mode (TIMING_*): a controller refuses to run
+                           # a trajectory with a plant of the other mode

@@ -92,6 +92,8 @@ PARAMETERS = [
               read_only=True),
     ParamSpec("joint_state_decimation", 10, "Publish sensor_msgs/JointState every N steps.",
               1, 1000, read_only=True),
+    ParamSpec("joint_name", "joint", "Name of the joint in sensor_msgs/JointState (and the "
+              "header's frame_id).", read_only=True),
     ParamSpec("clock_decimation", 10, "Lockstep: publish /clock every N steps (the states "
               "carry the exact step time in their stamps; every message costs a round trip's "
               "share).", 1, 1000, read_only=True),
@@ -131,6 +133,7 @@ class PlantNode(Node):
             initial_p2=p["initial_pressure_2_pa"] or None)
         self.profile = profile
         self.decimation = p["joint_state_decimation"]
+        self.joint_name = p["joint_name"]
         self.clock_decimation = p["clock_decimation"]
         self.missed_commands = 0  # lockstep: steps done with the valves closed
         self._lock = threading.Lock()  # the loop thread and the executor share the sim
@@ -140,6 +143,8 @@ class PlantNode(Node):
         # Steps (and sim time) keep counting across a reset, so /clock never runs backwards.
         self._step_offset = 0
 
+        self._timing_mode = (PlantState.TIMING_LOCKSTEP if self.mode == "lockstep"
+                             else PlantState.TIMING_REALTIME)
         self.state_pub = self.create_publisher(PlantState, "plant_state", STREAM_PUBLISHER_QOS)
         self.joint_pub = self.create_publisher(JointState, "joint_states", STREAM_PUBLISHER_QOS)
         if self.mode == "lockstep":
@@ -185,12 +190,12 @@ class PlantNode(Node):
             self.clock_pub.publish(Clock(clock=stamp))
         msg = PlantState(step=k, angle=angle, velocity=velocity, pressure_1=p1, pressure_2=p2,
                          command_age=self.commands.last_lateness if self.mode == "realtime"
-                         else 0)
+                         else 0, timing_mode=self._timing_mode)
         msg.header.stamp = stamp
-        msg.header.frame_id = "joint"
+        msg.header.frame_id = self.joint_name
         self.state_pub.publish(msg)
         if k % self.decimation == 0:
-            js = JointState(name=["joint"], position=[angle], velocity=[velocity],
+            js = JointState(name=[self.joint_name], position=[angle], velocity=[velocity],
                             effort=[self.profile.v_spec * (p1 - p2)])
             js.header.stamp = stamp
             self.joint_pub.publish(js)

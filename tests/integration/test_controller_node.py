@@ -141,3 +141,19 @@ def test_a_failed_sensor_state_gets_a_reason_not_a_crash(launch, probe):
                 break
         assert not response.accepted and "angle" in response.message, response.message
         assert controller.running(), controller.output()[-2000:]
+
+
+def test_a_mode_mismatch_is_refused_with_the_reason(launch, probe):
+    """A lockstep plant and a controller left at realtime (the default): the run is refused
+    with the reason instead of running on unnoticed."""
+    launch("pneumatic_joint_sim", "plant", params={"mode": "lockstep"})
+    controller = launch("pneumatic_joint_control", "controller",
+                        params={"mode": "realtime", "realtime_priority": 0})
+    client = probe.node.create_client(RunTrajectory, "run_trajectory")
+    for _ in range(50):  # until the controller has a state of the plant
+        response = probe.call(client, request())
+        if "no plant state" not in response.message:
+            break
+    assert not response.accepted
+    assert "the plant runs in lockstep mode, this controller in realtime" in response.message
+    assert controller.running()

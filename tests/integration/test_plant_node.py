@@ -66,6 +66,17 @@ def test_lockstep_plant_under_use_sim_time_still_repeats_and_steps(launch, probe
     assert plant.stop() == 0, plant.output()
 
 
+def test_joint_states_name_the_joint_as_configured(launch, probe):
+    from sensor_msgs.msg import JointState
+
+    launch("pneumatic_joint_sim", "plant", params={"mode": "lockstep", "joint_name": "elbow"})
+    seen: list[JointState] = []
+    probe.node.create_subscription(JointState, "joint_states", seen.append, QOS)
+    drive_lockstep(probe, 50)
+    probe.spin_until(lambda: bool(seen), 10, "a joint state")
+    assert seen[-1].name == ["elbow"] and len(seen[-1].position) == 1
+
+
 def test_reset_service_returns_the_joint_to_its_initial_state(launch, probe):
     launch("pneumatic_joint_sim", "plant", params={"mode": "lockstep"})
     states = drive_lockstep(probe, 300)

@@ -10,6 +10,7 @@ import yaml
 from ament_index_python.packages import get_package_share_directory
 from mcap.reader import make_reader
 from mcap_ros2.decoder import DecoderFactory
+from rclpy.serialization import serialize_message
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
@@ -23,6 +24,7 @@ from pneumatic_joint_bringup.bag_writer import (
     serialize_qos_profiles,
     type_description_hash,
 )
+from pneumatic_joint_msgs.msg import PlantState
 
 STRING = "std_msgs/msg/String"
 PLANT_STATE = "pneumatic_joint_msgs/msg/PlantState"
@@ -110,7 +112,7 @@ def test_size_splitting_writes_numbered_files_listed_in_the_metadata(tmp_path):
             msg = store.types[PLANT_STATE](
                 header=header_type(stamp=time_type(sec=i, nanosec=7), frame_id="joint"), step=i,
                 angle=i * 1e-3, velocity=-i * 1e-2, pressure_1=4e5 + i, pressure_2=4e5 - i,
-                command_age=i % 5)
+                command_age=i % 5, timing_mode=1)
             topic, type_name = "/plant_state", PLANT_STATE
         data = bytes(store.serialize_cdr(msg, type_name))
         t = T0 + i * 1_000_000
@@ -186,7 +188,7 @@ def test_metadata_yaml_fields_match_rosbag2_jazzy(tmp_path):
     with Rosbag2McapWriter(bag, custom_data={"run": "42"}) as writer:
         writer.add_topic("/plant_state", PLANT_STATE,
                          [qos_profile_dict(durability="transient_local")])
-        writer.write("/plant_state", b"\x00\x01\x00\x00" + bytes(60), T0, T0 - 3)
+        writer.write("/plant_state", serialize_message(PlantState()), T0, T0 - 3)
     text = (bag / "metadata.yaml").read_text()
     assert text.startswith("rosbag2_bagfile_information:\n  version: 9\n"
                            "  storage_identifier: mcap\n")
