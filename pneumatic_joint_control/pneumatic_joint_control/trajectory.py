@@ -42,6 +42,9 @@ MIN_SAMPLES = 10
 #: Absolute cap on the samples of one trajectory: 600 s at 1 kHz. It bounds the memory of a
 #: trial (four references, the recorded error and one ILC table: ~30 MB) whatever the request.
 MAX_SAMPLES = 600_001
+#: Largest number of plateaus, waypoints or points of one trajectory; checked before any work,
+#: so that a request is refused at once instead of tying the controller up.
+MAX_POINTS = 10_000
 #: Speed and acceleration tolerance of the "starts and ends at rest" check, rad/s and rad/s².
 REST_TOLERANCE = 1e-3
 
@@ -219,6 +222,8 @@ def rest_move(plateaus: Sequence[tuple[float, float]], move_time: Sequence[float
     dt = _check_dt(dt)
     if isinstance(plateaus, (str, bytes)) or len(plateaus) == 0:
         raise TrajectoryError("rest_move needs at least one (hold_time, angle) plateau")
+    if len(plateaus) > MAX_POINTS:
+        raise TrajectoryError(f"rest_move has {len(plateaus)} plateaus, at most {MAX_POINTS}")
     holds, angles = [], []
     for i, plateau in enumerate(plateaus):
         if len(plateau) != 2:
@@ -246,17 +251,23 @@ def rest_move(plateaus: Sequence[tuple[float, float]], move_time: Sequence[float
     velocity = np.zeros_like(t)
     acceleration = np.zeros_like(t)
     jerk = np.zeros_like(t)
-    t0 = holds[0]
+    starts, t0 = [], holds[0]
     for i, m in enumerate(moves):
-        height = angles[i + 1] - angles[i]
-        s, ds, dds, ddds = septic_blend((t - t0) / m)
-        # Each move overwrites from its start on, so the later plateaus need no extra pass.
-        after = t >= t0
-        angle[after] = angles[i] + height * s[after]
-        velocity[after] = height / m * ds[after]
-        acceleration[after] = height / m**2 * dds[after]
-        jerk[after] = height / m**3 * ddds[after]
+        starts.append(t0)
         t0 += m + holds[i + 1]
+    # Move i writes its samples and the plateau after it, up to the next move's start: every
+    # sample once, O(N + moves) however many moves there are.
+    bounds = [*np.searchsorted(t, starts, side="left").tolist(), t.size]
+    for i, m in enumerate(moves):
+        first, end = bounds[i], bounds[i + 1]
+        if first >= end:
+            continue
+        height = angles[i + 1] - angles[i]
+        s, ds, dds, ddds = septic_blend((t[first:end] - starts[i]) / m)
+        angle[first:end] = angles[i] + height * s
+        velocity[first:end] = height / m * ds
+        acceleration[first:end] = height / m**2 * dds
+        jerk[first:end] = height / m**3 * ddds
     return Trajectory(name, dt, angle, velocity, acceleration, jerk)
 
 
@@ -447,6 +458,11 @@ def from_request(preset: str, parameters: Sequence[float], waypoint_times: Seque
     Raises:
         TrajectoryError: malformed request or a trajectory that fails ``validate``.
     """
+    for values, what in ((parameters, "parameters"), (waypoint_times, "waypoint_times"),
+                         (waypoint_angles, "waypoint_angles")):
+        if len(values) > 2 * MAX_POINTS + 1:  # cheap checks first: nothing built yet
+            raise TrajectoryError(f"{what} has {len(values)} values, at most "
+                                  f"{2 * MAX_POINTS + 1}")
     params = _floats(parameters, "parameters")
     times = _floats(waypoint_times, "waypoint_times")
     angles = _floats(waypoint_angles, "waypoint_angles")

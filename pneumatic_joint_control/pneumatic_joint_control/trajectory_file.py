@@ -43,6 +43,7 @@ import numpy as np
 import yaml
 
 from pneumatic_joint_control.trajectory import (
+    MAX_POINTS,
     MAX_SAMPLES,
     Trajectory,
     TrajectoryError,
@@ -61,8 +62,6 @@ _PRESET_KEYS = {
     "rest_move": {"move_time", "plateaus"},
     "sine": {"amplitude", "amplitude_deg", "frequency", "cycles", "offset", "offset_deg"},
 }
-#: Largest number of points or segments a trajectory may have (bounded before any work).
-MAX_POINTS = 10_000
 #: Longest ``RunTrajectory.definition`` text, characters.
 MAX_DEFINITION_BYTES = 1_000_000
 

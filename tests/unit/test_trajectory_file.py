@@ -10,9 +10,8 @@ import numpy as np
 import pytest
 
 from pneumatic_joint_control import trajectory
-from pneumatic_joint_control.trajectory import TrajectoryError, validate
+from pneumatic_joint_control.trajectory import MAX_POINTS, TrajectoryError, validate
 from pneumatic_joint_control.trajectory_file import (
-    MAX_POINTS,
     from_joint_trajectory,
     load_trajectory_file,
     parse_trajectory_text,
@@ -151,3 +150,16 @@ def test_request_takes_one_trajectory_source():
     fast = [_point(0.0, 0.0), _point(0.1, 1.5), _point(0.2, 0.0)]
     with pytest.raises(TrajectoryError, match="over the limit"):
         trajectory_of_request(_request(fast), "joint", PROFILE, DT, 60.0)
+
+
+def test_huge_requests_are_refused_before_anything_is_built():
+    """10^5 waypoints (a request that used to take minutes to build while stop waited behind
+    it) are refused by their count."""
+    many = list(range(100_000))
+    with pytest.raises(TrajectoryError, match="at most"):
+        trajectory.from_request("waypoints", [], many, many, PROFILE, DT, 600.0)
+    with pytest.raises(TrajectoryError, match="at most"):
+        trajectory.from_request("rest_move", [0.1] * (2 * MAX_POINTS + 3), [], [], PROFILE, DT,
+                                600.0)
+    with pytest.raises(TrajectoryError, match="at most"):
+        trajectory.rest_move([(0.0, 0.0)] * (MAX_POINTS + 1), 0.1, DT)
