@@ -51,7 +51,7 @@ from pneumatic_joint_bringup.processes import NodeProcess
 from pneumatic_joint_bringup.stack import JointStack, StackClient, own_domain, recorder_connected
 from pneumatic_joint_control.trajectory import from_request
 from pneumatic_joint_ilc.table_store import TableRecord, TableStore
-from pneumatic_joint_msgs.msg import FeedforwardTable, TrialSample, ValveCommand
+from pneumatic_joint_msgs.msg import FeedforwardTable, RunEvent, TrialSample, ValveCommand
 from pneumatic_joint_msgs.srv import RunTrajectory
 from pneumatic_joint_sim.profile import load_profile
 from pneumatic_joint_sim.topic_qos import STREAM_SUBSCRIPTION_QOS
@@ -526,6 +526,38 @@ def test_ilc_restarted_mid_trial_reloads_its_tables_and_learning_goes_on(ros_con
         check_ilc_restarted(phase)
 
 
+@contextlib.contextmanager
+def run_under_way(ros_context, tmp_path: Path, trials: int, until: tuple[int, int],
+                  prepare=None, **controller_params):
+    """A lockstep stack and its client with a run of ``trials`` short trials that has reached
+    (trial, k) ``until``; ``prepare(client)`` runs before the stack is waited for. The stack
+    must end cleanly."""
+    stack, _ = lockstep_stack(tmp_path, **controller_params)
+    client = StackClient(ros_context)
+    if prepare is not None:
+        prepare(client)
+    try:
+        client.wait_ready(check=stack.check_running)
+        response = client.start_run(short_run(trials))
+        assert response.accepted, response.message
+        progress = Progress(client, response.trajectory_id)
+        client.spin_until(lambda: progress.reached(*until), 120, f"trial {until[0]} under way",
+                          stack.check_running)
+        progress.close()
+        yield stack, client
+    finally:
+        client.destroy()
+        codes = stack.stop()
+    assert all(code == 0 for code in codes.values()), codes
+
+
+def run_event(client: StackClient, kind: str, timeout: float, check=None) -> RunEvent:
+    """The newest run event of ``kind``, once there is one."""
+    client.spin_until(lambda: any(e.event == kind for e in client.events), timeout,
+                      f"a {kind!r} run event", check)
+    return [e for e in client.events if e.event == kind][-1]
+
+
 def test_lockstep_plant_restarted_mid_trial_is_served(ros_context, tmp_path):
     """A lockstep plant stopped (SIGINT) in trial 2 and started again: it counts its steps
     from 0 again. The controller recognises the plant going back, aborts the run with the
@@ -533,21 +565,10 @@ def test_lockstep_plant_restarted_mid_trial_is_served(ros_context, tmp_path):
     accepted and gives its results."""
     # A plant_timeout longer than the new plant's start-up: the step going back is what ends
     # the run here, not the silence.
-    stack, _ = lockstep_stack(tmp_path, plant_timeout=60.0)
-    client = StackClient(ros_context)
-    try:
-        client.wait_ready(check=stack.check_running)
-        response = client.start_run(short_run(3))
-        assert response.accepted, response.message
-        progress = Progress(client, response.trajectory_id)
-        client.spin_until(lambda: progress.reached(2, 1), 120, "trial 2 under way",
-                          stack.check_running)
-        progress.close()
+    with run_under_way(ros_context, tmp_path, 3, (2, 1), plant_timeout=60.0) as (stack, client):
         stopped, _ = replace(stack, "plant", signal.SIGINT)
         stopped.check(signal.SIGINT)
-        client.spin_until(lambda: any(e.event == "aborted" for e in client.events), 30,
-                          "the run aborted", stack.check_running)
-        aborted = [e for e in client.events if e.event == "aborted"][-1]
+        aborted = run_event(client, "aborted", 30, stack.check_running)
         assert "plant went back" in aborted.message, aborted.message
         # The new plant steps at the pace of the controller's answers, not once per its 10 s
         # command timeout: a few hundred steps within seconds.
@@ -563,38 +584,19 @@ def test_lockstep_plant_restarted_mid_trial_is_served(ros_context, tmp_path):
         client.spin_until(lambda: len(client.results) > known, 60, "the new run's result",
                           stack.check_running)
         assert client.results[-1].complete
-    finally:
-        client.destroy()
-        codes = stack.stop()
-    assert all(code == 0 for code in codes.values()), codes
 
 
 def test_lockstep_run_ends_when_the_plant_is_gone(ros_context, tmp_path):
     """A lockstep plant killed mid-trial: after ``plant_timeout`` of wall time without a
     state the controller aborts the run with the reason (it stayed "in progress" forever)."""
-    stack, _ = lockstep_stack(tmp_path, plant_timeout=1.0)
-    client = StackClient(ros_context)
-    try:
-        client.wait_ready(check=stack.check_running)
-        response = client.start_run(short_run(3))
-        assert response.accepted, response.message
-        progress = Progress(client, response.trajectory_id)
-        client.spin_until(lambda: progress.reached(1, 100), 120, "trial 1 under way",
-                          stack.check_running)
-        progress.close()
+    with run_under_way(ros_context, tmp_path, 3, (1, 100), plant_timeout=1.0) as (stack, client):
         killed = time.monotonic()
         stop_node(stack, "plant", signal.SIGKILL).check(signal.SIGKILL)
-        client.spin_until(lambda: any(e.event == "aborted" for e in client.events), 10,
-                          "the run aborted")
+        aborted = run_event(client, "aborted", 10)
         assert time.monotonic() - killed < 5.0
-        aborted = [e for e in client.events if e.event == "aborted"][-1]
         assert "no plant state for" in aborted.message, aborted.message
         client.spin_until(lambda: any(r.trial == 1 and not r.complete for r in client.results),
                           10, "the cut trial's result")
-    finally:
-        client.destroy()
-        codes = stack.stop()
-    assert all(code == 0 for code in codes.values()), codes
 
 
 @pytest.mark.parametrize("sig", [signal.SIGINT, signal.SIGTERM, signal.SIGHUP],
@@ -603,35 +605,24 @@ def test_controller_stopped_mid_run_ends_it_with_zero_flow(ros_context, tmp_path
     """The controller stopped in trial 2 of 5 by SIGINT, SIGTERM or SIGHUP (a closed
     terminal) deactivates as a ros2_control controller does: exit 0, the run ended
     ("stopped", with the cut trial's result) and zero flow its last command."""
-    stack, _ = lockstep_stack(tmp_path)
-    client = StackClient(ros_context)
     latest: dict[str, ValveCommand] = {}
-    client.node.create_subscription(ValveCommand, "valve_command",
-                                    lambda msg: latest.update(command=msg),
-                                    STREAM_SUBSCRIPTION_QOS)
-    try:
-        client.wait_ready(check=stack.check_running)
-        response = client.start_run(short_run(5))
-        assert response.accepted, response.message
-        progress = Progress(client, response.trajectory_id)
-        client.spin_until(lambda: progress.reached(2, 100), 120, "trial 2 under way",
-                          stack.check_running)
-        progress.close()
+
+    def follow_commands(client: StackClient) -> None:
+        client.node.create_subscription(ValveCommand, "valve_command",
+                                        lambda msg: latest.update(command=msg),
+                                        STREAM_SUBSCRIPTION_QOS)
+
+    with run_under_way(ros_context, tmp_path, 5, (2, 100), follow_commands) as (stack, client):
         before = latest["command"]
         assert (before.mass_flow_1, before.mass_flow_2) != (0.0, 0.0), "flow before the stop"
         stopped = stop_node(stack, "controller", sig)
         assert stopped.code == 0, stopped.process.output()[-2000:]
-        client.spin_until(lambda: any(e.event == "stopped" for e in client.events), 10,
-                          "the run's stopped event")
+        run_event(client, "stopped", 10)
         spin_for(client, 0.5, "the last commands")
         last = latest["command"]
         assert (last.mass_flow_1, last.mass_flow_2) == (0.0, 0.0)
         cut = [r for r in client.results if r.trial == 2]
         assert cut and not cut[-1].complete and "shut down" in cut[-1].abort_reason
-    finally:
-        client.destroy()
-        codes = stack.stop()
-    assert all(code == 0 for code in codes.values()), codes
 
 
 # --- controller ------------------------------------------------------------------------------
