@@ -698,12 +698,13 @@ def check_controller_restarted(phase: dict) -> None:
     assert np.array_equal(np.array(first.torque), persisted), what
     assert [(r.table_trial, r.table_source) for r in results[1:]] == \
         [(1, "matched"), (2, "matched")], what
-    # Learning goes on: the new run's trial 1 starts where the learning was (far below the
-    # first trial's error), its trial 2 learned from it is lower again. In RMS: a trial's
-    # e_max can be its start error.
+    # Learning goes on: the new run's trial 2, learned from its trial 1, is lower than both
+    # that trial and the old run's trial 1. (The new run's trial 1 itself starts after an
+    # approach from wherever the stop left the joint, so it may start off the start angle by
+    # a stiction offset: it is not compared.) In RMS: a trial's e_max can be its start error.
     rms = [r.e_rms for r in results]
-    assert rms[1] < rms[0], what
     assert rms[2] < rms[1], what
+    assert rms[2] < rms[0], what
     assert [h["trial"] for h in phase["after"]["history"]] == [1, 1, 2], what
     assert "controller for" in phase["log"], what
 
