@@ -16,7 +16,11 @@ from pathlib import Path
 
 import numpy as np
 
-from pneumatic_joint_sim.realtime_loop import DEFAULT_PRIORITY, RealtimeLoop, make_process_realtime
+from pneumatic_joint_runtime.realtime_loop import (
+    DEFAULT_PRIORITY,
+    RealtimeLoop,
+    make_process_realtime,
+)
 
 
 class BareLoop:

@@ -7,10 +7,10 @@ import time
 
 import numpy as np
 
-from pneumatic_joint_control.joint_controller import JointController, Measurement, default_gains
+from pneumatic_joint_control.joint_controller import ControllerGains, JointController, Measurement
 from pneumatic_joint_control.trajectory import default_rest_move
+from pneumatic_joint_description.profile import JointProfile
 from pneumatic_joint_sim.model import PneumaticJointModel
-from pneumatic_joint_sim.profile import JointProfile
 
 STEPS = 20_000
 
@@ -39,7 +39,7 @@ def run(_seconds: float) -> dict:
     def plant(i: int) -> None:
         state[0] = model.step(state[0], (2e-4 * math.sin(0.01 * i), -2e-4 * math.sin(0.01 * i)))
 
-    controller = JointController(profile, default_gains(), 1e-3)
+    controller = JointController(profile, ControllerGains(), 1e-3)
     traj = default_rest_move()
     meas = Measurement(0.01, 0.1, 4.1e5, 3.9e5)
 

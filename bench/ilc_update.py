@@ -7,16 +7,16 @@ import tracemalloc
 
 import numpy as np
 
-from pneumatic_joint_control.joint_controller import default_gains
+from pneumatic_joint_control.joint_controller import ControllerGains
+from pneumatic_joint_description.profile import JointProfile
 from pneumatic_joint_ilc.learner import build_learning
-from pneumatic_joint_sim.profile import JointProfile
 
 SIZES = (1_000, 10_000, 100_000)
 LAWS = ("p", "pd", "feedback", "norm_optimal")
 
 
 def run(_seconds: float) -> dict:
-    profile, gains = JointProfile(), default_gains()
+    profile, gains = JointProfile(), ControllerGains()
     rng = np.random.default_rng(0)
     rows, figures = [("law", "N", "ms (best of 3)", "peak MiB")], {"laws": {}}
     baseline = []

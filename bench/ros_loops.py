@@ -23,7 +23,7 @@ from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.stack import JointStack, StackClient, own_domain
 from pneumatic_joint_msgs.msg import LoopTiming
 from pneumatic_joint_msgs.srv import RunTrajectory
-from pneumatic_joint_sim.realtime_loop import LATE_FACTOR
+from pneumatic_joint_runtime.realtime_loop import LATE_FACTOR
 
 
 @contextmanager

@@ -3,18 +3,27 @@
 <package format="3">
   <name>pneumatic_joint_bringup</name>
   <version>0.1.0</version>
-  <description>Runs of the pneumatic joint stack: the experiment command (offline, lockstep, realtime), the rosbag2 MCAP recorder, the convergence report and the demo.</description>
+  <description>Runs of the pneumatic joint stack: the experiment command (offline, lockstep, realtime), the suite, the convergence report, the demo; the per-joint configuration and the middleware profile.</description>
   <maintainer email="dev@pneumatic-joint.invalid">Pneumatic joint developers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
+  <exec_depend>ament_index_python</exec_depend>
+  <exec_depend>domain_coordinator</exec_depend>
+  <exec_depend>sensor_msgs</exec_depend>
+  <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>pneumatic_joint_msgs</exec_depend>
+  <exec_depend>pneumatic_joint_description</exec_depend>
+  <exec_depend>pneumatic_joint_runtime</exec_depend>
   <exec_depend>pneumatic_joint_sim</exec_depend>
   <exec_depend>pneumatic_joint_control</exec_depend>
   <exec_depend>pneumatic_joint_ilc</exec_depend>
+  <exec_depend>pneumatic_joint_recorder</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>python3-rosbags-pip</exec_depend>
+  <test_depend>python3-pytest</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -3,19 +3,19 @@
 <package format="3">
   <name>pneumatic_joint_control</name>
   <version>0.1.0</version>
-  <description>1 kHz joint controller: flatness-based pressure loop, PI position loop with feedforward, torque split, trajectories run trial after trial by service.</description>
+  <description>1 kHz joint controller: flatness-based pressure loop, position loop with feedforward, torque split, trajectories run trial after trial by service.</description>
   <maintainer email="dev@pneumatic-joint.invalid">Pneumatic joint developers</maintainer>
   <license>Apache-2.0</license>
 
   <exec_depend>rclpy</exec_depend>
-  <exec_depend>std_msgs</exec_depend>
-  <exec_depend>sensor_msgs</exec_depend>
   <exec_depend>std_srvs</exec_depend>
-  <exec_depend>diagnostic_msgs</exec_depend>
+  <exec_depend>trajectory_msgs</exec_depend>
   <exec_depend>pneumatic_joint_msgs</exec_depend>
-  <exec_depend>pneumatic_joint_sim</exec_depend>
+  <exec_depend>pneumatic_joint_description</exec_depend>
+  <exec_depend>pneumatic_joint_runtime</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
+  <test_depend>python3-pytest</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

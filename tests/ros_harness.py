@@ -2,8 +2,9 @@
 
 The node executables are started from the colcon install space exactly where ``ros2 run``
 looks (``install/<pkg>/lib/<pkg>/<exe>``), on the ROS domain reserved for this test session,
-with discovery and data on the loopback interface only (tools/fastdds_loopback.xml). They are
-stopped with SIGINT and must exit cleanly.
+with discovery and data on the loopback interface only (the Fast DDS profile
+``pneumatic_joint_bringup/config/fastdds_loopback.xml``). They are stopped with SIGINT and must
+exit cleanly.
 """
 
 from __future__ import annotations

@@ -9,10 +9,11 @@ export AMENT_PREFIX_PATH="$VIRTUAL_ENV${AMENT_PREFIX_PATH:+:$AMENT_PREFIX_PATH}"
 source "$_root/install/setup.bash"
 export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
 # Discovery and data stay on this machine: Fast DDS over loopback UDP only, no shared memory
-# (tools/fastdds_loopback.xml says why). The range is SUBNET so that rmw_fastrtps leaves the
-# transports to that profile (LOCALHOST would replace them); the profile binds every socket to
-# 127.0.0.1. ROS_DOMAIN_ID is chosen per run by the scripts and tests.
-export FASTRTPS_DEFAULT_PROFILES_FILE="$_root/tools/fastdds_loopback.xml"
+# (the profile, pneumatic_joint_bringup/config/fastdds_loopback.xml, says why). The range is
+# SUBNET so that rmw_fastrtps leaves the transports to that profile (LOCALHOST would replace
+# them); the profile binds every socket to 127.0.0.1. ROS_DOMAIN_ID is chosen per run by the
+# scripts and tests.
+export FASTRTPS_DEFAULT_PROFILES_FILE="$_root/pneumatic_joint_bringup/config/fastdds_loopback.xml"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET
 # Node logs and matplotlib's cache go into the checkout, not the home directory.
 export ROS_LOG_DIR="$_root/log/ros"

@@ -7,18 +7,14 @@ import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
-from pneumatic_joint_control.joint_controller import (
-    ControllerGains,
-    GainsError,
-    default_gains_file,
-    load_gains,
-)
+from pneumatic_joint_bringup.joint_config import joint_gains, learning_file
+from pneumatic_joint_control.joint_controller import ControllerGains, GainsError
 from pneumatic_joint_control.trajectory import Trajectory, from_request, validate
 from pneumatic_joint_control.trajectory_file import load_trajectory_file
 from pneumatic_joint_control.trial_cycle import DEFAULT_RETURN_HOLD, trial_cycle
+from pneumatic_joint_description.profile import JointProfile, load_profile
 from pneumatic_joint_ilc.laws import COMMON_DEFAULTS, DEFAULT_LAW, UNSET
 from pneumatic_joint_ilc.learner import build_learning
-from pneumatic_joint_sim.profile import JointProfile, load_profile
 from pneumatic_joint_sim.sensor_noise import NoiseLevels
 
 MODES = ("offline", "lockstep", "realtime")
@@ -83,18 +79,15 @@ class ExperimentConfig:
         profile = load_profile(self.profile)
         try:
             build_learning(profile, self.controller_gains(profile.name), self.dt, self.law,
-                           self.law_params)
+                           self.law_params, learning_file())
         except ValueError as exc:  # unknown law or parameter, bad value, bound >= 1
             raise ValueError(f"learning law: {exc}") from None
 
     def controller_gains(self, profile_name: str) -> ControllerGains:
         """The gains of the joint ``profile_name`` from ``gains_file`` (a path, or a file name
-        in the controller package's config; None: the shipped ``controller.yaml``), with
-        ``gains`` applied."""
-        path = self.gains_file or "controller.yaml"
-        if not Path(path).is_file():
-            path = default_gains_file(path)
-        return ControllerGains.from_dict({**asdict(load_gains(path, profile_name)), **self.gains})
+        in the bringup's ``config/``; None: the shipped ``controller.yaml``), with ``gains``
+        applied."""
+        return joint_gains(profile_name, self.gains_file, self.gains)
 
     @property
     def noise_levels(self) -> NoiseLevels:

@@ -18,10 +18,11 @@ from pneumatic_joint_bringup.experiment_config import (
     resolve_trajectory,
     trial_entry,
 )
+from pneumatic_joint_bringup.joint_config import learning_file
 from pneumatic_joint_control.joint_controller import JointController, Measurement
 from pneumatic_joint_control.sequencer import TrialSequencer
+from pneumatic_joint_description.profile import load_profile
 from pneumatic_joint_ilc.learner import IterativeLearner, build_learning
-from pneumatic_joint_sim.profile import load_profile
 from pneumatic_joint_sim.simulator import PlantSimulator
 
 
@@ -34,7 +35,8 @@ def run_offline(config: ExperimentConfig,
                            dt=config.dt, noise=config.noise_levels, seed=config.seed)
     sequencer = TrialSequencer(JointController(profile, gains, config.dt), config.dt,
                                rest_time=config.rest_time, return_hold=config.return_hold)
-    law, bound, note = build_learning(profile, gains, config.dt, config.law, config.law_params)
+    law, bound, note = build_learning(profile, gains, config.dt, config.law, config.law_params,
+                                      learning_file())
     # Deterministic, like lockstep: a trial skipped as disturbed would rerun bit for bit, so the
     # disturbed-trial rule (for realtime runs on a shared machine) is off.
     learner = IterativeLearner(law, bound, config.dt, disturbance_ratio=0.0)

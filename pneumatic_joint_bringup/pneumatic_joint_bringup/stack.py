@@ -19,11 +19,12 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig, trial_entry
+from pneumatic_joint_bringup.joint_config import learning_file
 from pneumatic_joint_bringup.processes import NodeProcess
+from pneumatic_joint_description.profile import load_profile
 from pneumatic_joint_msgs.msg import PlantState, RunEvent, TrialResult
 from pneumatic_joint_msgs.srv import RunTrajectory
-from pneumatic_joint_sim.profile import load_profile
-from pneumatic_joint_sim.topic_qos import TRIAL_QOS
+from pneumatic_joint_runtime.topic_qos import TRIAL_QOS
 
 # The recorder and the ILC are off the lockstep loop's critical path (plant <-> controller;
 # the ILC computes between trials, when the loop waits for it anyway): on a 2-core machine a
@@ -63,11 +64,22 @@ class JointStack:
         self.processes: list[NodeProcess] = []
         self.recorder: NodeProcess | None = None
         self.record_topics: list[str] = []  # absolute: what the recorder must connect to
+        try:
+            self._start(config, mode, plant, log_dir, namespace, remaps, table_dir, bag, ilc,
+                        bag_topics, controller_params)
+        except BaseException:  # no node outlives a stack that failed to start
+            self.stop()
+            raise
+
+    def _start(self, config: ExperimentConfig, mode: str, plant: dict, log_dir: Path,
+               namespace: str | None, remaps: dict | None, table_dir: Path | None,
+               bag: Path | None, ilc: bool, bag_topics: list[str] | None,
+               controller_params: dict | None) -> None:
         if bag is not None:  # first, so that it sees everything from the first message on
             params = {"output": str(bag)}
             if bag_topics:
                 params["topics"] = "[" + ",".join(bag_topics) + "]"
-            self.recorder = NodeProcess("pneumatic_joint_bringup", "recorder", log_dir, params,
+            self.recorder = NodeProcess("pneumatic_joint_recorder", "recorder", log_dir, params,
                                         namespace, remaps, OFF_PATH_NICENESS)
             self.processes.append(self.recorder)
             prefix = f"/{namespace.strip('/')}/" if namespace else "/"
@@ -79,9 +91,8 @@ class JointStack:
                       "return_hold": config.return_hold}
         if config.watchdog_timeout is not None:
             controller["watchdog_timeout"] = config.watchdog_timeout
-        gains_file = write_gains(config, log_dir)
-        if gains_file is not None:
-            controller["gains_file"] = str(gains_file)
+        gains_file = str(write_gains(config, log_dir))
+        controller["gains_file"] = gains_file
         self.processes.append(NodeProcess(
             "pneumatic_joint_control", "controller", log_dir,
             {**controller, **(controller_params or {})}, namespace, remaps))
@@ -90,8 +101,9 @@ class JointStack:
             if mode == "lockstep":
                 # Deterministic: a trial skipped as disturbed would rerun bit for bit.
                 params["disturbance_ratio"] = 0.0
-            if gains_file is not None:  # the ILC's model is of the loop the controller runs
-                params["gains_file"] = str(gains_file)
+            # The ILC's model is of the loop the controller runs.
+            params["gains_file"] = gains_file
+            params["learning_file"] = str(learning_file())
             if table_dir is not None:
                 params["table_dir"] = str(table_dir)
             self.processes.append(NodeProcess("pneumatic_joint_ilc", "ilc", log_dir, params,
@@ -135,12 +147,9 @@ def own_domain() -> Iterator[int]:
                     os.environ[key] = value
 
 
-def write_gains(config: ExperimentConfig, log_dir: Path) -> Path | None:
-    """With gain overrides or a gains file in ``config``: the joint's gains with them applied,
-    written as a gains file in ``log_dir`` for the controller and the ILC; else None (shipped
-    gains)."""
-    if not config.gains and not config.gains_file:
-        return None
+def write_gains(config: ExperimentConfig, log_dir: Path) -> Path:
+    """The joint's gains of ``config`` (``ExperimentConfig.controller_gains``), written as a
+    gains file in ``log_dir`` for the controller and the ILC."""
     gains = config.controller_gains(load_profile(config.profile).name)
     text = yaml.safe_dump(asdict(gains), sort_keys=False)
     # Named by its content: stacks sharing a log directory never overwrite each other's.

@@ -25,17 +25,8 @@ from pathlib import Path
 import yaml
 
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
+from pneumatic_joint_bringup.joint_config import share_dir
 from pneumatic_joint_bringup.offline import run_offline
-
-
-def share_dir() -> Path:
-    """The installed ``share/pneumatic_joint_bringup`` (or the source package's folder)."""
-    try:
-        from ament_index_python.packages import get_package_share_directory
-
-        return Path(get_package_share_directory("pneumatic_joint_bringup"))
-    except Exception:  # not installed: a plain source checkout (unit tests)
-        return Path(__file__).resolve().parent.parent
 
 
 def load_suite(path: Path | None = None) -> tuple[list[dict], dict[str, dict]]:

@@ -34,12 +34,12 @@ import time
 
 import numpy as np
 import rclpy
-from ament_index_python.packages import get_package_share_directory
 from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
 from pneumatic_joint_control.joint_controller import (
+    ControllerGains,
     GainsError,
     JointController,
     Measurement,
@@ -50,6 +50,7 @@ from pneumatic_joint_control.silence_watchdog import SilenceWatchdog
 from pneumatic_joint_control.trajectory import TrajectoryError
 from pneumatic_joint_control.trajectory_file import trajectory_of_request
 from pneumatic_joint_control.trial_cycle import DEFAULT_RETURN_HOLD
+from pneumatic_joint_description.profile import ProfileError, load_profile
 from pneumatic_joint_msgs.msg import (
     FeedforwardTable,
     LoopTiming,
@@ -60,17 +61,16 @@ from pneumatic_joint_msgs.msg import (
     ValveCommand,
 )
 from pneumatic_joint_msgs.srv import RunTrajectory
-from pneumatic_joint_sim.message_loop import MessageLoop
-from pneumatic_joint_sim.node_main import run_node, wait_for_acks
-from pneumatic_joint_sim.profile import ProfileError, load_profile
-from pneumatic_joint_sim.realtime_loop import (
+from pneumatic_joint_runtime.message_loop import MessageLoop
+from pneumatic_joint_runtime.node_main import run_node, wait_for_acks
+from pneumatic_joint_runtime.realtime_loop import (
     REALTIME_PRIORITY_PARAMETER,
     PeriodRecorder,
     loop_timing_message,
     make_process_realtime,
 )
-from pneumatic_joint_sim.ros_parameters import ParamSpec, declare_parameters
-from pneumatic_joint_sim.topic_qos import (
+from pneumatic_joint_runtime.ros_parameters import ParamSpec, declare_parameters
+from pneumatic_joint_runtime.topic_qos import (
     LATCHED_QOS,
     STREAM_PUBLISHER_QOS,
     STREAM_SUBSCRIPTION_QOS,
@@ -84,12 +84,13 @@ OWN_PAUSE_PERIODS = 5
 
 PARAMETERS = [
     ParamSpec("profile", "default_joint", "Joint profile (nominal model): a name in "
-              "share/pneumatic_joint_sim/config or a path to a profile YAML file.",
+              "share/pneumatic_joint_description/joints or a path to a profile YAML file.",
               read_only=True),
     ParamSpec("joint_name", "joint", "Name of the joint (a JointTrajectory request must name "
               "it, or no joint).", read_only=True),
-    ParamSpec("gains_file", "", "Controller gains YAML (empty: share/pneumatic_joint_control/"
-              "config/controller.yaml).", read_only=True),
+    ParamSpec("gains_file", "", "Controller gains YAML: overrides of the built-in gains (those "
+              "of the default joint), per joint profile under 'profiles'; empty: the built-in "
+              "gains.", read_only=True),
     ParamSpec("mode", "realtime", "Timing mode.", choices=("realtime", "lockstep"),
               read_only=True),
     ParamSpec("rate_hz", 1000.0, "Control rate, Hz (also the trajectory sample rate).",
@@ -122,10 +123,6 @@ PARAMETERS = [
 ]
 
 
-def default_gains_file() -> str:
-    return f"{get_package_share_directory('pneumatic_joint_control')}/config/controller.yaml"
-
-
 class ControllerNode(Node):
     def __init__(self) -> None:
         super().__init__("controller")
@@ -133,7 +130,8 @@ class ControllerNode(Node):
         if p["mode"] == "lockstep":  # the plant owns time and publishes /clock
             self.set_parameters([rclpy.parameter.Parameter("use_sim_time", value=True)])
         self.profile = load_profile(p["profile"])
-        gains = load_gains(p["gains_file"] or default_gains_file(), self.profile.name)
+        gains = (load_gains(p["gains_file"], self.profile.name) if p["gains_file"]
+                 else ControllerGains())
         self.mode = p["mode"]
         self._plant_timing = (PlantState.TIMING_LOCKSTEP if self.mode == "lockstep"
                               else PlantState.TIMING_REALTIME)

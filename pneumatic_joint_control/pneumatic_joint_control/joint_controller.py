@@ -32,7 +32,7 @@ import yaml
 from pneumatic_joint_control.position_controller import PositionController
 from pneumatic_joint_control.pressure_controller import ChamberPressureController
 from pneumatic_joint_control.torque_split import TorqueSplit
-from pneumatic_joint_sim.profile import JointProfile
+from pneumatic_joint_description.profile import JointProfile
 
 
 class GainsError(ValueError):
@@ -41,9 +41,9 @@ class GainsError(ValueError):
 
 @dataclass(frozen=True)
 class ControllerGains:
-    """Gains of the joint controller (SI). The defaults are those of ``config/controller.yaml``
-    for the default joint (the stiction-damped loop for learning: kp of a triple pole at
-    12.5 rad/s, no integral action, kd 3 N m s/rad, pressure loop 500 1/s).
+    """Gains of the joint controller (SI). The defaults are those of the default joint (the
+    stiction-damped loop for learning: kp of a triple pole at 12.5 rad/s, no integral action,
+    kd 3 N m s/rad, pressure loop 500 1/s); a gains file holds other joints' overrides.
 
     Attributes:
         kp: Proportional gain of the position PI, N m/rad.
@@ -97,10 +97,10 @@ class ControllerGains:
 
 
 def load_gains(path: str | Path, profile_name: str | None = None) -> ControllerGains:
-    """Read gains from a YAML file (``config/controller.yaml``).
+    """Read gains from a YAML file: overrides of the built-in gains.
 
-    The top-level keys are the gains of the default joint; an optional ``profiles`` mapping
-    holds per-profile overrides, applied when ``profile_name`` matches one of its keys.
+    The top-level keys apply to every joint; an optional ``profiles`` mapping holds
+    per-profile overrides, applied when ``profile_name`` matches one of its keys.
 
     Raises:
         GainsError: unreadable file, unknown keys or invalid values.
@@ -125,22 +125,6 @@ def load_gains(path: str | Path, profile_name: str | None = None) -> ControllerG
         return ControllerGains.from_dict(data)
     except GainsError as exc:
         raise GainsError(f"{path}: {exc}") from None
-
-
-def default_gains_file(name: str = "controller.yaml") -> Path:
-    """The installed ``share/pneumatic_joint_control/config/<name>`` (or the source's)."""
-    try:
-        from ament_index_python.packages import get_package_share_directory
-
-        share = Path(get_package_share_directory("pneumatic_joint_control"))
-    except Exception:  # not installed: a plain source checkout (offline studies, unit tests)
-        share = Path(__file__).resolve().parent.parent
-    return share / "config" / name
-
-
-def default_gains(profile_name: str | None = None) -> ControllerGains:
-    """The shipped gains, with the overrides of ``profile_name`` if the file has them."""
-    return load_gains(default_gains_file(), profile_name)
 
 
 @dataclass(frozen=True, slots=True)

@@ -22,7 +22,7 @@ from __future__ import annotations
 
 import math
 
-from pneumatic_joint_sim.profile import JointProfile
+from pneumatic_joint_description.profile import JointProfile
 
 
 class ChamberPressureController:

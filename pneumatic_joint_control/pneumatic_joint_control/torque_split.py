@@ -15,7 +15,7 @@ where the valve still has pressure difference to act.
 
 from __future__ import annotations
 
-from pneumatic_joint_sim.profile import JointProfile
+from pneumatic_joint_description.profile import JointProfile
 
 
 class TorqueSplit:

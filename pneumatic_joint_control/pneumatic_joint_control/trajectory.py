@@ -35,7 +35,7 @@ from dataclasses import dataclass, field
 import numpy as np
 
 from pneumatic_joint_control.joint_controller import Reference
-from pneumatic_joint_sim.profile import JointProfile
+from pneumatic_joint_description.profile import JointProfile
 
 #: Fewer samples than this (10 ms at 1 kHz) is not a trial worth learning from.
 MIN_SAMPLES = 10

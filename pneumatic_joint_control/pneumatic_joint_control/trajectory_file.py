@@ -53,7 +53,7 @@ from pneumatic_joint_control.trajectory import (
     sine,
     validate,
 )
-from pneumatic_joint_sim.profile import JointProfile
+from pneumatic_joint_description.profile import JointProfile
 
 PRESETS = ("waypoints", "rest_move", "sine")
 #: Keys each preset takes besides ``name``, ``dt`` and ``preset``.

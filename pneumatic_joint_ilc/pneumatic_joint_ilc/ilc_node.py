@@ -28,12 +28,12 @@ import time
 from pathlib import Path
 
 import numpy as np
-from ament_index_python.packages import get_package_share_directory
 from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 
-from pneumatic_joint_control.joint_controller import GainsError, load_gains
+from pneumatic_joint_control.joint_controller import ControllerGains, GainsError, load_gains
 from pneumatic_joint_control.trajectory import MAX_SAMPLES
+from pneumatic_joint_description.profile import ProfileError, load_profile
 from pneumatic_joint_ilc.laws import DEFAULT_LAW, LAW_DEFAULTS, ConvergenceError
 from pneumatic_joint_ilc.learner import (
     DEFAULT_DISTURBANCE_LIMIT,
@@ -45,11 +45,10 @@ from pneumatic_joint_ilc.table_store import TableStore, TableStoreError
 from pneumatic_joint_ilc.trial_assembler import AssembledTrial, TrialAssembler
 from pneumatic_joint_msgs.msg import FeedforwardTable, RunEvent, TrialResult, TrialSample
 from pneumatic_joint_msgs.srv import ForgetTable
-from pneumatic_joint_sim.message_loop import MessageLoop
-from pneumatic_joint_sim.node_main import run_node
-from pneumatic_joint_sim.profile import ProfileError, load_profile
-from pneumatic_joint_sim.ros_parameters import ParamSpec, declare_parameters
-from pneumatic_joint_sim.topic_qos import LATCHED_QOS, TRIAL_QOS
+from pneumatic_joint_runtime.message_loop import MessageLoop
+from pneumatic_joint_runtime.node_main import run_node
+from pneumatic_joint_runtime.ros_parameters import ParamSpec, declare_parameters
+from pneumatic_joint_runtime.topic_qos import LATCHED_QOS, TRIAL_QOS
 
 # s wall: how long a result waits for further samples of its trial. Counted from the latest
 # of them, not from the result: under load the samples (another topic, or through a relay)
@@ -91,8 +90,11 @@ LAW_PARAMETERS = [
 PARAMETERS = [
     ParamSpec("profile", "default_joint", "Joint profile (for the closed-loop model and the "
               "torque limit).", read_only=True),
-    ParamSpec("gains_file", "", "Controller gains YAML of the closed loop being learned "
-              "(empty: the controller's default).", read_only=True),
+    ParamSpec("gains_file", "", "Controller gains YAML of the closed loop being learned, as "
+              "the controller's gains_file (empty: the built-in gains).", read_only=True),
+    ParamSpec("learning_file", "", "Learning-law tuning YAML: overrides of the laws' defaults "
+              "per joint profile under 'profiles' (empty: the laws' defaults).",
+              read_only=True),
     ParamSpec("rate_hz", 1000.0, "Control rate of the trials, Hz.", 100.0, 10000.0,
               read_only=True),
     ParamSpec("table_dir", "", "Directory of the persisted tables (empty: "
@@ -121,9 +123,9 @@ class IlcNode(Node):
         super().__init__("ilc")
         p = declare_parameters(self, PARAMETERS)
         self.profile = load_profile(p["profile"])
-        gains_file = p["gains_file"] or (
-            f"{get_package_share_directory('pneumatic_joint_control')}/config/controller.yaml")
-        self.gains = load_gains(gains_file, self.profile.name)
+        self.gains = (load_gains(p["gains_file"], self.profile.name) if p["gains_file"]
+                      else ControllerGains())
+        self.learning_file = p["learning_file"] or None
         self.dt = 1.0 / p["rate_hz"]
         law, bound, note = self._build_law(p)  # refuses a non-convergent configuration
         if note is not None:
@@ -160,7 +162,8 @@ class IlcNode(Node):
     # --- the law -----------------------------------------------------------------------------
     def _build_law(self, values: dict):
         params = {k: v for k, v in values.items() if k in LAW_PARAMETER_NAMES and k != "law"}
-        return build_learning(self.profile, self.gains, self.dt, values["law"], params)
+        return build_learning(self.profile, self.gains, self.dt, values["law"], params,
+                              self.learning_file)
 
     def _on_set_law_parameters(self, params) -> SetParametersResult:
         changed = {q.name: q.value for q in params if q.name in LAW_PARAMETER_NAMES}

@@ -1,9 +1,9 @@
-"""Per-joint tuning of the learning laws: ``config/learning.yaml``.
+"""Per-joint tuning of the learning laws: a YAML file of overrides per joint profile.
 
 ``LAW_DEFAULTS`` (``laws``) are tuned for the default joint. A joint whose closed loop or
-friction differs enough to need other values gets them from this file, the way the controller
-gains get per-profile overrides from ``controller.yaml``: parameters are files, not code, and
-a user adding a joint adds its tuning next to its profile.
+friction differs enough to need other values gets them from a tuning file (the bringup ships
+``config/learning.yaml``), the way the controller gains get per-profile overrides from a gains
+file: parameters are files, not code.
 """
 
 from __future__ import annotations
@@ -19,29 +19,20 @@ class TuningError(ValueError):
     """The tuning file is unreadable or names an unknown law or parameter."""
 
 
-def default_tuning_file() -> Path:
-    """The installed ``share/pneumatic_joint_ilc/config/learning.yaml`` (or the source's)."""
-    try:
-        from ament_index_python.packages import get_package_share_directory
-
-        share = Path(get_package_share_directory("pneumatic_joint_ilc"))
-    except Exception:  # not installed: a plain source checkout (offline studies, unit tests)
-        share = Path(__file__).resolve().parent.parent
-    return share / "config" / "learning.yaml"
-
-
-def joint_law_defaults(profile_name: str, law: str, path: str | Path | None = None) -> dict:
+def joint_law_defaults(profile_name: str, law: str, path: str | Path | None) -> dict:
     """The tuned parameters of ``law`` for joint ``profile_name`` (empty: the law's defaults).
 
     Args:
         profile_name: Joint profile name (``JointProfile.name``).
         law: Law name ("p", "pd", "feedback", "norm_optimal").
-        path: Tuning file; None: :func:`default_tuning_file`.
+        path: Tuning file; None: no tuning (the law's defaults).
 
     Raises:
         TuningError: unreadable file, or an entry with an unknown law or parameter.
     """
-    path = Path(path) if path is not None else default_tuning_file()
+    if path is None:
+        return {}
+    path = Path(path)
     try:
         data = yaml.safe_load(path.read_text()) or {}
     except (OSError, yaml.YAMLError) as exc:

@@ -9,25 +9,27 @@ another; only complete trials are learned from, and not those a disturbance hit
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 
 from pneumatic_joint_control.joint_controller import ControllerGains
+from pneumatic_joint_description.profile import JointProfile
 from pneumatic_joint_ilc.law_tuning import joint_law_defaults
 from pneumatic_joint_ilc.laws import LAW_DEFAULTS, LearningLaw, check_convergence, make_law
 from pneumatic_joint_ilc.models import ClosedLoopModel
 from pneumatic_joint_ilc.table_store import TableRecord, TableStore, TableStoreError
-from pneumatic_joint_sim.profile import JointProfile
 
 
 def build_learning(profile: JointProfile, gains: ControllerGains, dt: float, law: str,
-                   law_params: dict) -> tuple[LearningLaw, float, str | None]:
+                   law_params: dict, tuning_file: str | Path | None = None,
+                   ) -> tuple[LearningLaw, float, str | None]:
     """The law ``law`` for the closed loop of ``gains`` on ``profile``, its bound, and None or
     the warning of a marginal bound (``check_convergence``).
 
     Parameters not in ``law_params`` (or set to their ``UNSET`` value) take the joint's tuning
-    (``config/learning.yaml``), else the law's defaults. The table is limited to the torque
-    the drive can produce unless ``law_params`` says otherwise.
+    from ``tuning_file`` (``law_tuning``; None: none), else the law's defaults. The table is
+    limited to the torque the drive can produce unless ``law_params`` says otherwise.
 
     Raises:
         ValueError: an unknown law or parameter, or a bad value (TuningError for the file).
@@ -35,7 +37,7 @@ def build_learning(profile: JointProfile, gains: ControllerGains, dt: float, law
     """
     model = ClosedLoopModel.from_gains(profile, gains.kp, gains.ki, gains.kd,
                                        gains.pressure_gain, dt)
-    tuning = joint_law_defaults(profile.name, law) if law in LAW_DEFAULTS else {}
+    tuning = joint_law_defaults(profile.name, law, tuning_file) if law in LAW_DEFAULTS else {}
     built = make_law(law, {"torque_limit": profile.max_torque, **law_params}, model, dt,
                      tuning=tuning)
     return (built, *check_convergence(built, model))

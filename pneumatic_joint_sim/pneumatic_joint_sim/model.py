@@ -59,7 +59,7 @@ from collections.abc import Callable
 
 import numpy as np
 
-from .profile import JointProfile
+from pneumatic_joint_description.profile import JointProfile
 
 STATE_SIZE = 6
 ANGLE, VELOCITY, P1, P2, FLOW1, FLOW2 = range(STATE_SIZE)

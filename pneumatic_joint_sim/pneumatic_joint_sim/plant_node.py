@@ -36,12 +36,11 @@ from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
+from pneumatic_joint_description.profile import ProfileError, load_profile
 from pneumatic_joint_msgs.msg import LoopTiming, PlantState, ValveCommand
-from pneumatic_joint_sim.command_buffer import CommandBuffer
-from pneumatic_joint_sim.message_loop import MessageLoop
-from pneumatic_joint_sim.node_main import run_node
-from pneumatic_joint_sim.profile import ProfileError, load_profile
-from pneumatic_joint_sim.realtime_loop import (
+from pneumatic_joint_runtime.message_loop import MessageLoop
+from pneumatic_joint_runtime.node_main import run_node
+from pneumatic_joint_runtime.realtime_loop import (
     REALTIME_PRIORITY_PARAMETER,
     RealtimeLoop,
     loop_subscription,
@@ -49,10 +48,11 @@ from pneumatic_joint_sim.realtime_loop import (
     make_process_realtime,
     take_all,
 )
-from pneumatic_joint_sim.ros_parameters import ParamSpec, declare_parameters
+from pneumatic_joint_runtime.ros_parameters import ParamSpec, declare_parameters
+from pneumatic_joint_runtime.topic_qos import STREAM_PUBLISHER_QOS, STREAM_SUBSCRIPTION_QOS
+from pneumatic_joint_sim.command_buffer import CommandBuffer
 from pneumatic_joint_sim.sensor_noise import NoiseLevels
 from pneumatic_joint_sim.simulator import PlantSimulator
-from pneumatic_joint_sim.topic_qos import STREAM_PUBLISHER_QOS, STREAM_SUBSCRIPTION_QOS
 
 LOCKSTEP_REPEAT_PERIOD = 0.05  # s wall: how often a stalled lockstep plant repeats its state
 

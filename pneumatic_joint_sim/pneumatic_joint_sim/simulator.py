@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from pneumatic_joint_description.profile import JointProfile
+
 from .model import PneumaticJointModel
-from .profile import JointProfile
 from .sensor_noise import NoiseLevels, SensorNoise
 
 

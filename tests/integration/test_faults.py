@@ -16,7 +16,7 @@ from pneumatic_joint_bringup.processes import NodeProcess
 from pneumatic_joint_bringup.stack import JointStack, StackClient
 from pneumatic_joint_msgs.msg import FeedforwardTable, RunEvent, TrialSample
 from pneumatic_joint_msgs.srv import ForgetTable, RunTrajectory
-from pneumatic_joint_sim.topic_qos import LATCHED_QOS
+from pneumatic_joint_runtime.topic_qos import LATCHED_QOS
 
 pytestmark = pytest.mark.integration
 SINE = RunTrajectory.Request(preset="sine", parameters=[0.3, 0.2, 2.0], repetitions=3,
@@ -165,7 +165,7 @@ def test_forged_runs_and_results_do_not_crash_or_teach_the_ilc(launch, probe, tm
     size or with infinite figures. Each is ignored with a warning; the ILC stays up, learns
     nothing, and still answers a real run's start with its table."""
     from pneumatic_joint_msgs.msg import TrialResult
-    from pneumatic_joint_sim.topic_qos import TRIAL_QOS
+    from pneumatic_joint_runtime.topic_qos import TRIAL_QOS
 
     tables = tmp_path / "tables"
     ilc = launch("pneumatic_joint_ilc", "ilc", params={"table_dir": str(tables)})

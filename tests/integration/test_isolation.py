@@ -1,4 +1,5 @@
-"""The stack's middleware stays on this machine and off shared memory (tools/fastdds_loopback.xml).
+"""The stack's middleware stays on this machine and off shared memory (the Fast DDS profile
+``pneumatic_joint_bringup/config/fastdds_loopback.xml``).
 
 A plant process that the test talks to over DDS is looked at through the kernel: every socket
 it holds is bound to the loopback address (or to the discovery multicast group, joined on the

@@ -9,8 +9,8 @@ import pytest
 from rclpy.node import Node
 from std_msgs.msg import UInt64
 
-from pneumatic_joint_sim.message_loop import WAKE_PERIOD, MessageLoop
-from pneumatic_joint_sim.topic_qos import STREAM_PUBLISHER_QOS, TRIAL_QOS
+from pneumatic_joint_runtime.message_loop import WAKE_PERIOD, MessageLoop
+from pneumatic_joint_runtime.topic_qos import STREAM_PUBLISHER_QOS, TRIAL_QOS
 
 pytestmark = pytest.mark.integration
 

@@ -232,7 +232,7 @@ def test_recorded_lockstep_run_reads_back_with_rosbags_and_mcap(launch, probe, t
     table_pub.publish(tables[0])
 
     # The recorder first: it finds the plant's topics when they appear (and is stopped first).
-    recorder = launch("pneumatic_joint_bringup", "recorder",
+    recorder = launch("pneumatic_joint_recorder", "recorder",
                       params={"output": str(bag), "discovery_period": 0.2})
     plant = launch("pneumatic_joint_sim", "plant", params={"mode": "lockstep"})
     controller = LockstepController(probe)
@@ -376,7 +376,7 @@ def test_recorded_lockstep_run_reads_back_with_rosbags_and_mcap(launch, probe, t
 
 def test_recorder_follows_its_namespace(launch, probe, tmp_path):
     bag = tmp_path / "wrist_bag"
-    recorder = launch("pneumatic_joint_bringup", "recorder", namespace="/wrist",
+    recorder = launch("pneumatic_joint_recorder", "recorder", namespace="/wrist",
                       params={"output": str(bag), "discovery_period": 0.2})
     ours = probe.node.create_publisher(TrialSample, "/wrist/trial_sample", RELIABLE)
     other = probe.node.create_publisher(TrialSample, "/trial_sample", RELIABLE)

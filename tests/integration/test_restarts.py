@@ -45,16 +45,16 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 from std_srvs.srv import Trigger
 
-from pneumatic_joint_bringup.bag_writer import DEFAULT_CHUNK_SIZE
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.processes import NodeProcess
 from pneumatic_joint_bringup.stack import JointStack, StackClient, own_domain, recorder_connected
 from pneumatic_joint_control.trajectory import from_request
+from pneumatic_joint_description.profile import load_profile
 from pneumatic_joint_ilc.table_store import TableRecord, TableStore
 from pneumatic_joint_msgs.msg import FeedforwardTable, RunEvent, TrialSample, ValveCommand
 from pneumatic_joint_msgs.srv import RunTrajectory
-from pneumatic_joint_sim.profile import load_profile
-from pneumatic_joint_sim.topic_qos import STREAM_SUBSCRIPTION_QOS
+from pneumatic_joint_recorder.bag_writer import DEFAULT_CHUNK_SIZE
+from pneumatic_joint_runtime.topic_qos import STREAM_SUBSCRIPTION_QOS
 from ros_harness import fastdds_shm_files, new_context
 
 pytestmark = pytest.mark.integration
@@ -92,7 +92,8 @@ class Stopped:
 
 def stop_process(stack: JointStack, process: NodeProcess, sig: int) -> Stopped:
     """Stop a node process of ``stack`` with ``sig`` and take it out. The node, alive until
-    now, used no shared memory (tools/fastdds_loopback.xml): a SIGKILL leaves none behind."""
+    now, used no shared memory (``pneumatic_joint_bringup/config/fastdds_loopback.xml``): a
+    SIGKILL leaves none behind."""
     shm = fastdds_shm_files(process.pid)
     assert not shm, f"{process.name} uses Fast DDS shared memory: {sorted(shm)}"
     code = process.stop(sig)
@@ -800,15 +801,15 @@ def test_recorders_stopped_and_killed_mid_run(own_domain_context, tmp_path):
     stack = JointStack(ExperimentConfig(mode="lockstep", law="feedback", rest_time=REST),
                        tmp_path / "logs", table_dir=tmp_path / "tables", bag=bags["stopped"])
     stopped_recorder = stack.processes[0]
-    for name, preset in (("killed", "none"), ("fastwrite", "fastwrite")):
-        stack.processes.append(NodeProcess(
-            "pneumatic_joint_bringup", "recorder", tmp_path / "logs",
-            {"output": str(bags[name]), "storage_preset": preset},
-            remaps={"__node": f"recorder_{name}"}, niceness=5))
     client = StackClient(own_domain_context)
     seen = TablesSeen(client)
     progress = None
     try:
+        for name, preset in (("killed", "none"), ("fastwrite", "fastwrite")):
+            stack.processes.append(NodeProcess(
+                "pneumatic_joint_recorder", "recorder", tmp_path / "logs",
+                {"output": str(bags[name]), "storage_preset": preset},
+                remaps={"__node": f"recorder_{name}"}, niceness=5))
         client.wait_ready(check=stack.check_running)
         recorders = [p for p in stack.processes if p.name == "recorder"]
         # Subscribed (in the graph) is not yet connected to every publisher (discovery under

@@ -14,7 +14,8 @@ from rclpy.serialization import serialize_message
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 
-from pneumatic_joint_bringup.bag_writer import (
+from pneumatic_joint_msgs.msg import PlantState
+from pneumatic_joint_recorder.bag_writer import (
     DELIMITER,
     NO_MESSAGE_START,
     BagWriterError,
@@ -24,7 +25,6 @@ from pneumatic_joint_bringup.bag_writer import (
     serialize_qos_profiles,
     type_description_hash,
 )
-from pneumatic_joint_msgs.msg import PlantState
 
 STRING = "std_msgs/msg/String"
 PLANT_STATE = "pneumatic_joint_msgs/msg/PlantState"

@@ -15,11 +15,11 @@ import pytest
 from pneumatic_joint_control.joint_controller import JointController, Measurement, load_gains
 from pneumatic_joint_control.sequencer import TrialSequencer
 from pneumatic_joint_control.trajectory import DEFAULT_REST_MOVE, DEFAULT_SINE, sine
-from pneumatic_joint_sim.profile import load_profile
+from pneumatic_joint_description.profile import load_profile
 from pneumatic_joint_sim.simulator import PlantSimulator
 
 DT = 1e-3
-GAINS_FILE = Path(__file__).resolve().parents[2] / "pneumatic_joint_control" / "config" / \
+GAINS_FILE = Path(__file__).resolve().parents[2] / "pneumatic_joint_bringup" / "config" / \
     "controller.yaml"
 
 

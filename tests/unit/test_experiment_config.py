@@ -9,8 +9,9 @@ import pytest
 from pneumatic_joint_bringup.demo import main as demo_main
 from pneumatic_joint_bringup.experiment import aborted_note, key_value, parse_args
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
+from pneumatic_joint_bringup.joint_config import joint_gains
 from pneumatic_joint_bringup.stack import write_gains
-from pneumatic_joint_control.joint_controller import default_gains, load_gains
+from pneumatic_joint_control.joint_controller import ControllerGains, load_gains
 
 
 @pytest.mark.parametrize("gains, message", [
@@ -28,8 +29,8 @@ def test_bad_overrides_are_refused_with_the_key(gains, message):
 def test_overrides_apply_on_the_joints_own_gains():
     config = ExperimentConfig(profile="hand_axis", law="feedback", gains={"ki": 0.0})
     hand = config.controller_gains("hand_axis")
-    assert hand == dataclasses.replace(default_gains("hand_axis"), ki=0.0)
-    assert hand.kp != default_gains().kp  # the hand axis' kp, not the default joint's
+    assert hand == dataclasses.replace(joint_gains("hand_axis"), ki=0.0)
+    assert hand.kp != ControllerGains().kp  # the hand axis' kp, not the default joint's
 
 
 def test_the_gains_file_of_the_nodes_reads_back_as_the_offline_gains(tmp_path):
@@ -39,7 +40,9 @@ def test_the_gains_file_of_the_nodes_reads_back_as_the_offline_gains(tmp_path):
     other = write_gains(ExperimentConfig(profile="hand_axis", law="feedback",
                                          gains={"ki": 0.0}), tmp_path)
     assert other != path and load_gains(path, "hand_axis").kd == 0.1  # none overwritten
-    assert write_gains(ExperimentConfig(), tmp_path) is None  # shipped gains: no file
+    # The nodes know only the built-in gains: the hand axis' own reach them through the file.
+    hand = write_gains(ExperimentConfig(profile="hand_axis"), tmp_path)
+    assert load_gains(hand) == joint_gains("hand_axis") != ControllerGains()
 
 
 def test_cli_gain_option():

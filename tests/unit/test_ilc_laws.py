@@ -13,6 +13,7 @@ import tracemalloc
 import numpy as np
 import pytest
 
+from pneumatic_joint_description.profile import JointProfile
 from pneumatic_joint_ilc.laws import (
     LAW_DEFAULTS,
     MARGINAL_TOLERANCE,
@@ -26,7 +27,6 @@ from pneumatic_joint_ilc.laws import (
 )
 from pneumatic_joint_ilc.models import ClosedLoopModel
 from pneumatic_joint_ilc.q_filters import IdentityQ
-from pneumatic_joint_sim.profile import JointProfile
 
 DT = 1e-3
 GAINS = {"kp": 9.375, "ki": 39.0625, "kd": 0.75, "pressure_gain": 150.0}

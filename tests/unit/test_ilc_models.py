@@ -7,10 +7,10 @@ import numpy as np
 import pytest
 from scipy import signal
 
+from pneumatic_joint_description.profile import JointProfile
 from pneumatic_joint_ilc.laws import PTypeLaw
 from pneumatic_joint_ilc.models import ClosedLoopModel
 from pneumatic_joint_ilc.q_filters import GaussianQ
-from pneumatic_joint_sim.profile import JointProfile
 
 DT = 1e-3
 # The gains of pneumatic_joint_control/config/controller.yaml (triple pole at 12.5 rad/s).

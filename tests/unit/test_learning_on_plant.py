@@ -13,6 +13,7 @@ import numpy as np
 import pytest
 
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
+from pneumatic_joint_bringup.joint_config import config_file
 from pneumatic_joint_bringup.offline import run_offline
 from pneumatic_joint_bringup.suite import (
     load_suite,
@@ -21,10 +22,10 @@ from pneumatic_joint_bringup.suite import (
     refigured,
     run_case,
 )
-from pneumatic_joint_control.joint_controller import default_gains_file, load_gains
+from pneumatic_joint_control.joint_controller import load_gains
+from pneumatic_joint_description.profile import JointProfile
 from pneumatic_joint_ilc.laws import LAW_DEFAULTS, FeedbackErrorLaw, check_convergence, make_law
 from pneumatic_joint_ilc.models import ClosedLoopModel
-from pneumatic_joint_sim.profile import JointProfile
 
 
 def e_max(report: dict) -> np.ndarray:
@@ -103,7 +104,7 @@ def test_feedback_law_learns_fastest_where_the_p_type_is_slowest():
     """1 - L G of the feedback law (gain 1, no delay) is the loop's sensitivity: near 0 at low
     frequency, where the P-type's factor tends to 1 (G(0) = 0), on the paper-like PI loop."""
     profile = JointProfile()
-    g = load_gains(default_gains_file("controller_paper.yaml"))
+    g = load_gains(config_file("controller_paper.yaml"))
     model = ClosedLoopModel.from_gains(profile, g.kp, g.ki, g.kd, g.pressure_gain, 1e-3)
     law = FeedbackErrorLaw(1.0, g.kp, g.ki, g.kd, delay=0, dt=1e-3)
     omega = 2 * np.pi * np.array([0.1, 0.2, 0.5]) * 1e-3  # 0.1..0.5 Hz in rad/sample

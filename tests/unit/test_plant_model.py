@@ -11,6 +11,7 @@ import math
 import numpy as np
 import pytest
 
+from pneumatic_joint_description.profile import load_profile
 from pneumatic_joint_sim.model import (
     ANGLE,
     FLOW1,
@@ -22,7 +23,6 @@ from pneumatic_joint_sim.model import (
     VELOCITY,
     PneumaticJointModel,
 )
-from pneumatic_joint_sim.profile import load_profile
 from pneumatic_joint_sim.sensor_noise import NoiseLevels, SensorNoise
 from pneumatic_joint_sim.simulator import PlantSimulator
 

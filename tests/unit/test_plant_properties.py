@@ -14,8 +14,8 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from pneumatic_joint_description.profile import load_profile
 from pneumatic_joint_sim.model import ANGLE, FLOW1, FLOW2, P1, P2, PneumaticJointModel
-from pneumatic_joint_sim.profile import load_profile
 from pneumatic_joint_sim.sensor_noise import NoiseLevels, SensorNoise
 from pneumatic_joint_sim.simulator import PlantSimulator
 

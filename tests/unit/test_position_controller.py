@@ -20,12 +20,12 @@ from pneumatic_joint_control.joint_controller import (
 from pneumatic_joint_control.position_controller import PositionController
 from pneumatic_joint_control.torque_split import TorqueSplit
 from pneumatic_joint_control.trajectory import DEFAULT_REST_MOVE
-from pneumatic_joint_sim.profile import JointProfile, load_profile
+from pneumatic_joint_description.profile import JointProfile, load_profile
 
 DT = 1e-3
-PAPER_GAINS_FILE = Path(__file__).resolve().parents[2] / "pneumatic_joint_control" / "config" \
+PAPER_GAINS_FILE = Path(__file__).resolve().parents[2] / "pneumatic_joint_bringup" / "config" \
     / "controller_paper.yaml"
-GAINS_FILE = Path(__file__).resolve().parents[2] / "pneumatic_joint_control" / "config" / \
+GAINS_FILE = Path(__file__).resolve().parents[2] / "pneumatic_joint_bringup" / "config" / \
     "controller.yaml"
 
 

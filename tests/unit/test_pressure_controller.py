@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from pneumatic_joint_control.pressure_controller import ChamberPressureController
-from pneumatic_joint_sim.profile import JointProfile, load_profile
+from pneumatic_joint_description.profile import JointProfile, load_profile
 
 DT = 1e-3
 

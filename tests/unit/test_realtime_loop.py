@@ -2,7 +2,7 @@
 
 import threading
 
-from pneumatic_joint_sim.realtime_loop import RealtimeLoop
+from pneumatic_joint_runtime.realtime_loop import RealtimeLoop
 
 
 def _run_until_raised(alive: bool) -> list:

@@ -7,14 +7,14 @@ import textwrap
 
 import pytest
 
-from pneumatic_joint_sim import realtime_loop
-from pneumatic_joint_sim.realtime_loop import make_process_realtime
+from pneumatic_joint_runtime import realtime_loop
+from pneumatic_joint_runtime.realtime_loop import make_process_realtime
 
 # In a process of its own (the test process must keep its scheduling): threads started before
 # and after the call, and the policies the kernel reports for each.
 CHILD = textwrap.dedent("""
     import os, threading, time
-    from pneumatic_joint_sim.realtime_loop import make_process_realtime
+    from pneumatic_joint_runtime.realtime_loop import make_process_realtime
     stop = threading.Event()
     before = threading.Thread(target=stop.wait); before.start()
     report = make_process_realtime(7)

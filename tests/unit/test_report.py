@@ -22,11 +22,11 @@ from matplotlib.image import imread
 from rclpy.serialization import serialize_message
 
 from pneumatic_joint_bringup import report as rep
-from pneumatic_joint_bringup.bag_writer import Rosbag2McapWriter, qos_profile_dict
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig, trial_entry
 from pneumatic_joint_bringup.experiment_config import report as experiment_report
 from pneumatic_joint_ilc.laws import DEFAULT_LAW
 from pneumatic_joint_msgs.msg import FeedforwardTable, RunEvent, TrialResult, TrialSample
+from pneumatic_joint_recorder.bag_writer import Rosbag2McapWriter, qos_profile_dict
 
 N = 100  # samples per trial
 DT = 2e-3  # s, deliberately not the 1 ms default: the time axis must come from the bag

@@ -16,7 +16,7 @@ from pneumatic_joint_control.joint_controller import (
 from pneumatic_joint_control.sequencer import TrialSequencer
 from pneumatic_joint_control.trajectory import default_rest_move, rest_move
 from pneumatic_joint_control.trial_cycle import APPROACH_LIMIT_FRACTION, MIN_APPROACH_TIME
-from pneumatic_joint_sim.profile import JointProfile
+from pneumatic_joint_description.profile import JointProfile
 
 DT = 1e-3
 REST = 0.01

@@ -9,7 +9,7 @@ import pytest
 
 from pneumatic_joint_control import trajectory
 from pneumatic_joint_control.trajectory import Trajectory, TrajectoryError
-from pneumatic_joint_sim.profile import JointProfile, load_profile
+from pneumatic_joint_description.profile import JointProfile, load_profile
 
 DT = 1e-3
 PROFILE = JointProfile()

@@ -17,7 +17,7 @@ from pneumatic_joint_control.trajectory_file import (
     parse_trajectory_text,
     trajectory_of_request,
 )
-from pneumatic_joint_sim.profile import JointProfile
+from pneumatic_joint_description.profile import JointProfile
 
 DT = 1e-3
 PROFILE = JointProfile()

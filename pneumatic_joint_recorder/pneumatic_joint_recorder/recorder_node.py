@@ -1,7 +1,7 @@
 """ROS 2 node ``recorder``: records a joint stack's topics into a rosbag2 (Jazzy) MCAP bag.
 
 A stand-in for ``ros2 bag record -s mcap`` where rosbag2 is not installed (PyPI ROS 2); the bag
-is written by :class:`~pneumatic_joint_bringup.bag_writer.Rosbag2McapWriter` in rosbag2's layout.
+is written by :class:`~pneumatic_joint_recorder.bag_writer.Rosbag2McapWriter` in rosbag2's layout.
 
 - Topics (parameter ``topics``): by default the project's topics of one joint stack, relative to
   the node's namespace (``--ros-args -r __ns:=/wrist`` records ``/wrist/plant_state`` …), plus
@@ -48,15 +48,15 @@ from rclpy.qos import (
 )
 from rclpy.signals import SignalHandlerOptions
 
-from pneumatic_joint_bringup.bag_writer import (
+from pneumatic_joint_recorder.bag_writer import (
     STORAGE_PRESETS,
     BagWriterError,
     Rosbag2McapWriter,
     qos_profile_dict,
     type_description_hash,
 )
-from pneumatic_joint_sim.node_main import STOP_SIGNALS
-from pneumatic_joint_sim.ros_parameters import ParamSpec, declare_parameters
+from pneumatic_joint_runtime.node_main import STOP_SIGNALS
+from pneumatic_joint_runtime.ros_parameters import ParamSpec, declare_parameters
 
 # The topics of one joint stack (relative: they follow the node's namespace) and /clock.
 DEFAULT_TOPICS = ("plant_state", "valve_command", "joint_states", "trial_sample", "trial_result",

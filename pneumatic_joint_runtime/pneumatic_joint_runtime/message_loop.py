@@ -22,7 +22,7 @@ from collections.abc import Callable
 from rclpy.exceptions import InvalidHandle
 from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 
-from pneumatic_joint_sim.realtime_loop import LoopThread, loop_subscription
+from pneumatic_joint_runtime.realtime_loop import LoopThread, loop_subscription
 
 WAKE_PERIOD = 0.1  # s: by default the loop checks for stop() and shutdown every 0.1 s
 
@@ -30,7 +30,7 @@ WAKE_PERIOD = 0.1  # s: by default the loop checks for stop() and shutdown every
 class MessageLoop(LoopThread):
     """Calls ``handle(msg)`` for every message of ``topic`` in arrival order, on its own thread.
 
-    The subscription is a :func:`~pneumatic_joint_sim.realtime_loop.loop_subscription` (no
+    The subscription is a :func:`~pneumatic_joint_runtime.realtime_loop.loop_subscription` (no
     executor serves it). A message rclpy fails to take (a publisher killed mid-write) is
     logged and lost; an exception of ``handle`` is logged with its traceback and the loop goes
     on: no node dies of one message. Once the node's context is shut down (SIGINT) the loop

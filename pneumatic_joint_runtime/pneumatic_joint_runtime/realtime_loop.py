@@ -28,7 +28,7 @@ import numpy as np
 from rclpy.callback_groups import CallbackGroup
 
 from pneumatic_joint_msgs.msg import LoopTiming
-from pneumatic_joint_sim.ros_parameters import ParamSpec
+from pneumatic_joint_runtime.ros_parameters import ParamSpec
 
 LATE_FACTOR = 1.5  # a period longer than 1.5 x the target counts as a late cycle
 # SCHED_FIFO priority of the realtime nodes by default: the one ros2_control's controller

@@ -1,6 +1,6 @@
 """Joint profiles: the physical parameters of one pneumatic swivel joint.
 
-A profile is a YAML file (installed under ``share/pneumatic_joint_sim/config``); the plant
+A profile is a YAML file (installed under ``share/pneumatic_joint_description/joints``); the plant
 integrates it and the controller uses it as its nominal model. All values are SI (m³/rad, m³,
 kg m², Pa, kg/s, s, rad); only angles may be written in degrees in the file, under keys that
 end in ``_deg``.
@@ -206,13 +206,14 @@ def _number(key: str, value) -> float:
 
 
 def profile_directory() -> Path:
-    """Directory of the installed profiles (share/pneumatic_joint_sim/config), or the source."""
+    """Directory of the installed profiles (share/pneumatic_joint_description/joints), or the
+    source's."""
     try:
         from ament_index_python.packages import get_package_share_directory
 
-        return Path(get_package_share_directory("pneumatic_joint_sim")) / "config"
+        return Path(get_package_share_directory("pneumatic_joint_description")) / "joints"
     except Exception:  # not installed (plain source checkout, offline use)
-        return Path(__file__).resolve().parent.parent / "config"
+        return Path(__file__).resolve().parent.parent / "joints"
 
 
 def load_profile(name_or_path: str) -> JointProfile:

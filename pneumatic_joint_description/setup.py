@@ -1,0 +1,22 @@
+from glob import glob
+
+from setuptools import find_packages, setup
+
+package_name = "pneumatic_joint_description"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/joints", glob("joints/*.yaml")),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="Pneumatic joint developers",
+    maintainer_email="dev@pneumatic-joint.invalid",
+    description="Joint profiles (one YAML file per joint) and their loader.",
+    license="Apache-2.0",
+)

@@ -1,0 +1,1 @@
+"""The rosbag2-compatible MCAP recorder of the pneumatic joint stack and its bag writer."""

@@ -1,0 +1,22 @@
+from setuptools import find_packages, setup
+
+package_name = "pneumatic_joint_recorder"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="Pneumatic joint developers",
+    maintainer_email="dev@pneumatic-joint.invalid",
+    description="rosbag2-compatible MCAP recorder of the stack and its bag writer.",
+    license="Apache-2.0",
+    entry_points={"console_scripts": [
+        "recorder = pneumatic_joint_recorder.recorder_node:main",
+    ]},
+)

@@ -1,0 +1,19 @@
+from setuptools import find_packages, setup
+
+package_name = "pneumatic_joint_runtime"
+
+setup(
+    name=package_name,
+    version="0.1.0",
+    packages=find_packages(exclude=["test"]),
+    data_files=[
+        ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
+        ("share/" + package_name, ["package.xml"]),
+    ],
+    install_requires=["setuptools"],
+    zip_safe=True,
+    maintainer="Pneumatic joint developers",
+    maintainer_email="dev@pneumatic-joint.invalid",
+    description="ROS 2 plumbing of the stack's nodes: loops, QoS, parameters, node main.",
+    license="Apache-2.0",
+)
