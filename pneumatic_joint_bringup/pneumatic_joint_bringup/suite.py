@@ -1,7 +1,7 @@
 """The trajectory suite: every law on every suite trajectory, offline, in one table.
 
-    suite [--trials 20] [--laws feedback,p_paper_loop] [--cases default_rest_move,...] \\
-        [--output-dir docs/results] [--jobs 2]
+    suite [--trials 20] [--laws feedback,p_paper_loop] [--joints hand_axis] \\
+        [--cases default_rest_move,...] [--output-dir docs/results] [--jobs 2]
 
 The suite (``config/suite.yaml``) lists trajectory files (``trajectories/``) with the joint each
 runs on, and the laws with the controller gains each runs under. Each (law, case) is an offline
@@ -9,7 +9,7 @@ experiment (plant with friction, no plant reset, the shipped trial protocol). Wr
 ``suite.json`` (every trial of every run) and ``suite.md`` (one row per run: e_max(1),
 e_max(N), e_max(1)/e_max(N), e_rms(3)/e_rms(1), the worst step e_max(j+1)/e_max(j), the
 largest start-state error after trial 1 and that of the last trial; first the median and the
-worst per law).
+worst per law and joint, with the command that reruns that row).
 """
 
 from __future__ import annotations
@@ -132,24 +132,29 @@ def runs_markdown(rows: list[dict], trials: int) -> str:
 def summary_markdown(rows: list[dict]) -> str:
     """Per law and joint: the median and the worst run."""
     lines = ["| law | joint | runs | median e_max(1)/e_max(N) | worst | median "
-             "e_rms(3)/e_rms(1) | largest step e_max(j+1)/e_max(j) |",
-             "|---|---|---:|---:|---:|---:|---:|"]
+             "e_rms(3)/e_rms(1) | largest step e_max(j+1)/e_max(j) | rerun |",
+             "|---|---|---:|---:|---:|---:|---:|---|"]
     for law, joint, group in summary_groups([r for r in rows if "refused" not in r]):
         red = [r["reduction"] for r in group]
         rms = [r["rms_ratio_3"] for r in group if r["rms_ratio_3"] is not None]
         step = [r["worst_step"] for r in group if r["worst_step"] is not None]
         lines.append(f"| {law} | {joint} | {len(group)} | {statistics.median(red):.1f}× | "
                      f"{min(red):.1f}× | {_fmt(statistics.median(rms) if rms else None, '.3f')} "
-                     f"| {_fmt(max(step) if step else None, '.2f')} |")
+                     f"| {_fmt(max(step) if step else None, '.2f')} | "
+                     f"`suite --laws {law} --joints {joint} --output-dir DIR` |")
     return "\n".join(lines) + "\n"
+
+
+def case_joint(case: str) -> str:
+    """The joint profile of a case name (``trajectory@profile``; no ``@``: the default joint)."""
+    return case.partition("@")[2] or "default_joint"
 
 
 def summary_groups(rows: list[dict]):
     """(law, joint, rows) per law and joint profile, in the order of the rows."""
     keys: dict[tuple[str, str], list[dict]] = {}
     for r in rows:
-        joint = r["case"].partition("@")[2] or "default_joint"
-        keys.setdefault((r["law"], joint), []).append(r)
+        keys.setdefault((r["law"], case_joint(r["case"])), []).append(r)
     return [(law, joint, group) for (law, joint), group in keys.items()]
 
 
@@ -179,6 +184,7 @@ def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="suite", description=__doc__.split("\n")[0])
     parser.add_argument("--trials", type=int, default=20)
     parser.add_argument("--laws", help="comma-separated law names of the suite (default: all)")
+    parser.add_argument("--joints", help="comma-separated joint profiles (default: all)")
     parser.add_argument("--cases", help="comma-separated case names (default: all)")
     parser.add_argument("--suite", type=Path, help="suite file (default: the shipped one)")
     parser.add_argument("--output-dir", type=Path, default=Path("docs/results"))
@@ -201,14 +207,18 @@ def main(argv=None) -> int:
     try:
         cases, laws = load_suite(args.suite)
         wanted_laws, wanted_cases = _names(args.laws), _names(args.cases)
+        wanted_joints = _names(args.joints)
         for wanted, known, what in ((wanted_laws, laws, "law"),
-                                    (wanted_cases, [c["name"] for c in cases], "case")):
+                                    (wanted_cases, [c["name"] for c in cases], "case"),
+                                    (wanted_joints, {case_joint(c["name"]) for c in cases},
+                                     "joint")):
             unknown = sorted(set(wanted or []) - set(known))
             if unknown:
                 raise ValueError(f"unknown {what}(s) {unknown}; known: {sorted(known)}")
         jobs = [(name, law, case, args.trials) for name, law in laws.items()
                 if wanted_laws is None or name in wanted_laws
-                for case in cases if wanted_cases is None or case["name"] in wanted_cases]
+                for case in cases if (wanted_cases is None or case["name"] in wanted_cases)
+                and (wanted_joints is None or case_joint(case["name"]) in wanted_joints)]
         with ProcessPoolExecutor(max_workers=max(1, args.jobs)) as pool:
             rows = []
             for row in pool.map(run_case, jobs):

@@ -62,9 +62,12 @@ def test_suite_figures_are_the_committed_ones(law, case):
             assert ran[key] == pytest.approx(kept[key], abs=1e-6), (key, ran, kept)
 
 
-def test_feedback_law_learns_the_default_trajectory_monotonically():
+def test_the_default_experiment_is_the_suites_default_run_and_learns_monotonically():
+    """The experiment's (and the demo's) defaults: the default law on the default trajectory
+    and joint, the run of the suite's headline row, every trial to 1e-6°."""
     em = e_max(run_offline(ExperimentConfig(trials=20)))
-    assert 2.0 < em[0] < 3.0  # trial 1 is the stiction-damped feedback alone
+    committed = [t["e_max_deg"] for t in _suite_run("feedback", "default_rest_move")["trials"]]
+    assert em == pytest.approx(committed, abs=1e-6)
     assert em[19] <= em[0] / 90
     assert np.all(em[1:] <= 1.1 * em[:-1]), em
 

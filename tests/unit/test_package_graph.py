@@ -38,11 +38,16 @@ def imported(package: str) -> set[str]:
 
 
 def readme_edges() -> set[tuple[str, str]]:
-    """The edges of the README's package graph (a Mermaid block: ``a --> b``)."""
+    """The edges of the README's package graph (a Mermaid block of ``a --> b & c`` lines)."""
     text = (ROOT / "README.md").read_text()
-    block = re.search(r"```mermaid\n(graph [^\n]*\n(?:.*\n)*?)```", text)
+    block = re.search(r"```mermaid\ngraph [^\n]*\n((?:.*\n)*?)```", text)
     assert block, "README.md has no Mermaid package graph"
-    return set(re.findall(r"(pneumatic_joint_\w+)\s*-->\s*(pneumatic_joint_\w+)", block[1]))
+    edges = set()
+    for line in block[1].splitlines():
+        source, arrow, targets = line.partition("-->")
+        assert arrow, f"not an edge: {line!r}"
+        edges |= {(source.strip(), t.strip()) for t in targets.split("&")}
+    return edges
 
 
 def test_the_packages_are_the_expected_ones():
