@@ -23,6 +23,7 @@ setup(
     entry_points={"console_scripts": [
         "experiment = pneumatic_joint_bringup.experiment:main",
         "report = pneumatic_joint_bringup.report:main",
+        "run_client = pneumatic_joint_bringup.run_client:main",
         "suite = pneumatic_joint_bringup.suite:main",
     ]},
 )

@@ -74,8 +74,8 @@ def add_tuning_options(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--law-param", action="append", type=key_value, default=[],
                         metavar="KEY=VALUE", help="override a parameter of the law")
     parser.add_argument("--gains-file",
-                        help="controller gains YAML (a path, or a file name in the controller "
-                        "package's config, e.g. controller_paper.yaml; default controller.yaml)")
+                        help="controller gains YAML (a path, or a file name in the bringup's "
+                        "config/, e.g. controller_paper.yaml; default controller.yaml)")
     parser.add_argument("--gain", action="append", type=key_value, default=[],
                         metavar="KEY=VALUE",
                         help="override a controller gain of the joint (config/controller.yaml "
