@@ -21,15 +21,12 @@ from rclpy.node import Node
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig, trial_entry
 from pneumatic_joint_bringup.joint_config import learning_file
 from pneumatic_joint_bringup.processes import NodeProcess
+from pneumatic_joint_bringup.stack_nodes import stack_nodes
 from pneumatic_joint_description.profile import load_profile
 from pneumatic_joint_msgs.msg import PlantState, RunEvent, TrialResult
 from pneumatic_joint_msgs.srv import RunTrajectory
 from pneumatic_joint_runtime.topic_qos import TRIAL_QOS
 
-# The recorder and the ILC are off the lockstep loop's critical path (plant <-> controller;
-# the ILC computes between trials, when the loop waits for it anyway): on a 2-core machine a
-# lower CPU priority keeps them from taking the loop's core. Their queues hold 10 s of samples.
-OFF_PATH_NICENESS = 5
 # What a run's record is made of (relative names): the recorder must be connected to their
 # publishers before the run starts, or their first messages are missing from the bag (the
 # ILC's table publisher connected 3 s after the others in a test).
@@ -51,63 +48,26 @@ class JointStack:
                  table_dir: Path | None = None, bag: Path | None = None,
                  ilc: bool = True, bag_topics: list[str] | None = None,
                  controller_params: dict | None = None) -> None:
-        mode = "realtime" if config.mode == "realtime" else "lockstep"
-        noise = config.noise_levels
-        plant = {"mode": mode, "profile": config.profile, "friction": config.friction,
-                 "noise": config.noise, "seed": config.seed}
-        if config.noise:
-            plant.update(noise_angle_std_deg=noise.angle_std * 180.0 / 3.141592653589793,
-                         noise_pressure_std_pa=noise.pressure_std,
-                         noise_velocity_std=noise.velocity_std)
         # /clock is global by nature; a namespaced lockstep stack keeps its time to itself.
         remaps = {"/clock": f"{namespace.rstrip('/')}/clock"} if namespace else None
         self.processes: list[NodeProcess] = []
         self.recorder: NodeProcess | None = None
         self.record_topics: list[str] = []  # absolute: what the recorder must connect to
-        try:
-            self._start(config, mode, plant, log_dir, namespace, remaps, table_dir, bag, ilc,
-                        bag_topics, controller_params)
-        except BaseException:  # no node outlives a stack that failed to start
-            self.stop()
-            raise
-
-    def _start(self, config: ExperimentConfig, mode: str, plant: dict, log_dir: Path,
-               namespace: str | None, remaps: dict | None, table_dir: Path | None,
-               bag: Path | None, ilc: bool, bag_topics: list[str] | None,
-               controller_params: dict | None) -> None:
-        if bag is not None:  # first, so that it sees everything from the first message on
-            params = {"output": str(bag)}
-            if bag_topics:
-                params["topics"] = "[" + ",".join(bag_topics) + "]"
-            self.recorder = NodeProcess("pneumatic_joint_recorder", "recorder", log_dir, params,
-                                        namespace, remaps, OFF_PATH_NICENESS)
-            self.processes.append(self.recorder)
+        if bag is not None:
             prefix = f"/{namespace.strip('/')}/" if namespace else "/"
             self.record_topics = [prefix + t for t in RUN_RECORD_TOPICS
                                   if bag_topics is None or t in bag_topics]
-        self.processes.append(NodeProcess("pneumatic_joint_sim", "plant", log_dir, plant,
-                                          namespace, remaps))
-        controller = {"mode": mode, "profile": config.profile, "rest_time": config.rest_time,
-                      "return_hold": config.return_hold}
-        if config.watchdog_timeout is not None:
-            controller["watchdog_timeout"] = config.watchdog_timeout
-        gains_file = str(write_gains(config, log_dir))
-        controller["gains_file"] = gains_file
-        self.processes.append(NodeProcess(
-            "pneumatic_joint_control", "controller", log_dir,
-            {**controller, **(controller_params or {})}, namespace, remaps))
-        if ilc:
-            params = {"profile": config.profile, "law": config.law, **config.law_params}
-            if mode == "lockstep":
-                # Deterministic: a trial skipped as disturbed would rerun bit for bit.
-                params["disturbance_ratio"] = 0.0
-            # The ILC's model is of the loop the controller runs.
-            params["gains_file"] = gains_file
-            params["learning_file"] = str(learning_file())
-            if table_dir is not None:
-                params["table_dir"] = str(table_dir)
-            self.processes.append(NodeProcess("pneumatic_joint_ilc", "ilc", log_dir, params,
-                                              namespace, remaps, OFF_PATH_NICENESS))
+        nodes = stack_nodes(config, write_gains(config, log_dir), learning_file(), table_dir,
+                            bag, bag_topics, ilc, controller_params)
+        try:
+            for node in nodes:
+                self.processes.append(NodeProcess(node.package, node.executable, log_dir,
+                                                  node.parameters, namespace, remaps,
+                                                  node.niceness))
+        except BaseException:  # no node outlives a stack that failed to start
+            self.stop()
+            raise
+        self.recorder = next((p for p in self.processes if p.name == "recorder"), None)
 
     def check_running(self) -> None:
         for process in self.processes:
