@@ -27,7 +27,7 @@ from pneumatic_joint_bringup.experiment_config import ExperimentConfig, report, 
 from pneumatic_joint_bringup.report import load_trials_from_bag, write_report
 from pneumatic_joint_bringup.stack import own_domain, run_stack
 from pneumatic_joint_description.profile import load_profile
-from pneumatic_joint_ilc.laws import DEFAULT_LAW, LAW_DEFAULTS
+from pneumatic_joint_ilc.law_config import DEFAULT_LAW, LAW_DEFAULTS
 from pneumatic_joint_ilc.table_store import TableStore
 
 #: What the demo records by default: everything the report and a replay of the learning

@@ -23,7 +23,7 @@ from pathlib import Path
 
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig, report
 from pneumatic_joint_bringup.offline import run_offline
-from pneumatic_joint_ilc.laws import DEFAULT_LAW, LAW_DEFAULTS
+from pneumatic_joint_ilc.law_config import DEFAULT_LAW, LAW_DEFAULTS
 
 
 def key_value(text: str) -> tuple[str, object]:

@@ -13,7 +13,7 @@ from pneumatic_joint_control.trajectory import Trajectory, from_request, validat
 from pneumatic_joint_control.trajectory_file import load_trajectory_file
 from pneumatic_joint_control.trial_cycle import DEFAULT_RETURN_HOLD, trial_cycle
 from pneumatic_joint_description.profile import JointProfile, load_profile
-from pneumatic_joint_ilc.laws import COMMON_DEFAULTS, DEFAULT_LAW, UNSET
+from pneumatic_joint_ilc.law_config import COMMON_DEFAULTS, DEFAULT_LAW, UNSET
 from pneumatic_joint_ilc.learner import build_learning
 from pneumatic_joint_sim.sensor_noise import NoiseLevels
 
@@ -28,7 +28,7 @@ DECLARED_LAW_PARAMETERS = {**COMMON_DEFAULTS, **UNSET}
 @dataclass(frozen=True)
 class ExperimentConfig:
     """One experiment. ``trajectory`` is a preset name or the path of a waypoint YAML file;
-    ``law_params`` override the law's defaults (keys of ``laws.LAW_PARAMETERS[law]``);
+    ``law_params`` override the law's defaults (names of ``law_config.PARAMETER_NAMES``);
     ``gains`` override the joint's controller gains (``ControllerGains`` fields, SI) of
     ``gains_file`` (None: the shipped ``controller.yaml``), for the controller and for the
     ILC's model of the loop alike.

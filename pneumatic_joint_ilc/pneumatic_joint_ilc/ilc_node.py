@@ -34,7 +34,8 @@ from rclpy.node import Node
 from pneumatic_joint_control.joint_controller import ControllerGains, GainsError, load_gains
 from pneumatic_joint_control.trajectory import MAX_SAMPLES
 from pneumatic_joint_description.profile import ProfileError, load_profile
-from pneumatic_joint_ilc.laws import DEFAULT_LAW, LAW_DEFAULTS, ConvergenceError
+from pneumatic_joint_ilc.convergence import ConvergenceError
+from pneumatic_joint_ilc.law_config import DEFAULT_LAW, LAW_DEFAULTS
 from pneumatic_joint_ilc.learner import (
     DEFAULT_DISTURBANCE_LIMIT,
     DEFAULT_DISTURBANCE_RATIO,

@@ -1,6 +1,6 @@
 """Per-joint tuning of the learning laws: a YAML file of overrides per joint profile.
 
-``LAW_DEFAULTS`` (``laws``) are tuned for the default joint. A joint whose closed loop or
+``LAW_DEFAULTS`` (``law_config``) are tuned for the default joint. A joint whose closed loop or
 friction differs enough to need other values gets them from a tuning file (the bringup ships
 ``config/learning.yaml``), the way the controller gains get per-profile overrides from a gains
 file: parameters are files, not code.
@@ -12,7 +12,7 @@ from pathlib import Path
 
 import yaml
 
-from pneumatic_joint_ilc.laws import LAW_DEFAULTS, PARAMETER_NAMES
+from pneumatic_joint_ilc.law_config import LAW_DEFAULTS, PARAMETER_NAMES
 
 
 class TuningError(ValueError):

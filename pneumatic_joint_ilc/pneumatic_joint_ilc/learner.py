@@ -15,8 +15,10 @@ import numpy as np
 
 from pneumatic_joint_control.joint_controller import ControllerGains
 from pneumatic_joint_description.profile import JointProfile
+from pneumatic_joint_ilc.convergence import check_convergence
+from pneumatic_joint_ilc.law_config import LAW_DEFAULTS, make_law
 from pneumatic_joint_ilc.law_tuning import joint_law_defaults
-from pneumatic_joint_ilc.laws import LAW_DEFAULTS, LearningLaw, check_convergence, make_law
+from pneumatic_joint_ilc.laws import LearningLaw
 from pneumatic_joint_ilc.models import ClosedLoopModel
 from pneumatic_joint_ilc.table_store import TableRecord, TableStore, TableStoreError
 

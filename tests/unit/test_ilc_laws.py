@@ -14,17 +14,16 @@ import numpy as np
 import pytest
 
 from pneumatic_joint_description.profile import JointProfile
-from pneumatic_joint_ilc.laws import (
-    LAW_DEFAULTS,
+from pneumatic_joint_ilc.convergence import (
     MARGINAL_TOLERANCE,
     ConvergenceError,
-    NormOptimalLaw,
-    PDTypeLaw,
-    PTypeLaw,
     check_convergence,
-    make_law,
+    convergence_bound,
+    marginal_frequency,
     spectral_radius_estimate,
 )
+from pneumatic_joint_ilc.law_config import LAW_DEFAULTS, make_law
+from pneumatic_joint_ilc.laws import NormOptimalLaw, PDTypeLaw, PTypeLaw
 from pneumatic_joint_ilc.models import ClosedLoopModel
 from pneumatic_joint_ilc.q_filters import IdentityQ
 
@@ -160,19 +159,19 @@ def test_bound_is_never_taken_back_by_a_finer_grid(model):
     assert old < 0.999  # what the old grid printed
     fine = _old_linear_grid_bound(law, model, 2**20)
     assert old < fine
-    bound = law.convergence_bound(model)
+    bound = convergence_bound(law, model)
     assert bound >= fine and bound >= 1.0 - MARGINAL_TOLERANCE
-    edge = law.marginal_frequency(model)
+    edge = marginal_frequency(law, model)
     assert edge is not None and edge < 0.01  # Hz: only components slower than 100 s
     # A law with a real margin: the bound is at least every finer grid's value.
     feedback = make_law("feedback", {}, model, DT)
-    assert feedback.convergence_bound(model) >= _old_linear_grid_bound(feedback, model, 2**20)
-    assert feedback.marginal_frequency(model) is None
+    assert convergence_bound(feedback, model) >= _old_linear_grid_bound(feedback, model, 2**20)
+    assert marginal_frequency(feedback, model) is None
 
 
 def test_too_large_gain_is_refused_with_the_bound_in_the_message(model, disturbance):
     law = _p_law(gain=40.0)
-    bound = law.convergence_bound(model)
+    bound = convergence_bound(law, model)
     assert bound > 1.0
     with pytest.raises(ConvergenceError) as info:
         check_convergence(law, model)
@@ -259,7 +258,7 @@ def test_laws_scale_to_100000_samples(model):
                 _norm_optimal(model, iterations=10)):
         out = law.update(u, e)
         assert out.shape == (n,) and np.all(np.isfinite(out))
-        law.convergence_bound(model, n_freq=n // 2)
+        convergence_bound(law, model, n_freq=n // 2)
     peak = tracemalloc.get_traced_memory()[1]
     tracemalloc.stop()
     assert peak < 100 * u.nbytes  # O(N) memory: a dense lifted matrix would need 80 GB

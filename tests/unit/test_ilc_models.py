@@ -8,6 +8,7 @@ import pytest
 from scipy import signal
 
 from pneumatic_joint_description.profile import JointProfile
+from pneumatic_joint_ilc.convergence import convergence_bound
 from pneumatic_joint_ilc.laws import PTypeLaw
 from pneumatic_joint_ilc.models import ClosedLoopModel
 from pneumatic_joint_ilc.q_filters import GaussianQ
@@ -133,7 +134,7 @@ def test_identified_fir_matches_the_loop_in_the_excited_band(model):
                                atol=0.02 * np.max(np.abs(true)))
     # a law checked on the identified model gets nearly the same bound as on the true one
     law = PTypeLaw(12.0, 30, GaussianQ(sigma_samples=8))
-    assert law.convergence_bound(fir) == pytest.approx(law.convergence_bound(model), abs=0.01)
+    assert convergence_bound(law, fir) == pytest.approx(convergence_bound(law, model), abs=0.01)
 
 
 def test_identification_needs_changing_tables():

@@ -5,8 +5,8 @@ import pytest
 
 from pneumatic_joint_bringup.joint_config import joint_gains, learning_file
 from pneumatic_joint_description.profile import load_profile
+from pneumatic_joint_ilc.law_config import LAW_DEFAULTS, UNSET
 from pneumatic_joint_ilc.law_tuning import TuningError, joint_law_defaults
-from pneumatic_joint_ilc.laws import LAW_DEFAULTS, UNSET
 from pneumatic_joint_ilc.learner import build_learning
 
 

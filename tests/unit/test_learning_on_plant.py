@@ -24,7 +24,9 @@ from pneumatic_joint_bringup.suite import (
 )
 from pneumatic_joint_control.joint_controller import load_gains
 from pneumatic_joint_description.profile import JointProfile
-from pneumatic_joint_ilc.laws import LAW_DEFAULTS, FeedbackErrorLaw, check_convergence, make_law
+from pneumatic_joint_ilc.convergence import check_convergence, convergence_bound
+from pneumatic_joint_ilc.law_config import LAW_DEFAULTS, make_law
+from pneumatic_joint_ilc.laws import FeedbackErrorLaw
 from pneumatic_joint_ilc.models import ClosedLoopModel
 
 
@@ -114,7 +116,7 @@ def test_feedback_law_learns_fastest_where_the_p_type_is_slowest():
     p_factor = np.abs(1 - p_type._learning_response(omega) * model.frequency_response(omega))
     assert np.all(p_factor > 0.8), p_factor
     default = make_law("feedback", {}, model, 1e-3)
-    assert check_convergence(default, model) == (pytest.approx(default.convergence_bound(model)),
+    assert check_convergence(default, model) == (pytest.approx(convergence_bound(default, model)),
                                                  None)
     with pytest.raises(ValueError, match="feedback torque"):
         default.update(np.zeros(10), np.zeros(10))
@@ -127,7 +129,7 @@ def test_feedback_law_learns_fastest_where_the_p_type_is_slowest():
     forgetful = make_law("feedback", {"forgetting": 0.1}, model, 1e-3)
     again = forgetful.update(table, np.zeros(200), feedback=np.zeros(200))
     assert np.allclose(again, 0.9 * table)
-    assert forgetful.convergence_bound(model) < default.convergence_bound(model)
+    assert convergence_bound(forgetful, model) < convergence_bound(default, model)
 
 
 def test_readme_shows_the_suite_table_of_the_committed_results():

@@ -24,7 +24,7 @@ from rclpy.serialization import serialize_message
 from pneumatic_joint_bringup import report as rep
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig, trial_entry
 from pneumatic_joint_bringup.experiment_config import report as experiment_report
-from pneumatic_joint_ilc.laws import DEFAULT_LAW
+from pneumatic_joint_ilc.law_config import DEFAULT_LAW
 from pneumatic_joint_msgs.msg import FeedforwardTable, RunEvent, TrialResult, TrialSample
 from pneumatic_joint_recorder.bag_writer import Rosbag2McapWriter, qos_profile_dict
 
