@@ -8,7 +8,7 @@ import time
 import numpy as np
 
 from pneumatic_joint_control.joint_controller import ControllerGains, JointController, Measurement
-from pneumatic_joint_control.trajectory import default_rest_move
+from pneumatic_joint_control.trajectory_generators import default_rest_move
 from pneumatic_joint_description.profile import JointProfile
 from pneumatic_joint_sim.model import PneumaticJointModel
 

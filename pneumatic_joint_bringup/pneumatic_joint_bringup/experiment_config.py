@@ -9,8 +9,9 @@ from pathlib import Path
 
 from pneumatic_joint_bringup.joint_config import joint_gains, learning_file
 from pneumatic_joint_control.joint_controller import ControllerGains, GainsError
-from pneumatic_joint_control.trajectory import Trajectory, from_request, validate
+from pneumatic_joint_control.trajectory import Trajectory, validate
 from pneumatic_joint_control.trajectory_file import load_trajectory_file
+from pneumatic_joint_control.trajectory_request import from_request
 from pneumatic_joint_control.trial_cycle import DEFAULT_RETURN_HOLD, trial_cycle
 from pneumatic_joint_description.profile import JointProfile, load_profile
 from pneumatic_joint_ilc.law_config import COMMON_DEFAULTS, DEFAULT_LAW, UNSET

@@ -48,7 +48,7 @@ from pneumatic_joint_control.joint_controller import (
 from pneumatic_joint_control.sequencer import StepOutput, TrialSequencer
 from pneumatic_joint_control.silence_watchdog import SilenceWatchdog
 from pneumatic_joint_control.trajectory import TrajectoryError
-from pneumatic_joint_control.trajectory_file import trajectory_of_request
+from pneumatic_joint_control.trajectory_request import trajectory_of_request
 from pneumatic_joint_control.trial_cycle import DEFAULT_RETURN_HOLD
 from pneumatic_joint_description.profile import ProfileError, load_profile
 from pneumatic_joint_msgs.msg import (

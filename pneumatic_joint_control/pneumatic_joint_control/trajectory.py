@@ -2,34 +2,19 @@
 
 The controller needs the angle, velocity and acceleration of the reference (PI, velocity term,
 feedforward J phi_dd_d) and the jerk for the pressure-rate feedforward (eq. 9 needs
-pdot_d, and pdot_d follows tau_dot, which contains J phi_ddd_d). Every generator here is
-therefore C³: position, velocity, acceleration and jerk are continuous, and each trajectory
-starts and ends at rest, so a trial can be repeated back to back.
-
-Moves between plateaus are septic (7th-order) polynomials
-``s(u) = 35u⁴ - 84u⁵ + 70u⁶ - 20u⁷``, ``u = (t - t0)/T``, whose first three derivatives
-vanish at both ends (paper Fig. 7a shows such rest-and-move profiles).
+pdot_d, and pdot_d follows tau_dot, which contains J phi_ddd_d). A ``Trajectory`` therefore
+carries all four; the generators (``trajectory_generators``) make them C³, and ``validate``
+checks that a trajectory starts and ends at rest, so a trial can be repeated back to back,
+and stays within the joint's limits.
 
 Sampling: a trajectory of duration ``T`` has ``N = round(T/dt) + 1`` samples at
 ``t_k = k dt``, ``k = 0..N-1``; sample ``k`` is the reference of control step ``k`` of a trial.
-
-Presets of the RunTrajectory service (``from_request``), ``parameters`` vector:
-
-- ``"rest_move"`` (also ``""``): empty -> ``DEFAULT_REST_MOVE``; otherwise
-  ``[move_time, hold_0, angle_0, hold_1, angle_1, ...]``: one move time (s) for every move,
-  then one (hold time s, angle rad) pair per plateau, at least one plateau.
-- ``"sine"``: empty -> ``[0.5, 0.5, 4, 0]``; otherwise ``[amplitude, frequency, cycles]`` or
-  ``[amplitude, frequency, cycles, offset]`` (rad, Hz, -, rad).
-- ``"waypoints"``: the plateaus come from ``waypoint_times`` / ``waypoint_angles``;
-  ``parameters`` is empty or ``[move_time]`` or ``[move_time, final_hold]`` (s).
 """
 
 from __future__ import annotations
 
 import hashlib
-import itertools
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -47,11 +32,6 @@ MAX_SAMPLES = 600_001
 MAX_POINTS = 10_000
 #: Speed and acceleration tolerance of the "starts and ends at rest" check, rad/s and rad/s².
 REST_TOLERANCE = 1e-3
-
-# Peak magnitudes of the septic blend's derivatives on u in [0, 1]: s', s'', s'''.
-SEPTIC_PEAK_VELOCITY = 35.0 / 16.0
-SEPTIC_PEAK_ACCELERATION = 7.5132
-SEPTIC_PEAK_JERK = 52.5
 
 
 class TrajectoryError(ValueError):
@@ -151,244 +131,13 @@ class Trajectory:
         return Reference(a[k], v[k], acc[k], j[k])
 
 
-# --- building blocks -------------------------------------------------------------------
-def _check_dt(dt: float) -> float:
-    if not (isinstance(dt, (int, float)) and not isinstance(dt, bool)
-            and math.isfinite(dt) and dt > 0):
-        raise TrajectoryError(f"sample period dt must be a finite number > 0, got {dt!r}")
-    return float(dt)
-
-
-def _sample_times(duration: float, dt: float) -> np.ndarray:
-    """t_k = k dt for k = 0..round(duration/dt); refuses before allocating a huge array."""
-    count = round(duration / dt) + 1
-    if count > MAX_SAMPLES:
-        raise TrajectoryError(f"trajectory of {duration:.6g} s at dt = {dt:g} s has {count} "
-                              f"samples, more than the cap of {MAX_SAMPLES}")
-    return np.arange(count) * dt
-
-
-def _finite(value: float, what: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise TrajectoryError(f"{what} must be a number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise TrajectoryError(f"{what} must be finite, got {value}")
-    return value
-
-
-def septic_blend(u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
-    """The C³ blend s(u) = 35u⁴ - 84u⁵ + 70u⁶ - 20u⁷ and its first three derivatives.
-
-    Parameters:
-        u: Normalised time, clipped to [0, 1], any shape.
-
-    Returns:
-        (s, s', s'', s''') with respect to u, same shape as ``u``.
-    """
-    u = np.clip(u, 0.0, 1.0)
-    w = 1.0 - u
-    s = u**4 * (35.0 - 84.0 * u + 70.0 * u**2 - 20.0 * u**3)
-    ds = 140.0 * u**3 * w**3
-    dds = 420.0 * u**2 * w**2 * (1.0 - 2.0 * u)
-    ddds = 840.0 * u * w * (1.0 - 5.0 * u + 5.0 * u**2)
-    return s, ds, dds, ddds
-
-
-def septic_move_time(distance: float, max_velocity: float, max_acceleration: float) -> float:
-    """Shortest septic move over ``distance`` (rad) within the velocity/acceleration bounds, s."""
-    d = abs(distance)
-    return max(SEPTIC_PEAK_VELOCITY * d / max_velocity,
-               math.sqrt(SEPTIC_PEAK_ACCELERATION * d / max_acceleration))
-
-
-# --- generators ------------------------------------------------------------------------
-def rest_move(plateaus: Sequence[tuple[float, float]], move_time: Sequence[float] | float,
-              dt: float, name: str = "rest_move") -> Trajectory:
-    """Plateaus joined by septic moves (paper Fig. 7a).
-
-    Parameters:
-        plateaus: ``[(hold_time, angle), ...]``, s and rad, at least one. The trajectory holds
-            ``angle_0`` for ``hold_0``, moves to ``angle_1`` in ``move_time[0]``, holds it for
-            ``hold_1``, and so on; hold times may be 0 (two moves back to back stay C³).
-        move_time: Duration of each of the ``len(plateaus) - 1`` moves, s (> 0), or one value
-            for all.
-        dt: Sample period, s.
-        name: Name of the trajectory.
-
-    Returns:
-        The sampled trajectory, duration ``sum(holds) + sum(moves)``.
-    """
-    dt = _check_dt(dt)
-    if isinstance(plateaus, (str, bytes)) or len(plateaus) == 0:
-        raise TrajectoryError("rest_move needs at least one (hold_time, angle) plateau")
-    if len(plateaus) > MAX_POINTS:
-        raise TrajectoryError(f"rest_move has {len(plateaus)} plateaus, at most {MAX_POINTS}")
-    holds, angles = [], []
-    for i, plateau in enumerate(plateaus):
-        if len(plateau) != 2:
-            raise TrajectoryError(f"plateau {i} must be a (hold_time, angle) pair, got {plateau!r}")
-        hold = _finite(plateau[0], f"hold time of plateau {i}")
-        if hold < 0:
-            raise TrajectoryError(f"hold time of plateau {i} must be >= 0, got {hold}")
-        holds.append(hold)
-        angles.append(_finite(plateau[1], f"angle of plateau {i}"))
-    n_moves = len(plateaus) - 1
-    if isinstance(move_time, (int, float, np.floating, np.integer)):
-        moves = [move_time] * n_moves
-    else:
-        moves = list(move_time)
-        if len(moves) != n_moves:
-            raise TrajectoryError(f"{len(plateaus)} plateaus need {n_moves} move times, "
-                                  f"got {len(moves)}")
-    moves = [_finite(m, f"move time {i}") for i, m in enumerate(moves)]
-    for i, m in enumerate(moves):
-        if m <= 0:
-            raise TrajectoryError(f"move time {i} must be > 0, got {m}")
-    duration = sum(holds) + sum(moves)
-    t = _sample_times(duration, dt)
-    angle = np.full_like(t, angles[0])
-    velocity = np.zeros_like(t)
-    acceleration = np.zeros_like(t)
-    jerk = np.zeros_like(t)
-    starts, t0 = [], holds[0]
-    for i, m in enumerate(moves):
-        starts.append(t0)
-        t0 += m + holds[i + 1]
-    # Move i writes its samples and the plateau after it, up to the next move's start: every
-    # sample once, O(N + moves) however many moves there are.
-    bounds = [*np.searchsorted(t, starts, side="left").tolist(), t.size]
-    for i, m in enumerate(moves):
-        first, end = bounds[i], bounds[i + 1]
-        if first >= end:
-            continue
-        height = angles[i + 1] - angles[i]
-        s, ds, dds, ddds = septic_blend((t[first:end] - starts[i]) / m)
-        angle[first:end] = angles[i] + height * s
-        velocity[first:end] = height / m * ds
-        acceleration[first:end] = height / m**2 * dds
-        jerk[first:end] = height / m**3 * ddds
-    return Trajectory(name, dt, angle, velocity, acceleration, jerk)
-
-
-def sine(amplitude: float, frequency: float, cycles: float, offset: float, dt: float,
-         name: str = "sine") -> Trajectory:
-    """``offset + amplitude w(t) sin(2 pi f t)`` with a C³ fade ``w`` in and out.
-
-    ``w`` rises from 0 to 1 over the first period with the septic blend and falls back over
-    the last (over half the duration when ``cycles < 2``), so the sine starts and ends at
-    rest at ``offset`` with continuous acceleration and jerk.
-
-    Parameters:
-        amplitude: rad.
-        frequency: Hz, > 0.
-        cycles: Number of periods, > 0 (need not be an integer).
-        offset: Centre angle, rad.
-        dt: Sample period, s.
-        name: Name of the trajectory.
-    """
-    dt = _check_dt(dt)
-    amplitude = _finite(amplitude, "sine amplitude")
-    frequency = _finite(frequency, "sine frequency")
-    cycles = _finite(cycles, "sine cycles")
-    offset = _finite(offset, "sine offset")
-    if frequency <= 0 or cycles <= 0:
-        raise TrajectoryError(f"sine frequency and cycles must be > 0, got {frequency}, {cycles}")
-    duration = cycles / frequency
-    fade = min(1.0 / frequency, duration / 2.0)
-    t = _sample_times(duration, dt)
-    w, dw, ddw, dddw = (np.ones_like(t), np.zeros_like(t), np.zeros_like(t), np.zeros_like(t))
-    for u, sign, mask in (((t / fade), 1.0, t < fade),
-                          (((duration - t) / fade), -1.0, t > duration - fade)):
-        s, ds, dds, ddds = septic_blend(u)
-        # d/dt of s((T - t)/fade) flips the sign of the odd derivatives.
-        w[mask] *= s[mask]
-        dw[mask] = sign * ds[mask] / fade
-        ddw[mask] = dds[mask] / fade**2
-        dddw[mask] = sign * ddds[mask] / fade**3
-    om = 2.0 * math.pi * frequency
-    sn, cs = np.sin(om * t), np.cos(om * t)
-    angle = offset + amplitude * w * sn
-    velocity = amplitude * (dw * sn + om * w * cs)
-    acceleration = amplitude * (ddw * sn + 2 * om * dw * cs - om**2 * w * sn)
-    jerk = amplitude * (dddw * sn + 3 * om * ddw * cs - 3 * om**2 * dw * sn - om**3 * w * cs)
-    return Trajectory(name, dt, angle, velocity, acceleration, jerk)
-
-
-def waypoints(times: Sequence[float], angles: Sequence[float], dt: float,
-              move_time: float | None = None, final_hold: float = 0.5,
-              name: str = "waypoints") -> Trajectory:
-    """Plateaus given by arrival times: the joint is at ``angles[i]`` from ``times[i]`` on.
-
-    The trajectory starts at rest at ``angles[0]`` at t = 0 (``times[0] >= 0``), each move to
-    ``angles[i+1]`` takes ``move_time`` and ends at ``times[i+1]``, and the last plateau is
-    held for ``final_hold``.
-
-    Parameters:
-        times: Plateau arrival times, s, strictly increasing, shape (M,), M >= 1.
-        angles: Plateau angles, rad, shape (M,).
-        dt: Sample period, s.
-        move_time: Duration of every move, s; default half the shortest interval between
-            waypoints. Must fit into every interval.
-        final_hold: Hold of the last plateau, s (>= 0).
-        name: Name of the trajectory.
-    """
-    times = [_finite(x, f"waypoint time {i}") for i, x in enumerate(times)]
-    angles = [_finite(x, f"waypoint angle {i}") for i, x in enumerate(angles)]
-    if not times:
-        raise TrajectoryError("waypoints: no waypoints given")
-    if len(times) != len(angles):
-        raise TrajectoryError(f"waypoints: {len(times)} times but {len(angles)} angles")
-    if times[0] < 0:
-        raise TrajectoryError(f"waypoints: the first time must be >= 0, got {times[0]}")
-    gaps = [b - a for a, b in itertools.pairwise(times)]
-    if any(g <= 0 for g in gaps):
-        raise TrajectoryError(f"waypoints: times must be strictly increasing, got {times}")
-    final_hold = _finite(final_hold, "waypoints final hold")
-    if final_hold < 0:
-        raise TrajectoryError(f"waypoints: final hold must be >= 0, got {final_hold}")
-    if move_time is None:
-        move_time = 0.5 * min(gaps) if gaps else 1.0
-    move_time = _finite(move_time, "waypoints move time")
-    if move_time <= 0:
-        raise TrajectoryError(f"waypoints: move time must be > 0, got {move_time}")
-    if gaps and move_time > min(gaps) + 1e-12:
-        raise TrajectoryError(f"waypoints: move time {move_time} s does not fit into the "
-                              f"shortest interval between waypoints ({min(gaps)} s)")
-    if gaps:
-        holds = [times[0] + gaps[0] - move_time] + [g - move_time for g in gaps[1:]]
-        holds.append(final_hold)
-    else:
-        holds = [times[0] + final_hold]
-    plateaus = [(max(h, 0.0), a) for h, a in zip(holds, angles, strict=True)]
-    return rest_move(plateaus, move_time, dt, name=name)
-
-
-# --- the default test trajectory ---------------------------------------------------------
-#: Plateaus of DEFAULT_REST_MOVE: (hold s, angle rad). Start at rest at 0, up to +75°, down
-#: to -45°, back to 0: fast moves (up to ~3.8 rad/s) and long holds, where static friction
-#: shows, like paper Fig. 7a.
-DEFAULT_REST_MOVE_PLATEAUS = ((0.5, 0.0), (1.0, math.radians(75.0)),
-                              (1.0, math.radians(-45.0)), (1.5, 0.0))
-#: Move times of DEFAULT_REST_MOVE, s.
-DEFAULT_REST_MOVE_TIMES = (0.8, 1.2, 0.8)
-#: Default parameters of the sine preset: amplitude rad, frequency Hz, cycles, offset rad.
-DEFAULT_SINE = (0.5, 0.5, 4.0, 0.0)
-
-
-def default_rest_move(dt: float = 1e-3) -> Trajectory:
-    """The default test trajectory (6.8 s) sampled at ``dt``."""
-    return rest_move(DEFAULT_REST_MOVE_PLATEAUS, DEFAULT_REST_MOVE_TIMES, dt,
-                     name="default_rest_move")
-
-
-#: The default trajectory at 1 kHz.
-DEFAULT_REST_MOVE = default_rest_move()
-
-
-# --- validation and the service entry point -------------------------------------------------
 def validate(traj: Trajectory, profile: JointProfile, max_duration: float) -> None:
     """Check that ``traj`` is safe and sensible for ``profile``.
+
+    Args:
+        traj: The trajectory.
+        profile: Joint it is for (reachable angle, velocity and acceleration limits).
+        max_duration: Longest allowed duration, s.
 
     Raises:
         TrajectoryError: naming the first violation found: too few samples (< MIN_SAMPLES) or
@@ -427,76 +176,3 @@ def validate(traj: Trajectory, profile: JointProfile, max_duration: float) -> No
                 or abs(traj.acceleration[k]) > REST_TOLERANCE):
             raise TrajectoryError(f"trajectory '{traj.name}' does not {where} at rest "
                                   "(a trial must be repeatable back to back)")
-
-
-def _floats(values: Sequence[float], what: str) -> list[float]:
-    try:
-        out = [float(v) for v in values]
-    except (TypeError, ValueError):
-        raise TrajectoryError(f"{what} must be numbers, got {values!r}") from None
-    for i, v in enumerate(out):
-        if not math.isfinite(v):
-            raise TrajectoryError(f"{what}[{i}] is not finite ({v})")
-    return out
-
-
-def from_request(preset: str, parameters: Sequence[float], waypoint_times: Sequence[float],
-                 waypoint_angles: Sequence[float], profile: JointProfile, dt: float,
-                 max_duration: float) -> Trajectory:
-    """Build and validate the trajectory of a RunTrajectory request.
-
-    Parameters:
-        preset: ``"rest_move"`` (or ``""``), ``"sine"`` or ``"waypoints"``; see the module
-            docstring for the ``parameters`` vector of each.
-        parameters: Preset parameters, SI.
-        waypoint_times, waypoint_angles: Plateaus of the ``waypoints`` preset (s, rad); must be
-            empty for the other presets.
-        profile: Joint the trajectory is for (limits).
-        dt: Sample period, s.
-        max_duration: Longest allowed trajectory, s.
-
-    Raises:
-        TrajectoryError: malformed request or a trajectory that fails ``validate``.
-    """
-    for values, what in ((parameters, "parameters"), (waypoint_times, "waypoint_times"),
-                         (waypoint_angles, "waypoint_angles")):
-        if len(values) > 2 * MAX_POINTS + 1:  # cheap checks first: nothing built yet
-            raise TrajectoryError(f"{what} has {len(values)} values, at most "
-                                  f"{2 * MAX_POINTS + 1}")
-    params = _floats(parameters, "parameters")
-    times = _floats(waypoint_times, "waypoint_times")
-    angles = _floats(waypoint_angles, "waypoint_angles")
-    preset = preset or "rest_move"
-    if preset != "waypoints" and (times or angles):
-        raise TrajectoryError(f"preset '{preset}' takes no waypoint_times/waypoint_angles")
-    if preset == "rest_move":
-        if not params:
-            traj = default_rest_move(dt)
-        else:
-            if len(params) < 3 or len(params) % 2 == 0:
-                raise TrajectoryError(
-                    "rest_move parameters are [move_time, hold_0, angle_0, hold_1, angle_1, "
-                    f"...] (an odd count >= 3), got {len(params)} values")
-            pairs = list(zip(params[1::2], params[2::2], strict=True))
-            traj = rest_move(pairs, params[0], dt)
-    elif preset == "sine":
-        if not params:
-            params = list(DEFAULT_SINE)
-        if len(params) not in (3, 4):
-            raise TrajectoryError("sine parameters are [amplitude, frequency, cycles] or "
-                                  f"[amplitude, frequency, cycles, offset], got {len(params)} "
-                                  "values")
-        offset = params[3] if len(params) == 4 else 0.0
-        traj = sine(params[0], params[1], params[2], offset, dt)
-    elif preset == "waypoints":
-        if len(params) > 2:
-            raise TrajectoryError("waypoints parameters are [], [move_time] or "
-                                  f"[move_time, final_hold], got {len(params)} values")
-        if not times:
-            raise TrajectoryError("waypoints preset: waypoint_times is empty")
-        traj = waypoints(times, angles, dt, move_time=params[0] if params else None,
-                         final_hold=params[1] if len(params) == 2 else 0.5)
-    else:
-        raise TrajectoryError(f"unknown preset '{preset}' (known: rest_move, sine, waypoints)")
-    validate(traj, profile, max_duration)
-    return traj

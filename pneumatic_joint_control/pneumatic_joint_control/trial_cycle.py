@@ -25,7 +25,8 @@ import math
 
 import numpy as np
 
-from pneumatic_joint_control.trajectory import Trajectory, rest_move, septic_move_time
+from pneumatic_joint_control.trajectory import Trajectory
+from pneumatic_joint_control.trajectory_generators import rest_move, septic_move_time
 from pneumatic_joint_description.profile import JointProfile
 
 #: Start-angle mismatch (rad) below which two angles count as the same (no move needed).

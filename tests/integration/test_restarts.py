@@ -48,7 +48,7 @@ from std_srvs.srv import Trigger
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.processes import NodeProcess
 from pneumatic_joint_bringup.stack import JointStack, StackClient, own_domain, recorder_connected
-from pneumatic_joint_control.trajectory import from_request
+from pneumatic_joint_control.trajectory_request import from_request
 from pneumatic_joint_description.profile import load_profile
 from pneumatic_joint_ilc.table_store import TableRecord, TableStore
 from pneumatic_joint_msgs.msg import FeedforwardTable, RunEvent, TrialSample, ValveCommand

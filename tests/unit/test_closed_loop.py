@@ -14,7 +14,7 @@ import pytest
 
 from pneumatic_joint_control.joint_controller import JointController, Measurement, load_gains
 from pneumatic_joint_control.sequencer import TrialSequencer
-from pneumatic_joint_control.trajectory import DEFAULT_REST_MOVE, DEFAULT_SINE, sine
+from pneumatic_joint_control.trajectory_generators import DEFAULT_REST_MOVE, DEFAULT_SINE, sine
 from pneumatic_joint_description.profile import load_profile
 from pneumatic_joint_sim.simulator import PlantSimulator
 

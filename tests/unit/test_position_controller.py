@@ -19,7 +19,7 @@ from pneumatic_joint_control.joint_controller import (
 )
 from pneumatic_joint_control.position_controller import PositionController
 from pneumatic_joint_control.torque_split import TorqueSplit
-from pneumatic_joint_control.trajectory import DEFAULT_REST_MOVE
+from pneumatic_joint_control.trajectory_generators import DEFAULT_REST_MOVE
 from pneumatic_joint_description.profile import JointProfile, load_profile
 
 DT = 1e-3

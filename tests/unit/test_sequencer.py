@@ -14,7 +14,7 @@ from pneumatic_joint_control.joint_controller import (
     Measurement,
 )
 from pneumatic_joint_control.sequencer import TrialSequencer
-from pneumatic_joint_control.trajectory import default_rest_move, rest_move
+from pneumatic_joint_control.trajectory_generators import default_rest_move, rest_move
 from pneumatic_joint_control.trial_cycle import APPROACH_LIMIT_FRACTION, MIN_APPROACH_TIME
 from pneumatic_joint_description.profile import JointProfile
 

@@ -9,14 +9,15 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from pneumatic_joint_control import trajectory
 from pneumatic_joint_control.trajectory import MAX_POINTS, TrajectoryError, validate
-from pneumatic_joint_control.trajectory_file import (
+from pneumatic_joint_control.trajectory_file import load_trajectory_file, parse_trajectory_text
+from pneumatic_joint_control.trajectory_generators import (
+    DEFAULT_REST_MOVE,
     from_joint_trajectory,
-    load_trajectory_file,
-    parse_trajectory_text,
-    trajectory_of_request,
+    rest_move,
+    sine,
 )
+from pneumatic_joint_control.trajectory_request import from_request, trajectory_of_request
 from pneumatic_joint_description.profile import JointProfile
 
 DT = 1e-3
@@ -30,22 +31,22 @@ def test_waypoints_file_is_the_rest_move_it_describes(tmp_path):
                     "  - {angle_deg: 45, move_time: 0.7, hold: 0.8}\n"
                     "  - {angle: -0.5, move_time: 0.5}\n")
     traj = load_trajectory_file(path)
-    same = trajectory.rest_move([(0.3, math.radians(5)), (0.8, math.radians(45)), (0.0, -0.5)],
-                                [0.7, 0.5], DT)
+    same = rest_move([(0.3, math.radians(5)), (0.8, math.radians(45)), (0.0, -0.5)],
+                     [0.7, 0.5], DT)
     assert traj.name == "pick" and traj.trajectory_id == same.trajectory_id
     assert traj.duration == pytest.approx(0.3 + 0.7 + 0.8 + 0.5)
 
 
 def test_rest_move_and_sine_files():
     default = parse_trajectory_text("preset: rest_move\n")
-    assert default.trajectory_id == trajectory.DEFAULT_REST_MOVE.trajectory_id
+    assert default.trajectory_id == DEFAULT_REST_MOVE.trajectory_id
     plateaus = parse_trajectory_text(
         "preset: rest_move\nmove_time: [0.4, 0.6]\nplateaus:\n  - {hold: 0.2, angle: 0}\n"
         "  - {hold: 0.1, angle_deg: 10}\n  - {hold: 0.3, angle: 0}\n")
     assert plateaus.duration == pytest.approx(0.2 + 0.4 + 0.1 + 0.6 + 0.3)
     wave = parse_trajectory_text("preset: sine\namplitude_deg: 30\nfrequency: 1\ncycles: 2\n"
                                  "offset_deg: 10\n", DT)
-    same = trajectory.sine(math.radians(30), 1.0, 2.0, math.radians(10), DT)
+    same = sine(math.radians(30), 1.0, 2.0, math.radians(10), DT)
     assert wave.trajectory_id == same.trajectory_id
 
 
@@ -139,7 +140,7 @@ def test_request_takes_one_trajectory_source():
     assert by_text.trajectory_id == load_trajectory_file(SUITE / "open_waypoints.yaml",
                                                          DT).trajectory_id
     preset = trajectory_of_request(_request(), "joint", PROFILE, DT, 60.0)
-    assert preset.trajectory_id == trajectory.DEFAULT_REST_MOVE.trajectory_id
+    assert preset.trajectory_id == DEFAULT_REST_MOVE.trajectory_id
     with pytest.raises(TrajectoryError, match="one of"):
         trajectory_of_request(_request(points, definition=text), "joint", PROFILE, DT, 60.0)
     with pytest.raises(TrajectoryError, match="names joints"):
@@ -157,9 +158,8 @@ def test_huge_requests_are_refused_before_anything_is_built():
     it) are refused by their count."""
     many = list(range(100_000))
     with pytest.raises(TrajectoryError, match="at most"):
-        trajectory.from_request("waypoints", [], many, many, PROFILE, DT, 600.0)
+        from_request("waypoints", [], many, many, PROFILE, DT, 600.0)
     with pytest.raises(TrajectoryError, match="at most"):
-        trajectory.from_request("rest_move", [0.1] * (2 * MAX_POINTS + 3), [], [], PROFILE, DT,
-                                600.0)
+        from_request("rest_move", [0.1] * (2 * MAX_POINTS + 3), [], [], PROFILE, DT, 600.0)
     with pytest.raises(TrajectoryError, match="at most"):
-        trajectory.rest_move([(0.0, 0.0)] * (MAX_POINTS + 1), 0.1, DT)
+        rest_move([(0.0, 0.0)] * (MAX_POINTS + 1), 0.1, DT)

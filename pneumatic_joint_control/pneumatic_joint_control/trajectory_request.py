@@ -1,0 +1,162 @@
+"""The trajectory of a RunTrajectory request: a JointTrajectory, a file's text, or a preset.
+
+Presets (``from_request``), ``parameters`` vector:
+
+- ``"rest_move"`` (also ``""``): empty -> ``DEFAULT_REST_MOVE``; otherwise
+  ``[move_time, hold_0, angle_0, hold_1, angle_1, ...]``: one move time (s) for every move,
+  then one (hold time s, angle rad) pair per plateau, at least one plateau.
+- ``"sine"``: empty -> ``[0.5, 0.5, 4, 0]``; otherwise ``[amplitude, frequency, cycles]`` or
+  ``[amplitude, frequency, cycles, offset]`` (rad, Hz, -, rad).
+- ``"waypoints"``: the plateaus come from ``waypoint_times`` / ``waypoint_angles``;
+  ``parameters`` is empty or ``[move_time]`` or ``[move_time, final_hold]`` (s).
+
+The sizes of a request are checked before anything is built, so that a huge request is
+refused at once instead of tying the controller up; every trajectory is then validated
+against the joint (``trajectory.validate``).
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+
+from pneumatic_joint_control.trajectory import MAX_POINTS, Trajectory, TrajectoryError, validate
+from pneumatic_joint_control.trajectory_file import parse_trajectory_text
+from pneumatic_joint_control.trajectory_generators import (
+    DEFAULT_SINE,
+    default_rest_move,
+    from_joint_trajectory,
+    rest_move,
+    sine,
+    waypoints,
+)
+from pneumatic_joint_description.profile import JointProfile
+
+#: Longest ``RunTrajectory.definition`` text, characters.
+MAX_DEFINITION_BYTES = 1_000_000
+
+
+def _floats(values: Sequence[float], what: str) -> list[float]:
+    try:
+        out = [float(v) for v in values]
+    except (TypeError, ValueError):
+        raise TrajectoryError(f"{what} must be numbers, got {values!r}") from None
+    for i, v in enumerate(out):
+        if not math.isfinite(v):
+            raise TrajectoryError(f"{what}[{i}] is not finite ({v})")
+    return out
+
+
+def from_request(preset: str, parameters: Sequence[float], waypoint_times: Sequence[float],
+                 waypoint_angles: Sequence[float], profile: JointProfile, dt: float,
+                 max_duration: float) -> Trajectory:
+    """Build and validate the trajectory of a RunTrajectory request.
+
+    Parameters:
+        preset: ``"rest_move"`` (or ``""``), ``"sine"`` or ``"waypoints"``; see the module
+            docstring for the ``parameters`` vector of each.
+        parameters: Preset parameters, SI.
+        waypoint_times, waypoint_angles: Plateaus of the ``waypoints`` preset (s, rad); must be
+            empty for the other presets.
+        profile: Joint the trajectory is for (limits).
+        dt: Sample period, s.
+        max_duration: Longest allowed trajectory, s.
+
+    Raises:
+        TrajectoryError: malformed request or a trajectory that fails ``validate``.
+    """
+    for values, what in ((parameters, "parameters"), (waypoint_times, "waypoint_times"),
+                         (waypoint_angles, "waypoint_angles")):
+        if len(values) > 2 * MAX_POINTS + 1:  # cheap checks first: nothing built yet
+            raise TrajectoryError(f"{what} has {len(values)} values, at most "
+                                  f"{2 * MAX_POINTS + 1}")
+    params = _floats(parameters, "parameters")
+    times = _floats(waypoint_times, "waypoint_times")
+    angles = _floats(waypoint_angles, "waypoint_angles")
+    preset = preset or "rest_move"
+    if preset != "waypoints" and (times or angles):
+        raise TrajectoryError(f"preset '{preset}' takes no waypoint_times/waypoint_angles")
+    if preset == "rest_move":
+        if not params:
+            traj = default_rest_move(dt)
+        else:
+            if len(params) < 3 or len(params) % 2 == 0:
+                raise TrajectoryError(
+                    "rest_move parameters are [move_time, hold_0, angle_0, hold_1, angle_1, "
+                    f"...] (an odd count >= 3), got {len(params)} values")
+            pairs = list(zip(params[1::2], params[2::2], strict=True))
+            traj = rest_move(pairs, params[0], dt)
+    elif preset == "sine":
+        if not params:
+            params = list(DEFAULT_SINE)
+        if len(params) not in (3, 4):
+            raise TrajectoryError("sine parameters are [amplitude, frequency, cycles] or "
+                                  f"[amplitude, frequency, cycles, offset], got {len(params)} "
+                                  "values")
+        offset = params[3] if len(params) == 4 else 0.0
+        traj = sine(params[0], params[1], params[2], offset, dt)
+    elif preset == "waypoints":
+        if len(params) > 2:
+            raise TrajectoryError("waypoints parameters are [], [move_time] or "
+                                  f"[move_time, final_hold], got {len(params)} values")
+        if not times:
+            raise TrajectoryError("waypoints preset: waypoint_times is empty")
+        traj = waypoints(times, angles, dt, move_time=params[0] if params else None,
+                         final_hold=params[1] if len(params) == 2 else 0.5)
+    else:
+        raise TrajectoryError(f"unknown preset '{preset}' (known: rest_move, sine, waypoints)")
+    validate(traj, profile, max_duration)
+    return traj
+
+
+def trajectory_of_request(request, joint_name: str, profile: JointProfile, dt: float,
+                          max_duration: float) -> Trajectory:
+    """Build and validate the trajectory a ``RunTrajectory`` request asks for.
+
+    Exactly one of: ``joint_trajectory`` with points (its ``joint_names`` empty or
+    ``[joint_name]``), a ``definition`` (a trajectory file's text), or a ``preset`` with its
+    ``parameters`` (``from_request``). Sizes are checked before anything is built.
+
+    Raises:
+        TrajectoryError: the reason, as a user should read it.
+    """
+    jt = request.joint_trajectory
+    given = [name for name, present in (("joint_trajectory", bool(jt.points)),
+                                        ("definition", bool(request.definition)),
+                                        ("preset", bool(request.preset or request.parameters
+                                                        or request.waypoint_times)))
+             if present]
+    if len(given) > 1:
+        raise TrajectoryError(f"give one of joint_trajectory, definition or preset, got "
+                              f"{' and '.join(given)}")
+    if given == ["joint_trajectory"]:
+        names = list(jt.joint_names)
+        if names not in ([], [joint_name]):
+            raise TrajectoryError(f"joint_trajectory names joints {names}; this controller "
+                                  f"drives [{joint_name!r}]")
+        if len(jt.points) > MAX_POINTS:
+            raise TrajectoryError(f"joint_trajectory has {len(jt.points)} points, more than "
+                                  f"{MAX_POINTS}")
+        times, positions, velocities = [], [], []
+        for i, point in enumerate(jt.points):
+            if len(point.positions) != 1 or len(point.velocities) not in (0, 1):
+                raise TrajectoryError(f"point {i} must have 1 position (and 0 or 1 velocity) "
+                                      f"for joint {joint_name!r}")
+            times.append(point.time_from_start.sec + 1e-9 * point.time_from_start.nanosec)
+            positions.append(point.positions[0])
+            velocities.append(point.velocities[0] if point.velocities else None)
+        given_v = [v is not None for v in velocities]
+        if any(given_v) and not all(given_v):
+            raise TrajectoryError("give velocities for every point or for none")
+        traj = from_joint_trajectory(times, positions, velocities if all(given_v) else None,
+                                     dt)
+    elif given == ["definition"]:
+        if len(request.definition) > MAX_DEFINITION_BYTES:
+            raise TrajectoryError(f"definition has {len(request.definition)} characters, more "
+                                  f"than {MAX_DEFINITION_BYTES}")
+        traj = parse_trajectory_text(request.definition, dt)
+    else:
+        return from_request(request.preset, request.parameters, request.waypoint_times,
+                            request.waypoint_angles, profile, dt, max_duration)
+    validate(traj, profile, max_duration)
+    return traj
