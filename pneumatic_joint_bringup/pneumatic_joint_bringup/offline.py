@@ -20,7 +20,7 @@ from pneumatic_joint_bringup.experiment_config import (
 )
 from pneumatic_joint_bringup.joint_config import learning_file
 from pneumatic_joint_control.joint_controller import JointController, Measurement
-from pneumatic_joint_control.sequencer import TrialSequencer
+from pneumatic_joint_control.sequencer import Phase, TrialSequencer
 from pneumatic_joint_description.profile import load_profile
 from pneumatic_joint_ilc.learner import IterativeLearner, build_learning
 from pneumatic_joint_sim.simulator import PlantSimulator
@@ -49,7 +49,7 @@ def run_offline(config: ExperimentConfig,
     started = time.monotonic()
     if config.learning:
         sequencer.offer_table(tid, 1, learner.first_table(tid, n))
-    while sequencer.phase != "done":
+    while sequencer.phase is not Phase.DONE:
         out = sequencer.step(Measurement(*plant.measure()))
         plant.advance((out.mass_flow_1, out.mass_flow_2))
         if out.sample is not None:

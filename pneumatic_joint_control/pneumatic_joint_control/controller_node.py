@@ -45,7 +45,7 @@ from pneumatic_joint_control.joint_controller import (
     Measurement,
     load_gains,
 )
-from pneumatic_joint_control.sequencer import StepOutput, TrialSequencer
+from pneumatic_joint_control.sequencer import Phase, StepOutput, TrialSequencer
 from pneumatic_joint_control.silence_watchdog import SilenceWatchdog
 from pneumatic_joint_control.trajectory import TrajectoryError
 from pneumatic_joint_control.trajectory_request import trajectory_of_request
@@ -209,7 +209,7 @@ class ControllerNode(Node):
                              == PlantState.TIMING_LOCKSTEP else "realtime")
                     reason = (f"the plant runs in {plant} mode, this controller in "
                               f"{self.mode}: start both with the same mode parameter")
-                elif self.sequencer.phase in ("approach", "rest", "trial"):
+                elif self.sequencer.phase.running:
                     reason = (f"a run is in progress (trial {self.sequencer.trial} of "
                               f"{self.sequencer.repetitions}): call stop first")
                 else:
@@ -239,7 +239,7 @@ class ControllerNode(Node):
 
     def _on_stop(self, _request, response: Trigger.Response) -> Trigger.Response:
         with self._lock:
-            running = self.sequencer.phase in ("approach", "rest", "trial")
+            running = self.sequencer.phase.running
             result = self.sequencer.stop("stopped by the stop service")
             self._release_pending()
         if result is not None:
@@ -262,7 +262,7 @@ class ControllerNode(Node):
         if problem is None:
             return
         traj = self.sequencer.trajectory
-        if (self.sequencer.phase == "done" and traj is not None
+        if (self.sequencer.phase is Phase.DONE and traj is not None
                 and msg.trajectory_id == traj.trajectory_id
                 and msg.trial == self.sequencer.repetitions + 1):
             # What the ILC learned from the run's last trial: persisted there for a next run.
@@ -306,7 +306,7 @@ class ControllerNode(Node):
             return
         self._pending = None
         self._wait_started = 0.0
-        if self.sequencer.phase in ("idle", "done"):
+        if not self.sequencer.phase.running:
             # Nothing to learn or record: let simulated time pass at the wall-clock pace
             # instead of spinning both processes flat out between runs.
             time.sleep(max(0.0, self._last_answer_time + self.dt - time.monotonic()))
@@ -325,7 +325,7 @@ class ControllerNode(Node):
             silent = None if self._last_arrival is None else time.monotonic() - self._last_arrival
             limit = self.get_parameter("plant_timeout").value
             if silent is not None and silent > limit \
-                    and self.sequencer.phase in ("approach", "rest", "trial"):
+                    and self.sequencer.phase.running:
                 # A waiting lockstep plant repeats its state every few tens of ms: this long a
                 # silence is a plant gone.
                 result = self._abort_run(f"no plant state for {silent:.1f} s (lockstep)")
@@ -407,7 +407,7 @@ class ControllerNode(Node):
     def _abort_run(self, reason: str):
         """End a run in progress with ``reason`` (lock held): the run event and the log; the
         caller publishes the returned result of the trial cut short, if any."""
-        running = self.sequencer.phase in ("approach", "rest", "trial")
+        running = self.sequencer.phase.running
         result = self.sequencer.abort(reason)
         if running:
             self._publish_event("aborted", reason)
@@ -425,7 +425,7 @@ class ControllerNode(Node):
                 feedback_torque=s.feedback_torque))
         if out.result is not None:
             self._publish_result(out.result)
-            if self.sequencer.phase == "done":
+            if self.sequencer.phase is Phase.DONE:
                 self._publish_event("finished")
 
     def _publish_event(self, event: str, message: str = "") -> None:
@@ -460,7 +460,7 @@ class ControllerNode(Node):
         result of a trial cut short) and zero flow commanded, then the loop thread stopped."""
         self.state_loop.stop()
         with self._lock:
-            running = self.sequencer.phase in ("approach", "rest", "trial")
+            running = self.sequencer.phase.running
             result = self.sequencer.stop("the controller was shut down")
             if running:
                 self._publish_event("stopped", "the controller was shut down")

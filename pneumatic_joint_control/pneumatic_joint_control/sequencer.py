@@ -24,11 +24,11 @@ A run (``start``) is::
 - idle (before a run, after ``stop`` / ``abort``): zero valve flow. Both valves closed seal the
   chambers, the safe state of the valves.
 
-``phase`` is the phase of the step executed last: it turns "trial" in the step that plays
-k = 0 (the table is chosen there, so a table may still arrive until then) and leaves it in the
-step that plays k = N-1. Transitions (approach, rest) advance one sample per step (in realtime
-too; their length does not matter); trials either so too (lockstep), or by the measured trial
-time (realtime, ``now`` or ``trial_time``).
+``phase`` (a ``Phase``) is the phase of the step executed last: it turns ``TRIAL`` in the step
+that plays k = 0 (the table is chosen there, so a table may still arrive until then) and
+leaves it in the step that plays k = N-1. Transitions (approach, rest) advance one sample per
+step (in realtime too; their length does not matter); trials either so too (lockstep), or by
+the measured trial time (realtime, ``now`` or ``trial_time``).
 
 Tables (learning runs only): ``offer_table`` stores a table for (trajectory id, trial). When
 trial j starts it uses the table offered for exactly j ("matched"), else the valid table with
@@ -42,6 +42,7 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
+from enum import Enum
 
 import numpy as np
 
@@ -53,6 +54,21 @@ from pneumatic_joint_control.trial_cycle import DEFAULT_RETURN_HOLD, transition,
 # load burst (measured: 1,079 of 6,801 late in one realtime trial, e_max 3.6° against 0.7°
 # around it) the trial is not the repeating one the next should learn from.
 CATCH_UP_BUDGET = 0.01
+
+
+class Phase(Enum):
+    """The phase of a run; the values are the phase names of the module docstring."""
+
+    IDLE = "idle"
+    APPROACH = "approach"
+    REST = "rest"
+    TRIAL = "trial"
+    DONE = "done"
+
+    @property
+    def running(self) -> bool:
+        """A run is in progress: approach, rest or trial (not idle, not done)."""
+        return self in (Phase.APPROACH, Phase.REST, Phase.TRIAL)
 
 
 @dataclass(frozen=True, slots=True)
@@ -165,7 +181,7 @@ class TrialSequencer:
             raise ValueError(f"return_hold must be >= 0, got {return_hold!r}")
         self.return_hold = float(return_hold)
         self._rest_torque = 0.0
-        self.phase = "idle"
+        self.phase = Phase.IDLE
         self._trajectory: Trajectory | None = None
         self._repetitions = 0
         self._learning = False
@@ -247,8 +263,8 @@ class TrialSequencer:
         Returns:
             The (incomplete) result of the running trial, or None if no trial was running.
         """
-        result = self._result(reason or "stopped") if self.phase == "trial" else None
-        self.phase = "idle"
+        result = self._result(reason or "stopped") if self.phase is Phase.TRIAL else None
+        self.phase = Phase.IDLE
         self._table = None
         return result
 
@@ -271,7 +287,7 @@ class TrialSequencer:
             than the next one (or the running one).
         """
         traj = self._trajectory
-        if traj is None or self.phase in ("idle", "done"):
+        if traj is None or not self.phase.running:
             return "no run in progress"
         if not self._learning:
             return "learning is off in this run"
@@ -306,7 +322,7 @@ class TrialSequencer:
         node holds the plant until the table arrives or it gives up (``proceed_without_table``);
         a ``step`` meanwhile keeps holding the start angle.
         """
-        if self.phase not in ("approach", "rest") or not self._learning or self._proceed:
+        if self.phase not in (Phase.APPROACH, Phase.REST) or not self._learning or self._proceed:
             return False
         nxt = self._trial + 1
         # Trial 1 waits too: the ILC answers a run's start with the persisted table (or
@@ -339,19 +355,19 @@ class TrialSequencer:
             Valve commands, plus the trial sample and, at the end of a trial, its result.
         """
         phase = self.phase
-        if phase == "idle":
+        if phase is Phase.IDLE:
             return _SAFE
-        if phase == "done":
+        if phase is Phase.DONE:
             out = self.controller.step(meas, self._hold, dt=dt)
             return StepOutput(out.mass_flow_1, out.mass_flow_2, None, None)
-        if phase != "trial":
+        if phase is not Phase.TRIAL:
             transition = self._transition
             k = self._transition_k
             if k < transition.samples - 1 or self.waiting_for_table():
                 if k < transition.samples - 1:
                     self._transition_k = k + 1
                     if k + 1 >= self._move_steps:
-                        self.phase = "rest"
+                        self.phase = Phase.REST
                 out = self.controller.step(meas, transition.reference(k), self._rest_torque,
                                            dt=dt)
                 return StepOutput(out.mass_flow_1, out.mass_flow_2, None, None)
@@ -363,7 +379,7 @@ class TrialSequencer:
         self._transition, self._move_steps = transition(
             from_angle, self._trajectory.start_angle, self.rest_time, self.controller.profile,
             self.dt, "approach")
-        self.phase = "approach" if self._move_steps else "rest"
+        self.phase = Phase.APPROACH if self._move_steps else Phase.REST
         self._transition_k = 0
         self._proceed = False
 
@@ -392,7 +408,7 @@ class TrialSequencer:
         # Every trial starts with the same controller state (the table holds what the
         # integrator had built up before).
         self.controller.reset()
-        self.phase = "trial"
+        self.phase = Phase.TRIAL
 
     def _trial_step(self, meas: Measurement, dt: float | None, trial_time: float | None,
                     now: float | None) -> StepOutput:
@@ -433,7 +449,7 @@ class TrialSequencer:
                 self._begin_transition(traj.end_angle)
             else:
                 self._hold = Reference(traj.end_angle, 0.0, 0.0, 0.0)
-                self.phase = "done"
+                self.phase = Phase.DONE
         return StepOutput(out.mass_flow_1, out.mass_flow_2, sample, result, caught_up)
 
     def _play(self, k: int, meas: Measurement, dt: float | None):

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 
 from pneumatic_joint_control.joint_controller import JointController, Measurement, load_gains
-from pneumatic_joint_control.sequencer import TrialSequencer
+from pneumatic_joint_control.sequencer import Phase, TrialSequencer
 from pneumatic_joint_control.trajectory_generators import DEFAULT_REST_MOVE, DEFAULT_SINE, sine
 from pneumatic_joint_description.profile import load_profile
 from pneumatic_joint_sim.simulator import PlantSimulator
@@ -30,12 +30,12 @@ def run(profile, traj, repetitions=1, hold_steps=0):
     seq = TrialSequencer(JointController(profile, gains, DT), DT)
     seq.start(traj, repetitions, False, sim.measure()[0])
     results, states = [], []
-    while seq.phase != "done" or len(states) < hold_steps:
+    while seq.phase is not Phase.DONE or len(states) < hold_steps:
         out = seq.step(Measurement(*sim.measure()))
         sim.advance((out.mass_flow_1, out.mass_flow_2))
         if out.result is not None:
             results.append(out.result)
-        if seq.phase == "done":
+        if seq.phase is Phase.DONE:
             states.append(sim.state)
     return results, np.array(states)
 

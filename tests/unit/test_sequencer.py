@@ -13,7 +13,7 @@ from pneumatic_joint_control.joint_controller import (
     JointController,
     Measurement,
 )
-from pneumatic_joint_control.sequencer import TrialSequencer
+from pneumatic_joint_control.sequencer import Phase, TrialSequencer
 from pneumatic_joint_control.trajectory_generators import default_rest_move, rest_move
 from pneumatic_joint_control.trial_cycle import APPROACH_LIMIT_FRACTION, MIN_APPROACH_TIME
 from pneumatic_joint_description.profile import JointProfile
@@ -47,11 +47,11 @@ def until_trial_start(seq, limit=100000):
     would play k = 0. ``phase`` stays approach/rest until that step runs."""
     outs = []
     for _ in range(limit):
-        if seq.phase == "rest" and (seq.waiting_for_table() or seq._transition_k
+        if seq.phase is Phase.REST and (seq.waiting_for_table() or seq._transition_k
                                     >= seq._transition.samples - 1):
             return outs
         outs.append(seq.step(AT_REST))
-    raise AssertionError(f"no trial start, stuck in {seq.phase}")
+    raise AssertionError(f"no trial start, stuck in {seq.phase.value}")
 
 
 def run_trial(seq):
@@ -59,7 +59,7 @@ def run_trial(seq):
     outs = [seq.step(AT_REST)]
     while outs[0].sample is None:
         outs = [seq.step(AT_REST)]
-    assert outs[0].sample.k == 0 and seq.phase in ("trial", "rest", "approach", "done")
+    assert outs[0].sample.k == 0 and seq.phase is not Phase.IDLE
     while outs[-1].result is None:
         outs.append(seq.step(AT_REST))
     return outs
@@ -67,15 +67,15 @@ def run_trial(seq):
 
 def test_phases_samples_and_result():
     seq, ctl = make()
-    assert seq.phase == "idle" and seq.trial == 0
+    assert seq.phase is Phase.IDLE and seq.trial == 0
     out = seq.step(AT_REST)
     assert (out.mass_flow_1, out.mass_flow_2, out.sample, out.result) == (0.0, 0.0, None, None)
     ctl.position.integral = 3.0
     seq.start(TRAJ, 2, False, current_angle=0.0)
     assert ctl.position.integral == 0.0  # integrator reset at run start
-    assert seq.phase == "rest" and seq.repetitions == 2 and seq.trajectory is TRAJ
+    assert seq.phase is Phase.REST and seq.repetitions == 2 and seq.trajectory is TRAJ
     rest = until_trial_start(seq)
-    assert len(rest) == round(REST / DT) and seq.phase == "rest"
+    assert len(rest) == round(REST / DT) and seq.phase is Phase.REST
     assert all(o.sample is None and o.result is None for o in rest)
     outs = run_trial(seq)
     assert [o.sample.k for o in outs] == list(range(TRAJ.samples))
@@ -91,9 +91,9 @@ def test_phases_samples_and_result():
     s = outs[40].sample
     assert (s.trial, s.trajectory_id, s.reference, s.angle, s.feedforward_torque) == (
         1, TRAJ.trajectory_id, TRAJ.angle[40], 0.0, 0.0)
-    assert seq.phase == "rest"
+    assert seq.phase is Phase.REST
     outs = run_trial(seq)
-    assert outs[-1].result.trial == 2 and seq.phase == "done"
+    assert outs[-1].result.trial == 2 and seq.phase is Phase.DONE
     # done: the controller holds the last reference (not zero flow).
     held = seq.step(Measurement(0.05, 0.0, PROFILE.p_mean, PROFILE.p_mean))
     assert held.mass_flow_1 != 0.0 and held.mass_flow_2 != 0.0 and held.sample is None
@@ -103,7 +103,7 @@ def test_phases_samples_and_result():
 def test_approach_move_within_limits():
     seq, ctl = make()
     seq.start(TRAJ, 1, False, current_angle=1.2)
-    assert seq.phase == "approach"
+    assert seq.phase is Phase.APPROACH
     until_trial_start(seq)
     refs = [c[0] for c in ctl.calls]
     angles = np.array([r.angle for r in refs])
@@ -137,14 +137,14 @@ def test_a_trajectory_that_does_not_return_is_played_with_its_learned_way_back()
     assert r.e_max == pytest.approx(np.max(np.abs(errors)))
     assert r.e_rms == pytest.approx(math.sqrt(np.mean(errors**2)))
     assert (r.samples, r.expected_samples) == (cycle.samples, cycle.samples)
-    assert seq.phase == "rest"  # the cycle ended at the start: no approach before trial 2
+    assert seq.phase is Phase.REST  # the cycle ended at the start: no approach before trial 2
 
 
 def test_every_trial_starts_with_the_same_controller_state_and_reports_its_start_error():
     seq, ctl = make()
     seq.start(TRAJ, 2, False, 0.0)
     off = Measurement(0.01, 0.02, PROFILE.p_mean, PROFILE.p_mean)
-    while seq.phase != "trial":
+    while seq.phase is not Phase.TRIAL:
         seq.step(off)  # the integrator winds up on the rest's error
     assert ctl.position.tau_feedback != 0.0
     first = None
@@ -164,10 +164,10 @@ def test_stop_and_abort():
     until_trial_start(seq)
     for _ in range(10):
         seq.step(AT_REST)
-    assert seq.phase == "trial"
+    assert seq.phase is Phase.TRIAL
     r = seq.stop()
     assert (r.complete, r.abort_reason, r.samples, r.trial) == (False, "stopped", 10, 1)
-    assert seq.phase == "idle"
+    assert seq.phase is Phase.IDLE
     off = Measurement(0.3, 0.5, 2e5, 6e5)
     out = seq.step(off)
     assert (out.mass_flow_1, out.mass_flow_2, out.sample, out.result) == (0.0, 0.0, None, None)
@@ -402,7 +402,7 @@ def test_realtime_never_skips_the_result_and_never_repeats_k():
     assert seq.step(AT_REST, now=100.0).sample.k == 1  # a clock that stood still: k + 1
     out = seq.step(AT_REST, now=100.0 + 10.0)  # far beyond the end: the last sample
     assert out.sample.k == TRAJ.samples - 1 and out.result is not None
-    assert not out.result.complete and seq.phase == "done"
+    assert not out.result.complete and seq.phase is Phase.DONE
 
 
 def test_realtime_now_on_time_is_complete():
