@@ -16,7 +16,7 @@ from pathlib import Path
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.joint_config import GAINS_FILE, config_file, learning_file
 from pneumatic_joint_bringup.stack_nodes import NodeSpec, stack_nodes
-from pneumatic_joint_ilc.laws import DEFAULT_LAW
+from pneumatic_joint_ilc.law_config import DEFAULT_LAW
 
 #: The launch arguments: name -> (default, description).
 ARGUMENTS = {
