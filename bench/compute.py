@@ -9,7 +9,7 @@ import numpy as np
 
 from pneumatic_joint_control.joint_controller import ControllerGains, JointController, Measurement
 from pneumatic_joint_control.trajectory_generators import default_rest_move
-from pneumatic_joint_description.profile import JointProfile
+from pneumatic_joint_description.profile import default_profile
 from pneumatic_joint_sim.model import PneumaticJointModel
 
 STEPS = 20_000
@@ -32,7 +32,7 @@ def _time(fn, steps: int = STEPS) -> np.ndarray:
 
 
 def run(_seconds: float) -> dict:
-    profile = JointProfile()
+    profile = default_profile()
     model = PneumaticJointModel(profile)
     state = [model.initial_state()]
 

@@ -8,7 +8,7 @@ import tracemalloc
 import numpy as np
 
 from pneumatic_joint_control.joint_controller import ControllerGains
-from pneumatic_joint_description.profile import JointProfile
+from pneumatic_joint_description.profile import default_profile
 from pneumatic_joint_ilc.learner import build_learning
 
 SIZES = (1_000, 10_000, 100_000)
@@ -16,7 +16,7 @@ LAWS = ("p", "pd", "feedback", "norm_optimal")
 
 
 def run(_seconds: float) -> dict:
-    profile, gains = JointProfile(), ControllerGains()
+    profile, gains = default_profile(), ControllerGains()
     rng = np.random.default_rng(0)
     rows, figures = [("law", "N", "ms (best of 3)", "peak MiB")], {"laws": {}}
     baseline = []

@@ -9,7 +9,7 @@ end in ``_deg``.
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 from pathlib import Path
 
 import yaml
@@ -31,11 +31,11 @@ class Friction:
         enabled: False turns all friction off (the controller-only error is then ~0).
     """
 
-    coulomb: float = 0.30
-    static: float = 0.45
-    stribeck_velocity: float = 0.05
-    viscous: float = 0.05
-    enabled: bool = True
+    coulomb: float
+    static: float
+    stribeck_velocity: float
+    viscous: float
+    enabled: bool
 
 
 @dataclass(frozen=True)
@@ -47,8 +47,8 @@ class Valve:
         time_constant: First-order lag of the delivered flow, s.
     """
 
-    max_mass_flow: float = 5e-4
-    time_constant: float = 2e-3
+    max_mass_flow: float
+    time_constant: float
 
 
 @dataclass(frozen=True)
@@ -61,14 +61,17 @@ class Limits:
         max_acceleration: rad/s².
     """
 
-    angle_margin: float = math.radians(10.0)
-    max_velocity: float = 6.0
-    max_acceleration: float = 60.0
+    angle_margin: float
+    max_velocity: float
+    max_acceleration: float
 
 
 @dataclass(frozen=True)
 class JointProfile:
     """Parameters of the joint model, paper eq. 1-2 plus dead volumes, friction and valve.
+
+    Every value comes from a profile file (:func:`load_profile`); the default joint is
+    :func:`default_profile`.
 
     Attributes:
         name: Profile name.
@@ -85,20 +88,20 @@ class JointProfile:
         friction, valve, limits: see the respective classes.
     """
 
-    name: str = "default_joint"
-    v_spec: float = 1.0e-5
-    phi_max: float = math.radians(135.0)
-    v_dead: float = 5e-6
-    inertia: float = 0.02
-    n: float = 1.3
-    r_gas: float = 287.0
-    temperature: float = 293.15
-    p_supply: float = 7e5
-    p_atm: float = 1e5
-    p_mean: float = 4e5
-    friction: Friction = field(default_factory=Friction)
-    valve: Valve = field(default_factory=Valve)
-    limits: Limits = field(default_factory=Limits)
+    name: str
+    v_spec: float
+    phi_max: float
+    v_dead: float
+    inertia: float
+    n: float
+    r_gas: float
+    temperature: float
+    p_supply: float
+    p_atm: float
+    p_mean: float
+    friction: Friction
+    valve: Valve
+    limits: Limits
 
     def __post_init__(self) -> None:
         positive = ("v_spec", "phi_max", "v_dead", "inertia", "n", "r_gas", "temperature",
@@ -152,6 +155,8 @@ class JointProfile:
 
 
 _SECTIONS = {"friction": Friction, "valve": Valve, "limits": Limits}
+#: The name of the default joint's profile.
+DEFAULT_PROFILE = "default_joint"
 
 
 def _convert_degrees(data: dict, where: str) -> dict:
@@ -182,11 +187,17 @@ def profile_from_dict(data: dict) -> JointProfile:
             unknown = set(section) - set(cls.__dataclass_fields__)
             if unknown:
                 raise ProfileError(f"unknown key(s) in '{key}': {sorted(unknown)}")
+            missing = set(cls.__dataclass_fields__) - set(section)
+            if missing:
+                raise ProfileError(f"missing key(s) in '{key}': {sorted(missing)}")
             kwargs[key] = cls(**section)
         elif key in JointProfile.__dataclass_fields__:
             kwargs[key] = value
         else:
             raise ProfileError(f"unknown profile key '{key}'")
+    missing = set(JointProfile.__dataclass_fields__) - set(kwargs)
+    if missing:
+        raise ProfileError(f"missing profile key(s) {sorted(missing)}")
     for key, value in kwargs.items():
         if key not in _SECTIONS and key != "name":
             kwargs[key] = _number(key, value)
@@ -214,6 +225,11 @@ def profile_directory() -> Path:
         return Path(get_package_share_directory("pneumatic_joint_description")) / "joints"
     except Exception:  # not installed (plain source checkout, offline use)
         return Path(__file__).resolve().parent.parent / "joints"
+
+
+def default_profile() -> JointProfile:
+    """The default joint (``joints/default_joint.yaml``)."""
+    return load_profile(DEFAULT_PROFILE)
 
 
 def load_profile(name_or_path: str) -> JointProfile:

@@ -13,7 +13,7 @@ import tracemalloc
 import numpy as np
 import pytest
 
-from pneumatic_joint_description.profile import JointProfile
+from pneumatic_joint_description.profile import default_profile
 from pneumatic_joint_ilc.convergence import (
     MARGINAL_TOLERANCE,
     ConvergenceError,
@@ -33,7 +33,7 @@ GAINS = {"kp": 9.375, "ki": 39.0625, "kd": 0.75, "pressure_gain": 150.0}
 # (ki = 0) on the nonlinear plant, under which the P-type learns there; on this linear loop
 # the friction torque reaches the error through G, whose G(0) = 0 hides its slow part too.
 LINEAR_PI_TUNING = {"gain": 14.0, "delay": 35, "q_cutoff_hz": 26.5}
-PROFILE = JointProfile()
+PROFILE = default_profile()
 
 
 def _reference(dt=DT):

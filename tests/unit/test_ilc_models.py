@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from scipy import signal
 
-from pneumatic_joint_description.profile import JointProfile
+from pneumatic_joint_description.profile import default_profile
 from pneumatic_joint_ilc.convergence import convergence_bound
 from pneumatic_joint_ilc.laws import PTypeLaw
 from pneumatic_joint_ilc.models import ClosedLoopModel
@@ -20,7 +20,7 @@ GAINS = {"kp": 9.375, "ki": 39.0625, "kd": 0.75, "pressure_gain": 150.0}
 
 @pytest.fixture(scope="module")
 def model():
-    return ClosedLoopModel.from_gains(JointProfile(), dt=DT, **GAINS)
+    return ClosedLoopModel.from_gains(default_profile(), dt=DT, **GAINS)
 
 
 def test_sign_convention_more_torque_more_angle(model):
@@ -44,7 +44,7 @@ def test_integral_action_gives_zero_dc_gain(model):
 def test_without_integral_action_the_dc_gain_is_one_over_kp():
     """A PD loop (ki = 0): the factor s common to numerator and denominator is cancelled, so
     the model is of order 4, stable, and G(0) = 1/kp (a constant torque moves the joint)."""
-    pd = ClosedLoopModel.from_gains(JointProfile(), dt=DT, **{**GAINS, "ki": 0.0})
+    pd = ClosedLoopModel.from_gains(default_profile(), dt=DT, **{**GAINS, "ki": 0.0})
     assert pd.a.size - 1 == 4 and np.all(np.abs(np.roots(pd.a)) < 1.0)
     assert pd.frequency_response(np.array([0.0]))[0] == pytest.approx(1.0 / GAINS["kp"])
     assert pd.apply(np.ones(5000))[-1] == pytest.approx(1.0 / GAINS["kp"], rel=1e-3)
@@ -77,21 +77,21 @@ def test_impulse_response_is_causal_and_matches_the_frequency_response(model):
 
 
 def test_transport_delay_shifts_the_response():
-    delayed = ClosedLoopModel.from_gains(JointProfile(), dt=DT, transport_delay=3, **GAINS)
-    plain = ClosedLoopModel.from_gains(JointProfile(), dt=DT, **GAINS)
+    delayed = ClosedLoopModel.from_gains(default_profile(), dt=DT, transport_delay=3, **GAINS)
+    plain = ClosedLoopModel.from_gains(default_profile(), dt=DT, **GAINS)
     np.testing.assert_allclose(delayed.impulse_response(500)[3:],
                                plain.impulse_response(497), atol=1e-15)
 
 
 def test_unstable_or_invalid_gains_are_refused():
     with pytest.raises(ValueError, match="stabilise"):
-        ClosedLoopModel.from_gains(JointProfile(), kp=9.0, ki=4000.0, kd=0.0,
+        ClosedLoopModel.from_gains(default_profile(), kp=9.0, ki=4000.0, kd=0.0,
                                    pressure_gain=150.0, dt=DT)
     with pytest.raises(ValueError, match="kp"):
-        ClosedLoopModel.from_gains(JointProfile(), kp=-1.0, ki=1.0, kd=0.1,
+        ClosedLoopModel.from_gains(default_profile(), kp=-1.0, ki=1.0, kd=0.1,
                                    pressure_gain=150.0, dt=DT)
     with pytest.raises(ValueError, match="finite"):
-        ClosedLoopModel.from_gains(JointProfile(), kp=math.nan, ki=1.0, kd=0.1,
+        ClosedLoopModel.from_gains(default_profile(), kp=math.nan, ki=1.0, kd=0.1,
                                    pressure_gain=150.0, dt=DT)
 
 

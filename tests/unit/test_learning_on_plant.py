@@ -23,7 +23,7 @@ from pneumatic_joint_bringup.suite import (
     run_case,
 )
 from pneumatic_joint_control.joint_controller import load_gains
-from pneumatic_joint_description.profile import JointProfile
+from pneumatic_joint_description.profile import default_profile
 from pneumatic_joint_ilc.convergence import check_convergence, convergence_bound
 from pneumatic_joint_ilc.law_config import LAW_DEFAULTS, make_law
 from pneumatic_joint_ilc.laws import FeedbackErrorLaw
@@ -108,7 +108,7 @@ def test_the_papers_p_type_under_the_pi_loop_is_marginal_and_stays_bounded():
 def test_feedback_law_learns_fastest_where_the_p_type_is_slowest():
     """1 - L G of the feedback law (gain 1, no delay) is the loop's sensitivity: near 0 at low
     frequency, where the P-type's factor tends to 1 (G(0) = 0), on the paper-like PI loop."""
-    profile = JointProfile()
+    profile = default_profile()
     g = load_gains(config_file("controller_paper.yaml"))
     model = ClosedLoopModel.from_gains(profile, g.kp, g.ki, g.kd, g.pressure_gain, 1e-3)
     law = FeedbackErrorLaw(1.0, g.kp, g.ki, g.kd, delay=0, dt=1e-3)

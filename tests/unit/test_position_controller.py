@@ -20,7 +20,7 @@ from pneumatic_joint_control.joint_controller import (
 from pneumatic_joint_control.position_controller import PositionController
 from pneumatic_joint_control.torque_split import TorqueSplit
 from pneumatic_joint_control.trajectory_generators import DEFAULT_REST_MOVE
-from pneumatic_joint_description.profile import JointProfile, load_profile
+from pneumatic_joint_description.profile import default_profile, load_profile
 
 DT = 1e-3
 PAPER_GAINS_FILE = Path(__file__).resolve().parents[2] / "pneumatic_joint_bringup" / "config" \
@@ -113,7 +113,7 @@ def test_rejects_bad_gains():
 
 # --- torque split ------------------------------------------------------------------------
 def test_split_is_eq22_with_rates():
-    prof = JointProfile()
+    prof = default_profile()
     split = TorqueSplit.from_profile(prof, 2e4)
     split.split(torque=2.0, torque_rate=10.0, p_mean=4e5)
     assert split.p1_d == pytest.approx(4e5 + 2.0 / (2 * prof.v_spec))
@@ -169,7 +169,7 @@ def test_gains_file_matches_the_defaults_and_overrides_per_profile():
 
 
 def test_paper_gains_are_a_triple_pole():
-    g, j, w = load_gains(PAPER_GAINS_FILE), JointProfile().inertia, 12.5
+    g, j, w = load_gains(PAPER_GAINS_FILE), default_profile().inertia, 12.5
     # J s³ + kd s² + kp s + ki = J (s + w)³
     np.testing.assert_allclose([g.kd, g.kp, g.ki], [3 * j * w, 3 * j * w**2, j * w**3])
     assert g.kd / j <= g.pressure_gain / 4  # damping loop well inside the pressure loop
@@ -178,7 +178,7 @@ def test_paper_gains_are_a_triple_pole():
 def test_default_gains_damp_the_stribeck_dip():
     """kd + b above the steepest slope of the Stribeck friction, the damping loop inside the
     pressure loop, kp that of the paper-like loop, no integrator (the table learns its part)."""
-    g, profile = ControllerGains(), JointProfile()
+    g, profile = ControllerGains(), default_profile()
     f = profile.friction
     steepest = (f.static - f.coulomb) * math.sqrt(2.0) * math.exp(-0.5) / f.stribeck_velocity
     assert g.kd + f.viscous > steepest
@@ -213,7 +213,7 @@ def test_bad_gains_files(tmp_path):
 
 
 def test_torque_limit_follows_the_pressure_clamps():
-    prof = JointProfile()
+    prof = default_profile()
     assert JointController(prof, ControllerGains()).torque_limit == pytest.approx(5.6)
     assert JointController(prof, ControllerGains(torque_limit=2.0)).torque_limit == 2.0
     assert JointController(prof, ControllerGains(torque_limit=50.0)).torque_limit == \
@@ -223,7 +223,7 @@ def test_torque_limit_follows_the_pressure_clamps():
 
 
 def test_step_composes_the_loops():
-    prof = JointProfile()
+    prof = default_profile()
     ctl = JointController(prof, ControllerGains(), DT)
     meas = Measurement(0.1, 0.2, 4.1e5, 3.9e5)
     ref = Reference(0.12, 0.25, 2.0, 10.0)

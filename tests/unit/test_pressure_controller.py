@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from pneumatic_joint_control.pressure_controller import ChamberPressureController
-from pneumatic_joint_description.profile import JointProfile, load_profile
+from pneumatic_joint_description.profile import JointProfile, default_profile, load_profile
 
 DT = 1e-3
 
@@ -83,7 +83,7 @@ def test_volume_change_is_compensated(profile, chamber):
 
 
 def test_flow_is_eq7_and_saturates():
-    prof = JointProfile()
+    prof = default_profile()
     ctl = ChamberPressureController(prof, 2, 150.0, DT)
     angle, velocity, p, pd, pd_rate = 0.3, -0.8, 3.9e5, 4.0e5, 2e5
     k_eff = (1.0 - math.exp(-150.0 * DT)) / DT
@@ -99,7 +99,7 @@ def test_flow_is_eq7_and_saturates():
 
 
 def test_gain_is_rediscretised_for_a_new_dt():
-    prof = JointProfile()
+    prof = default_profile()
     ctl = ChamberPressureController(prof, 1, 150.0, DT)
     v1 = ctl.volume(0.0)
     for dt in (DT, 2e-3, 0.5e-3):
@@ -110,7 +110,7 @@ def test_gain_is_rediscretised_for_a_new_dt():
 
 
 def test_rejects_bad_arguments():
-    prof = JointProfile()
+    prof = default_profile()
     with pytest.raises(ValueError, match="chamber"):
         ChamberPressureController(prof, 3, 150.0, DT)
     with pytest.raises(ValueError, match="gain"):

@@ -16,11 +16,11 @@ from pneumatic_joint_control.joint_controller import (
 from pneumatic_joint_control.sequencer import Phase, TrialSequencer
 from pneumatic_joint_control.trajectory_generators import default_rest_move, rest_move
 from pneumatic_joint_control.trial_cycle import APPROACH_LIMIT_FRACTION, MIN_APPROACH_TIME
-from pneumatic_joint_description.profile import JointProfile
+from pneumatic_joint_description.profile import default_profile
 
 DT = 1e-3
 REST = 0.01
-PROFILE = JointProfile()
+PROFILE = default_profile()
 TRAJ = rest_move([(0.01, 0.0), (0.02, 0.1), (0.01, 0.0)], 0.05, DT)  # 141 samples
 AT_REST = Measurement(0.0, 0.0, PROFILE.p_mean, PROFILE.p_mean)
 

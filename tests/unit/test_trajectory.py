@@ -21,10 +21,10 @@ from pneumatic_joint_control.trajectory_generators import (
     waypoints,
 )
 from pneumatic_joint_control.trajectory_request import from_request
-from pneumatic_joint_description.profile import JointProfile, load_profile
+from pneumatic_joint_description.profile import default_profile, load_profile
 
 DT = 1e-3
-PROFILE = JointProfile()
+PROFILE = default_profile()
 
 
 def generated():

@@ -18,10 +18,10 @@ from pneumatic_joint_control.trajectory_generators import (
     sine,
 )
 from pneumatic_joint_control.trajectory_request import from_request, trajectory_of_request
-from pneumatic_joint_description.profile import JointProfile
+from pneumatic_joint_description.profile import default_profile
 
 DT = 1e-3
-PROFILE = JointProfile()
+PROFILE = default_profile()
 SUITE = Path(__file__).resolve().parents[2] / "pneumatic_joint_bringup" / "trajectories"
 
 
