@@ -7,6 +7,7 @@ import time
 
 import numpy as np
 
+from bench.benchmark import Benchmark, Goal
 from pneumatic_joint_control.joint_controller import ControllerGains, JointController, Measurement
 from pneumatic_joint_control.trajectory import default_rest_move
 from pneumatic_joint_description.profile import JointProfile
@@ -53,12 +54,22 @@ def run(_seconds: float) -> dict:
 
     base = _percentiles(_time(bare))
     figures = {"baseline_bare_loop": base, "plant_step": _percentiles(_time(plant)),
-               "controller_step": _percentiles(_time(control)),
-               "goals": {"controller_p99_us": 50, "plant_p99_us": 100}}
-    figures["table"] = [("step", "p50 µs", "p99 µs", "p99 / bare p99")] + [
+               "controller_step": _percentiles(_time(control))}
+    figures["tables"] = [[("step", "p50 µs", "p99 µs", "p99 / bare p99")] + [
         (name, figures[key]["p50_us"], figures[key]["p99_us"],
          round(figures[key]["p99_us"] / base["p99_us"], 1))
         for name, key in (("bare loop body (baseline)", "baseline_bare_loop"),
                           ("plant step (3 sub-steps)", "plant_step"),
-                          ("controller step", "controller_step"))]
+                          ("controller step", "controller_step"))]]
     return figures
+
+
+BENCHMARK = Benchmark(
+    run=run,
+    measures="The compute cost of one 1 ms step of the ROS-free cores, each step timed "
+    f"{STEPS:,} times: the plant model's step (3 sub-steps) on a changing valve command and "
+    "the controller's step on a fixed measurement; p50 and p99 in µs.",
+    baseline="A bare Python loop body of a few float operations, timed the same way; the "
+    "ratio is a step's p99 over the bare body's p99.",
+    goals=(Goal("controller step p99 ≤ 50 µs", ("controller_step", "p99_us"), 50),
+           Goal("plant step p99 ≤ 100 µs", ("plant_step", "p99_us"), 100)))

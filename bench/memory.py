@@ -5,7 +5,8 @@ from __future__ import annotations
 
 import time
 
-from bench.ros_loops import ros_session
+from bench.benchmark import Benchmark, Goal
+from bench.ros_session import ros_session
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.stack import JointStack, StackClient, resident_sizes
 from pneumatic_joint_msgs.srv import RunTrajectory
@@ -38,12 +39,20 @@ def run(_seconds: float) -> dict:
         raise RuntimeError(f"nodes did not exit cleanly: {codes}")
     complete = sum(r.complete for r in client.results[:TRIALS])
     growth = {name: round(kib[-1] / kib[0] - 1.0, 4) for name, kib in rss.items()}
-    rows = [("node", "KiB after 1", f"after {TRIALS}", "growth %", "goal")]
-    rows += [(name, kib[0], kib[-1], round(100 * growth[name], 2),
-              "✔" if growth[name] <= GROWTH_MAX else "✘") for name, kib in rss.items()]
+    rows = [("node", "KiB after 1", *(f"after {n}" for n in COUNTS[1:]), "growth %")]
+    rows += [(name, *kib, round(100 * growth[name], 2)) for name, kib in rss.items()]
     return {"trials": TRIALS, "complete_trials": complete, "wall_s": round(wall, 1),
             "after_trials": list(COUNTS), "rss_kib": rss, "growth": growth,
-            "goals": {"growth_max": GROWTH_MAX},
-            "note": "baseline: each node's own VmRSS after trial 1; 0.3 s waypoint trajectory, "
-                    "learning on (feedback law), rest 0.1 s",
-            "table": rows}
+            "tables": [rows]}
+
+
+BENCHMARK = Benchmark(
+    run=run,
+    measures="The resident size (VmRSS) of each node process (plant, controller, ilc) of a "
+    f"lockstep stack after {', '.join(map(str, COUNTS))} trials with learning (feedback law) "
+    "of a 0.3 s waypoint trajectory with a 0.1 s rest: what a long run leaks. `make soak` "
+    "checks the same with 3 s trials.",
+    baseline="Each node's own size after trial 1 (its imports and start-up); growth is the "
+    f"size after trial {TRIALS} over it, less 1.",
+    goals=tuple(Goal(f"{node} grows ≤ {100 * GROWTH_MAX:.0f} %", ("growth", node), GROWTH_MAX,
+                     percent=True) for node in ("plant", "controller", "ilc")))

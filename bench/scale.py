@@ -12,7 +12,9 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 from rosgraph_msgs.msg import Clock
 
-from bench.ros_loops import ping_pong_rate, ros_session, start_sine
+from bench.benchmark import Benchmark
+from bench.pingpong import ping_pong_rate
+from bench.ros_session import ros_session, start_sine
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.stack import JointStack, StackClient
 
@@ -114,9 +116,17 @@ def run(seconds: float) -> dict:
                      p["ratio_to_ping_pong"], p["ratio_to_one_stack"]))
     return {"ping_pong_round_trips_per_s": {"before": round(pp_before),
                                             "after": round(pp_after), "mean": round(pp)},
-            "measure_s": measure, "settle_s": SETTLE, "points": points,
-            "note": "each point: N stacks in namespaces /joint1.., each running a learning-free "
-                    f"100 s sine; {SETTLE:.0f} s after every trial started, the steps of each "
-                    "stack's clock in 1 s windows; per stack: median (min-max) of the stacks' "
-                    "mean rates",
-            "table": rows}
+            "measure_s": measure, "settle_s": SETTLE, "points": points, "tables": [rows]}
+
+
+BENCHMARK = Benchmark(
+    run=run,
+    measures=f"{', '.join(map(str, COUNTS))} lockstep stacks (plant + controller + ilc each) "
+    "in namespaces /joint1, /joint2, … at once, each running a learning-free sine; "
+    f"{SETTLE:.0f} s after every trial started, the steps of each stack's clock in 1 s "
+    "windows for `--seconds` (at most 5 s). Aggregate: all stacks' steps per second (mean, "
+    "and the range of the 1 s windows); per stack: the median (min–max) of the stacks' mean "
+    "rates.",
+    baseline="An rclpy ping-pong between two processes (round trips per second), measured "
+    "before and after the stacks; the ratios are the aggregate over the mean of the two and "
+    "over the aggregate of one stack.")

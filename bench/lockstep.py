@@ -1,0 +1,66 @@
+"""Lockstep throughput: closed-loop steps per second of the node processes, against an rclpy
+ping-pong between two processes measured before and after in the same run."""
+
+from __future__ import annotations
+
+import time
+from pathlib import Path
+
+from bench.benchmark import Benchmark, Goal
+from bench.pingpong import ping_pong_rate
+from bench.ros_session import ros_session, start_sine
+from pneumatic_joint_bringup.experiment_config import ExperimentConfig
+from pneumatic_joint_bringup.stack import JointStack, StackClient
+
+
+def lockstep_rate(context, seconds: float, ilc: bool, log_dir: Path) -> float:
+    """Closed-loop steps per second of a lockstep stack running a long learning-free sine."""
+    stack = JointStack(ExperimentConfig(mode="lockstep"), log_dir, ilc=ilc)
+    client = StackClient(context)
+    try:
+        start_sine(stack, client, ilc)
+        t_end = time.monotonic() + 1.0  # past the start of the run
+        client.spin_until(lambda: time.monotonic() > t_end, 5, "the run to start")
+        client.watch_states()  # the step counter (one more subscriber, as in any stack)
+        client.spin_until(lambda: client.last_step > 0, 5, "states")
+        s0, t0 = client.last_step, time.monotonic()
+        client.spin_until(lambda: time.monotonic() - t0 > seconds, seconds + 30, "steps")
+        return (client.last_step - s0) / (time.monotonic() - t0)
+    finally:
+        client.destroy()
+        stack.stop()
+
+
+def run(seconds: float) -> dict:
+    with ros_session() as (context, tmp):  # the baseline before and after: the load drifts
+        pp_before = ping_pong_rate(context, min(seconds, 10.0))
+        two = lockstep_rate(context, seconds, False, tmp)
+        three = lockstep_rate(context, seconds, True, tmp)
+        pp_after = ping_pong_rate(context, min(seconds, 10.0))
+    pp = 0.5 * (pp_before + pp_after)
+    return {"ping_pong_round_trips_per_s": round(pp),
+            "ping_pong_before_after": [round(pp_before), round(pp_after)],
+            "lockstep_steps_per_s": round(two),
+            "lockstep_with_ilc_steps_per_s": round(three),
+            "ratio_to_ping_pong": round(two / pp, 3),
+            "ratio_with_ilc_to_ping_pong": round(three / pp, 3),
+            "real_time_factor_with_ilc": round(three / 1000.0, 2),
+            "tables": [[("lockstep", "per s", "/ ping-pong", ""),
+                        ("rclpy ping-pong (baseline)", round(pp), 1.0,
+                         f"before {pp_before:.0f}, after {pp_after:.0f}"),
+                        ("plant + controller", round(two), round(two / pp, 2), ""),
+                        ("plant + controller + ilc", round(three), round(three / pp, 2), "")]]}
+
+
+BENCHMARK = Benchmark(
+    run=run,
+    measures="Closed-loop steps per second of a lockstep stack (plant + controller, then plant "
+    "+ controller + ilc, each a process of its own) running a learning-free sine, counted on "
+    "the plant's states for `--seconds`. In lockstep each step is one message each way, so "
+    "the rate is bound by the middleware's round trip.",
+    baseline="An rclpy ping-pong between two processes (round trips per second, at most 10 s), "
+    "measured before and after the stacks; the ratio is against the mean of the two.",
+    goals=(Goal("plant + controller ≥ 0.5 × ping-pong", ("ratio_to_ping_pong",), 0.5,
+                at_most=False),
+           Goal("plant + controller + ilc ≥ 0.5 × ping-pong", ("ratio_with_ilc_to_ping_pong",),
+                0.5, at_most=False)))
