@@ -51,8 +51,7 @@ from pneumatic_joint_control.trajectory import Trajectory
 from pneumatic_joint_control.trial_cycle import DEFAULT_RETURN_HOLD, transition, trial_cycle
 
 # A trial with more of its samples played late (caught up) than this is not complete: under a
-# load burst (measured: 1,079 of 6,801 late in one realtime trial, e_max 3.6° against 0.7°
-# around it) the trial is not the repeating one the next should learn from.
+# load burst the trial is not the repeating one the next should learn from.
 CATCH_UP_BUDGET = 0.01
 
 

@@ -113,9 +113,8 @@ class IterativeLearner:
         machine: a stall that held commands stale through a breakaway). Learning from it would
         teach the next trials a correction for that, and several trials after it would pay.
         At most ``disturbance_limit`` trials in a row are skipped: an error that stays up means
-        the plant has changed, and the next trial is learned from. (Going back to the table
-        before the last update instead did worse where measured: with sensor noise and the
-        default tuning 1.7x in 20 trials against 10.2x, it alternated good and bad trials.)
+        the plant has changed, and the next trial is learned from. The skipped trial's table
+        is kept, not the one before it: going back a table makes good and bad trials alternate.
         """
         record = self.tables.get(trajectory_id)
         if self.disturbance_ratio == 0 or record is None or not record.history:

@@ -5,9 +5,9 @@ each way, and by the controller in ``realtime`` mode, where it answers each of t
 states as it arrives (the plant's wall-clock loop sets the pace).
 The executor rebuilds a wait set of every timer, service, parameter service and guard condition
 of the node for each callback and runs it as a task; this loop waits on a wait set of its one
-subscription only and takes the messages itself. Measured on this 2-core VM: an rclpy echo
-(ping-pong) went from 1.7-2.3 k to 2.7-4.4 k round trips/s when the echoing side used such a
-loop. The executor keeps serving services, parameters and timers on the main thread.
+subscription only and takes the messages itself, which costs a fraction of the executor's
+Python per message (the lockstep benchmark sets the loop against a ping-pong). The executor
+keeps serving services, parameters and timers on the main thread.
 
 rclpy has no public wait-set API; this uses the one its executors are built on
 (``_rclpy.WaitSet``, the same calls as ``rclpy.executors.Executor._wait_for_ready_callbacks``).

@@ -49,9 +49,7 @@ def make_process_realtime(priority: int) -> str:
     A SCHED_FIFO thread runs before every normally scheduled thread on its core as soon as it
     wakes. All threads, not only the 1 kHz loop: the middleware's own threads receive the
     loop's messages and wake the loop, and under normal scheduling the other processes (the
-    ILC, a recorder, a build) delayed them. Measured on this 2-core VM, a realtime stack
-    whose loop thread alone was SCHED_FIFO integrated 10.7 % of its steps with a late command,
-    2.4 % with every thread of plant and controller under SCHED_FIFO. Threads started later
+    ILC, a recorder, a build) delay them. Threads started later
     (the node's loops, new middleware threads) inherit the policy from the thread that starts
     them. What is left is the time the host takes from the guest.
 
