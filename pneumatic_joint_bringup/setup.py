@@ -22,7 +22,7 @@ setup(
     license="Apache-2.0",
     entry_points={"console_scripts": [
         "experiment = pneumatic_joint_bringup.experiment:main",
-        "report = pneumatic_joint_bringup.report:main",
+        "report = pneumatic_joint_bringup.report.cli:main",
         "suite = pneumatic_joint_bringup.suite:main",
     ]},
 )

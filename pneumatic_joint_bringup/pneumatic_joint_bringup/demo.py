@@ -24,7 +24,8 @@ from pneumatic_joint_bringup.experiment import (
     watchdog_timeout,
 )
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig, report, resolve_cycle
-from pneumatic_joint_bringup.report import load_trials_from_bag, write_report
+from pneumatic_joint_bringup.report.bag_reader import load_trials_from_bag
+from pneumatic_joint_bringup.report.markdown import write_report
 from pneumatic_joint_bringup.stack import own_domain, run_stack
 from pneumatic_joint_description.profile import load_profile
 from pneumatic_joint_ilc.laws import DEFAULT_LAW, LAW_DEFAULTS

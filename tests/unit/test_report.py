@@ -21,9 +21,22 @@ import pytest
 from matplotlib.image import imread
 from rclpy.serialization import serialize_message
 
-from pneumatic_joint_bringup import report as rep
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig, trial_entry
 from pneumatic_joint_bringup.experiment_config import report as experiment_report
+from pneumatic_joint_bringup.report import cli
+from pneumatic_joint_bringup.report.bag_reader import load_trials_from_bag
+from pneumatic_joint_bringup.report.errors import ReportError
+from pneumatic_joint_bringup.report.figures import (
+    FIGURES,
+    error_trials,
+    figure_convergence,
+    figure_error,
+    figure_tracking,
+    tracking_trials,
+)
+from pneumatic_joint_bringup.report.json_reader import load_trials_from_json
+from pneumatic_joint_bringup.report.markdown import _number, markdown_table, write_report
+from pneumatic_joint_bringup.report.trials import DEFAULT_SAMPLE_PERIOD, Trial, convergence_summary
 from pneumatic_joint_ilc.laws import DEFAULT_LAW
 from pneumatic_joint_msgs.msg import FeedforwardTable, RunEvent, TrialResult, TrialSample
 from pneumatic_joint_recorder.bag_writer import Rosbag2McapWriter, qos_profile_dict
@@ -38,6 +51,8 @@ TYPES = {"trial_sample": "pneumatic_joint_msgs/msg/TrialSample",
          "run_event": "pneumatic_joint_msgs/msg/RunEvent",
          "feedforward_table": "pneumatic_joint_msgs/msg/FeedforwardTable"}
 SRC = Path(__file__).resolve().parents[2] / "pneumatic_joint_bringup"
+#: The columns of report.md's table of trials, as its readers expect them.
+TABLE_HEADER = ("trial", "e_max_deg", "e_rms_deg", "start_error_deg", "complete", "table")
 
 
 # --- synthetic runs ----------------------------------------------------------------------------
@@ -132,9 +147,40 @@ def run_bag(tmp_path_factory) -> Path:
 
 @pytest.fixture(scope="module")
 def bag_report(run_bag, tmp_path_factory):
-    data = rep.load_trials_from_bag(run_bag)
+    data = load_trials_from_bag(run_bag)
     out = tmp_path_factory.mktemp("report")
-    return data, rep.write_report(data, out, title="Test run")
+    return data, write_report(data, out, title="Test run")
+
+
+def parse_markdown_table(text: str) -> list[dict]:
+    """The trial rows of a report.md as dicts of strings (the inverse of the table writer)."""
+    lines = text.splitlines()
+    header = "| " + " | ".join(TABLE_HEADER) + " |"
+    try:
+        start = lines.index(header) + 2
+    except ValueError:
+        return []
+    rows = []
+    for line in lines[start:]:
+        if not line.startswith("|"):
+            break
+        cells = [c.strip().replace("\\|", "|")
+                 for c in _split_row(line.strip().strip("|"))]
+        rows.append(dict(zip(TABLE_HEADER, cells, strict=True)))
+    return rows
+
+
+def _split_row(row: str) -> list[str]:
+    cells, current, escaped = [], "", False
+    for ch in row:
+        if ch == "|" and not escaped:
+            cells.append(current)
+            current = ""
+        else:
+            current += ch
+        escaped = ch == "\\" and not escaped
+    cells.append(current)
+    return cells
 
 
 def md_summary(text: str) -> dict[str, list[str]]:
@@ -157,7 +203,7 @@ def assert_png(path: Path, min_size=(400, 600)) -> np.ndarray:
 
 # --- reading a bag -----------------------------------------------------------------------------
 def test_bag_trials_have_results_and_sorted_series(run_bag):
-    data = rep.load_trials_from_bag(run_bag)
+    data = load_trials_from_bag(run_bag)
     specs = default_run()
     assert data.kind == "bag" and data.trajectory_id == "traj-a"
     assert data.sample_period == DT and data.sample_period_source == "run_event"
@@ -181,12 +227,12 @@ def test_bag_trials_have_results_and_sorted_series(run_bag):
 def test_namespaced_bag_and_namespace_errors(tmp_path):
     bag = write_bag(tmp_path / "wrist", [trial_spec(j) for j in (1, 2, 3)], namespace="/wrist")
     for namespace in ("/wrist", "wrist", "/wrist/"):
-        data = rep.load_trials_from_bag(bag, namespace)
+        data = load_trials_from_bag(bag, namespace)
         assert [t.trial for t in data.trials] == [1, 2, 3] and data.namespace == "/wrist"
-    with pytest.raises(rep.ReportError, match=r"root namespace .*under /wrist"):
-        rep.load_trials_from_bag(bag)
-    with pytest.raises(rep.ReportError, match="namespace /hand"):
-        rep.load_trials_from_bag(bag, "/hand")
+    with pytest.raises(ReportError, match=r"root namespace .*under /wrist"):
+        load_trials_from_bag(bag)
+    with pytest.raises(ReportError, match="namespace /hand"):
+        load_trials_from_bag(bag, "/hand")
 
 
 def test_runs_in_one_bag_are_separated(tmp_path):
@@ -197,38 +243,38 @@ def test_runs_in_one_bag_are_separated(tmp_path):
     for spec in first + second + third:  # no run_event: trial numbers and ids tell the runs
         builder.trial(spec)
     builder.close()
-    data = rep.load_trials_from_bag(tmp_path / "runs")
+    data = load_trials_from_bag(tmp_path / "runs")
     assert data.trajectory_id == "traj-b" and [t.trial for t in data.trials] == [1, 2, 3, 4]
     assert "3 runs" in data.notes[0]
-    assert [t.trial for t in rep.load_trials_from_bag(tmp_path / "runs", run=2).trials] \
+    assert [t.trial for t in load_trials_from_bag(tmp_path / "runs", run=2).trials] \
         == [1, 2]
-    one = rep.load_trials_from_bag(tmp_path / "runs", run=1)
+    one = load_trials_from_bag(tmp_path / "runs", run=1)
     assert one.trajectory_id == "traj-a" and [t.trial for t in one.trials] == [1, 2, 3]
     assert all(len(t.series) == N for t in one.trials)
-    with pytest.raises(rep.ReportError, match="holds 3 run"):
-        rep.load_trials_from_bag(tmp_path / "runs", run=4)
+    with pytest.raises(ReportError, match="holds 3 run"):
+        load_trials_from_bag(tmp_path / "runs", run=4)
     # A run stopped in trial 2, then the same trajectory again from trial 1.
     builder = BagBuilder(tmp_path / "restart")
     for spec in [trial_spec(1), trial_spec(2, samples=30), *map(trial_spec, (1, 2, 3))]:
         builder.trial(spec)
     builder.close()
-    stopped = rep.load_trials_from_bag(tmp_path / "restart", run=1)
+    stopped = load_trials_from_bag(tmp_path / "restart", run=1)
     assert [(t.trial, len(t.series), t.complete) for t in stopped.trials] == [
         (1, N, True), (2, 30, False)]
-    again = rep.load_trials_from_bag(tmp_path / "restart")
+    again = load_trials_from_bag(tmp_path / "restart")
     assert [(t.trial, len(t.series)) for t in again.trials] == [(1, N), (2, N), (3, N)]
 
 
 def test_sample_period_sources(tmp_path):
     specs = [trial_spec(1)]
-    bare = rep.load_trials_from_bag(write_bag(tmp_path / "bare", specs, event=False))
-    assert bare.sample_period == rep.DEFAULT_SAMPLE_PERIOD
+    bare = load_trials_from_bag(write_bag(tmp_path / "bare", specs, event=False))
+    assert bare.sample_period == DEFAULT_SAMPLE_PERIOD
     assert bare.sample_period_source.startswith("default")
-    table = rep.load_trials_from_bag(write_bag(tmp_path / "table", specs, event=False,
+    table = load_trials_from_bag(write_bag(tmp_path / "table", specs, event=False,
                                                table=True))
     assert (table.sample_period, table.sample_period_source) == (DT, "feedforward_table")
     assert table.info["convergence_bound"] == 0.8 and table.info["law"] == "p"
-    given = rep.load_trials_from_bag(tmp_path / "table", sample_period=5e-3)
+    given = load_trials_from_bag(tmp_path / "table", sample_period=5e-3)
     assert (given.sample_period, given.sample_period_source) == (5e-3, "given")
 
 
@@ -243,7 +289,7 @@ def test_trial_without_result_and_result_without_samples(tmp_path):
     last["result"] = False  # the recording stopped during trial 3
     builder.trial(last)
     builder.close()
-    data = rep.load_trials_from_bag(tmp_path / "partial")
+    data = load_trials_from_bag(tmp_path / "partial")
     one, two, three = data.trials
     assert one.complete and len(one.series) == N
     assert two.series is None and two.e_max == 0.01
@@ -252,9 +298,9 @@ def test_trial_without_result_and_result_without_samples(tmp_path):
         last["e_rms"])
     assert any("trial 2: no trial_sample" in n for n in data.notes)
     assert any("trial 3: no trial_result" in n for n in data.notes)
-    path = rep.write_report(data, tmp_path / "out")
-    assert [r["trial"] for r in rep.parse_markdown_table(path.read_text())] == ["1", "2", "3"]
-    assert rep.figure_error(data) is not None
+    path = write_report(data, tmp_path / "out")
+    assert [r["trial"] for r in parse_markdown_table(path.read_text())] == ["1", "2", "3"]
+    assert figure_error(data) is not None
 
 
 # --- the report --------------------------------------------------------------------------------
@@ -263,7 +309,7 @@ def test_markdown_table_equals_the_bag(bag_report):
     assert path.name == "report.md"
     text = path.read_text(encoding="utf-8")
     assert text.startswith("# Test run\n")
-    rows = rep.parse_markdown_table(text)
+    rows = parse_markdown_table(text)
     specs = default_run()
     assert [int(r["trial"]) for r in rows] == [s["trial"] for s in specs]
     for row, spec in zip(rows, specs, strict=True):
@@ -278,17 +324,17 @@ def test_markdown_table_equals_the_bag(bag_report):
     assert float(summary["e_max"][0]) == pytest.approx(e_max_1, abs=5e-5)
     assert float(summary["e_max"][1]) == pytest.approx(e_max_20, rel=1e-3)
     assert summary["e_max"][2] == f"{2**19:.3g}×" == summary["e_rms"][2]
-    s = rep.summary(data)
+    s = convergence_summary(data)
     assert (s["first"], s["last"]) == (1, 20)
     assert s["e_max_reduction"] == pytest.approx(2**19) == s["e_rms_reduction"]
     assert "Incomplete trials (not used by the learning): 8." in text
-    for name in rep.FIGURES.values():
+    for name in FIGURES.values():
         assert f"]({name})" in text
 
 
 def test_pngs_are_valid_images(bag_report):
     _, path = bag_report
-    for name in rep.FIGURES.values():
+    for name in FIGURES.values():
         image = assert_png(path.parent / name)
         assert image.shape[1] > image.shape[0]  # landscape
 
@@ -296,7 +342,7 @@ def test_pngs_are_valid_images(bag_report):
 def test_figures_show_the_data(bag_report):
     data, _ = bag_report
     # Fig. 7c: e_max and e_rms in degrees per trial on a log axis.
-    fig = rep.figure_convergence(data)
+    fig = figure_convergence(data)
     ax = fig.axes[0]
     assert ax.get_yscale() == "log"
     lines = {line.get_label(): line for line in ax.lines}
@@ -310,7 +356,7 @@ def test_figures_show_the_data(bag_report):
     assert ax.get_title() and len(fig.legends) == 1
     assert [t.get_text() for t in fig.legends[0].get_texts()][-1] == "incomplete trial"
     # Fig. 7b: trials 1, 5 and 20, error in degrees over t = k·T_s.
-    ax = rep.figure_error(data).axes[0]
+    ax = figure_error(data).axes[0]
     curves = [line for line in ax.lines if line.get_label().startswith("trial")]
     assert [c.get_label().split(":")[0] for c in curves] == ["trial 1", "trial 5", "trial 20"]
     for curve, trial in zip(curves, (1, 5, 20), strict=True):
@@ -318,7 +364,7 @@ def test_figures_show_the_data(bag_report):
         np.testing.assert_allclose(curve.get_ydata(), np.degrees(error(trial)))
     assert "[s]" in ax.get_xlabel() and "[deg]" in ax.get_ylabel()
     # Fig. 7a: reference and angle of trials 1 and 20 in degrees.
-    ax = rep.figure_tracking(data).axes[0]
+    ax = figure_tracking(data).axes[0]
     labels = [line.get_label() for line in ax.lines]
     assert labels[0].startswith("reference") and "trial 1" in labels[1] \
         and "trial 20" in labels[2]
@@ -329,13 +375,13 @@ def test_figures_show_the_data(bag_report):
 
 
 def test_error_figure_takes_those_present(tmp_path):
-    five = rep.load_trials_from_bag(write_bag(tmp_path / "five",
+    five = load_trials_from_bag(write_bag(tmp_path / "five",
                                               [trial_spec(j) for j in range(1, 6)]))
-    assert [t.trial for t in rep.error_trials(five)] == [1, 5]
-    three = rep.load_trials_from_bag(write_bag(tmp_path / "three",
+    assert [t.trial for t in error_trials(five)] == [1, 5]
+    three = load_trials_from_bag(write_bag(tmp_path / "three",
                                                [trial_spec(j) for j in range(1, 4)]))
-    assert [t.trial for t in rep.error_trials(three)] == [1, 3]  # the last one added
-    assert [t.trial for t in rep.tracking_trials(three)] == [1, 3]
+    assert [t.trial for t in error_trials(three)] == [1, 3]  # the last one added
+    assert [t.trial for t in tracking_trials(three)] == [1, 3]
 
 
 def test_json_report_gives_table_and_convergence_only(tmp_path):
@@ -349,15 +395,15 @@ def test_json_report_gives_table_and_convergence_only(tmp_path):
                                  convergence_bound=0.9)
     source = tmp_path / "r.json"
     source.write_text(json.dumps(document))
-    data = rep.load_trials_from_json(source)
+    data = load_trials_from_json(source)
     assert not data.has_series and data.kind == "json" and data.trajectory_id == "traj-json"
     assert data.info["law"] == DEFAULT_LAW and data.info["mode"] == "offline"
-    path = rep.write_report(data, tmp_path / "out")
-    rows = rep.parse_markdown_table(path.read_text())
+    path = write_report(data, tmp_path / "out")
+    rows = parse_markdown_table(path.read_text())
     assert [(int(r["trial"]), float(r["e_max_deg"]), float(r["e_rms_deg"]),
              float(r["start_error_deg"]), r["complete"], r["table"]) for r in rows] == [
         (e["trial"], round(e["e_max_deg"], 4), round(e["e_rms_deg"], 4),
-         float(rep._number(math.degrees(1e-4 * e['trial']))),
+         float(_number(math.degrees(1e-4 * e['trial']))),
          "yes" if e["complete"] else "no (stopped)" if "abort_reason" in e else "no",
          "matched") for e in entries]
     assert sorted(p.name for p in path.parent.iterdir()) == ["fig7c_convergence.png",
@@ -367,10 +413,10 @@ def test_json_report_gives_table_and_convergence_only(tmp_path):
 
 
 def test_markdown_cells_are_escaped_and_parse_back():
-    trial = rep.Trial(trial=1, e_max=1e-6, e_rms=0.0, complete=False,
+    trial = Trial(trial=1, e_max=1e-6, e_rms=0.0, complete=False,
                       abort_reason="watchdog | no state", table_source="previous",
                       table_trial=3)
-    (row,) = rep.parse_markdown_table("\n".join(rep.markdown_table([trial])))
+    (row,) = parse_markdown_table("\n".join(markdown_table([trial])))
     assert row == {"trial": "1", "e_max_deg": f"{math.degrees(1e-6):.3e}",
                    "e_rms_deg": "0.0000", "start_error_deg": "—",
                    "complete": "no (watchdog | no state)",
@@ -415,12 +461,12 @@ def corrupt_inputs(tmp: Path, good_bag: Path) -> dict[str, tuple[str, Path]]:
 
 def test_bad_inputs_raise_report_error_and_exit_2(run_bag, tmp_path, capsys):
     for name, (flag, path) in corrupt_inputs(tmp_path, run_bag).items():
-        with pytest.raises(rep.ReportError):
+        with pytest.raises(ReportError):
             if flag == "--bag":
-                rep.load_trials_from_bag(path)
+                load_trials_from_bag(path)
             else:
-                rep.load_trials_from_json(path)
-        assert rep.main([flag, str(path), "--output", str(tmp_path / "out")]) == 2, name
+                load_trials_from_json(path)
+        assert cli.main([flag, str(path), "--output", str(tmp_path / "out")]) == 2, name
         err = capsys.readouterr().err
         assert err.startswith("report: error: ") and err.count("\n") == 1, (name, err)
         assert "Traceback" not in err
@@ -429,11 +475,11 @@ def test_bad_inputs_raise_report_error_and_exit_2(run_bag, tmp_path, capsys):
 
 def test_cli_writes_the_report(run_bag, tmp_path, capsys):
     out = tmp_path / "cli"
-    assert rep.main(["--bag", str(run_bag), "--output", str(out)]) == 0
+    assert cli.main(["--bag", str(run_bag), "--output", str(out)]) == 0
     assert "20 trials" in capsys.readouterr().out
-    assert {p.name for p in out.iterdir()} == {"report.md", *rep.FIGURES.values()}
+    assert {p.name for p in out.iterdir()} == {"report.md", *FIGURES.values()}
     with pytest.raises(SystemExit) as exc:
-        rep.main(["--json", "x.json", "--namespace", "/wrist", "--output", str(out)])
+        cli.main(["--json", "x.json", "--namespace", "/wrist", "--output", str(out)])
     assert exc.value.code == 2
 
 

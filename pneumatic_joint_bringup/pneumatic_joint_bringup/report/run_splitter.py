@@ -1,0 +1,152 @@
+"""The runs in a bag's trial messages, and the trials of one run.
+
+A bag may hold several runs of one joint stack; ``RunSplitter`` takes its messages in log-time
+order and tells the runs apart, ``trials_of`` makes the report's trials of one of them.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+
+from pneumatic_joint_bringup.report.trials import Trial, TrialSeries
+
+
+@dataclass
+class BagRun:
+    """One run found in a bag while reading it."""
+
+    trajectory_id: str = ""
+    results: dict[int, object] = field(default_factory=dict)
+    samples: dict[int, list[tuple]] = field(default_factory=dict)
+    last_k: dict[int, int] = field(default_factory=dict)
+    max_trial: int = 0
+    sample_period: float | None = None
+    sample_period_source: str = ""
+    table_period: float | None = None
+    convergence_bound: float | None = None
+    law: str = ""
+    events: list[tuple[str, str]] = field(default_factory=list)  # (event, message)
+
+    @property
+    def empty(self) -> bool:
+        return not self.results and not self.samples
+
+    def trial_numbers(self) -> list[int]:
+        return sorted(set(self.results) | set(self.samples))
+
+
+class RunSplitter:
+    """Assigns the trial messages of a bag (in log-time order) to runs.
+
+    A new run starts with a run_event "started", a message of another trajectory, a trial number
+    more than one below the highest seen (one is allowed: a result may be received just after the
+    next trial's first sample), a second result for a trial, or a sample of a finished trial
+    that starts over (k below the last k seen for it). Without run_event, a run that repeats
+    the previous one's trajectory from trial 1 after its trial 1 or 2 is told apart by the
+    latter two rules.
+    """
+
+    def __init__(self) -> None:
+        self.runs: list[BagRun] = [BagRun()]
+
+    @property
+    def current(self) -> BagRun:
+        return self.runs[-1]
+
+    def _new_run(self) -> None:
+        if not self.current.empty:
+            self.runs.append(BagRun())
+
+    def _enter(self, trajectory_id: str, trial: int) -> BagRun:
+        run = self.current
+        if not run.empty and (trajectory_id != run.trajectory_id or trial < run.max_trial - 1):
+            self._new_run()
+            run = self.current
+        if run.empty:
+            run.trajectory_id = trajectory_id  # the data's, also over what run_event announced
+        run.max_trial = max(run.max_trial, trial)
+        return run
+
+    def event(self, msg) -> None:
+        if msg.event == "started":
+            self._new_run()
+            run = self.current
+            run.trajectory_id = msg.trajectory_id
+            if msg.sample_period > 0:
+                run.sample_period = float(msg.sample_period)
+                run.sample_period_source = "run_event"
+        self.current.events.append((msg.event, msg.message))
+
+    def table(self, msg) -> None:
+        run = self.current
+        if run.trajectory_id in ("", msg.trajectory_id):
+            if msg.sample_period > 0:
+                run.table_period = float(msg.sample_period)
+            run.convergence_bound = float(msg.convergence_bound)
+            run.law = msg.law
+
+    def sample(self, msg) -> None:
+        trial, k = int(msg.trial), int(msg.k)
+        run = self.current
+        if trial in run.results and k < run.last_k.get(trial, -1):
+            self._new_run()  # a finished trial starts over: a new run of the same trajectory
+        run = self._enter(msg.trajectory_id, trial)
+        run.samples.setdefault(trial, []).append(
+            (k, msg.reference, msg.angle, msg.error, msg.feedforward_torque,
+             msg.feedback_torque))
+        run.last_k[trial] = k
+
+    def result(self, msg) -> None:
+        trial = int(msg.trial)
+        if trial in self.current.results:
+            self._new_run()
+        run = self._enter(msg.trajectory_id, trial)
+        run.results[trial] = msg
+
+
+def _series(rows: list[tuple]) -> TrialSeries:
+    table = np.array(rows, dtype=float).reshape(-1, 6)
+    k = table[:, 0].astype(np.int64)
+    # Sorted by k; a k received twice keeps its last value.
+    order = np.argsort(k, kind="stable")
+    k, table = k[order], table[order]
+    last = np.r_[k[1:] != k[:-1], True] if k.size else np.zeros(0, dtype=bool)
+    k, table = k[last], table[last]
+    return TrialSeries(k, *(table[:, i].copy() for i in range(1, 6)))
+
+
+def trials_of(run: BagRun, notes: list[str]) -> list[Trial]:
+    """The report's trials of ``run``, in trial order; what the bag lacks goes to ``notes``."""
+    trials = []
+    for number in run.trial_numbers():
+        r = run.results.get(number)
+        rows = run.samples.get(number)
+        series = _series(rows) if rows else None
+        if r is not None:
+            trial = Trial(trial=number, e_max=float(r.e_max), e_rms=float(r.e_rms),
+                          complete=bool(r.complete), trajectory_id=r.trajectory_id,
+                          learning=bool(r.learning), samples=int(r.samples),
+                          expected_samples=int(r.expected_samples),
+                          abort_reason=r.abort_reason, table_trial=int(r.table_trial),
+                          table_source=r.table_source, series=series,
+                          start_angle_error=float(r.start_angle_error))
+            if series is None:
+                notes.append(f"trial {number}: no trial_sample messages in the bag")
+            elif len(series) < trial.samples:
+                notes.append(f"trial {number}: {len(series)} of its {trial.samples} samples "
+                             "are in the bag")
+        else:
+            error = series.error
+            trial = Trial(trial=number, e_max=float(np.max(np.abs(error))),
+                          e_rms=float(np.sqrt(np.mean(error ** 2))), complete=False,
+                          start_angle_error=float(error[0]) if series.k[0] == 0 else None,
+                          trajectory_id=run.trajectory_id, samples=len(series),
+                          abort_reason="no trial_result in the bag", has_result=False,
+                          series=series)
+            notes.append(f"trial {number}: no trial_result in the bag; e_max and e_rms are "
+                         f"computed from its {len(series)} recorded samples")
+        trials.append(trial)
+    return trials
+
