@@ -10,8 +10,6 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
-import numpy as np
-
 from pneumatic_joint_bringup.experiment_config import (
     ExperimentConfig,
     report,
@@ -23,6 +21,7 @@ from pneumatic_joint_control.joint_controller import JointController, Measuremen
 from pneumatic_joint_control.sequencer import TrialSequencer
 from pneumatic_joint_description.profile import load_profile
 from pneumatic_joint_ilc.learner import IterativeLearner, build_learning
+from pneumatic_joint_ilc.trial_record import TrialAssembler
 from pneumatic_joint_sim.simulator import PlantSimulator
 
 
@@ -44,7 +43,7 @@ def run_offline(config: ExperimentConfig,
                     plant.measure()[0])
     cycle = sequencer.trajectory
     tid, n = cycle.trajectory_id, cycle.samples
-    u, e, feedback = np.zeros(n), np.zeros(n), np.zeros(n)
+    assembler = TrialAssembler()  # as the ILC node's, so both learn from the same trials
     trials: list[dict] = []
     started = time.monotonic()
     if config.learning:
@@ -52,16 +51,19 @@ def run_offline(config: ExperimentConfig,
     while sequencer.phase != "done":
         out = sequencer.step(Measurement(*plant.measure()))
         plant.advance((out.mass_flow_1, out.mass_flow_2))
-        if out.sample is not None:
-            u[out.sample.k] = out.sample.feedforward_torque
-            e[out.sample.k] = out.sample.error
-            feedback[out.sample.k] = out.sample.feedback_torque
+        s = out.sample
+        if s is not None:
+            assembler.add(s.trial, s.k, s.trajectory_id, s.reference, s.angle, s.error,
+                          s.feedforward_torque, s.feedback_torque)
         r = out.result
         if r is None:
             continue
+        trial = assembler.finish(r.trial, r.trajectory_id, r.expected_samples, r.complete,
+                                 r.abort_reason)
         if config.learning:
-            if r.complete and learner.screen_trial(tid, r.e_rms) is None:
-                record, _ = learner.learn(tid, r.trial, u, e, feedback, r.e_max, r.e_rms)
+            if trial.complete and learner.screen_trial(tid, r.e_rms) is None:
+                record, _ = learner.learn(tid, r.trial, trial.feedforward_torque, trial.error,
+                                          trial.feedback_torque, r.e_max, r.e_rms)
                 table = record.torque
             else:  # as the ILC node: the next trial runs on the table this one had
                 table = learner.first_table(tid, n)

@@ -42,7 +42,7 @@ from pneumatic_joint_ilc.learner import (
     build_learning,
 )
 from pneumatic_joint_ilc.table_store import TableStore, TableStoreError
-from pneumatic_joint_ilc.trial_assembler import AssembledTrial, TrialAssembler
+from pneumatic_joint_ilc.trial_record import TrialAssembler
 from pneumatic_joint_msgs.msg import FeedforwardTable, RunEvent, TrialResult, TrialSample
 from pneumatic_joint_msgs.srv import ForgetTable
 from pneumatic_joint_runtime.message_loop import MessageLoop
@@ -285,7 +285,7 @@ class IlcNode(Node):
                                       msg.complete, msg.abort_reason)
         self.assembler = TrialAssembler()
         reason = (self.learner.screen_trial(msg.trajectory_id, msg.e_rms)
-                  if isinstance(trial, AssembledTrial) else trial.reason)
+                  if trial.complete else trial.incomplete_reason)
         if reason is not None:
             self.get_logger().warning(f"trial {msg.trial} not learned from: {reason}")
             # Always answer: the next trial runs on the table this one had (the learned one,
@@ -293,8 +293,9 @@ class IlcNode(Node):
             unchanged = self.learner.first_table(msg.trajectory_id, msg.expected_samples)
             self._publish(msg.trajectory_id, msg.trial + 1, unchanged)
             return
-        record, problem = self.learner.learn(msg.trajectory_id, msg.trial, trial.u, trial.e,
-                                             trial.feedback, msg.e_max, msg.e_rms)
+        record, problem = self.learner.learn(msg.trajectory_id, msg.trial,
+                                             trial.feedforward_torque, trial.error,
+                                             trial.feedback_torque, msg.e_max, msg.e_rms)
         self._publish(msg.trajectory_id, msg.trial + 1, record.torque)
         if problem is not None:
             self.get_logger().error(f"table kept in memory only: {problem}")

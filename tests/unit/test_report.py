@@ -250,7 +250,7 @@ def test_runs_in_one_bag_are_separated(tmp_path):
         == [1, 2]
     one = load_trials_from_bag(tmp_path / "runs", run=1)
     assert one.trajectory_id == "traj-a" and [t.trial for t in one.trials] == [1, 2, 3]
-    assert all(len(t.series) == N for t in one.trials)
+    assert all(t.series.samples == N for t in one.trials)
     with pytest.raises(ReportError, match="holds 3 run"):
         load_trials_from_bag(tmp_path / "runs", run=4)
     # A run stopped in trial 2, then the same trajectory again from trial 1.
@@ -259,10 +259,10 @@ def test_runs_in_one_bag_are_separated(tmp_path):
         builder.trial(spec)
     builder.close()
     stopped = load_trials_from_bag(tmp_path / "restart", run=1)
-    assert [(t.trial, len(t.series), t.complete) for t in stopped.trials] == [
+    assert [(t.trial, t.series.samples, t.complete) for t in stopped.trials] == [
         (1, N, True), (2, 30, False)]
     again = load_trials_from_bag(tmp_path / "restart")
-    assert [(t.trial, len(t.series)) for t in again.trials] == [(1, N), (2, N), (3, N)]
+    assert [(t.trial, t.series.samples) for t in again.trials] == [(1, N), (2, N), (3, N)]
 
 
 def test_sample_period_sources(tmp_path):
@@ -291,9 +291,9 @@ def test_trial_without_result_and_result_without_samples(tmp_path):
     builder.close()
     data = load_trials_from_bag(tmp_path / "partial")
     one, two, three = data.trials
-    assert one.complete and len(one.series) == N
+    assert one.complete and one.series.samples == N
     assert two.series is None and two.e_max == 0.01
-    assert not three.has_result and not three.complete and len(three.series) == 40
+    assert not three.has_result and not three.complete and three.series.samples == 40
     assert three.e_max == pytest.approx(last["e_max"]) and three.e_rms == pytest.approx(
         last["e_rms"])
     assert any("trial 2: no trial_sample" in n for n in data.notes)

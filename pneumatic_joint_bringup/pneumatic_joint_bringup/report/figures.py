@@ -130,7 +130,7 @@ def _add_tracking_zoom(ax, trials: list[Trial], dt: float) -> None:
     from matplotlib.ticker import MaxNLocator
 
     first = trials[0].series
-    if len(first) < 20:
+    if first.samples < 20:
         return
     error = np.degrees(first.error)
     i = int(np.argmax(np.abs(error)))

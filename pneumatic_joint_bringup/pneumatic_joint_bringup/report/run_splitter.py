@@ -1,16 +1,17 @@
 """The runs in a bag's trial messages, and the trials of one run.
 
 A bag may hold several runs of one joint stack; ``RunSplitter`` takes its messages in log-time
-order and tells the runs apart, ``trials_of`` makes the report's trials of one of them.
+order and tells the runs apart, ``trials_of`` makes the report's trials of one of them. The
+samples of each trial are assembled as the ILC assembles them (``TrialAssembler``), here
+keeping all that the bag holds.
 """
 
 from __future__ import annotations
 
 from dataclasses import dataclass, field
 
-import numpy as np
-
-from pneumatic_joint_bringup.report.trials import Trial, TrialSeries
+from pneumatic_joint_bringup.report.trials import Trial
+from pneumatic_joint_ilc.trial_record import TrialAssembler
 
 
 @dataclass
@@ -19,7 +20,7 @@ class BagRun:
 
     trajectory_id: str = ""
     results: dict[int, object] = field(default_factory=dict)
-    samples: dict[int, list[tuple]] = field(default_factory=dict)
+    assemblers: dict[int, TrialAssembler] = field(default_factory=dict)  # by trial
     last_k: dict[int, int] = field(default_factory=dict)
     max_trial: int = 0
     sample_period: float | None = None
@@ -31,10 +32,10 @@ class BagRun:
 
     @property
     def empty(self) -> bool:
-        return not self.results and not self.samples
+        return not self.results and not self.assemblers
 
     def trial_numbers(self) -> list[int]:
-        return sorted(set(self.results) | set(self.samples))
+        return sorted(set(self.results) | set(self.assemblers))
 
 
 class RunSplitter:
@@ -93,9 +94,11 @@ class RunSplitter:
         if trial in run.results and k < run.last_k.get(trial, -1):
             self._new_run()  # a finished trial starts over: a new run of the same trajectory
         run = self._enter(msg.trajectory_id, trial)
-        run.samples.setdefault(trial, []).append(
-            (k, msg.reference, msg.angle, msg.error, msg.feedforward_torque,
-             msg.feedback_torque))
+        if trial not in run.assemblers:
+            # A bag may lack samples or hold them twice or out of order: show all it holds.
+            run.assemblers[trial] = TrialAssembler(keep_defective=True)
+        run.assemblers[trial].add(trial, k, msg.trajectory_id, msg.reference, msg.angle,
+                                  msg.error, msg.feedforward_torque, msg.feedback_torque)
         run.last_k[trial] = k
 
     def result(self, msg) -> None:
@@ -106,24 +109,22 @@ class RunSplitter:
         run.results[trial] = msg
 
 
-def _series(rows: list[tuple]) -> TrialSeries:
-    table = np.array(rows, dtype=float).reshape(-1, 6)
-    k = table[:, 0].astype(np.int64)
-    # Sorted by k; a k received twice keeps its last value.
-    order = np.argsort(k, kind="stable")
-    k, table = k[order], table[order]
-    last = np.r_[k[1:] != k[:-1], True] if k.size else np.zeros(0, dtype=bool)
-    k, table = k[last], table[last]
-    return TrialSeries(k, *(table[:, i].copy() for i in range(1, 6)))
-
-
 def trials_of(run: BagRun, notes: list[str]) -> list[Trial]:
-    """The report's trials of ``run``, in trial order; what the bag lacks goes to ``notes``."""
+    """The report's trials of ``run``, in trial order; what the bag lacks goes to ``notes``.
+
+    Closes the run's trials (their assemblers): call it once per run.
+    """
     trials = []
     for number in run.trial_numbers():
         r = run.results.get(number)
-        rows = run.samples.get(number)
-        series = _series(rows) if rows else None
+        assembler = run.assemblers.get(number)
+        if assembler is None:
+            series = None
+        elif r is not None:
+            series = assembler.finish(number, r.trajectory_id, int(r.expected_samples),
+                                      bool(r.complete), r.abort_reason)
+        else:
+            series = assembler.abandon("no trial_result in the bag")
         if r is not None:
             trial = Trial(trial=number, e_max=float(r.e_max), e_rms=float(r.e_rms),
                           complete=bool(r.complete), trajectory_id=r.trajectory_id,
@@ -134,19 +135,18 @@ def trials_of(run: BagRun, notes: list[str]) -> list[Trial]:
                           start_angle_error=float(r.start_angle_error))
             if series is None:
                 notes.append(f"trial {number}: no trial_sample messages in the bag")
-            elif len(series) < trial.samples:
-                notes.append(f"trial {number}: {len(series)} of its {trial.samples} samples "
+            elif series.samples < trial.samples:
+                notes.append(f"trial {number}: {series.samples} of its {trial.samples} samples "
                              "are in the bag")
         else:
-            error = series.error
-            trial = Trial(trial=number, e_max=float(np.max(np.abs(error))),
-                          e_rms=float(np.sqrt(np.mean(error ** 2))), complete=False,
-                          start_angle_error=float(error[0]) if series.k[0] == 0 else None,
-                          trajectory_id=run.trajectory_id, samples=len(series),
+            start_error = float(series.error[0]) if series.k[0] == 0 else None
+            trial = Trial(trial=number, e_max=series.e_max, e_rms=series.e_rms, complete=False,
+                          start_angle_error=start_error,
+                          trajectory_id=run.trajectory_id, samples=series.samples,
                           abort_reason="no trial_result in the bag", has_result=False,
                           series=series)
             notes.append(f"trial {number}: no trial_result in the bag; e_max and e_rms are "
-                         f"computed from its {len(series)} recorded samples")
+                         f"computed from its {series.samples} recorded samples")
         trials.append(trial)
     return trials
 

@@ -6,28 +6,9 @@ import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
-import numpy as np
+from pneumatic_joint_ilc.trial_record import TrialRecord
 
 DEFAULT_SAMPLE_PERIOD = 1e-3  # s, the controller's 1 kHz rate
-
-
-@dataclass
-class TrialSeries:
-    """The samples of one trial as recorded, sorted by k (angles in rad, torques in N m)."""
-
-    k: np.ndarray
-    reference: np.ndarray
-    angle: np.ndarray
-    error: np.ndarray
-    feedforward_torque: np.ndarray
-    feedback_torque: np.ndarray
-
-    def __len__(self) -> int:
-        return int(self.k.size)
-
-    def time(self, sample_period: float) -> np.ndarray:
-        """Trial time t[k] = k·T_s, s."""
-        return self.k * float(sample_period)
 
 
 @dataclass
@@ -46,7 +27,7 @@ class Trial:
     table_trial: int | None = None
     table_source: str = ""
     has_result: bool = True  # False: no trial_result recorded, figures computed from samples
-    series: TrialSeries | None = None
+    series: TrialRecord | None = None  # the recorded samples, sorted by k
     start_angle_error: float | None = None  # rad, phi_d[0] - phi[0]; None: not known
 
     @property
@@ -78,13 +59,13 @@ class TrialData:
 
     @property
     def has_series(self) -> bool:
-        return any(t.series is not None and len(t.series) for t in self.trials)
+        return any(t.series is not None and t.series.samples for t in self.trials)
 
     def trial(self, number: int) -> Trial | None:
         return next((t for t in self.trials if t.trial == number), None)
 
     def with_series(self) -> list[Trial]:
-        return [t for t in self.trials if t.series is not None and len(t.series)]
+        return [t for t in self.trials if t.series is not None and t.series.samples]
 
 
 def convergence_summary(data: TrialData) -> dict:
