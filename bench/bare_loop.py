@@ -16,11 +16,8 @@ from pathlib import Path
 
 import numpy as np
 
-from pneumatic_joint_runtime.realtime_loop import (
-    DEFAULT_PRIORITY,
-    RealtimeLoop,
-    make_process_realtime,
-)
+from pneumatic_joint_runtime.realtime_loop import RealtimeLoop, make_process_realtime
+from pneumatic_joint_runtime.realtime_parameters import realtime_parameters
 
 
 class BareLoop:
@@ -38,7 +35,8 @@ class BareLoop:
 
 def _main(seconds: float) -> np.ndarray:
     # What the realtime nodes do; said on stderr (the periods go to stdout): a refusal is fine.
-    print(f"bare loop: {make_process_realtime(DEFAULT_PRIORITY)}", file=sys.stderr)
+    priority = realtime_parameters()["realtime_priority"].default
+    print(f"bare loop: {make_process_realtime(priority)}", file=sys.stderr)
     loop = RealtimeLoop(1e-3, lambda now, period: None)
     loop.start()
     time.sleep(seconds)

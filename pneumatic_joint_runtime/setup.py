@@ -1,3 +1,5 @@
+from glob import glob
+
 from setuptools import find_packages, setup
 
 package_name = "pneumatic_joint_runtime"
@@ -9,11 +11,12 @@ setup(
     data_files=[
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
+        ("share/" + package_name + "/params", glob("params/*.yaml")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
     maintainer="Pneumatic joint developers",
     maintainer_email="dev@pneumatic-joint.invalid",
-    description="ROS 2 plumbing of the stack's nodes: loops, QoS, parameters, node main.",
+    description="ROS 2 plumbing of the stack's nodes: loops, QoS, parameter schemas, node main.",
     license="Apache-2.0",
 )

@@ -23,6 +23,7 @@ from pathlib import Path
 
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig, report
 from pneumatic_joint_bringup.offline import run_offline
+from pneumatic_joint_control.controller_parameters import controller_parameters
 from pneumatic_joint_ilc.laws import DEFAULT_LAW, LAW_DEFAULTS
 
 
@@ -85,9 +86,11 @@ def add_tuning_options(parser: argparse.ArgumentParser) -> None:
 
 def add_watchdog_option(parser: argparse.ArgumentParser) -> None:
     """``--watchdog-ms`` (experiment and demo); read it back with :func:`watchdog_timeout`."""
+    default = controller_parameters()["watchdog_timeout"].default
     parser.add_argument("--watchdog-ms", type=float,
-                        help="realtime: the controller's plant-state watchdog, ms (default 20; "
-                        "a loaded shared machine may stall the plant's states for longer)")
+                        help="realtime: the controller's plant-state watchdog, ms (default "
+                        f"{default * 1e3:g}; a loaded shared machine may stall the plant's "
+                        "states for longer)")
 
 
 def watchdog_timeout(args: argparse.Namespace) -> float | None:

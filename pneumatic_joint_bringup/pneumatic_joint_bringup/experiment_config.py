@@ -8,21 +8,26 @@ from dataclasses import asdict, dataclass, field
 from pathlib import Path
 
 from pneumatic_joint_bringup.joint_config import joint_gains, learning_file
+from pneumatic_joint_control.controller_parameters import controller_parameters
 from pneumatic_joint_control.joint_controller import ControllerGains, GainsError
 from pneumatic_joint_control.trajectory import Trajectory, from_request, validate
 from pneumatic_joint_control.trajectory_file import load_trajectory_file
 from pneumatic_joint_control.trial_cycle import DEFAULT_RETURN_HOLD, trial_cycle
 from pneumatic_joint_description.profile import JointProfile, load_profile
-from pneumatic_joint_ilc.laws import COMMON_DEFAULTS, DEFAULT_LAW, UNSET
+from pneumatic_joint_ilc.ilc_parameters import ilc_parameters
+from pneumatic_joint_ilc.laws import DEFAULT_LAW
 from pneumatic_joint_ilc.learner import build_learning
+from pneumatic_joint_sim.plant_parameters import plant_parameters
 from pneumatic_joint_sim.sensor_noise import NoiseLevels
 
 MODES = ("offline", "lockstep", "realtime")
-#: Sensor noise of "noise on" (issue figures): angle 0.005° RMS, pressures 500 Pa RMS.
-NOISE_ON = NoiseLevels(angle_std=math.radians(0.005), pressure_std=500.0)
-MAX_DURATION = 120.0  # s, as the controller node's default max_duration
-# The ILC node's law parameters, by the type of their declared values.
-DECLARED_LAW_PARAMETERS = {**COMMON_DEFAULTS, **UNSET}
+_PLANT = plant_parameters().defaults()
+#: Sensor noise of "noise on" (the issue's figures): the plant's noise parameters' defaults.
+NOISE_ON = NoiseLevels(angle_std=math.radians(_PLANT["noise_angle_std_deg"]),
+                       velocity_std=_PLANT["noise_velocity_std"],
+                       pressure_std=_PLANT["noise_pressure_std_pa"])
+#: Longest trajectory, s: the controller node's default max_duration.
+MAX_DURATION = controller_parameters()["max_duration"].default
 
 
 @dataclass(frozen=True)
@@ -33,7 +38,7 @@ class ExperimentConfig:
     ``gains_file`` (None: the shipped ``controller.yaml``), for the controller and for the
     ILC's model of the loop alike.
     ``watchdog_timeout`` (s, realtime): the controller's plant-state watchdog; None keeps the
-    node's default (20 ms)."""
+    node's default."""
 
     mode: str = "offline"
     law: str = DEFAULT_LAW
@@ -47,7 +52,7 @@ class ExperimentConfig:
     noise: bool = False
     friction: bool = True
     seed: int = 0
-    rest_time: float = 0.5
+    rest_time: float = controller_parameters()["rest_time"].default
     return_hold: float = DEFAULT_RETURN_HOLD
     dt: float = 1e-3
     watchdog_timeout: float | None = None
@@ -55,13 +60,17 @@ class ExperimentConfig:
     def __post_init__(self) -> None:
         if self.mode not in MODES:
             raise ValueError(f"mode must be one of {MODES}, got {self.mode!r}")
-        if self.watchdog_timeout is not None and not 0.002 <= self.watchdog_timeout <= 1.0:
-            # the range of the controller's watchdog_timeout parameter
-            raise ValueError(f"watchdog_timeout must be 0.002..1 s, got {self.watchdog_timeout}")
+        if self.watchdog_timeout is not None:  # refused here as the controller would
+            reason = controller_parameters()["watchdog_timeout"].check(
+                float(self.watchdog_timeout))
+            if reason is not None:
+                raise ValueError(reason)
         # A whole number for a real-valued law parameter (q_cutoff_hz=20): the offline law
-        # takes it, a node's parameter of type double refuses an integer; make both agree.
+        # takes it, the ILC node's parameter of type double refuses an integer; make both
+        # agree.
+        ilc = ilc_parameters()
         object.__setattr__(self, "law_params", {
-            key: float(value) if isinstance(DECLARED_LAW_PARAMETERS.get(key), float)
+            key: float(value) if key in ilc and ilc[key].type == "double"
             and isinstance(value, int) and not isinstance(value, bool) else value
             for key, value in self.law_params.items()})
         if not 1 <= self.trials <= 10_000:

@@ -53,8 +53,8 @@ class JointStack:
                  controller_params: dict | None = None) -> None:
         mode = "realtime" if config.mode == "realtime" else "lockstep"
         noise = config.noise_levels
-        plant = {"mode": mode, "profile": config.profile, "friction": config.friction,
-                 "noise": config.noise, "seed": config.seed}
+        plant = {"mode": mode, "profile": config.profile, "rate_hz": 1.0 / config.dt,
+                 "friction": config.friction, "noise": config.noise, "seed": config.seed}
         if config.noise:
             plant.update(noise_angle_std_deg=noise.angle_std * 180.0 / 3.141592653589793,
                          noise_pressure_std_pa=noise.pressure_std,
@@ -87,8 +87,8 @@ class JointStack:
                                   if bag_topics is None or t in bag_topics]
         self.processes.append(NodeProcess("pneumatic_joint_sim", "plant", log_dir, plant,
                                           namespace, remaps))
-        controller = {"mode": mode, "profile": config.profile, "rest_time": config.rest_time,
-                      "return_hold": config.return_hold}
+        controller = {"mode": mode, "profile": config.profile, "rate_hz": 1.0 / config.dt,
+                      "rest_time": config.rest_time, "return_hold": config.return_hold}
         if config.watchdog_timeout is not None:
             controller["watchdog_timeout"] = config.watchdog_timeout
         gains_file = str(write_gains(config, log_dir))
@@ -97,7 +97,8 @@ class JointStack:
             "pneumatic_joint_control", "controller", log_dir,
             {**controller, **(controller_params or {})}, namespace, remaps))
         if ilc:
-            params = {"profile": config.profile, "law": config.law, **config.law_params}
+            params = {"profile": config.profile, "rate_hz": 1.0 / config.dt, "law": config.law,
+                      **config.law_params}
             if mode == "lockstep":
                 # Deterministic: a trial skipped as disturbed would rerun bit for bit.
                 params["disturbance_ratio"] = 0.0

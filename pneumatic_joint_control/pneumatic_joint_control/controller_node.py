@@ -5,6 +5,8 @@ transient local); publishes ``valve_command`` (ValveCommand), ``trial_sample`` (
 one per control step of a trial), ``trial_result`` (TrialResult) and, in realtime mode,
 ``loop_timing`` (LoopTiming). Services: ``run_trajectory`` (RunTrajectory) and ``stop``
 (std_srvs/Trigger). All names are relative: ``-r __ns:=/wrist`` namespaces a whole stack.
+Parameters: ``controller_parameters`` (docs/parameters.md); the gains are parameters, or come
+from ``gains_file``.
 
 Modes:
 - ``lockstep``: each PlantState of step k is answered by one ValveCommand stamped k. A state
@@ -38,18 +40,13 @@ from rclpy.clock import Clock, ClockType
 from rclpy.node import Node
 from std_srvs.srv import Trigger
 
-from pneumatic_joint_control.joint_controller import (
-    ControllerGains,
-    GainsError,
-    JointController,
-    Measurement,
-    load_gains,
-)
+from pneumatic_joint_control.controller_parameters import controller_parameters
+from pneumatic_joint_control.gain_parameters import GAIN_NAMES, file_gain_values, gains_of
+from pneumatic_joint_control.joint_controller import GainsError, JointController, Measurement
 from pneumatic_joint_control.sequencer import StepOutput, TrialSequencer
 from pneumatic_joint_control.silence_watchdog import SilenceWatchdog
 from pneumatic_joint_control.trajectory import TrajectoryError
 from pneumatic_joint_control.trajectory_file import trajectory_of_request
-from pneumatic_joint_control.trial_cycle import DEFAULT_RETURN_HOLD
 from pneumatic_joint_description.profile import ProfileError, load_profile
 from pneumatic_joint_msgs.msg import (
     FeedforwardTable,
@@ -64,12 +61,11 @@ from pneumatic_joint_msgs.srv import RunTrajectory
 from pneumatic_joint_runtime.message_loop import MessageLoop
 from pneumatic_joint_runtime.node_main import run_node, wait_for_acks
 from pneumatic_joint_runtime.realtime_loop import (
-    REALTIME_PRIORITY_PARAMETER,
     PeriodRecorder,
     loop_timing_message,
     make_process_realtime,
 )
-from pneumatic_joint_runtime.ros_parameters import ParamSpec, declare_parameters
+from pneumatic_joint_runtime.ros_parameters import declare_parameters
 from pneumatic_joint_runtime.topic_qos import (
     LATCHED_QOS,
     STREAM_PUBLISHER_QOS,
@@ -82,56 +78,20 @@ MAX_REPETITIONS = 10_000
 # longer gap between wake-ups is a pause of this process, not the plant's).
 OWN_PAUSE_PERIODS = 5
 
-PARAMETERS = [
-    ParamSpec("profile", "default_joint", "Joint profile (nominal model): a name in "
-              "share/pneumatic_joint_description/joints or a path to a profile YAML file.",
-              read_only=True),
-    ParamSpec("joint_name", "joint", "Name of the joint (a JointTrajectory request must name "
-              "it, or no joint).", read_only=True),
-    ParamSpec("gains_file", "", "Controller gains YAML: overrides of the built-in gains (those "
-              "of the default joint), per joint profile under 'profiles'; empty: the built-in "
-              "gains.", read_only=True),
-    ParamSpec("mode", "realtime", "Timing mode.", choices=("realtime", "lockstep"),
-              read_only=True),
-    ParamSpec("rate_hz", 1000.0, "Control rate, Hz (also the trajectory sample rate).",
-              100.0, 10000.0, read_only=True),
-    ParamSpec("rest_time", 0.5, "Rest phase before each trial, holding the start angle, s.",
-              0.0, 60.0, read_only=True),
-    ParamSpec("return_hold", DEFAULT_RETURN_HOLD, "Hold at the start angle that ends the "
-              "trial cycle of a trajectory ending elsewhere than it starts (the learned way "
-              "back to the start), s.", 0.0, 60.0, read_only=True),
-    ParamSpec("max_duration", 120.0, "Longest trajectory a request may ask for, s.",
-              0.01, 600.0),
-    ParamSpec("watchdog_timeout", 0.02, "Realtime: silence of the plant (no state) after "
-              "which the valves close and a running trial is aborted, s; counted while the "
-              "controller is awake, a pause of its own process adds at most "
-              f"{OWN_PAUSE_PERIODS} periods.", 0.002, 1.0),
-    ParamSpec("catch_up_limit", 10, "Realtime: trial samples whose plant states never reached "
-              "the controller (it stalled longer than its queue of "
-              f"{STREAM_SUBSCRIPTION_QOS.depth} states) are played with the next measurement "
-              "if they are at most this many (the trial stays complete and can teach); more "
-              "are skipped and the trial is not learned from. 0: always skip.", 0, 100,
-              read_only=True),
-    ParamSpec("plant_timeout", 2.0, "Lockstep: wall time without a plant state after which a "
-              "run in progress is aborted (a waiting plant repeats its state every 50 ms), s.",
-              0.1, 600.0),
-    ParamSpec("table_wait_timeout", 5.0, "Lockstep: longest wall time to wait for the ILC's "
-              "table of the next trial before running it without, s.", 0.0, 60.0),
-    ParamSpec("timing_report_period", 1.0, "Realtime: period of the loop_timing report, s.",
-              0.1, 60.0, read_only=True),
-    REALTIME_PRIORITY_PARAMETER,
-]
-
 
 class ControllerNode(Node):
     def __init__(self) -> None:
         super().__init__("controller")
-        p = declare_parameters(self, PARAMETERS)
+        schema = controller_parameters()
+        p = declare_parameters(self, schema.without(GAIN_NAMES))
         if p["mode"] == "lockstep":  # the plant owns time and publishes /clock
             self.set_parameters([rclpy.parameter.Parameter("use_sim_time", value=True)])
         self.profile = load_profile(p["profile"])
-        gains = (load_gains(p["gains_file"], self.profile.name) if p["gains_file"]
-                 else ControllerGains())
+        from_file = file_gain_values(p["gains_file"], self.profile.name)
+        gains = gains_of(declare_parameters(self, schema.select(GAIN_NAMES), from_file))
+        if from_file is not None:
+            self.get_logger().info(f"the gain parameters take the gains of {p['gains_file']} "
+                                   f"for '{self.profile.name}'")
         self.mode = p["mode"]
         self._plant_timing = (PlantState.TIMING_LOCKSTEP if self.mode == "lockstep"
                               else PlantState.TIMING_REALTIME)

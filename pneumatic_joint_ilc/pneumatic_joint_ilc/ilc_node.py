@@ -2,7 +2,9 @@
 
 Subscribes ``run_event`` (RunEvent), ``trial_sample`` (TrialSample) and ``trial_result``
 (TrialResult); publishes ``feedforward_table`` (FeedforwardTable, reliable + transient local).
-Service ``forget_table`` (ForgetTable) drops one trajectory's table and history.
+Service ``forget_table`` (ForgetTable) drops one trajectory's table and history. Parameters:
+``ilc_parameters`` (docs/parameters.md): the controller's gains (the loop it learns with) and
+the law's, which may change at run time (the law is rebuilt, or the change refused).
 
 Per trial j of a run with learning on: the samples are assembled by k (gaps, duplicates and
 out-of-order samples are detected); a complete trial gives the table of trial j+1,
@@ -28,26 +30,23 @@ import time
 from pathlib import Path
 
 import numpy as np
-from rcl_interfaces.msg import SetParametersResult
 from rclpy.node import Node
 
-from pneumatic_joint_control.joint_controller import ControllerGains, GainsError, load_gains
+from pneumatic_joint_control.gain_parameters import GAIN_NAMES, file_gain_values, gains_of
+from pneumatic_joint_control.joint_controller import GainsError
 from pneumatic_joint_control.trajectory import MAX_SAMPLES
 from pneumatic_joint_description.profile import ProfileError, load_profile
-from pneumatic_joint_ilc.laws import DEFAULT_LAW, LAW_DEFAULTS, ConvergenceError
-from pneumatic_joint_ilc.learner import (
-    DEFAULT_DISTURBANCE_LIMIT,
-    DEFAULT_DISTURBANCE_RATIO,
-    IterativeLearner,
-    build_learning,
-)
+from pneumatic_joint_ilc.ilc_parameters import LAW_PARAMETERS, ilc_parameters
+from pneumatic_joint_ilc.laws import ConvergenceError
+from pneumatic_joint_ilc.learner import IterativeLearner, build_learning
 from pneumatic_joint_ilc.table_store import TableStore, TableStoreError
 from pneumatic_joint_ilc.trial_assembler import AssembledTrial, TrialAssembler
 from pneumatic_joint_msgs.msg import FeedforwardTable, RunEvent, TrialResult, TrialSample
 from pneumatic_joint_msgs.srv import ForgetTable
 from pneumatic_joint_runtime.message_loop import MessageLoop
 from pneumatic_joint_runtime.node_main import run_node
-from pneumatic_joint_runtime.ros_parameters import ParamSpec, declare_parameters
+from pneumatic_joint_runtime.package_files import resolve_path
+from pneumatic_joint_runtime.ros_parameters import declare_parameters
 from pneumatic_joint_runtime.topic_qos import LATCHED_QOS, TRIAL_QOS
 
 # s wall: how long a result waits for further samples of its trial. Counted from the latest
@@ -56,61 +55,6 @@ from pneumatic_joint_runtime.topic_qos import LATCHED_QOS, TRIAL_QOS
 RESULT_GRACE = 1.0
 #: A trajectory id: the first 16 hex digits of a SHA-256 (``Trajectory.trajectory_id``).
 TRAJECTORY_ID = re.compile(r"[0-9a-f]{16}")
-
-LAW_PARAMETERS = [
-    ParamSpec("law", DEFAULT_LAW, "Learning law: feedback (feedback-error learning, the "
-              "default), p (the paper's P-type), pd or norm_optimal.",
-              choices=tuple(sorted(LAW_DEFAULTS))),
-    ParamSpec("gain", 0.0, "Learning gain: k_p,ILC on e of the P/PD-type law, N m/rad; γ on "
-              "the feedback torque of the feedback law; 0: the joint's tuning "
-              "(config/learning.yaml) or the law's default.",
-              0.0, 1000.0),
-    ParamSpec("derivative_gain", 0.0, "PD-type: gain on de/dt, N m s/rad; 0: default.",
-              0.0, 100.0),
-    ParamSpec("delay", -1, "ILC delay v of eq. 13, samples; -1: the joint's tuning or the "
-              "law's default.",
-              -1, 1000),
-    ParamSpec("q_filter", "", "Zero-phase Q filter: gaussian, butterworth or none; empty: "
-              "the joint's tuning or the law's default.",
-              choices=("", "gaussian", "butterworth", "none")),
-    ParamSpec("q_cutoff_hz", 0.0, "Cutoff of the Q filter, Hz; 0: the joint's tuning or the "
-              "law's default.",
-              0.0, 500.0),
-    ParamSpec("q_order", 0, "Order of the Butterworth Q filter (applied forward-backward); "
-              "0: the joint's tuning or the law's default.", 0, 8),
-    ParamSpec("forgetting", -1.0, "Forgetting factor α of u_{j+1} = Q((1 - α) u_j + L e_j), "
-              "0 <= α < 1; -1: the joint's tuning or the law's default.", -1.0, 0.99),
-    ParamSpec("error_weight", 0.0, "Norm-optimal: weight of the error norm; 0: default.",
-              0.0, 1e12),
-    ParamSpec("input_weight", 0.0, "Norm-optimal: weight of the table change; 0: default.",
-              0.0, 1e12),
-    ParamSpec("iterations", 0, "Norm-optimal: conjugate-gradient iterations per update; "
-              "0: default.", 0, 10000),
-]
-PARAMETERS = [
-    ParamSpec("profile", "default_joint", "Joint profile (for the closed-loop model and the "
-              "torque limit).", read_only=True),
-    ParamSpec("gains_file", "", "Controller gains YAML of the closed loop being learned, as "
-              "the controller's gains_file (empty: the built-in gains).", read_only=True),
-    ParamSpec("learning_file", "", "Learning-law tuning YAML: overrides of the laws' defaults "
-              "per joint profile under 'profiles' (empty: the laws' defaults).",
-              read_only=True),
-    ParamSpec("rate_hz", 1000.0, "Control rate of the trials, Hz.", 100.0, 10000.0,
-              read_only=True),
-    ParamSpec("table_dir", "", "Directory of the persisted tables (empty: "
-              "$ROS_HOME/pneumatic_joint_ilc/tables, ROS_HOME defaulting to ~/.ros).",
-              read_only=True),
-    ParamSpec("disturbance_ratio", DEFAULT_DISTURBANCE_RATIO, "A complete trial whose RMS "
-              "error exceeds this multiple of the last learned trial's is taken as disturbed "
-              "(a stall, a bump: nothing that repeats) and not learned from; 0: learn from "
-              "every complete trial; else > 1 (at or below 1 a converging run would skip "
-              "most trials).", 0.0, 100.0, read_only=True),
-    ParamSpec("disturbance_limit", DEFAULT_DISTURBANCE_LIMIT, "At most this many disturbed "
-              "trials in a row are skipped; the next is learned from (the plant changed).",
-              1, 1000, read_only=True),
-    *LAW_PARAMETERS,
-]
-LAW_PARAMETER_NAMES = {s.name for s in LAW_PARAMETERS}
 
 
 def default_table_dir() -> Path:
@@ -121,11 +65,16 @@ def default_table_dir() -> Path:
 class IlcNode(Node):
     def __init__(self) -> None:
         super().__init__("ilc")
-        p = declare_parameters(self, PARAMETERS)
+        schema = ilc_parameters()
+        p = declare_parameters(self, schema.without(GAIN_NAMES),
+                               on_set=self._on_set_law_parameters)
         self.profile = load_profile(p["profile"])
-        self.gains = (load_gains(p["gains_file"], self.profile.name) if p["gains_file"]
-                      else ControllerGains())
-        self.learning_file = p["learning_file"] or None
+        from_file = file_gain_values(p["gains_file"], self.profile.name)
+        self.gains = gains_of(declare_parameters(self, schema.select(GAIN_NAMES), from_file))
+        if from_file is not None:
+            self.get_logger().info(f"the gain parameters take the gains of {p['gains_file']} "
+                                   f"for '{self.profile.name}'")
+        self.learning_file = resolve_path(p["learning_file"]) if p["learning_file"] else None
         self.dt = 1.0 / p["rate_hz"]
         law, bound, note = self._build_law(p)  # refuses a non-convergent configuration
         if note is not None:
@@ -135,7 +84,6 @@ class IlcNode(Node):
             disturbance_ratio=p["disturbance_ratio"], disturbance_limit=p["disturbance_limit"])
         for problem in self.learner.problems:
             self.get_logger().error(f"table store: {problem}")
-        self.add_on_set_parameters_callback(self._on_set_law_parameters)
         # The sample loop's thread and the executor (events, results, timer, services,
         # parameters) share the assembler and the learner.
         self._lock = threading.Lock()
@@ -161,26 +109,28 @@ class IlcNode(Node):
 
     # --- the law -----------------------------------------------------------------------------
     def _build_law(self, values: dict):
-        params = {k: v for k, v in values.items() if k in LAW_PARAMETER_NAMES and k != "law"}
+        params = {k: v for k, v in values.items() if k in LAW_PARAMETERS and k != "law"}
         return build_learning(self.profile, self.gains, self.dt, values["law"], params,
                               self.learning_file)
 
-    def _on_set_law_parameters(self, params) -> SetParametersResult:
-        changed = {q.name: q.value for q in params if q.name in LAW_PARAMETER_NAMES}
+    def _on_set_law_parameters(self, changes: dict) -> str | None:
+        """(A valid set of parameters at run time.) Rebuild the law with the changed law
+        parameters; the reason if it cannot be (the set is then refused)."""
+        changed = {name: value for name, value in changes.items() if name in LAW_PARAMETERS}
         if not changed:
-            return SetParametersResult(successful=True)
-        values = {name: self.get_parameter(name).value for name in LAW_PARAMETER_NAMES}
+            return None
+        values = {name: self.get_parameter(name).value for name in LAW_PARAMETERS}
         values.update(changed)
         try:
             law, bound, note = self._build_law(values)
         except (ConvergenceError, ValueError) as exc:
-            return SetParametersResult(successful=False, reason=str(exc))
+            return str(exc)
         if note is not None:
             self.get_logger().warning(note)
         with self._lock:
             self.learner.set_law(law, bound)
         self.get_logger().info(f"law now {law.name}, delay {law.delay}, bound {bound:.6f}")
-        return SetParametersResult(successful=True)
+        return None
 
     # --- runs and trials ---------------------------------------------------------------------
     def _on_run_event(self, msg: RunEvent) -> None:

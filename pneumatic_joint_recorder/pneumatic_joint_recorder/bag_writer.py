@@ -71,6 +71,8 @@ STORAGE_PRESETS: dict[str, dict] = {
     "zstd_small": {"compression": CompressionType.ZSTD, "use_chunking": True,
                    "chunk_size": 4 * 1024 * 1024},
 }
+#: The preset of a writer given none: rosbag2_storage_mcap's default options.
+DEFAULT_STORAGE_PRESET = "none"
 
 _MESSAGE_RECORD_OVERHEAD = 1 + 8 + 2 + 4 + 8 + 8  # opcode, length, channel, sequence, 2 times
 
@@ -306,7 +308,7 @@ class Rosbag2McapWriter:
     statistics and indexes) and writes ``metadata.yaml``; it is idempotent. Thread-safe.
     """
 
-    def __init__(self, bag_dir: Path | str, storage_preset: str = "none",
+    def __init__(self, bag_dir: Path | str, storage_preset: str = DEFAULT_STORAGE_PRESET,
                  max_bag_size_bytes: int = 0, *, chunk_size: int | None = None,
                  custom_data: Mapping[str, str] | None = None,
                  ros_distro: str | None = None) -> None:

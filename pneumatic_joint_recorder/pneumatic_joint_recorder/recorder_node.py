@@ -21,7 +21,8 @@ is written by :class:`~pneumatic_joint_recorder.bag_writer.Rosbag2McapWriter` in
   a running stack), closes the bag (MCAP summary, metadata.yaml), prints its path and exits 0.
   rclpy's own signal handler is not installed (it would shut the context down before the bag is
   closed).
-- The bag path comes only from the ``output`` parameter, never from a message.
+- The bag path comes only from the ``output`` parameter, never from a message. Parameters:
+  ``recorder_parameters`` (docs/parameters.md).
 """
 
 from __future__ import annotations
@@ -49,35 +50,16 @@ from rclpy.qos import (
 from rclpy.signals import SignalHandlerOptions
 
 from pneumatic_joint_recorder.bag_writer import (
-    STORAGE_PRESETS,
     BagWriterError,
     Rosbag2McapWriter,
     qos_profile_dict,
     type_description_hash,
 )
+from pneumatic_joint_recorder.recorder_parameters import recorder_parameters
 from pneumatic_joint_runtime.node_main import STOP_SIGNALS
-from pneumatic_joint_runtime.ros_parameters import ParamSpec, declare_parameters
+from pneumatic_joint_runtime.ros_parameters import declare_parameters
 
-# The topics of one joint stack (relative: they follow the node's namespace) and /clock.
-DEFAULT_TOPICS = ("plant_state", "valve_command", "joint_states", "trial_sample", "trial_result",
-                  "feedforward_table", "run_event", "loop_timing", "/clock")
 DRAIN_LIMIT_S = 5.0  # at most this long taking already received messages after a stop signal
-
-PARAMETERS = [
-    ParamSpec("output", "", "Bag directory to create (it must not exist). Empty: "
-              "runs/bag_<YYYY_MM_DD-HH_MM_SS> in the working directory.", read_only=True),
-    ParamSpec("topics", list(DEFAULT_TOPICS), "Topics to record; relative names are resolved "
-              "in the node's namespace (and remapped).", read_only=True),
-    ParamSpec("max_bag_size_mb", 0.0, "Start a new bag file <name>_<i>.mcap once the current "
-              "one holds this many megabytes (10^6 bytes); 0: no split.", 0.0, 1e6,
-              read_only=True),
-    ParamSpec("discovery_period", 0.5, "How often the graph is polled for the topics, s.",
-              0.05, 60.0, read_only=True),
-    ParamSpec("storage_preset", "none", "MCAP storage preset, as rosbag2_storage_mcap's.",
-              choices=tuple(STORAGE_PRESETS), read_only=True),
-    ParamSpec("queue_depth", 10000, "Depth of each subscription's queue (KEEP_LAST).", 1, 100000,
-              read_only=True),
-]
 
 
 def default_bag_path(now: datetime | None = None) -> Path:
@@ -123,7 +105,7 @@ def message_class(type_name: str):
 class RecorderNode(Node):
     def __init__(self) -> None:
         super().__init__("recorder")
-        p = declare_parameters(self, PARAMETERS)
+        p = declare_parameters(self, recorder_parameters())
         self.topics = list(dict.fromkeys(self.resolve_topic_name(t) for t in p["topics"]))
         self.queue_depth = p["queue_depth"]
         output = Path(p["output"]) if p["output"] else default_bag_path()

@@ -28,19 +28,9 @@ import numpy as np
 from rclpy.callback_groups import CallbackGroup
 
 from pneumatic_joint_msgs.msg import LoopTiming
-from pneumatic_joint_runtime.ros_parameters import ParamSpec
 
 LATE_FACTOR = 1.5  # a period longer than 1.5 x the target counts as a late cycle
-# SCHED_FIFO priority of the realtime nodes by default: the one ros2_control's controller
-# manager asks for its update loop (its userdoc, "Determinism").
-DEFAULT_PRIORITY = 50
-MAX_PRIORITY = 99
-#: The realtime nodes' parameter for :func:`make_process_realtime`.
-REALTIME_PRIORITY_PARAMETER = ParamSpec(
-    "realtime_priority", DEFAULT_PRIORITY, "Realtime: SCHED_FIFO priority of every thread of "
-    "the process (its 1 kHz loop, the executor, the middleware's threads that deliver the "
-    "1 kHz messages); 0: normal scheduling. Needs CAP_SYS_NICE or an rtprio limit; without "
-    "either the node runs normally scheduled and says so.", 0, MAX_PRIORITY, read_only=True)
+MAX_PRIORITY = 99  # the highest SCHED_FIFO priority of Linux
 
 
 def make_process_realtime(priority: int) -> str:

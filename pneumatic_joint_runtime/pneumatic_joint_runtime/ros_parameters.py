@@ -1,78 +1,97 @@
-"""Declaring node parameters with descriptions, ranges and allowed values.
+"""Declaring a node's parameters from its schema (``parameter_schema``), and enforcing it.
 
-rclpy enforces a ParameterDescriptor's type, range and read-only flag when a parameter is set
-at runtime (``ros2 param set``), and answers a violation with the reason. Allowed string values
-are not part of the descriptor, so they are checked in a set-parameters callback here.
+Each parameter gets a full ParameterDescriptor: its description, read-only flag, type, range
+(inclusive bounds; a lower limit alone reaches to infinity) and its validation in words as the
+additional constraints. rclpy enforces type, range and read-only flag on every set (``ros2
+param set``) and answers a violation with the reason; the rest of the validation (a strict
+lower limit, allowed values) is checked in a set-parameters callback here, with a reason of
+the same kind.
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import math
+from collections.abc import Callable, Mapping
 
 from rcl_interfaces.msg import (
     FloatingPointRange,
     IntegerRange,
     ParameterDescriptor,
+    ParameterType,
     SetParametersResult,
 )
 from rclpy.node import Node
 
+from pneumatic_joint_runtime.parameter_schema import ParameterDefinition, ParameterSchema
 
-@dataclass(frozen=True)
-class ParamSpec:
-    """One parameter: its default (which fixes its type), its meaning and what it may be."""
-
-    name: str
-    default: bool | int | float | str
-    description: str
-    minimum: float | None = None
-    maximum: float | None = None
-    choices: tuple[str, ...] = ()
-    read_only: bool = False
-
-    def descriptor(self) -> ParameterDescriptor:
-        text = self.description
-        if self.choices:
-            text += f" One of: {', '.join(self.choices)}."
-        desc = ParameterDescriptor(description=text, read_only=self.read_only)
-        if self.minimum is not None and isinstance(self.default, float):
-            desc.floating_point_range = [FloatingPointRange(
-                from_value=float(self.minimum), to_value=float(self.maximum), step=0.0)]
-        elif self.minimum is not None and isinstance(self.default, int) \
-                and not isinstance(self.default, bool):
-            desc.integer_range = [IntegerRange(
-                from_value=int(self.minimum), to_value=int(self.maximum), step=1)]
-        return desc
+_TYPES = {"bool": ParameterType.PARAMETER_BOOL, "int": ParameterType.PARAMETER_INTEGER,
+          "double": ParameterType.PARAMETER_DOUBLE, "string": ParameterType.PARAMETER_STRING,
+          "string_array": ParameterType.PARAMETER_STRING_ARRAY}
+_INT64_MAX = 2**63 - 1
 
 
-def declare_parameters(node: Node, specs: list[ParamSpec]) -> dict:
-    """Declare ``specs`` on ``node`` and return their values, by name.
+def descriptor(definition: ParameterDefinition) -> ParameterDescriptor:
+    """The ParameterDescriptor of ``definition``."""
+    desc = ParameterDescriptor(description=definition.description,
+                               read_only=definition.read_only, type=_TYPES[definition.type],
+                               additional_constraints=definition.constraint())
+    lower, upper = definition.lower, definition.upper
+    if lower is not None and definition.type == "double":
+        desc.floating_point_range = [FloatingPointRange(
+            from_value=float(lower[0]), to_value=math.inf if upper is None else float(upper),
+            step=0.0)]
+    elif lower is not None:
+        desc.integer_range = [IntegerRange(
+            from_value=lower[0] if lower[1] else lower[0] + 1,
+            to_value=_INT64_MAX if upper is None else upper, step=1)]
+    return desc
 
-    Raises ValueError naming the parameter when a value given at start-up (``-p``) is out of
-    its range or not one of its choices: a node must not start with a setting it would refuse.
+
+def declare_parameters(node: Node, schema: ParameterSchema,
+                       replacements: Mapping[str, object] | None = None,
+                       on_set: Callable[[dict], str | None] | None = None) -> dict:
+    """Declare the parameters of ``schema`` on ``node`` and return their values, by name.
+
+    Args:
+        node: The node.
+        schema: Its parameters (or a part of them).
+        replacements: Values that replace the defaults and any value given at start-up, by
+            name (a gains file's values replace the gain parameters').
+        on_set: Called with the changed values (by name) of a valid set after the declaration;
+            a reason it returns refuses the set (the node's own checks, e.g. that a learning
+            law converges).
+
+    Raises:
+        ValueError: naming the parameter, when a value given at start-up (``-p``, a parameter
+            file) is of the wrong type or fails the validation: a node must not start with a
+            setting it would refuse.
     """
-    by_name = {s.name: s for s in specs}
+    declared = False
 
-    def check_choices(params) -> SetParametersResult:
-        for param in params:
-            spec = by_name.get(param.name)
-            if spec and spec.choices and param.value not in spec.choices:
-                return SetParametersResult(
-                    successful=False,
-                    reason=f"{param.name} must be one of {list(spec.choices)}, "
-                           f"got {param.value!r}")
+    def validate(params) -> SetParametersResult:
+        changes = {p.name: p.value for p in params if p.name in schema}
+        for name, value in changes.items():
+            reason = schema[name].check(value)
+            if reason is not None:
+                return SetParametersResult(successful=False, reason=reason)
+        if declared and changes and on_set is not None:
+            reason = on_set(changes)
+            if reason is not None:
+                return SetParametersResult(successful=False, reason=reason)
         return SetParametersResult(successful=True)
 
-    node.add_on_set_parameters_callback(check_choices)
+    node.add_on_set_parameters_callback(validate)
+    replacements = replacements or {}
     values = {}
-    for spec in specs:
+    for definition in schema.parameters:
+        replaced = definition.name in replacements
+        value = replacements[definition.name] if replaced else definition.default
         try:
-            param = node.declare_parameter(spec.name, spec.default, spec.descriptor())
-        except Exception as exc:  # rclpy raises several types for range and type violations
-            raise ValueError(f"parameter {spec.name}: {exc}") from None
-        value = param.value
-        if spec.choices and value not in spec.choices:
-            raise ValueError(f"parameter {spec.name} must be one of {list(spec.choices)}, "
-                             f"got {value!r}")
-        values[spec.name] = value
+            param = node.declare_parameter(
+                definition.name, list(value) if definition.type == "string_array" else value,
+                descriptor(definition), ignore_override=replaced)
+        except Exception as exc:  # rclpy raises several types for type and value violations
+            raise ValueError(f"parameter {definition.name}: {exc}") from None
+        values[definition.name] = param.value
+    declared = True
     return values

@@ -3,7 +3,8 @@
 Publishes ``plant_state`` (PlantState), ``joint_states`` (sensor_msgs/JointState, decimated) and,
 in lockstep, ``/clock``; subscribes ``valve_command`` (ValveCommand). All names are relative, so
 ``--ros-args -r __ns:=/wrist`` moves a whole joint stack under its own prefix (``/clock`` is
-global by nature: one lockstep plant per domain owns simulated time).
+global by nature: one lockstep plant per domain owns simulated time). Parameters:
+``plant_parameters`` (docs/parameters.md).
 
 Modes:
 - ``lockstep``: the plant owns simulated time. It publishes the state of step k, waits for the
@@ -41,66 +42,20 @@ from pneumatic_joint_msgs.msg import LoopTiming, PlantState, ValveCommand
 from pneumatic_joint_runtime.message_loop import MessageLoop
 from pneumatic_joint_runtime.node_main import run_node
 from pneumatic_joint_runtime.realtime_loop import (
-    REALTIME_PRIORITY_PARAMETER,
     RealtimeLoop,
     loop_subscription,
     loop_timing_message,
     make_process_realtime,
     take_all,
 )
-from pneumatic_joint_runtime.ros_parameters import ParamSpec, declare_parameters
+from pneumatic_joint_runtime.ros_parameters import declare_parameters
 from pneumatic_joint_runtime.topic_qos import STREAM_PUBLISHER_QOS, STREAM_SUBSCRIPTION_QOS
 from pneumatic_joint_sim.command_buffer import CommandBuffer
+from pneumatic_joint_sim.plant_parameters import plant_parameters
 from pneumatic_joint_sim.sensor_noise import NoiseLevels
 from pneumatic_joint_sim.simulator import PlantSimulator
 
 LOCKSTEP_REPEAT_PERIOD = 0.05  # s wall: how often a stalled lockstep plant repeats its state
-
-PARAMETERS = [
-    ParamSpec("profile", "default_joint", "Joint profile: a name in share/pneumatic_joint_sim/"
-              "config (default_joint, hand_axis) or a path to a profile YAML file.",
-              read_only=True),
-    ParamSpec("mode", "realtime", "Timing mode.", choices=("realtime", "lockstep"),
-              read_only=True),
-    ParamSpec("rate_hz", 1000.0, "Simulation step rate, Hz.", 100.0, 10000.0, read_only=True),
-    ParamSpec("friction", True, "Plant friction on (false: the profile's friction is switched "
-              "off).", read_only=True),
-    ParamSpec("noise", False, "Sensor noise on.", read_only=True),
-    ParamSpec("noise_angle_std_deg", 0.005, "Angle sensor noise, standard deviation, deg.",
-              0.0, 5.0, read_only=True),
-    ParamSpec("noise_velocity_std", 0.0, "Velocity sensor noise, standard deviation, rad/s.",
-              0.0, 10.0, read_only=True),
-    ParamSpec("noise_pressure_std_pa", 500.0, "Pressure sensor noise, standard deviation, Pa.",
-              0.0, 1e5, read_only=True),
-    ParamSpec("seed", 0, "Seed of the sensor noise generator.", 0, 2**31 - 1, read_only=True),
-    ParamSpec("initial_angle_deg", 0.0, "Initial (and reset) joint angle, deg.", -135.0, 135.0,
-              read_only=True),
-    ParamSpec("initial_pressure_1_pa", 0.0, "Initial chamber 1 pressure, Pa (0: the profile's "
-              "mean pressure).", 0.0, 2e6, read_only=True),
-    ParamSpec("initial_pressure_2_pa", 0.0, "Initial chamber 2 pressure, Pa (0: the profile's "
-              "mean pressure).", 0.0, 2e6, read_only=True),
-    ParamSpec("load_torque", 0.0, "External load torque on the joint, N m.", -50.0, 50.0),
-    ParamSpec("command_timeout", 0.0, "Realtime: age of the latest command after which the "
-              "valves close, s (0: 0.02). Lockstep: wall time a connected controller may take "
-              "to answer a step before it is done with the valves closed, s (0: 10).",
-              0.0, 60.0),
-    ParamSpec("command_delay_steps", 2, "Realtime: steps between a state and the integration "
-              "that uses its answer: step n -> n+1 is integrated with the command answering "
-              "step n + 1 - this (1: the state just published, as in lockstep; the controller "
-              "then has one period for its round trip). A late answer is replaced by the newest "
-              "older command and counted (loop_timing.late_commands).", 1, 100,
-              read_only=True),
-    ParamSpec("joint_state_decimation", 10, "Publish sensor_msgs/JointState every N steps.",
-              1, 1000, read_only=True),
-    ParamSpec("joint_name", "joint", "Name of the joint in sensor_msgs/JointState (and the "
-              "header's frame_id).", read_only=True),
-    ParamSpec("clock_decimation", 10, "Lockstep: publish /clock every N steps (the states "
-              "carry the exact step time in their stamps; every message costs a round trip's "
-              "share).", 1, 1000, read_only=True),
-    ParamSpec("timing_report_period", 1.0, "Realtime: period of the loop_timing report, s.",
-              0.1, 60.0, read_only=True),
-    REALTIME_PRIORITY_PARAMETER,
-]
 
 # Defaults of command_timeout, s. Lockstep is generous: the controller may hold a step for a few
 # seconds while it waits for the ILC's table of the next trial.
@@ -115,7 +70,7 @@ def _stamp(seconds: float) -> Time:
 class PlantNode(Node):
     def __init__(self) -> None:
         super().__init__("plant")
-        p = declare_parameters(self, PARAMETERS)
+        p = declare_parameters(self, plant_parameters())
         profile = load_profile(p["profile"])
         if not p["friction"]:
             profile = profile.without_friction()

@@ -83,11 +83,11 @@ def test_demo_and_cli_refuse_a_bad_law_parameter_before_they_start_anything(
 def test_watchdog_option_of_cli_and_demo(tmp_path, capsys):
     config, _ = parse_args(["--mode", "realtime", "--watchdog-ms", "100"])
     assert config.watchdog_timeout == pytest.approx(0.1)
-    assert parse_args([])[0].watchdog_timeout is None  # the controller's default (20 ms)
+    assert parse_args([])[0].watchdog_timeout is None  # the controller's default
     with pytest.raises(SystemExit) as stop:  # 0.5 ms: below the controller's 2 ms floor
         demo_main(["--mode", "realtime", "--watchdog-ms", "0.5", "--runs", str(tmp_path / "r")])
     assert stop.value.code == 2
-    assert "watchdog_timeout must be 0.002..1 s" in capsys.readouterr().err
+    assert "watchdog_timeout must be within [0.002, 1.0], got 0.0005" in capsys.readouterr().err
     assert not (tmp_path / "r").exists()
 
 

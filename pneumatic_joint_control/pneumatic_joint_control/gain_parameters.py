@@ -1,0 +1,69 @@
+"""The controller gains as ROS parameters, shared by the controller and the ILC.
+
+Both nodes declare the group ``controller_gains`` (``params/gains_parameters.yaml``): the
+controller runs its loop with these gains, the ILC models that loop with them. Their defaults
+are the built-in gains (``ControllerGains``), supplied here. ``torque_limit`` None (automatic)
+is 0.0 as a parameter. When ``gains_file`` is set, its gains for the node's joint profile
+replace the gain parameters' values (:func:`file_gain_values`).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import fields
+from functools import cache
+
+from pneumatic_joint_control.joint_controller import ControllerGains, GainsError, load_gains
+from pneumatic_joint_runtime.package_files import resolve_path
+from pneumatic_joint_runtime.parameter_schema import ParameterSchema, package_schema
+
+#: The parameter that names a gains file.
+GAINS_FILE = "gains_file"
+#: The gain parameters: the fields of ControllerGains.
+GAIN_NAMES = tuple(f.name for f in fields(ControllerGains))
+#: The value of the ``torque_limit`` parameter that stands for None (automatic).
+AUTOMATIC_TORQUE_LIMIT = 0.0
+
+
+def gain_values(gains: ControllerGains) -> dict[str, float]:
+    """``gains`` as the values of the gain parameters, by name."""
+    values = {name: getattr(gains, name) for name in GAIN_NAMES}
+    if values["torque_limit"] is None:
+        values["torque_limit"] = AUTOMATIC_TORQUE_LIMIT
+    return {name: float(value) for name, value in values.items()}
+
+
+def gains_of(values: Mapping[str, float]) -> ControllerGains:
+    """The gains that the gain parameters' ``values`` (by name) describe.
+
+    Raises:
+        GainsError: an invalid value (a non-finite gain).
+    """
+    gains = {name: values[name] for name in GAIN_NAMES}
+    if gains["torque_limit"] == AUTOMATIC_TORQUE_LIMIT:
+        gains["torque_limit"] = None
+    return ControllerGains(**gains)
+
+
+def file_gain_values(gains_file: str, profile_name: str) -> dict[str, float] | None:
+    """The gains of joint ``profile_name`` in ``gains_file`` (a path or a ``package://`` URL)
+    as the values of the gain parameters; None when ``gains_file`` is empty.
+
+    Raises:
+        GainsError: an unknown package, an unreadable file, unknown keys or invalid values.
+    """
+    if not gains_file:
+        return None
+    try:
+        path = resolve_path(gains_file)
+    except (LookupError, ValueError) as exc:
+        raise GainsError(f"gains file {gains_file!r}: {exc}") from None
+    return gain_values(load_gains(path, profile_name))
+
+
+@cache
+def gain_parameters() -> ParameterSchema:
+    """The group ``controller_gains``, its gains' defaults those of ``ControllerGains()``."""
+    defaults = gain_values(ControllerGains())
+    return package_schema("pneumatic_joint_control", "params/gains_parameters.yaml",
+                          {name: {"default_value": value} for name, value in defaults.items()})

@@ -1,0 +1,15 @@
+"""The plant node's parameters: ``params/plant_parameters.yaml`` and the realtime nodes' group."""
+
+from __future__ import annotations
+
+from functools import cache
+
+from pneumatic_joint_runtime.parameter_schema import ParameterSchema, package_schema
+from pneumatic_joint_runtime.realtime_parameters import realtime_parameters
+
+
+@cache
+def plant_parameters() -> ParameterSchema:
+    """The schema of the plant node (every default is the schema file's)."""
+    return package_schema("pneumatic_joint_sim", "params/plant_parameters.yaml").including(
+        realtime_parameters())
