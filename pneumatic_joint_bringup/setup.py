@@ -12,6 +12,7 @@ setup(
         ("share/ament_index/resource_index/packages", ["resource/" + package_name]),
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("config/*.yaml") + glob("config/*.xml")),
+        ("share/" + package_name + "/config/params", glob("config/params/*.yaml")),
         ("share/" + package_name + "/trajectories", glob("trajectories/*.yaml")),
     ],
     install_requires=["setuptools"],

@@ -4,7 +4,8 @@ The controller and the ILC know only their built-in defaults (those of the defau
 robot's own values live here, under ``config/``, the way a ros2_control robot's controller
 parameters live in its bringup package: ``controller.yaml`` (gain overrides per joint profile),
 ``controller_paper.yaml`` (the paper-like PI loop) and ``learning.yaml`` (law tuning per joint
-profile). The experiment, the suite and the stack hand them to the nodes.
+profile). The experiment, the suite and the stack hand them to the nodes; ``config/params/``
+holds them as ROS parameter files per joint, rendered from them (``joint_params_files``).
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from dataclasses import asdict
 from pathlib import Path
 
 from pneumatic_joint_control.joint_controller import ControllerGains, load_gains
+from pneumatic_joint_runtime.package_files import package_directory
 
 #: The gains file of the shipped loop, in ``config/``.
 GAINS_FILE = "controller.yaml"
@@ -22,12 +24,7 @@ LEARNING_FILE = "learning.yaml"
 
 def share_dir() -> Path:
     """The installed ``share/pneumatic_joint_bringup`` (or the source package's folder)."""
-    try:
-        from ament_index_python.packages import get_package_share_directory
-
-        return Path(get_package_share_directory("pneumatic_joint_bringup"))
-    except Exception:  # not installed: a plain source checkout (offline studies, unit tests)
-        return Path(__file__).resolve().parent.parent
+    return package_directory("pneumatic_joint_bringup")
 
 
 def config_file(name: str) -> Path:

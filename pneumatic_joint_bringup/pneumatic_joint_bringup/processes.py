@@ -23,9 +23,12 @@ def executable(package: str, name: str) -> Path:
 
 
 def ros_args(params: dict | None = None, namespace: str | None = None,
-             remaps: dict | None = None) -> list[str]:
-    """``--ros-args`` for parameters (``-p``), a namespace and remappings (``-r``)."""
+             remaps: dict | None = None, params_file: Path | None = None) -> list[str]:
+    """``--ros-args`` for a parameter file (``--params-file``), parameters (``-p``, which win
+    over the file's), a namespace and remappings (``-r``)."""
     args = ["--ros-args"]
+    if params_file is not None:
+        args += ["--params-file", str(params_file)]
     for key, value in (params or {}).items():
         text = str(value).lower() if isinstance(value, bool) else str(value)
         args += ["-p", f"{key}:={text}"]
@@ -41,14 +44,15 @@ class NodeProcess:
 
     def __init__(self, package: str, name: str, log_dir: Path, params: dict | None = None,
                  namespace: str | None = None, remaps: dict | None = None,
-                 niceness: int = 0) -> None:
+                 niceness: int = 0, params_file: Path | None = None) -> None:
         self.package, self.name = package, name
-        self._spec = (log_dir, params, namespace, remaps, niceness)
+        self._spec = (log_dir, params, namespace, remaps, niceness, params_file)
         tag = f"{namespace.strip('/').replace('/', '_')}_" if namespace else ""
         log_dir.mkdir(parents=True, exist_ok=True)
         self.log_path = log_dir / f"{tag}{name}_{time.monotonic_ns()}.log"
         self._log = self.log_path.open("wb")
-        cmd = [str(executable(package, name)), *ros_args(params, namespace, remaps)]
+        cmd = [str(executable(package, name)),
+               *ros_args(params, namespace, remaps, params_file)]
         # The child inherits this environment: the wheels' bootstrap set LD_LIBRARY_PATH. Its
         # own session: a Ctrl-C in the terminal reaches only the parent, which then stops
         # every node once, in order.
