@@ -13,9 +13,9 @@ that several nodes share), which maps parameter names to their entries::
           bounds<>: [100.0, 10000.0]
 
 Types: ``bool``, ``int``, ``double``, ``string``, ``string_array``. Validators: ``bounds<>:
-[lower, upper]`` (inclusive), ``gt<>: [value]``, ``gt_eq<>: [value]`` (numbers) and
-``one_of<>: [[a, b, ...]]`` (strings). Anything else (nested structures, mapped parameters,
-custom validators, other keys) is refused with an error that names it.
+[lower, upper]`` (inclusive; int and double), ``gt<>: [value]`` and ``gt_eq<>: [value]``
+(double) and ``one_of<>: [[a, b, ...]]`` (string). Anything else (nested structures, mapped
+parameters, custom validators, other keys) is refused with an error that names it.
 
 Every default exists once. A default that a ROS-free core defines (``DEFAULT_RETURN_HOLD`` of
 the trial cycle, the ``ControllerGains``, the laws' ``DEFAULT_LAW`` and ``UNSET``, ...) is the
@@ -318,6 +318,8 @@ def _validation(kind: str, validation, where: str) -> dict[str, tuple]:
     limits = [v for v in NUMERIC_VALIDATORS if v in validation]
     if limits and kind not in ("int", "double"):
         raise SchemaError(f"{where}: {limits} apply to int and double parameters only")
+    if kind == "int" and limits not in ([], ["bounds<>"]):
+        raise SchemaError(f"{where}: an int parameter takes bounds<> only")
     if len(limits) > 1:
         raise SchemaError(f"{where}: {limits} cannot be used together")
     if "one_of<>" in validation and kind != "string":

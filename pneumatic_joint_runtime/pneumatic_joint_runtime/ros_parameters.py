@@ -27,7 +27,6 @@ from pneumatic_joint_runtime.parameter_schema import ParameterDefinition, Parame
 _TYPES = {"bool": ParameterType.PARAMETER_BOOL, "int": ParameterType.PARAMETER_INTEGER,
           "double": ParameterType.PARAMETER_DOUBLE, "string": ParameterType.PARAMETER_STRING,
           "string_array": ParameterType.PARAMETER_STRING_ARRAY}
-_INT64_MAX = 2**63 - 1
 
 
 def descriptor(definition: ParameterDefinition) -> ParameterDescriptor:
@@ -40,10 +39,8 @@ def descriptor(definition: ParameterDefinition) -> ParameterDescriptor:
         desc.floating_point_range = [FloatingPointRange(
             from_value=float(lower[0]), to_value=math.inf if upper is None else float(upper),
             step=0.0)]
-    elif lower is not None:
-        desc.integer_range = [IntegerRange(
-            from_value=lower[0] if lower[1] else lower[0] + 1,
-            to_value=_INT64_MAX if upper is None else upper, step=1)]
+    elif lower is not None:  # an int parameter's bounds
+        desc.integer_range = [IntegerRange(from_value=lower[0], to_value=upper, step=1)]
     return desc
 
 

@@ -87,6 +87,8 @@ BAD_ENTRIES = [
     ("rate_hz:\n  type: double\n  default_value: 1e6\n  description: x\n",  # YAML: a string
      "'1e6' is not of type double"),
     ("seed:\n  type: int\n  default_value: 1.5\n  description: x\n", "1.5 is not of type int"),
+    ("seed:\n  type: int\n  default_value: 1\n  description: x\n"
+     "  validation:\n    gt_eq<>: [0]\n", "an int parameter takes bounds<> only"),
     ("rate_hz:\n  type: double\n  default_value: 5.0\n  description: x\n"
      "  validation:\n    bounds<>: [100.0, 10000.0]\n", "fails its own validation"),
     ("rate_hz:\n  type: double\n  description: x\n", "no default_value"),
