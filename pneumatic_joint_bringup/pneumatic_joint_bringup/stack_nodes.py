@@ -58,23 +58,26 @@ def stack_nodes(config: ExperimentConfig, gains_file: Path | str, learning_file:
             params["topics"] = "[" + ",".join(bag_topics) + "]"
         nodes.append(NodeSpec("pneumatic_joint_recorder", "recorder", params,
                               OFF_PATH_NICENESS))
-    plant = {"mode": mode, "profile": config.profile, "friction": config.friction,
-             "noise": config.noise, "seed": config.seed}
+    rate_hz = 1.0 / config.dt
+    plant = {"mode": mode, "profile": config.profile, "rate_hz": rate_hz,
+             "friction": config.friction, "noise": config.noise, "seed": config.seed}
     if config.noise:
         noise = config.noise_levels
         plant.update(noise_angle_std_deg=noise.angle_std * 180.0 / math.pi,
                      noise_pressure_std_pa=noise.pressure_std,
                      noise_velocity_std=noise.velocity_std)
     nodes.append(NodeSpec("pneumatic_joint_sim", "plant", plant))
-    controller = {"mode": mode, "profile": config.profile, "rest_time": config.rest_time,
-                  "return_hold": config.return_hold, "gains_file": str(gains_file)}
+    controller = {"mode": mode, "profile": config.profile, "rate_hz": rate_hz,
+                  "rest_time": config.rest_time, "return_hold": config.return_hold,
+                  "gains_file": str(gains_file)}
     if config.watchdog_timeout is not None:
         controller["watchdog_timeout"] = config.watchdog_timeout
     nodes.append(NodeSpec("pneumatic_joint_control", "controller",
                           {**controller, **(controller_params or {})}))
     if ilc:
         # The ILC's model is of the loop the controller runs.
-        params = {"profile": config.profile, "law": config.law, **config.law_params,
+        params = {"profile": config.profile, "rate_hz": rate_hz, "law": config.law,
+                  **config.law_params,
                   "gains_file": str(gains_file), "learning_file": str(learning_file)}
         if mode == "lockstep":
             # Deterministic: a trial skipped as disturbed would rerun bit for bit.
