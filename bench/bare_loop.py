@@ -1,5 +1,6 @@
-"""The baseline of the realtime benchmark: a bare absolute-deadline 1 kHz loop (the stack's own
-:class:`RealtimeLoop` with an empty cycle), in a process of its own scheduled as the stack's
+"""Baseline of the realtime benchmark: a bare absolute-deadline 1 kHz loop in its own process.
+
+The loop is the stack's own :class:`RealtimeLoop` with an empty cycle, scheduled as the stack's
 realtime nodes are (every thread SCHED_FIFO at the default priority, if the machine allows).
 
 ``python -m bench.bare_loop S`` runs it for S seconds and writes the periods (s, float64) to

@@ -1,5 +1,8 @@
-"""Lockstep throughput: closed-loop steps per second of the node processes, against an rclpy
-ping-pong between two processes measured before and after in the same run."""
+"""Lockstep throughput: closed-loop steps per second of the node processes.
+
+The baseline is an rclpy ping-pong between two processes, measured before and after in the same
+run.
+"""
 
 from __future__ import annotations
 

@@ -1,5 +1,7 @@
-"""Resident size of each node (plant, controller, ilc) over 200 lockstep trials with learning,
-against its own size after trial 1 (the baseline of the same run)."""
+"""Resident size of each node (plant, controller, ilc) over 200 lockstep trials with learning.
+
+Each node is compared with its own size after trial 1 (the baseline of the same run).
+"""
 
 from __future__ import annotations
 

@@ -1,5 +1,8 @@
-"""Realtime loop timing: the plant's 1 kHz loop and the controller's answers to it, against a
-bare absolute-deadline 1 kHz loop, alone before each of three rounds and beside the stack."""
+"""Realtime loop timing: the plant's 1 kHz loop and the controller's answers to it.
+
+The baseline is a bare absolute-deadline 1 kHz loop, run alone before each of three rounds and
+beside the stack.
+"""
 
 from __future__ import annotations
 
@@ -21,8 +24,11 @@ ROUNDS = 3  # bare loop, then the stack, three times: the load here changes by t
 
 
 def _window_p99(periods: np.ndarray, window: int = 1000) -> float:
-    """Median over 1 s windows of the window's p99, s: the estimator of the nodes' 1 s
-    loop_timing reports, so that the baseline and the controller compare alike."""
+    """Median over 1 s windows of the window's p99, s.
+
+    This is the estimator of the nodes' 1 s loop_timing reports, so that the baseline and the
+    controller compare alike.
+    """
     count = max(1, periods.size // window)
     return float(np.median([np.percentile(w, 99) for w in np.array_split(periods, count)]))
 
@@ -48,9 +54,13 @@ def _window_stats(windows: list[LoopTiming]) -> dict:
 
 def realtime_windows(context, seconds: float,
                      log_dir: Path) -> tuple[list[LoopTiming], np.ndarray, dict]:
-    """The loop_timing windows of a realtime plant + controller running a trial for
-    ``seconds``, the periods of a bare loop run beside them in a process of its own, and the
-    machine's CPU shares meanwhile."""
+    """Loop timing of a realtime plant + controller and of a bare loop beside them, for ``seconds``.
+
+    Returns:
+        The loop_timing windows of the plant and the controller running a trial, the periods of
+        the bare loop (run beside them in a process of its own), and the machine's CPU shares
+        meanwhile.
+    """
     windows: list[LoopTiming] = []
     stack = JointStack(ExperimentConfig(mode="realtime"), log_dir, ilc=False)
     client = StackClient(context)
@@ -68,8 +78,10 @@ def realtime_windows(context, seconds: float,
 
 
 def _late_command_fraction(windows: list[LoopTiming]) -> float:
-    """Share of the plant's steps integrated with a late command over ``windows`` (the plant
-    counts them since its start)."""
+    """Share of the plant's steps integrated with a late command over ``windows``.
+
+    The plant counts them since its start.
+    """
     plant = [w for w in windows if w.loop == "plant"]
     if len(plant) < 2:
         return float("nan")

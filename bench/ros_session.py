@@ -14,8 +14,11 @@ from pneumatic_joint_msgs.srv import RunTrajectory
 
 @contextmanager
 def ros_session():
-    """A ROS domain of its own (in the environment, for the node processes), a temporary
-    directory for their logs and an rclpy context on the domain: yields (context, path)."""
+    """A ROS domain, a log directory and an rclpy context of their own: yields (context, path).
+
+    The domain is set in the environment, for the node processes; the temporary directory is for
+    their logs; the rclpy context is on the domain.
+    """
     with own_domain(), tempfile.TemporaryDirectory() as tmp:
         context = rclpy.Context()
         rclpy.init(context=context)

@@ -1,6 +1,8 @@
-"""Stacks side by side: 1, 2, 4 and 6 namespaced lockstep joint stacks (plant + controller +
-ilc each) at once; aggregate and per-stack steps per second against the rclpy ping-pong
-between two processes, measured before and after in the same run."""
+"""Stacks side by side: 1, 2, 4 and 6 namespaced lockstep joint stacks at once.
+
+Each stack is plant + controller + ilc. Aggregate and per-stack steps per second are compared
+with the rclpy ping-pong between two processes, measured before and after in the same run.
+"""
 
 from __future__ import annotations
 
@@ -25,8 +27,11 @@ SETTLE = 3.0  # s after the trials started: discovery and the ILCs' start-up are
 
 
 class SimTimes:
-    """The latest simulated time of each namespace, from its ``clock`` (every 10th step: a
-    step counter that costs the loops less than following the 1 kHz states)."""
+    """The latest simulated time of each namespace, from its ``clock``.
+
+    The clock comes every 10th step: a step counter that costs the loops less than following the
+    1 kHz states.
+    """
 
     def __init__(self, context, namespaces: list[str]) -> None:
         self.node = Node("bench_scale", context=context)
@@ -58,8 +63,11 @@ class SimTimes:
 
 
 def stacks_rates(context, count: int, seconds: float, log_dir: Path) -> np.ndarray:
-    """Steps per second of ``count`` namespaced lockstep stacks running at once: one row per
-    1 s window, one column per stack."""
+    """Steps per second of ``count`` namespaced lockstep stacks running at once.
+
+    Returns:
+        One row per 1 s window, one column per stack.
+    """
     namespaces = [f"/joint{i + 1}" for i in range(count)]
     stacks = {ns: JointStack(ExperimentConfig(mode="lockstep", rest_time=REST_TIME), log_dir,
                              namespace=ns) for ns in namespaces}

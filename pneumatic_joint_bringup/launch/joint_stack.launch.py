@@ -1,8 +1,9 @@
-"""Launch one joint stack on a full ROS 2 install: plant, controller, ILC and, with
-``record:=DIR``, the recorder; the same nodes with the same parameters as the stack module
+r"""Launch one joint stack on a full ROS 2 install: plant, controller, ILC, optionally recorder.
+
+``record:=DIR`` adds the recorder. The nodes and their parameters are those the stack module
 starts as processes (``pneumatic_joint_bringup.stack_nodes``).
 
-    ros2 launch pneumatic_joint_bringup joint_stack.launch.py mode:=lockstep law:=feedback \\
+    ros2 launch pneumatic_joint_bringup joint_stack.launch.py mode:=lockstep law:=feedback \
         profile:=default_joint namespace:=/wrist record:=runs/bag table_dir:=runs/tables
 
 ``launch`` is imported only inside :func:`generate_launch_description`, so that the node list

@@ -1,8 +1,8 @@
-"""The experiment command: N trials of a trajectory with a chosen law, joint, noise and mode.
+r"""The experiment command: N trials of a trajectory with a chosen law, joint, noise and mode.
 
-    experiment --mode offline|lockstep|realtime --law p|pd|feedback|norm_optimal --trials 20 \\
-        [--profile default_joint] [--trajectory rest_move|sine|FILE.yaml] [--noise] \\
-        [--no-friction] [--no-learning] [--law-param key=value ...] [--gain key=value ...] \\
+    experiment --mode offline|lockstep|realtime --law p|pd|feedback|norm_optimal --trials 20 \
+        [--profile default_joint] [--trajectory rest_move|sine|FILE.yaml] [--noise] \
+        [--no-friction] [--no-learning] [--law-param key=value ...] [--gain key=value ...] \
         [--output report.json]
 
 ``offline`` composes the cores in this process (no ROS); ``lockstep`` and ``realtime`` start

@@ -33,13 +33,17 @@ MAX_DURATION = controller_parameters()["max_duration"].default
 
 @dataclass(frozen=True)
 class ExperimentConfig:
-    """One experiment. ``trajectory`` is a preset name or the path of a waypoint YAML file;
-    ``law_params`` override the law's defaults (names of ``law_config.PARAMETER_NAMES``);
-    ``gains`` override the joint's controller gains (``ControllerGains`` fields, SI) of
-    ``gains_file`` (None: the shipped ``controller.yaml``), for the controller and for the
-    ILC's model of the loop alike.
-    ``watchdog_timeout`` (s, realtime): the controller's plant-state watchdog; None keeps the
-    node's default."""
+    """One experiment: mode, law, joint, trajectory, trial protocol, noise and friction.
+
+    Attributes:
+        trajectory: A preset name or the path of a waypoint YAML file.
+        law_params: Overrides of the law's defaults (names of ``law_config.PARAMETER_NAMES``).
+        gains: Overrides of the joint's controller gains (``ControllerGains`` fields, SI) of
+            ``gains_file`` (None: the shipped ``controller.yaml``), for the controller and for the
+            ILC's model of the loop alike.
+        watchdog_timeout: The controller's plant-state watchdog, s (realtime); None keeps the
+            node's default.
+    """
 
     mode: str = "offline"
     law: str = DEFAULT_LAW
@@ -94,9 +98,11 @@ class ExperimentConfig:
             raise ValueError(f"learning law: {exc}") from None
 
     def controller_gains(self, profile_name: str) -> ControllerGains:
-        """The gains of the joint ``profile_name`` from ``gains_file`` (a path, or a file name
-        in the bringup's ``config/``; None: the shipped ``controller.yaml``), with ``gains``
-        applied."""
+        """The gains of the joint ``profile_name`` from ``gains_file``, with ``gains`` applied.
+
+        ``gains_file`` is a path, or a file name in the bringup's ``config/``; None: the shipped
+        ``controller.yaml``.
+        """
         return joint_gains(profile_name, self.gains_file, self.gains)
 
     @property
@@ -109,8 +115,7 @@ class ExperimentConfig:
 
 
 def resolve_trajectory(config: ExperimentConfig, profile: JointProfile) -> Trajectory:
-    """The validated trajectory of ``config`` (a preset with default parameters, or a
-    trajectory file)."""
+    """The validated trajectory of ``config`` (a preset with defaults, or a trajectory file)."""
     path = config.trajectory_file()
     if path is None:
         return from_request(config.trajectory, [], [], [], profile, config.dt, MAX_DURATION)
@@ -125,9 +130,12 @@ def resolve_cycle(config: ExperimentConfig, profile: JointProfile) -> Trajectory
 
 
 def trial_entry(result, started: float) -> dict:
-    """One row of the report's ``trials`` from a trial result (a ``TrialResultData`` or a
-    ``TrialResult`` message: errors in rad, reported in degrees); ``started``: the
-    monotonic time the experiment started, for the elapsed time."""
+    """One row of the report's ``trials`` from a trial result, errors in degrees.
+
+    Args:
+        result: A ``TrialResultData`` or a ``TrialResult`` message (errors in rad).
+        started: The monotonic time the experiment started, s, for the elapsed time.
+    """
     return {"trial": int(result.trial), "e_max_deg": math.degrees(result.e_max),
             "e_rms_deg": math.degrees(result.e_rms), "complete": bool(result.complete),
             "start_error_deg": math.degrees(result.start_angle_error),

@@ -35,8 +35,10 @@ def config_file(name: str) -> Path:
 
 def joint_gains(profile_name: str, gains_file: str | None = None,
                 overrides: dict | None = None) -> ControllerGains:
-    """The gains of joint ``profile_name``: ``gains_file`` (a path or a name in ``config/``;
-    None: :data:`GAINS_FILE`) with its per-profile overrides, then ``overrides`` applied.
+    """The gains of joint ``profile_name`` from ``gains_file``, then ``overrides`` applied.
+
+    ``gains_file`` is a path or a name in ``config/`` (None: :data:`GAINS_FILE`); its per-profile
+    overrides apply first, then ``overrides``.
 
     Raises:
         GainsError: unreadable file, unknown keys or invalid values.

@@ -24,8 +24,11 @@ def executable(package: str, name: str) -> Path:
 
 def ros_args(params: dict | None = None, namespace: str | None = None,
              remaps: dict | None = None, params_file: Path | None = None) -> list[str]:
-    """``--ros-args`` for a parameter file (``--params-file``), parameters (``-p``, which win
-    over the file's), a namespace and remappings (``-r``)."""
+    """``--ros-args`` for a parameter file, parameters, a namespace and remappings.
+
+    The parameter file is ``--params-file``; parameters (``-p``) win over the file's; remappings
+    are ``-r``.
+    """
     args = ["--ros-args"]
     if params_file is not None:
         args += ["--params-file", str(params_file)]
@@ -71,8 +74,10 @@ class NodeProcess:
         return self.log_path.read_text(errors="replace")
 
     def respawn(self) -> NodeProcess:
-        """A new process of the same executable with the same arguments (and a new log), e.g.
-        to restart a node after :meth:`stop`."""
+        """A new process of the same executable with the same arguments (and a new log).
+
+        For example, to restart a node after :meth:`stop`.
+        """
         return NodeProcess(self.package, self.name, *self._spec)
 
     def running(self) -> bool:

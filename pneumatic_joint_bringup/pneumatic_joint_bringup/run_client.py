@@ -1,5 +1,7 @@
-"""Start a run on a running joint stack and follow it to its end: ``ros2 service call`` and
-``ros2 topic echo`` in one command, for a machine without the ``ros2`` CLI.
+"""Start a run on a running joint stack and follow it to its end.
+
+``ros2 service call`` and ``ros2 topic echo`` in one command, for a machine without the
+``ros2`` CLI.
 
     run_client [--namespace /wrist] [--preset rest_move | --file TRAJ.yaml]
                [--repetitions 20] [--no-learning] [--timeout 3600]

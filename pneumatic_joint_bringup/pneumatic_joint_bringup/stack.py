@@ -1,5 +1,8 @@
-"""A joint stack (plant, controller, ilc, optionally recorder) as separate node processes,
-and the client that drives it through the ``run_trajectory`` service."""
+"""A joint stack as separate node processes, and the client that drives it.
+
+The stack is plant, controller, ilc and optionally recorder; the client drives it through the
+``run_trajectory`` service.
+"""
 
 from __future__ import annotations
 
@@ -34,8 +37,10 @@ RUN_RECORD_TOPICS = ("trial_sample", "trial_result", "run_event", "feedforward_t
 
 
 def recorder_connected(recorder: NodeProcess, topics) -> bool:
-    """Whether the recorder process has logged a connected publisher for each of ``topics``
-    (absolute names, as it logs them)."""
+    """Whether the recorder process has logged a connected publisher for each of ``topics``.
+
+    ``topics`` are absolute names, as the recorder logs them.
+    """
     output = recorder.output()
     return all(re.search(rf"\]: {re.escape(topic)}: \d+ publisher\(s\) connected", output)
                for topic in topics)
@@ -88,8 +93,11 @@ class JointStack:
 
 @contextlib.contextmanager
 def own_domain() -> Iterator[int]:
-    """A ROS domain no other process on this machine uses, set in the environment that the
-    node processes inherit, for the duration of the block (the environment as it was after)."""
+    """A ROS domain no other process on this machine uses, for the duration of the block.
+
+    It is set in the environment that the node processes inherit; after the block the environment
+    is as it was.
+    """
     before = {key: os.environ.get(key)
               for key in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")}
     with domain_id() as domain:
@@ -108,8 +116,11 @@ def own_domain() -> Iterator[int]:
 
 
 def write_gains(config: ExperimentConfig, log_dir: Path) -> Path:
-    """The joint's gains of ``config`` (``ExperimentConfig.controller_gains``), written as a
-    gains file in ``log_dir`` for the controller and the ILC."""
+    """The joint's gains of ``config``, written as a gains file in ``log_dir``.
+
+    The gains are ``ExperimentConfig.controller_gains``; the file is for the controller and the
+    ILC.
+    """
     gains = config.controller_gains(load_profile(config.profile).name)
     text = yaml.safe_dump(asdict(gains), sort_keys=False)
     # Named by its content: stacks sharing a log directory never overwrite each other's.
@@ -121,8 +132,10 @@ def write_gains(config: ExperimentConfig, log_dir: Path) -> Path:
 
 
 def run_request(config: ExperimentConfig) -> RunTrajectory.Request:
-    """The RunTrajectory request of ``config``: a preset with defaults, or a trajectory file's
-    text as the ``definition``."""
+    """The RunTrajectory request of ``config``.
+
+    A preset with defaults, or a trajectory file's text as the ``definition``.
+    """
     request = RunTrajectory.Request(repetitions=config.trials, learning=config.learning)
     path = config.trajectory_file()
     if path is None:
@@ -178,9 +191,12 @@ class StackClient:
             self.executor.spin_once(timeout_sec=0.05)
 
     def wait_ready(self, ilc: bool = True, timeout: float = 30.0, check=None) -> None:
-        """Until the controller's service is up, the plant steps (in lockstep only a connected
+        """Wait until the stack is ready for a run.
+
+        Ready: the controller's service is up, the plant steps (in lockstep only a connected
         controller's answers make it step), this client's result and event subscriptions are
-        connected to their publisher, and (with ``ilc``) the ILC listens to the runs."""
+        connected to their publisher, and (with ``ilc``) the ILC listens to the runs.
+        """
         node, prefix = self.node, self.prefix
 
         def ready() -> bool:
@@ -200,8 +216,10 @@ class StackClient:
 
     def start_run(self, request: RunTrajectory.Request, timeout: float = 30.0,
                   check=None) -> RunTrajectory.Response:
-        """Call run_trajectory; retried while the controller has no plant state yet (in
-        realtime the plant steps before the controller has matched it)."""
+        """Call run_trajectory, retried while the controller has no plant state yet.
+
+        In realtime the plant steps before the controller has matched it.
+        """
         deadline = time.monotonic() + timeout
         while True:
             future = self.client.call_async(request)
@@ -241,9 +259,14 @@ class StackClient:
 
 def resident_sizes(stack: JointStack, client: StackClient, request: RunTrajectory.Request,
                    counts: tuple[int, ...], timeout: float) -> dict[str, list[int]]:
-    """Start ``request`` on ``stack`` and read every node's resident size when the
-    ``counts[i]``-th trial result has arrived: ``{node: [KiB at each count]}``. ``timeout``:
-    for each count, s."""
+    """Start ``request`` on ``stack`` and read every node's resident size at each trial count.
+
+    Each size is read when the ``counts[i]``-th trial result has arrived, within ``timeout``
+    (s) for each count.
+
+    Returns:
+        ``{node: [KiB at each count]}``.
+    """
     response = client.start_run(request, check=stack.check_running)
     if not response.accepted:
         raise ValueError(f"run_trajectory rejected: {response.message}")

@@ -1,5 +1,6 @@
-"""The nodes of one joint stack and their parameters, as data: what the stack module starts as
-processes and what the launch file starts on a full ROS 2 install, from one function.
+"""The nodes of one joint stack and their parameters, as data, from one function.
+
+The stack module starts them as processes, the launch file on a full ROS 2 install.
 """
 
 from __future__ import annotations
@@ -37,8 +38,9 @@ def stack_nodes(config: ExperimentConfig, gains_file: Path | str, learning_file:
                 table_dir: Path | None = None, bag: Path | None = None,
                 bag_topics: list[str] | None = None, ilc: bool = True,
                 controller_params: dict | None = None) -> list[NodeSpec]:
-    """The nodes that run ``config`` (lockstep unless ``config.mode`` is realtime), the
-    recorder first (when ``bag`` is given) so that it sees every message of the run.
+    """The nodes that run ``config`` (lockstep unless ``config.mode`` is realtime).
+
+    The recorder (when ``bag`` is given) comes first so that it sees every message of the run.
 
     Args:
         config: The experiment (joint profile, law, noise, friction, seed, trial protocol).

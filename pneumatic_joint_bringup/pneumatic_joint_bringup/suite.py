@@ -1,6 +1,6 @@
-"""The trajectory suite: every law on every suite trajectory, offline, in one table.
+r"""The trajectory suite: every law on every suite trajectory, offline, in one table.
 
-    suite [--trials 20] [--laws feedback,p_paper_loop] [--joints hand_axis] \\
+    suite [--trials 20] [--laws feedback,p_paper_loop] [--joints hand_axis] \
         [--cases default_rest_move,...] [--output-dir docs/results] [--jobs 2]
 
 The suite (``config/suite.yaml``) lists trajectory files (``trajectories/``) with the joint each
@@ -30,8 +30,10 @@ from pneumatic_joint_bringup.offline import run_offline
 
 
 def load_suite(path: Path | None = None) -> tuple[list[dict], dict[str, dict]]:
-    """The suite's cases (``{"name", "trajectory": path, "profile"}``) and laws
-    (name -> ``{"law", "law_params", "gains_file", "gains"}``).
+    """The suite's cases and laws.
+
+    The cases are ``{"name", "trajectory": path, "profile"}``; the laws map name -> ``{"law",
+    "law_params", "gains_file", "gains"}``.
 
     Raises:
         ValueError: an unreadable or malformed suite file, naming what is wrong.
@@ -99,8 +101,10 @@ def figures(trials: list[dict]) -> dict:
 
 
 def refigured(rows: list[dict]) -> list[dict]:
-    """The rows with their figures computed again from their trials (a JSON of an older
-    version of ``figures`` renders as a current one)."""
+    """The rows with their figures computed again from their trials.
+
+    A JSON of an older version of ``figures`` thus renders as a current one.
+    """
     return [row if "refused" in row else {**row, **figures(row["trials"])} for row in rows]
 
 

@@ -255,8 +255,7 @@ class ControllerNode(Node):
             self._release_pending()
 
     def _release_pending(self) -> None:
-        """Answer the held state unless the next trial still waits for its table (called with
-        the lock held)."""
+        """Answer the held state unless the next trial still waits for its table (lock held)."""
         msg = self._pending
         if msg is None:
             return
@@ -337,8 +336,10 @@ class ControllerNode(Node):
             self._publish_step_outputs(out)
 
     def _watch_plant(self) -> None:
-        """(Loop thread, every wake-up.) No state for ``watchdog_timeout``: valves closed, a
-        running trial aborted."""
+        """Close the valves and abort a running trial when no state came for ``watchdog_timeout``.
+
+        Runs in the loop thread, at every wake-up.
+        """
         now = time.monotonic()
         with self._lock:
             silent = self._silence.wake(now)
@@ -365,8 +366,10 @@ class ControllerNode(Node):
 
     # --- helpers -----------------------------------------------------------------------------
     def _abort_run(self, reason: str):
-        """End a run in progress with ``reason`` (lock held): the run event and the log; the
-        caller publishes the returned result of the trial cut short, if any."""
+        """End a run in progress with ``reason`` (lock held): the run event and the log.
+
+        The caller publishes the returned result of the trial cut short, if any.
+        """
         running = self.sequencer.phase.running
         result = self.sequencer.abort(reason)
         if running:
@@ -416,8 +419,11 @@ class ControllerNode(Node):
                if self.mode == "realtime" else ""))
 
     def shutdown(self) -> None:
-        """Deactivate, as a ros2_control controller does: the run ended ("stopped", with the
-        result of a trial cut short) and zero flow commanded, then the loop thread stopped."""
+        """Deactivate, as a ros2_control controller does.
+
+        The run ends ("stopped", with the result of a trial cut short) and zero flow is
+        commanded, then the loop thread stops.
+        """
         self.state_loop.stop()
         with self._lock:
             running = self.sequencer.phase.running

@@ -1,5 +1,7 @@
-"""The controller node's parameters: ``params/controller_parameters.yaml`` with the shared
-groups of the realtime nodes and of the controller gains."""
+"""The controller node's parameters: ``params/controller_parameters.yaml`` and shared groups.
+
+The shared groups are those of the realtime nodes and of the controller gains.
+"""
 
 from __future__ import annotations
 

@@ -46,8 +46,9 @@ def gains_of(values: Mapping[str, float]) -> ControllerGains:
 
 
 def file_gain_values(gains_file: str, profile_name: str) -> dict[str, float] | None:
-    """The gains of joint ``profile_name`` in ``gains_file`` (a path or a ``package://`` URL)
-    as the values of the gain parameters; None when ``gains_file`` is empty.
+    """The gains of joint ``profile_name`` in ``gains_file`` as the values of the gain parameters.
+
+    ``gains_file`` is a path or a ``package://`` URL; None when it is empty.
 
     Raises:
         GainsError: an unknown package, an unreadable file, unknown keys or invalid values.

@@ -41,9 +41,11 @@ class GainsError(ValueError):
 
 @dataclass(frozen=True)
 class ControllerGains:
-    """Gains of the joint controller (SI). The defaults are those of the default joint (the
-    stiction-damped loop for learning: kp of a triple pole at 12.5 rad/s, no integral action,
-    kd 3 N m s/rad, pressure loop 500 1/s); a gains file holds other joints' overrides.
+    """Gains of the joint controller (SI).
+
+    The defaults are those of the default joint (the stiction-damped loop for learning: kp of a
+    triple pole at 12.5 rad/s, no integral action, kd 3 N m s/rad, pressure loop 500 1/s); a gains
+    file holds other joints' overrides.
 
     Attributes:
         kp: Proportional gain of the position PI, N m/rad.

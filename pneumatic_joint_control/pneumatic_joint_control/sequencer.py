@@ -140,7 +140,8 @@ class StepOutput:
 
     ``caught_up``: samples passed since the previous step (realtime: plant states lost in a
     stall), played in this step before ``sample`` (in order; empty unless ``catch_up_limit``
-    > 0)."""
+    > 0).
+    """
 
     mass_flow_1: float
     mass_flow_2: float
@@ -218,8 +219,10 @@ class TrialSequencer:
 
     @property
     def trajectory(self) -> Trajectory | None:
-        """Trial cycle of the current (or last) run (``trial_cycle``): what a trial plays and
-        its table covers; its id is the id a table belongs to."""
+        """Trial cycle of the current (or last) run (``trial_cycle``).
+
+        It is what a trial plays and what its table covers; its id is the id a table belongs to.
+        """
         return self._trajectory
 
     @property

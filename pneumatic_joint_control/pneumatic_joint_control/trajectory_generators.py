@@ -246,8 +246,11 @@ def waypoints(times: Sequence[float], angles: Sequence[float], dt: float,
 
 # --- points of a JointTrajectory -------------------------------------------------------
 def _septic_hermite_basis() -> np.ndarray:
-    """Coefficients (powers u^0..u^7) of the septic with p(0), p'(0), p(1), p'(1) given and
-    p'', p''' zero at both ends: rows for p0, v0 (scaled by T), p1, v1 (scaled by T)."""
+    """Coefficients of the septic Hermite basis on u in [0, 1], shape (4, 8).
+
+    The septic has p(0), p'(0), p(1), p'(1) given and p'', p''' zero at both ends. Rows for p0, v0
+    (scaled by T), p1, v1 (scaled by T); columns for the powers u^0..u^7.
+    """
     rows = []
     for u in (0.0, 1.0):
         for order in range(4):

@@ -131,7 +131,7 @@ class JointProfile:
     # --- derived quantities -------------------------------------------------------------
     @property
     def nrt(self) -> float:
-        """n R T, J/kg: the factor between mass flow and pressure rate (eq. 2b)."""
+        """The factor n R T between mass flow and pressure rate, J/kg (eq. 2b)."""
         return self.n * self.r_gas * self.temperature
 
     @property
@@ -217,8 +217,10 @@ def _number(key: str, value) -> float:
 
 
 def profile_directory() -> Path:
-    """Directory of the installed profiles (share/pneumatic_joint_description/joints), or the
-    source's."""
+    """Directory of the joint profiles: the installed ones, or the source's.
+
+    The installed profiles are in share/pneumatic_joint_description/joints.
+    """
     try:
         from ament_index_python.packages import get_package_share_directory
 

@@ -114,8 +114,11 @@ class IlcNode(Node):
                               self.learning_file)
 
     def _on_set_law_parameters(self, changes: dict) -> str | None:
-        """(A valid set of parameters at run time.) Rebuild the law with the changed law
-        parameters; the reason if it cannot be (the set is then refused)."""
+        """Rebuild the law with the changed law parameters of a valid set at run time.
+
+        Returns:
+            The reason if the law cannot be rebuilt (the set is then refused), else None.
+        """
         changed = {name: value for name, value in changes.items() if name in LAW_PARAMETERS}
         if not changed:
             return None

@@ -1,6 +1,8 @@
-"""The ILC node's parameters: ``params/ilc_parameters.yaml`` with the controller gains' group,
-and the defaults its cores own (the learner's disturbance rule, the laws' default law and
-"not set" values)."""
+"""The ILC node's parameters: ``params/ilc_parameters.yaml`` with the controller gains' group.
+
+Also the defaults its cores own (the learner's disturbance rule, the laws' default law and "not
+set" values).
+"""
 
 from __future__ import annotations
 

@@ -26,12 +26,14 @@ from pneumatic_joint_ilc.table_store import TableRecord, TableStore, TableStoreE
 def build_learning(profile: JointProfile, gains: ControllerGains, dt: float, law: str,
                    law_params: dict, tuning_file: str | Path | None = None,
                    ) -> tuple[LearningLaw, float, str | None]:
-    """The law ``law`` for the closed loop of ``gains`` on ``profile``, its bound, and None or
-    the warning of a marginal bound (``check_convergence``).
+    """The law ``law`` for the closed loop of ``gains`` on ``profile``, with its bound.
 
     Parameters not in ``law_params`` (or set to their ``UNSET`` value) take the joint's tuning
     from ``tuning_file`` (``law_tuning``; None: none), else the law's defaults. The table is
     limited to the torque the drive can produce unless ``law_params`` says otherwise.
+
+    Returns:
+        The law, its bound, and None or the warning of a marginal bound (``check_convergence``).
 
     Raises:
         ValueError: an unknown law or parameter, or a bad value (TuningError for the file).
@@ -98,8 +100,10 @@ class IterativeLearner:
         return np.zeros(samples)
 
     def new_run(self, trajectory_id: str) -> None:
-        """A run of ``trajectory_id`` starts: no disturbed trial of an earlier run counts
-        towards ``disturbance_limit``."""
+        """A run of ``trajectory_id`` starts: forget the disturbed trials of earlier runs.
+
+        No disturbed trial of an earlier run counts towards ``disturbance_limit``.
+        """
         self._skipped.pop(trajectory_id, None)
 
     def screen_trial(self, trajectory_id: str, e_rms: float) -> str | None:

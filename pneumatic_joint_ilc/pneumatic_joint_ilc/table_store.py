@@ -213,7 +213,7 @@ class TableStore:
         return target
 
     def _sync_directory(self) -> None:
-        """fsync the directory so that the rename itself survives a power loss.
+        """Flush the directory with fsync so that the rename itself survives a power loss.
 
         Best effort: the new table is already in place, and some file systems refuse to
         fsync a directory; that must not turn a completed save into an error.

@@ -59,7 +59,7 @@ class TrialRecord:
 
     @property
     def e_max(self) -> float:
-        """max |e| over the samples in the record, rad; NaN without samples.
+        """Largest |e| over the samples in the record, rad; NaN without samples.
 
         A ``TrialResult``'s e_max covers the requested trajectory only, the first
         ``tracked_samples`` of a trial cycle with a return; this one covers every sample.

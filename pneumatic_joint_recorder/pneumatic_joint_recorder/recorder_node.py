@@ -206,11 +206,13 @@ class RecorderNode(Node):
         return True
 
     def take_queued(self) -> int:
-        """Take and write what the middleware holds now for every subscription, at most
-        ``queue_depth`` per topic. The executor runs one callback per turn and rebuilds its
-        wait set of every entity for each; at a stack's 1.5 kHz x 8 topics that fell behind
-        (measured: a lockstep stack's niced recorder lost runs of states), so the main loop
-        lets the executor wake it for one message and takes the rest here, in a batch."""
+        """Take and write what every subscription has queued now, at most ``queue_depth`` per topic.
+
+        The executor runs one callback per turn and rebuilds its wait set of every entity for
+        each; at a stack's 1.5 kHz x 8 topics that fell behind (measured: a lockstep stack's
+        niced recorder lost runs of states), so the main loop lets the executor wake it for one
+        message and takes the rest here, in a batch.
+        """
         taken = 0
         for topic, sub in list(self._recorded.items()):
             for _ in range(self.queue_depth):
@@ -222,8 +224,11 @@ class RecorderNode(Node):
         return taken
 
     def _take(self, topic: str, sub):
-        """(raw message, info) of the next message queued on ``sub``, or None when none is (or
-        rclpy cannot take it: a publisher killed mid-write; that one is logged and lost)."""
+        """The (raw message, info) of the next message queued on ``sub``, or None.
+
+        None when none is queued, or when rclpy cannot take it (a publisher killed mid-write;
+        that one is logged and lost).
+        """
         try:
             with sub.handle:
                 return sub.handle.take_message(sub.msg_type, sub.raw)
@@ -232,9 +237,11 @@ class RecorderNode(Node):
             return None
 
     def drain(self, limit_s: float = DRAIN_LIMIT_S) -> int:
-        """Take and write every message the middleware holds for our subscriptions, up to
-        ``cutoff_ns`` if set (a subscription is done at its first later message: a running
-        stack keeps publishing, and a 1 kHz stream would otherwise keep the drain busy)."""
+        """Take and write every message the middleware holds for our subscriptions.
+
+        Up to ``cutoff_ns`` if set: a subscription is done at its first later message (a
+        running stack keeps publishing, and a 1 kHz stream would otherwise keep the drain busy).
+        """
         self._discovery_timer.cancel()
         deadline = time.monotonic() + limit_s
         taken = 0

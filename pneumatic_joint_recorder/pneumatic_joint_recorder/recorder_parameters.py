@@ -1,5 +1,7 @@
-"""The recorder node's parameters: ``params/recorder_parameters.yaml``, with the storage
-presets of the bag writer."""
+"""The recorder node's parameters: ``params/recorder_parameters.yaml``.
+
+With the storage presets of the bag writer.
+"""
 
 from __future__ import annotations
 

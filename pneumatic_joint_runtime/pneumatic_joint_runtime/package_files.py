@@ -33,8 +33,10 @@ def package_directory(package: str) -> Path:
 
 
 def resolve_path(text: str) -> Path:
-    """The file ``text`` names: a path, or ``package://<package>/<path>`` for a file the package
-    ships (so that a parameter file can name one without knowing where it is installed).
+    """The file ``text`` names: a path or a ``package://<package>/<path>`` URL.
+
+    A URL names a file the package ships, so that a parameter file can name one without knowing
+    where it is installed.
 
     Raises:
         LookupError: the package of a ``package://`` URL is unknown.

@@ -112,8 +112,10 @@ class ParameterDefinition:
         return None
 
     def constraint(self) -> str:
-        """The validation in words ("within [100.0, 10000.0]", ">= 0.0", "one of: a, b"), or
-        "" without one."""
+        """The validation in words: "within [100.0, 10000.0]", ">= 0.0", "one of: a, b".
+
+        An empty string without one.
+        """
         if self.choices is not None:
             return "one of: " + ", ".join(repr(c) if c == "" else str(c) for c in self.choices)
         lower, upper = self.lower, self.upper
@@ -163,8 +165,7 @@ class ParameterSchema:
         return {p.name: p.default for p in self.parameters}
 
     def including(self, *groups: ParameterSchema) -> ParameterSchema:
-        """This schema followed by the parameters of ``groups`` (shared groups), under this
-        schema's name.
+        """This schema followed by the parameters of the shared ``groups``, under its name.
 
         Raises:
             SchemaError: a parameter name occurs twice.

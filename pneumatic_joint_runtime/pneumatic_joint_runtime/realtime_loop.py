@@ -124,8 +124,10 @@ def loop_timing_message(loop: str, stats: LoopStats, stamp, **counts) -> LoopTim
 
 
 class LoopThread:
-    """A daemon thread that runs ``_run`` from :meth:`start` until :meth:`stop` (which waits
-    for it); ``_run`` checks ``_stop``. The base of the nodes' loops."""
+    """A daemon thread that runs ``_run`` from :meth:`start` until :meth:`stop`.
+
+    :meth:`stop` waits for it; ``_run`` checks ``_stop``. The base of the nodes' loops.
+    """
 
     STOP_WAIT = 2.0  # s: the longest stop() waits for the thread
 
@@ -192,8 +194,10 @@ class RealtimeLoop(LoopThread):
 
 
 class TakenByLoop(CallbackGroup):
-    """Callback group of subscriptions that a loop thread reads itself (:func:`take_all`):
-    no executor waits on them or runs their callbacks."""
+    """Callback group of subscriptions that a loop thread reads itself (:func:`take_all`).
+
+    No executor waits on them or runs their callbacks.
+    """
 
     def can_execute(self, entity) -> bool:
         return False

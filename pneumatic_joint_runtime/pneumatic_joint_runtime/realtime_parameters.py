@@ -1,5 +1,7 @@
-"""The parameters every node with a realtime loop has: its scheduling priority and the period
-of its loop_timing report (``params/realtime_parameters.yaml``)."""
+"""The parameters every node with a realtime loop has (``params/realtime_parameters.yaml``).
+
+They are its scheduling priority and the period of its loop_timing report.
+"""
 
 from __future__ import annotations
 

@@ -57,8 +57,9 @@ class CommandBuffer:
         self.last_lateness = 0
 
     def receive(self, commands: Iterable[Command], now: float, step: int) -> None:
-        """Commands taken at wall time ``now`` (s), in arrival order; ``step``: the plant's
-        current step (the last state published).
+        """Take the commands received at wall time ``now`` (s), in arrival order.
+
+        ``step`` is the plant's current step (the last state published).
 
         A command answers a published state, so one for a later step answers another plant's
         states (this plant restarted and counts from 0 again, the old controller's answers
@@ -109,9 +110,11 @@ class CommandBuffer:
         return (self._held.mass_flow_1, self._held.mass_flow_2)
 
     def restart(self, first_step: int) -> None:
-        """Forget every command, and take none that answers a state before ``first_step``
-        (the plant was reset: answers to its old states must not drive the new one; the
-        valves stay closed until a new state is answered)."""
+        """Forget every command, and take none that answers a state before ``first_step``.
+
+        The plant was reset: answers to its old states must not drive the new one; the valves stay
+        closed until a new state is answered.
+        """
         self._queued.clear()
         self._held = None
         self._first_step = first_step
