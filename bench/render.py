@@ -37,7 +37,7 @@ make bench ARGS="--seconds 20 --output-dir docs/results/bench"   # or --only NAM
 source tools/ros_env.sh && python -m bench.render
 ```
 
-A unit test (`tests/unit/test_benchmarks_page.py`) checks that this page is the rendering of
+A unit test (`tests/test_benchmarks_page.py`) checks that this page is the rendering of
 the committed JSON and that every benchmark has its results committed. What a benchmark
 measures, its baseline and its goals are declared next to it (`BENCHMARK` in its module under
 `bench/`).

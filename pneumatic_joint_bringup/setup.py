@@ -17,6 +17,7 @@ setup(
         ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
     ],
     install_requires=["setuptools"],
+    tests_require=["pytest"],
     zip_safe=True,
     maintainer="Pneumatic joint developers",
     maintainer_email="dev@pneumatic-joint.invalid",

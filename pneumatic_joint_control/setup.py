@@ -14,6 +14,7 @@ setup(
         ("share/" + package_name + "/params", glob("params/*.yaml")),
     ],
     install_requires=["setuptools"],
+    tests_require=["pytest"],
     zip_safe=True,
     maintainer="Pneumatic joint developers",
     maintainer_email="dev@pneumatic-joint.invalid",

@@ -1,6 +1,6 @@
 """Learning on the real (nonlinear, stick-slip) plant, through the offline composition.
 
-The offline path is the ROS path without transport (tests/integration/test_ilc_node.py shows
+The offline path is the ROS path without transport (``integration/test_ilc_node.py`` shows
 both give the same numbers), so these are the product's learning figures.
 """
 

@@ -1,7 +1,7 @@
 """Each node stopped (SIGINT) and killed (SIGKILL) in the middle of a trial, then started again.
 
 Real node executables as separate processes on the session's ROS domain (launch-free, see
-tests/ros_harness.py). To keep the file cheap, one stack per node takes both faults, one after
+``ros_harness.py``). To keep the file cheap, one stack per node takes both faults, one after
 the other (SIGINT first, then SIGKILL of the node started after it; in the learning cases
 each on a trajectory of its own, so that both start from the same state of learning); short
 trajectories, and lockstep where the question allows: only the plant case needs realtime (its

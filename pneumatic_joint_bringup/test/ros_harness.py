@@ -22,7 +22,7 @@ from rclpy.node import Node
 
 from pneumatic_joint_bringup.processes import NodeProcess, executable  # noqa: F401 (re-export)
 
-ROOT = Path(__file__).resolve().parents[1]
+ROOT = Path(__file__).resolve().parents[2]
 INSTALL = ROOT / "install"
 
 

@@ -1,4 +1,4 @@
-"""Fixtures of the launch-free integration tests (see tests/ros_harness.py)."""
+"""Fixtures of the launch-free integration tests (see ``ros_harness.py`` beside them)."""
 
 from __future__ import annotations
 

@@ -11,7 +11,7 @@ from pathlib import Path
 
 import pytest
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = sorted(p.parent.name for p in ROOT.glob("pneumatic_joint_*/package.xml"))
 SIMULATOR = "pneumatic_joint_sim"
 #: Packages that assemble the stack for a run and may therefore need the simulator.

@@ -14,7 +14,7 @@ from pathlib import Path
 
 from rosbags.highlevel import AnyReader
 
-ROOT = Path(__file__).resolve().parents[2]
+ROOT = Path(__file__).resolve().parents[3]
 BEGIN, END = "<!-- by-hand recipe", "<!-- end of by-hand recipe -->"
 TRIALS = 2
 

@@ -25,7 +25,7 @@ segments:
   - {angle_deg: 40.0, move_time: 0.5, hold: 0.5}
   - {angle_deg: 0.0, move_time: 0.5, hold: 0.4}
 """
-SUITE = Path(__file__).resolve().parents[2] / "pneumatic_joint_bringup" / "trajectories"
+SUITE = Path(__file__).resolve().parents[3] / "pneumatic_joint_bringup" / "trajectories"
 
 
 @pytest.fixture
