@@ -41,6 +41,12 @@ def recorder_connected(recorder: NodeProcess, topics) -> bool:
                for topic in topics)
 
 
+def subscribed_by(node: Node, topic: str, name: str) -> bool:
+    """Whether a node called ``name`` subscribes to ``topic`` (the graph as ``node`` sees it;
+    the recorder and the live view subscribe to the ILC's topics too)."""
+    return any(info.node_name == name for info in node.get_subscriptions_info_by_topic(topic))
+
+
 class JointStack:
     """Start the nodes of one joint for ``config``; :meth:`stop` ends them with SIGINT."""
 
@@ -188,9 +194,9 @@ class StackClient:
             # Our own subscriptions connected to the controller's publishers, not only in the
             # graph: a result sent before the connection is lost (discovery can take seconds).
             following = all(sub.get_publisher_count() > 0 for sub in self._follow)
-            return (self.client.service_is_ready() and stepping and following and (
-                not ilc or (node.count_subscribers(f"{prefix}run_event") >= 2
-                and node.count_subscribers(f"{prefix}trial_result") >= 2)))
+            return (self.client.service_is_ready() and stepping and following
+                    and (not ilc or all(subscribed_by(node, f"{prefix}{topic}", "ilc")
+                                        for topic in ("run_event", "trial_result"))))
 
         self.watch_states()
         self.spin_until(ready, timeout, "the joint stack to come up", check)
