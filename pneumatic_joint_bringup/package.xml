@@ -3,7 +3,7 @@
 <package format="3">
   <name>pneumatic_joint_bringup</name>
   <version>0.1.0</version>
-  <description>Runs of the pneumatic joint stack: the experiment command (offline, lockstep, realtime), the suite, the convergence report, the demo; the per-joint configuration and the middleware profile.</description>
+  <description>Runs of the pneumatic joint stack: the experiment command (offline, lockstep, realtime), the suite, the convergence report, the demo, the live view in Foxglove; the per-joint configuration and the middleware profile.</description>
   <maintainer email="dev@pneumatic-joint.invalid">Pneumatic joint developers</maintainer>
   <license>Apache-2.0</license>
 
@@ -24,9 +24,11 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-matplotlib</exec_depend>
   <exec_depend>python3-rosbags-pip</exec_depend>
+  <exec_depend>python3-foxglove-sdk-pip</exec_depend>
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-websockets</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -14,6 +14,7 @@ setup(
         ("share/" + package_name + "/config", glob("config/*.yaml") + glob("config/*.xml")),
         ("share/" + package_name + "/trajectories", glob("trajectories/*.yaml")),
         ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
+        ("share/" + package_name + "/foxglove", glob("foxglove/*.json")),
     ],
     install_requires=["setuptools"],
     zip_safe=True,
@@ -23,6 +24,7 @@ setup(
     license="Apache-2.0",
     entry_points={"console_scripts": [
         "experiment = pneumatic_joint_bringup.experiment:main",
+        "live_view = pneumatic_joint_bringup.live_view:main",
         "report = pneumatic_joint_bringup.report:main",
         "run_client = pneumatic_joint_bringup.run_client:main",
         "suite = pneumatic_joint_bringup.suite:main",

@@ -1,0 +1,112 @@
+"""ROS 2 node ``live_view``: a joint stack's topics live in Foxglove, over its WebSocket protocol.
+
+Subscribes ``joint_states`` (sensor_msgs/JointState), ``trial_sample``, ``trial_result``,
+``run_event`` and ``feedforward_table``; all names are relative, so ``-r __ns:=/wrist`` views
+the stack under ``/wrist``. Serves them with the Foxglove SDK's WebSocket server on 127.0.0.1
+only (the stack keeps all its traffic on loopback), port ``port``, as JSON channels named as the
+resolved topics (``/trial_result``, ``/wrist/trial_result``) with the messages' own field names
+(``live_view_channels``): the layout ``share/pneumatic_joint_bringup/foxglove/
+pneumatic_joint.layout.json`` fits a live stack of the root namespace as well as its bag.
+
+In Foxglove: Open connection > Foxglove WebSocket > ``ws://127.0.0.1:8765``.
+
+- ``trial_sample`` comes at the control rate (1 kHz): only the samples whose index k is a
+  multiple of ``trial_sample_decimation`` are forwarded. The samples are taken by a thread of
+  their own (``message_loop``), in batches, not one executor callback each.
+- The streams (``joint_states``, ``trial_sample``) are subscribed best effort: a viewer that
+  falls behind loses samples instead of making the stack's publishers resend them.
+- A message is converted only while a Foxglove client subscribes to its channel.
+- SIGINT, SIGTERM and SIGHUP stop the server and the node cleanly (exit 0); a port that cannot
+  be bound ends it with exit code 2 and a one-line message.
+"""
+
+from __future__ import annotations
+
+import functools
+import sys
+from pathlib import Path
+
+import foxglove
+from rclpy.node import Node
+from rclpy.qos import QoSProfile, ReliabilityPolicy
+from sensor_msgs.msg import JointState
+
+from pneumatic_joint_bringup.live_view_channels import LIVE_TOPICS
+from pneumatic_joint_msgs.msg import FeedforwardTable, RunEvent, TrialResult, TrialSample
+from pneumatic_joint_runtime.message_loop import MessageLoop
+from pneumatic_joint_runtime.node_main import run_node
+from pneumatic_joint_runtime.ros_parameters import ParamSpec, declare_parameters
+from pneumatic_joint_runtime.topic_qos import LATCHED_QOS, TRIAL_QOS
+
+#: The only address the server listens on.
+HOST = "127.0.0.1"
+DEFAULT_PORT = 8765
+#: The Foxglove layout the package installs, in its share directory.
+LAYOUT = Path("foxglove") / "pneumatic_joint.layout.json"
+# The streams, best effort: a live view may lose a sample; it never holds a publisher back.
+LIVE_STREAM_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT)
+
+PARAMETERS = [
+    ParamSpec("port", DEFAULT_PORT, f"TCP port of the Foxglove WebSocket server on {HOST} "
+              "(0: any free port; the log says which).", 0, 65535, read_only=True),
+    ParamSpec("trial_sample_decimation", 10, "Forward only the trial samples whose index k is "
+              "a multiple of this: trial_sample streams at the control rate (1 kHz), and "
+              "every 10th sample is plenty to watch without overloading this node or "
+              "Foxglove.", 1, 1000, read_only=True),
+]
+
+
+class LiveViewNode(Node):
+    """The bridge: each live topic's messages, as JSON, on its channel of the server."""
+
+    def __init__(self) -> None:
+        super().__init__("live_view")
+        p = declare_parameters(self, PARAMETERS)
+        self.decimation = p["trial_sample_decimation"]
+        # This node's channels go to this node's server only. The context is kept: once it is
+        # gone, the server advertises no channel to a client (foxglove-sdk 0.30).
+        self.sinks = foxglove.Context()
+        try:
+            self.server = foxglove.start_server(name=self.get_fully_qualified_name(),
+                                                host=HOST, port=p["port"], context=self.sinks)
+        except RuntimeError as exc:  # the port is taken
+            raise ValueError(f"cannot serve on {HOST}:{p['port']}: {exc}") from None
+        self.channels = {topic: foxglove.Channel(self.resolve_topic_name(topic),
+                                                 schema=fmt.schema(), context=self.sinks)
+                         for topic, fmt in LIVE_TOPICS.items()}
+        for msg_type, topic, qos in ((JointState, "joint_states", LIVE_STREAM_QOS),
+                                     (TrialResult, "trial_result", TRIAL_QOS),
+                                     (RunEvent, "run_event", LATCHED_QOS),
+                                     (FeedforwardTable, "feedforward_table", LATCHED_QOS)):
+            self.create_subscription(msg_type, topic, functools.partial(self.forward, topic),
+                                     qos)
+        self.sample_loop = MessageLoop(self, TrialSample, "trial_sample", LIVE_STREAM_QOS,
+                                       self._on_sample)
+        self.get_logger().info(
+            f"Foxglove WebSocket server on ws://{HOST}:{self.server.port} (channels "
+            f"{', '.join(c.topic() for c in self.channels.values())}; the trial samples "
+            f"with k a multiple of {self.decimation})")
+        self.sample_loop.start()
+
+    def forward(self, topic: str, msg) -> None:
+        """Log ``msg`` of ``topic`` on its channel, if a client subscribes to it."""
+        channel = self.channels[topic]
+        if channel.has_sinks():
+            channel.log(LIVE_TOPICS[topic].to_dict(msg))
+
+    def _on_sample(self, msg: TrialSample) -> None:
+        """(Loop thread.) Forward one sample in ``decimation``."""
+        if msg.k % self.decimation == 0:
+            self.forward("trial_sample", msg)
+
+    def shutdown(self) -> None:
+        self.sample_loop.stop()
+        self.server.stop()
+
+
+def main(args=None) -> int:
+    return run_node(LiveViewNode, "live_view", (ValueError,), args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())
