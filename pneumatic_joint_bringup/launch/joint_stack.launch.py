@@ -1,6 +1,7 @@
 """Launch one joint stack on a full ROS 2 install: plant, controller, ILC and, with
-``record:=DIR``, the recorder; the same nodes with the same parameters as the stack module
-starts as processes (``pneumatic_joint_bringup.stack_nodes``).
+``record:=DIR``, the recorder, with ``live_view:=true`` the Foxglove bridge; the same nodes with
+the same parameters as the stack module starts as processes
+(``pneumatic_joint_bringup.stack_nodes``).
 
     ros2 launch pneumatic_joint_bringup joint_stack.launch.py mode:=lockstep law:=feedback \\
         profile:=default_joint namespace:=/wrist record:=runs/bag table_dir:=runs/tables
@@ -26,6 +27,7 @@ ARGUMENTS = {
     "namespace": ("", "Namespace of the whole stack (empty: the root)."),
     "record": ("", "Bag directory of the recorder (empty: no recorder)."),
     "table_dir": ("", "Directory of the ILC's persisted tables (empty: the ILC's default)."),
+    "live_view": ("false", "true: the Foxglove bridge too (ws://127.0.0.1:8765)."),
 }
 
 
@@ -34,7 +36,8 @@ def nodes_for(values: dict[str, str]) -> list[NodeSpec]:
     config = ExperimentConfig(mode=values["mode"], law=values["law"], profile=values["profile"])
     return stack_nodes(config, config_file(GAINS_FILE), learning_file(),
                        table_dir=Path(values["table_dir"]) if values["table_dir"] else None,
-                       bag=Path(values["record"]) if values["record"] else None)
+                       bag=Path(values["record"]) if values["record"] else None,
+                       live_view=values["live_view"].lower() == "true")
 
 
 def generate_launch_description():

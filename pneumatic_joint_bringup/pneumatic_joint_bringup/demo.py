@@ -5,7 +5,8 @@ Starts plant, controller, ilc and recorder as separate processes (lockstep by de
 default trajectory with learning on, prints one line per trial, stops every process with
 SIGINT, and leaves ``runs/<timestamp>/`` with the bag, ``report.json``, ``report.md`` and the
 plots (paper Fig. 7a-c). Learned tables persist in ``runs/tables``: a second demo continues
-learning where the first stopped, unless ``--fresh``.
+learning where the first stopped, unless ``--fresh``. ``--live-view`` starts the Foxglove
+bridge (``live_view``) beside the stack, to watch the run live in Foxglove.
 """
 
 from __future__ import annotations
@@ -24,6 +25,8 @@ from pneumatic_joint_bringup.experiment import (
     watchdog_timeout,
 )
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig, report, resolve_cycle
+from pneumatic_joint_bringup.joint_config import share_dir
+from pneumatic_joint_bringup.live_view import DEFAULT_PORT, HOST, LAYOUT
 from pneumatic_joint_bringup.report import load_trials_from_bag, write_report
 from pneumatic_joint_bringup.stack import own_domain, run_stack
 from pneumatic_joint_description.profile import load_profile
@@ -52,6 +55,9 @@ def main(argv=None) -> int:
                         help="record every topic of the stack (plant_state, valve_command too)")
     parser.add_argument("--runs", type=Path, default=Path("runs"),
                         help="where runs/<timestamp>/ and runs/tables go")
+    parser.add_argument("--live-view", action="store_true",
+                        help=f"serve the run to Foxglove on ws://{HOST}:{DEFAULT_PORT} (the "
+                             "live_view bridge)")
     add_watchdog_option(parser)
     args = parser.parse_args(argv)
     try:
@@ -69,11 +75,14 @@ def main(argv=None) -> int:
         print(f"demo: forgot the learned table of {trajectory_id}")
     print(f"demo: {config.trials} trials of the default trajectory, law {config.law}, "
           f"{config.mode} mode; plant, controller, ilc and recorder as processes", flush=True)
+    if args.live_view:
+        print(f"demo: live view: in Foxglove, Open connection > Foxglove WebSocket > "
+              f"ws://{HOST}:{DEFAULT_PORT}; layout {share_dir() / LAYOUT}", flush=True)
     started = time.monotonic()
     with own_domain():
         tid, trials = run_stack(config, run_dir / "logs", print_trial, table_dir=tables,
                                 bag=run_dir / "bag", bag_topics=None if args.record_all
-                                else list(DEMO_TOPICS))
+                                else list(DEMO_TOPICS), live_view=args.live_view)
     result = report(config, tid, trials, wall_time_s=round(time.monotonic() - started, 1))
     (run_dir / "report.json").write_text(json.dumps(result, indent=2) + "\n")
     note = aborted_note(len(trials), config.trials, run_dir / "logs")

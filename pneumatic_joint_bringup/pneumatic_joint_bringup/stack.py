@@ -53,7 +53,7 @@ class JointStack:
     def __init__(self, config: ExperimentConfig, log_dir: Path, namespace: str | None = None,
                  table_dir: Path | None = None, bag: Path | None = None,
                  ilc: bool = True, bag_topics: list[str] | None = None,
-                 controller_params: dict | None = None) -> None:
+                 controller_params: dict | None = None, live_view: bool = False) -> None:
         # /clock is global by nature; a namespaced lockstep stack keeps its time to itself.
         remaps = {"/clock": f"{namespace.rstrip('/')}/clock"} if namespace else None
         self.processes: list[NodeProcess] = []
@@ -64,7 +64,7 @@ class JointStack:
             self.record_topics = [prefix + t for t in RUN_RECORD_TOPICS
                                   if bag_topics is None or t in bag_topics]
         nodes = stack_nodes(config, write_gains(config, log_dir), learning_file(), table_dir,
-                            bag, bag_topics, ilc, controller_params)
+                            bag, bag_topics, ilc, controller_params, live_view)
         try:
             for node in nodes:
                 self.processes.append(NodeProcess(node.package, node.executable, log_dir,
@@ -264,12 +264,14 @@ def resident_sizes(stack: JointStack, client: StackClient, request: RunTrajector
 
 def run_stack(config: ExperimentConfig, log_dir: Path, on_trial=None, namespace=None,
               table_dir: Path | None = None, bag: Path | None = None,
-              bag_topics: list[str] | None = None,
-              timeout: float = 3600.0) -> tuple[str, list[dict]]:
-    """Start a stack, run ``config`` through the service, stop the stack; (id, trials)."""
+              bag_topics: list[str] | None = None, timeout: float = 3600.0,
+              live_view: bool = False) -> tuple[str, list[dict]]:
+    """Start a stack (with the Foxglove bridge if ``live_view``), run ``config`` through the
+    service, stop the stack; (id, trials)."""
     context = rclpy.Context()
     rclpy.init(context=context)
-    stack = JointStack(config, log_dir, namespace, table_dir, bag, bag_topics=bag_topics)
+    stack = JointStack(config, log_dir, namespace, table_dir, bag, bag_topics=bag_topics,
+                       live_view=live_view)
     client = StackClient(context, namespace or "")
     try:
         client.wait_ready(check=stack.check_running)

@@ -10,9 +10,10 @@ from pathlib import Path
 
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 
-# The recorder and the ILC are off the lockstep loop's critical path (plant <-> controller;
-# the ILC computes between trials, when the loop waits for it anyway): on a 2-core machine a
-# lower CPU priority keeps them from taking the loop's core. Their queues hold 10 s of samples.
+# The recorder, the ILC and the live view are off the lockstep loop's critical path (plant <->
+# controller; the ILC computes between trials, when the loop waits for it anyway): on a 2-core
+# machine a lower CPU priority keeps them from taking the loop's core. The recorder's and the
+# ILC's queues hold 10 s of samples; the live view may lose some.
 OFF_PATH_NICENESS = 5
 
 
@@ -36,7 +37,8 @@ class NodeSpec:
 def stack_nodes(config: ExperimentConfig, gains_file: Path | str, learning_file: Path | str,
                 table_dir: Path | None = None, bag: Path | None = None,
                 bag_topics: list[str] | None = None, ilc: bool = True,
-                controller_params: dict | None = None) -> list[NodeSpec]:
+                controller_params: dict | None = None,
+                live_view: bool = False) -> list[NodeSpec]:
     """The nodes that run ``config`` (lockstep unless ``config.mode`` is realtime), the
     recorder first (when ``bag`` is given) so that it sees every message of the run.
 
@@ -49,6 +51,8 @@ def stack_nodes(config: ExperimentConfig, gains_file: Path | str, learning_file:
         bag_topics: Topics the recorder records; None: its default set.
         ilc: Whether the stack has an ILC.
         controller_params: Further controller parameters (they win).
+        live_view: Whether the stack has the Foxglove bridge (``live_view``, on its default
+            port).
     """
     mode = "realtime" if config.mode == "realtime" else "lockstep"
     nodes = []
@@ -82,4 +86,6 @@ def stack_nodes(config: ExperimentConfig, gains_file: Path | str, learning_file:
         if table_dir is not None:
             params["table_dir"] = str(table_dir)
         nodes.append(NodeSpec("pneumatic_joint_ilc", "ilc", params, OFF_PATH_NICENESS))
+    if live_view:
+        nodes.append(NodeSpec("pneumatic_joint_bringup", "live_view", {}, OFF_PATH_NICENESS))
     return nodes

@@ -14,6 +14,7 @@ import pytest
 
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.joint_config import GAINS_FILE, config_file, learning_file
+from pneumatic_joint_bringup.live_view import DEFAULT_PORT, HOST
 from pneumatic_joint_bringup.stack_nodes import stack_nodes
 
 LAUNCH_FILE = Path(__file__).resolve().parents[2] / "pneumatic_joint_bringup" / "launch" / \
@@ -36,7 +37,7 @@ def test_the_launch_file_loads_without_launch_and_has_the_documented_arguments()
     module = launch_module()
     assert not {m for m in set(sys.modules) - before if m.split(".")[0] in ("launch",
                                                                            "launch_ros")}
-    assert {"mode", "law", "namespace", "record", "profile", "table_dir"} <= set(
+    assert {"mode", "law", "namespace", "record", "profile", "table_dir", "live_view"} <= set(
         module.ARGUMENTS)
 
 
@@ -65,6 +66,18 @@ def test_arguments_reach_the_nodes(tmp_path):
     assert by_name["ilc"]["table_dir"] == str(tmp_path / "tables")
     with pytest.raises(ValueError, match="mode"):
         module.nodes_for(defaults(module, mode="fast"))
+
+
+def test_live_view_adds_the_foxglove_bridge_on_its_default_port():
+    module = launch_module()
+    nodes = module.nodes_for(defaults(module, live_view="true"))
+    assert [n.executable for n in nodes] == ["plant", "controller", "ilc", "live_view"]
+    bridge = nodes[-1]
+    assert bridge.package == "pneumatic_joint_bringup" and bridge.parameters == {}
+    assert bridge.niceness > 0  # off the loop's critical path
+    assert f"ws://{HOST}:{DEFAULT_PORT}" in module.ARGUMENTS["live_view"][1]
+    assert nodes == stack_nodes(ExperimentConfig(mode="lockstep"), config_file(GAINS_FILE),
+                                learning_file(), live_view=True)
 
 
 def test_the_launch_description_declares_the_arguments():
