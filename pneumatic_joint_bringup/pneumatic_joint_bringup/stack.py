@@ -46,13 +46,21 @@ def recorder_connected(recorder: NodeProcess, topics) -> bool:
                for topic in topics)
 
 
+def subscribed_by(node: Node, topic: str, name: str) -> bool:
+    """Whether a node called ``name`` subscribes to ``topic``, in the graph as ``node`` sees it.
+
+    By name, not by count: the recorder and the live view subscribe to the ILC's topics too.
+    """
+    return any(info.node_name == name for info in node.get_subscriptions_info_by_topic(topic))
+
+
 class JointStack:
     """Start the nodes of one joint for ``config``; :meth:`stop` ends them with SIGINT."""
 
     def __init__(self, config: ExperimentConfig, log_dir: Path, namespace: str | None = None,
                  table_dir: Path | None = None, bag: Path | None = None,
                  ilc: bool = True, bag_topics: list[str] | None = None,
-                 controller_params: dict | None = None) -> None:
+                 controller_params: dict | None = None, live_view: bool = False) -> None:
         # /clock is global by nature; a namespaced lockstep stack keeps its time to itself.
         remaps = {"/clock": f"{namespace.rstrip('/')}/clock"} if namespace else None
         self.processes: list[NodeProcess] = []
@@ -63,7 +71,7 @@ class JointStack:
             self.record_topics = [prefix + t for t in RUN_RECORD_TOPICS
                                   if bag_topics is None or t in bag_topics]
         nodes = stack_nodes(config, write_gains(config, log_dir), learning_file(), table_dir,
-                            bag, bag_topics, ilc, controller_params)
+                            bag, bag_topics, ilc, controller_params, live_view)
         try:
             for node in nodes:
                 self.processes.append(NodeProcess(node.package, node.executable, log_dir,
@@ -204,9 +212,9 @@ class StackClient:
             # Our own subscriptions connected to the controller's publishers, not only in the
             # graph: a result sent before the connection is lost (discovery can take seconds).
             following = all(sub.get_publisher_count() > 0 for sub in self._follow)
-            return (self.client.service_is_ready() and stepping and following and (
-                not ilc or (node.count_subscribers(f"{prefix}run_event") >= 2
-                and node.count_subscribers(f"{prefix}trial_result") >= 2)))
+            return (self.client.service_is_ready() and stepping and following
+                    and (not ilc or all(subscribed_by(node, f"{prefix}{topic}", "ilc")
+                                        for topic in ("run_event", "trial_result"))))
 
         self.watch_states()
         self.spin_until(ready, timeout, "the joint stack to come up", check)
@@ -281,12 +289,16 @@ def resident_sizes(stack: JointStack, client: StackClient, request: RunTrajector
 
 def run_stack(config: ExperimentConfig, log_dir: Path, on_trial=None, namespace=None,
               table_dir: Path | None = None, bag: Path | None = None,
-              bag_topics: list[str] | None = None,
-              timeout: float = 3600.0) -> tuple[str, list[dict]]:
-    """Start a stack, run ``config`` through the service, stop the stack; (id, trials)."""
+              bag_topics: list[str] | None = None, timeout: float = 3600.0,
+              live_view: bool = False) -> tuple[str, list[dict]]:
+    """Start a stack, run ``config`` through the service, stop the stack; (id, trials).
+
+    With ``live_view`` the stack has the Foxglove bridge.
+    """
     context = rclpy.Context()
     rclpy.init(context=context)
-    stack = JointStack(config, log_dir, namespace, table_dir, bag, bag_topics=bag_topics)
+    stack = JointStack(config, log_dir, namespace, table_dir, bag, bag_topics=bag_topics,
+                       live_view=live_view)
     client = StackClient(context, namespace or "")
     try:
         client.wait_ready(check=stack.check_running)
