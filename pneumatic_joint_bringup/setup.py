@@ -15,6 +15,7 @@ setup(
         ("share/" + package_name + "/config/params", glob("config/params/*.yaml")),
         ("share/" + package_name + "/trajectories", glob("trajectories/*.yaml")),
         ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
+        ("share/" + package_name + "/params", glob("params/*.yaml")),
         ("share/" + package_name + "/foxglove", glob("foxglove/*.json")),
     ],
     install_requires=["setuptools"],

@@ -26,7 +26,7 @@ from pneumatic_joint_bringup.experiment import (
 )
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig, report, resolve_cycle
 from pneumatic_joint_bringup.joint_config import share_dir
-from pneumatic_joint_bringup.live_view import DEFAULT_PORT, HOST, LAYOUT
+from pneumatic_joint_bringup.live_view import HOST, LAYOUT, default_port
 from pneumatic_joint_bringup.report.bag_reader import load_trials_from_bag
 from pneumatic_joint_bringup.report.markdown import write_report
 from pneumatic_joint_bringup.stack import own_domain, run_stack
@@ -57,7 +57,7 @@ def main(argv=None) -> int:
     parser.add_argument("--runs", type=Path, default=Path("runs"),
                         help="where runs/<timestamp>/ and runs/tables go")
     parser.add_argument("--live-view", action="store_true",
-                        help=f"serve the run to Foxglove on ws://{HOST}:{DEFAULT_PORT} (the "
+                        help=f"serve the run to Foxglove on ws://{HOST}:{default_port()} (the "
                              "live_view bridge)")
     add_watchdog_option(parser)
     args = parser.parse_args(argv)
@@ -78,7 +78,7 @@ def main(argv=None) -> int:
           f"{config.mode} mode; plant, controller, ilc and recorder as processes", flush=True)
     if args.live_view:
         print(f"demo: live view: in Foxglove, Open connection > Foxglove WebSocket > "
-              f"ws://{HOST}:{DEFAULT_PORT}; layout {share_dir() / LAYOUT}", flush=True)
+              f"ws://{HOST}:{default_port()}; layout {share_dir() / LAYOUT}", flush=True)
     started = time.monotonic()
     with own_domain():
         tid, trials = run_stack(config, run_dir / "logs", print_trial, table_dir=tables,

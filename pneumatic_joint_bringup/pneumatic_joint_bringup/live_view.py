@@ -24,6 +24,7 @@ from __future__ import annotations
 
 import functools
 import sys
+from functools import cache
 from pathlib import Path
 
 import foxglove
@@ -35,25 +36,26 @@ from pneumatic_joint_bringup.live_view_channels import LIVE_TOPICS
 from pneumatic_joint_msgs.msg import FeedforwardTable, RunEvent, TrialResult, TrialSample
 from pneumatic_joint_runtime.message_loop import MessageLoop
 from pneumatic_joint_runtime.node_main import run_node
-from pneumatic_joint_runtime.ros_parameters import ParamSpec, declare_parameters
+from pneumatic_joint_runtime.parameter_schema import ParameterSchema, package_schema
+from pneumatic_joint_runtime.ros_parameters import declare_parameters
 from pneumatic_joint_runtime.topic_qos import LATCHED_QOS, TRIAL_QOS
 
 #: The only address the server listens on.
 HOST = "127.0.0.1"
-DEFAULT_PORT = 8765
 #: The Foxglove layout the package installs, in its share directory.
 LAYOUT = Path("foxglove") / "pneumatic_joint.layout.json"
 # The streams, best effort: a live view may lose a sample; it never holds a publisher back.
 LIVE_STREAM_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFORT)
 
-PARAMETERS = [
-    ParamSpec("port", DEFAULT_PORT, f"TCP port of the Foxglove WebSocket server on {HOST} "
-              "(0: any free port; the log says which).", 0, 65535, read_only=True),
-    ParamSpec("trial_sample_decimation", 10, "Forward only the trial samples whose index k is "
-              "a multiple of this: trial_sample streams at the control rate (1 kHz), and "
-              "every 10th sample is plenty to watch without overloading this node or "
-              "Foxglove.", 1, 1000, read_only=True),
-]
+@cache
+def live_view_parameters() -> ParameterSchema:
+    """The schema of the live view node (``params/live_view_parameters.yaml``)."""
+    return package_schema("pneumatic_joint_bringup", "params/live_view_parameters.yaml")
+
+
+def default_port() -> int:
+    """The server's port unless the ``port`` parameter says otherwise."""
+    return live_view_parameters().defaults()["port"]
 
 
 class LiveViewNode(Node):
@@ -61,7 +63,7 @@ class LiveViewNode(Node):
 
     def __init__(self) -> None:
         super().__init__("live_view")
-        p = declare_parameters(self, PARAMETERS)
+        p = declare_parameters(self, live_view_parameters())
         self.decimation = p["trial_sample_decimation"]
         # This node's channels go to this node's server only. The context is kept: once it is
         # gone, the server advertises no channel to a client (foxglove-sdk 0.30).

@@ -13,6 +13,7 @@ import argparse
 import sys
 from pathlib import Path
 
+from pneumatic_joint_bringup.live_view import live_view_parameters
 from pneumatic_joint_control.controller_parameters import controller_parameters
 from pneumatic_joint_ilc.ilc_parameters import ilc_parameters
 from pneumatic_joint_recorder.recorder_parameters import recorder_parameters
@@ -23,7 +24,8 @@ from pneumatic_joint_sim.plant_parameters import plant_parameters
 NODES = (("pneumatic_joint_sim", plant_parameters),
          ("pneumatic_joint_control", controller_parameters),
          ("pneumatic_joint_ilc", ilc_parameters),
-         ("pneumatic_joint_recorder", recorder_parameters))
+         ("pneumatic_joint_recorder", recorder_parameters),
+         ("pneumatic_joint_bringup", live_view_parameters))
 DEFAULT_OUTPUT = Path("docs/parameters.md")
 
 HEADER = """\

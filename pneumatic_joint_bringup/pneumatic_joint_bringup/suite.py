@@ -145,7 +145,7 @@ def summary_markdown(rows: list[dict]) -> str:
         lines.append(f"| {law} | {joint} | {len(group)} | {statistics.median(red):.1f}× | "
                      f"{min(red):.1f}× | {_fmt(statistics.median(rms) if rms else None, '.3f')} "
                      f"| {_fmt(max(step) if step else None, '.2f')} | "
-                     f"`suite --laws {law} --joints {joint} --output-dir DIR` |")
+                     f"`suite --laws {law} --joints {joint}` |")
     return "\n".join(lines) + "\n"
 
 

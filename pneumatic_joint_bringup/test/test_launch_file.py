@@ -14,7 +14,7 @@ import pytest
 
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.joint_config import GAINS_FILE, config_file, learning_file
-from pneumatic_joint_bringup.live_view import DEFAULT_PORT, HOST
+from pneumatic_joint_bringup.live_view import HOST, default_port
 from pneumatic_joint_bringup.stack_nodes import stack_nodes
 
 LAUNCH_FILE = Path(__file__).resolve().parents[2] / "pneumatic_joint_bringup" / "launch" / \
@@ -75,7 +75,7 @@ def test_live_view_adds_the_foxglove_bridge_on_its_default_port():
     bridge = nodes[-1]
     assert bridge.package == "pneumatic_joint_bringup" and bridge.parameters == {}
     assert bridge.niceness > 0  # off the loop's critical path
-    assert f"ws://{HOST}:{DEFAULT_PORT}" in module.ARGUMENTS["live_view"][1]
+    assert f"ws://{HOST}:{default_port()}" in module.ARGUMENTS["live_view"][1]
     assert nodes == stack_nodes(ExperimentConfig(mode="lockstep"), config_file(GAINS_FILE),
                                 learning_file(), live_view=True)
 
