@@ -25,19 +25,34 @@ Foxglove, ``rosbags`` and ``mcap_ros2`` read them. The reference is rosbag2's ow
 
 The type hash (``RIHS01_…``) comes from the ``.json`` type description rosidl installs beside
 the ``.msg``. Packages are found with ``ament_index_python`` (``AMENT_PREFIX_PATH``).
+
+When the file system refuses a write (any ``OSError``: ENOSPC, EDQUOT, EFBIG, EIO …) the bag
+keeps what is on disk and is closed at once (:class:`BagStorageError` says what it holds): the
+MCAP file is cut back to the end of its last complete record (a record the mcap ``Writer``
+buffered, such as the open chunk, is lost whole, never half written), then ended with a footer
+without summary if that still fits (a valid MCAP file that readers scan linearly; otherwise a
+linear read reaches its last record), and ``metadata.yaml`` counts exactly the messages in the
+files. Its room is kept from the start: ``metadata.yaml.tmp`` holds :data:`METADATA_RESERVE`
+bytes until the bag is closed (a killed recorder leaves it behind) and is overwritten in place
+by the metadata, then renamed, so that a full disk still takes them.
 """
 
 from __future__ import annotations
 
+import contextlib
+import errno
+import io
 import os
 import re
 import threading
-from collections.abc import Iterable, Mapping
+from collections import deque
+from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
+from typing import NoReturn
 
 import yaml
-from mcap.writer import CompressionType, Writer
+from mcap.writer import CompressionType, IndexType, Writer
 
 try:
     from mcap.writer import LIBRARY_IDENTIFIER as _MCAP_LIBRARY
@@ -59,6 +74,11 @@ NO_MESSAGE_START = 2**63 - 1
 # rmw's RMW_DURATION_INFINITE as rosbag2 writes it ({sec, nsec}).
 INFINITE_DURATION = {"sec": 9223372036, "nsec": 854775807}
 MAX_DEFINITION_DEPTH = 50  # ROSBAG2_CPP_LOCAL_MESSAGE_DEFINITION_SOURCE_MAX_RECURSION_DEPTH
+# Bytes kept on disk for metadata.yaml while the bag is open (a bag of the stack's nine topics
+# and a hundred split files needs about a third of it).
+METADATA_RESERVE = 64 * 1024
+# What the bag file hands the OS at a time (the size of Python's own file buffer).
+WRITE_BUFFER_SIZE = io.DEFAULT_BUFFER_SIZE
 
 # rosbag2_storage_mcap's storage presets (SetOptionsForPreset). The Python mcap writer cannot
 # choose a zstd level nor switch the chunk and summary CRCs separately, so the presets map to the
@@ -87,6 +107,49 @@ DELIMITER = "=" * 80 + "\n"
 
 class BagWriterError(RuntimeError):
     """The bag cannot be written as asked (unknown topic, closed bag, bad option)."""
+
+
+# How the last file of a bag the file system stopped ends (BagStorageError.ending).
+ENDS_WITH_SUMMARY = "summary"  # closed as usual (summary, footer)
+ENDS_WITH_FOOTER = "footer"  # a valid MCAP file without summary: readers scan it linearly
+ENDS_WITH_RECORD = "record"  # its last complete record: a linear read reaches it, then EOF
+ENDS_UNKNOWN = "unknown"  # not cut back or not synced: it may end in a partial record
+
+
+class BagStorageError(BagWriterError):
+    """The file system refused a write: the bag was closed with what is on disk.
+
+    Attributes:
+        error: The ``OSError`` of the file system (ENOSPC, EDQUOT, EFBIG, EIO …).
+        path: The file it refused.
+        messages_on_disk: Messages in the bag's files, as ``metadata.yaml`` counts them.
+        messages_lost: Messages given to :meth:`Rosbag2McapWriter.write` (the one that met
+            the refusal included) that are not on disk: in the refused write, the open chunk or
+            the buffer.
+        reason: The error in a few words: strerror, errno name and number.
+        ending: How the bag's last file ends: ``ENDS_WITH_SUMMARY``, ``ENDS_WITH_FOOTER``,
+            ``ENDS_WITH_RECORD`` or ``ENDS_UNKNOWN``.
+        metadata_error: Why ``metadata.yaml`` could not be written, or None when it was.
+    """
+
+    def __init__(self, error: OSError, path: Path, messages_on_disk: int, messages_lost: int,
+                 ending: str, metadata_error: OSError | None) -> None:
+        self.error, self.path = error, path
+        self.messages_on_disk, self.messages_lost = messages_on_disk, messages_lost
+        self.ending, self.metadata_error = ending, metadata_error
+        name = errno.errorcode.get(error.errno, "?")
+        self.reason = f"{error.strerror or error} ({name}, errno {error.errno})"
+        file_end = {ENDS_WITH_SUMMARY: "is complete",
+                    ENDS_WITH_FOOTER: "ends with a footer (no summary: readers scan it)",
+                    ENDS_WITH_RECORD: "ends with its last complete record (no footer: read "
+                                      "it linearly)",
+                    ENDS_UNKNOWN: "may end in a partial record (it could not be cut back "
+                                  "or synced)"}[ending]
+        metadata = "metadata.yaml written" if metadata_error is None else \
+            f"metadata.yaml NOT written ({metadata_error.strerror or metadata_error})"
+        super().__init__(f"{path}: {self.reason}: the bag holds "
+                         f"{messages_on_disk} messages ({messages_lost} lost with the refused "
+                         f"write), its last file {file_end}; {metadata}")
 
 
 class DefinitionNotFoundError(LookupError):
@@ -285,15 +348,91 @@ class _File:
                 "message_count": self.message_count}
 
 
+class _RecordFile:
+    """The file an mcap ``Writer`` writes a bag file into: buffered, and cut back to a
+    complete record when the file system refuses a write.
+
+    The writer marks the end of each of its mcap calls (:meth:`mark`), where the file holds
+    whole records. ``complete`` is the last mark up to which the OS has taken every byte;
+    after an ``OSError`` :meth:`cut` truncates the file there (a short write leaves part of a
+    record on disk, and a later record would not make it readable again).
+
+    Attributes:
+        path: The file.
+        complete: Bytes from the file's start up to the end of its last complete record on
+            disk (taken by the OS; :meth:`sync` makes them durable).
+    """
+
+    def __init__(self, path: Path) -> None:
+        self.path = path
+        self._fd = os.open(path, os.O_WRONLY | os.O_CREAT | os.O_TRUNC, 0o666)
+        self._buffer = bytearray()
+        self._written = 0  # bytes the OS has taken
+        self._marks: deque[int] = deque()  # marks beyond ``complete``, in order
+        self.complete = 0
+
+    def write(self, data: bytes) -> int:
+        self._buffer += data
+        if len(self._buffer) >= WRITE_BUFFER_SIZE:
+            self.flush()
+        return len(data)
+
+    def tell(self) -> int:
+        return self._written + len(self._buffer)
+
+    def mark(self) -> int:
+        """The file holds whole records up to here: returns this offset."""
+        end = self._written + len(self._buffer)
+        if not self._buffer:  # the OS has it all
+            self.complete = end
+        elif end > (self._marks[-1] if self._marks else self.complete):
+            self._marks.append(end)
+        return end
+
+    def flush(self) -> None:
+        """Hand what is buffered to the OS (no fsync). Raises the OSError of a refused write."""
+        try:
+            while self._buffer:
+                taken = os.write(self._fd, self._buffer)  # may be short: a full disk
+                del self._buffer[:taken]
+                self._written += taken
+        finally:
+            self._advance()
+
+    def _advance(self) -> None:
+        while self._marks and self._marks[0] <= self._written:
+            self.complete = self._marks.popleft()
+
+    def cut(self) -> None:
+        """Drop what is buffered and truncate the file to ``complete``."""
+        self._buffer.clear()
+        self._marks.clear()
+        os.ftruncate(self._fd, self.complete)
+        os.lseek(self._fd, self.complete, os.SEEK_SET)
+        self._written = self.complete
+
+    def sync(self) -> None:
+        os.fsync(self._fd)
+
+    def close(self) -> None:
+        if self._fd >= 0:
+            fd, self._fd = self._fd, -1
+            os.close(fd)
+
+
 @dataclass
 class _OpenFile:
-    stream: object
+    stream: _RecordFile
     writer: Writer
-    chunked: bool
     channel_ids: dict[str, int] = field(default_factory=dict)
     schema_ids: dict[str, int] = field(default_factory=dict)
     pending: int = 0  # bytes of the open chunk (not yet in the stream), uncompressed
-    last_tell: int = 0
+    accepted: int = 0  # messages handed to the mcap Writer for this file
+    # Messages in the open chunk, in the Writer's memory: (topic, log time).
+    unplaced: list[tuple[_Topic, int]] = field(default_factory=list)
+    # Messages in the stream not yet known to be on disk: (end of their record(s), topic, time).
+    placed: deque[tuple[int, _Topic, int]] = field(default_factory=deque)
+    finished: bool = False  # the Writer has written the summary and the footer
 
 
 class Rosbag2McapWriter:
@@ -304,6 +443,12 @@ class Rosbag2McapWriter:
     current file holds that many bytes (bytes written plus the open chunk), as
     ``ros2 bag record --max-bag-size`` does. ``close()`` finishes the MCAP file (summary with
     statistics and indexes) and writes ``metadata.yaml``; it is idempotent. Thread-safe.
+
+    Every call that writes (``add_topic``, ``write``, ``close``) raises
+    :class:`BagStorageError` when the file system refuses a write; the bag is then closed
+    with what is on disk (see the module's docstring), and later writes raise
+    :class:`BagWriterError`. ``message_count`` and ``metadata()`` count the messages on disk:
+    while the bag is open, not those still buffered or in the open chunk.
     """
 
     def __init__(self, bag_dir: Path | str, storage_preset: str = "none",
@@ -337,6 +482,8 @@ class Rosbag2McapWriter:
         self._files: list[_File] = []
         self._open: _OpenFile | None = None
         self._closed = False
+        self._accepted = 0  # messages write() has taken
+        self._metadata_tmp.write_bytes(b"\n" * METADATA_RESERVE)
         self._open_next_file()
 
     # -- public API -----------------------------------------------------------------------------
@@ -355,6 +502,10 @@ class Rosbag2McapWriter:
     @property
     def metadata_path(self) -> Path:
         return self.path / "metadata.yaml"
+
+    @property
+    def _metadata_tmp(self) -> Path:
+        return self.path / "metadata.yaml.tmp"
 
     def has_topic(self, name: str) -> bool:
         return name in self._topics
@@ -396,23 +547,21 @@ class Rosbag2McapWriter:
             log_time_ns = int(log_time_ns)
             if log_time_ns < 0:
                 raise BagWriterError(f"negative log time {log_time_ns}")
-            if self.max_bag_size_bytes and self._files[-1].message_count \
+            self._accepted += 1
+            if self.max_bag_size_bytes and self._open.accepted \
                     and self._current_size() >= self.max_bag_size_bytes:
                 self._split()
             current = self._open
             data = bytes(cdr_bytes)
-            before = current.stream.tell()
+            current.unplaced.append((info, log_time_ns))
+            current.accepted += 1
             # Sequence 0, as rosbag2 Jazzy writes it.
-            current.writer.add_message(
-                channel_id=current.channel_ids[topic], log_time=log_time_ns, data=data,
-                publish_time=log_time_ns if publish_time_ns is None else int(publish_time_ns),
-                sequence=0)
-            if current.chunked:
-                after = current.stream.tell()
-                current.pending = 0 if after != before else \
-                    current.pending + _MESSAGE_RECORD_OVERHEAD + len(data)
-            info.message_count += 1
-            self._files[-1].add(log_time_ns)
+            self._mcap(current.writer.add_message,
+                       channel_id=current.channel_ids[topic], log_time=log_time_ns, data=data,
+                       publish_time=log_time_ns if publish_time_ns is None
+                       else int(publish_time_ns), sequence=0)
+            if current.unplaced:  # in the open chunk
+                current.pending += _MESSAGE_RECORD_OVERHEAD + len(data)
 
     def close(self) -> None:
         """Finish the current file and write metadata.yaml. Calling it again does nothing."""
@@ -421,7 +570,11 @@ class Rosbag2McapWriter:
                 return
             self._closed = True
             self._close_current_file()
-            self._write_metadata_yaml()
+            try:
+                self._write_metadata_yaml()
+            except OSError as exc:
+                raise BagStorageError(exc, self.metadata_path, self.message_count, 0,
+                                      ENDS_WITH_SUMMARY, exc) from exc
 
     def metadata(self) -> dict:
         """The content of metadata.yaml (as of now)."""
@@ -470,32 +623,67 @@ class Rosbag2McapWriter:
         current = self._open
         return current.stream.tell() + current.pending
 
+    def _mcap(self, call: Callable, *args, **kwargs):
+        """``call`` (a method of the open file's mcap Writer), then what it put on disk.
+
+        A call that moved the stream on has written the open chunk, if there is one: every
+        call but ``add_metadata``, which is only made while no message waits in a chunk.
+        """
+        current = self._open
+        stream = current.stream
+        before = stream.tell()
+        try:
+            result = call(*args, **kwargs)
+        except OSError as exc:
+            self._fail(exc, stream.path)
+        after = stream.mark()
+        if current.unplaced and after != before:
+            current.placed.extend((after, topic, t) for topic, t in current.unplaced)
+            current.unplaced.clear()
+            current.pending = 0
+        if current.placed and current.placed[0][0] <= stream.complete:
+            self._confirm(current)
+        return result
+
+    def _confirm(self, current: _OpenFile) -> None:
+        """Count the messages whose records are on disk now."""
+        file = self._files[-1]
+        while current.placed and current.placed[0][0] <= current.stream.complete:
+            _, topic, log_time = current.placed.popleft()
+            topic.message_count += 1
+            file.add(log_time)
+
     def _open_next_file(self) -> None:
         relative = f"{self.name}_{len(self._files)}.mcap"
-        stream = (self.path / relative).open("wb")
-        options = dict(self._options)
-        writer = Writer(stream, **options)
-        writer.start(profile=PROFILE, library=LIBRARY)
-        self._open = _OpenFile(stream=stream, writer=writer, chunked=options["use_chunking"])
+        try:
+            stream = _RecordFile(self.path / relative)
+        except OSError as exc:
+            if not self._files:  # the bag's first file: an error at the start
+                raise
+            self._fail(exc, self.path / relative)
         self._files.append(_File(path=relative))
+        writer = Writer(stream, **self._options)
+        self._open = _OpenFile(stream=stream, writer=writer)
+        self._mcap(writer.start, profile=PROFILE, library=LIBRARY)
         self._write_rosbag2_record()
         for topic in self._topics.values():
             self._register(topic)
 
     def _write_rosbag2_record(self) -> None:
         # rosbag2_storage_mcap update_metadata(): a "rosbag2" metadata record with ROS_DISTRO.
-        self._open.writer.add_metadata("rosbag2", {"ROS_DISTRO": self.ros_distro})
+        self._mcap(self._open.writer.add_metadata, "rosbag2", {"ROS_DISTRO": self.ros_distro})
 
     def _register(self, topic: _Topic) -> None:
         current = self._open
         schema_id = current.schema_ids.get(topic.type_name)
         if schema_id is None:
-            schema_id = current.writer.register_schema(
-                name=topic.type_name, encoding=topic.definition.encoding,
-                data=topic.definition.text.encode("utf-8"))
+            schema_id = self._mcap(
+                current.writer.register_schema, name=topic.type_name,
+                encoding=topic.definition.encoding, data=topic.definition.text.encode("utf-8"))
             current.schema_ids[topic.type_name] = schema_id
-        current.channel_ids[topic.name] = current.writer.register_channel(
-            topic=topic.name, message_encoding=SERIALIZATION_FORMAT, schema_id=schema_id,
+        current.channel_ids[topic.name] = self._mcap(
+            current.writer.register_channel, topic=topic.name,
+            message_encoding=SERIALIZATION_FORMAT, schema_id=schema_id,
             metadata={"offered_qos_profiles": serialize_qos_profiles(topic.offered_qos_profiles),
                       "topic_type_hash": topic.type_description_hash})
 
@@ -503,20 +691,82 @@ class Rosbag2McapWriter:
         current = self._open
         if current is None:
             return
+        # The open chunk first, so that the last messages are on disk (and counted) even if
+        # the summary then finds the disk full.
+        self._mcap(current.writer.flush)
+        self._write_rosbag2_record()
+        self._mcap(current.writer.finish)
+        self._mcap(current.stream.flush)
+        current.finished = True
         try:
-            self._write_rosbag2_record()
-            current.writer.finish()
-            current.stream.flush()
-            os.fsync(current.stream.fileno())
-        finally:
-            self._open = None
+            current.stream.sync()
             current.stream.close()
+        except OSError as exc:
+            self._fail(exc, current.stream.path)
+        self._open = None
 
     def _split(self) -> None:
         self._close_current_file()
         self._open_next_file()
 
+    def _fail(self, error: OSError, path: Path) -> NoReturn:
+        """Close the bag with what is on disk: the file system refused a write to ``path``."""
+        current, self._open = self._open, None
+        self._closed = True
+        ending = ENDS_WITH_SUMMARY  # no file open: the last one on disk was closed
+        if current is not None:
+            self._confirm(current)
+            ending = _end_after_failure(current)
+            if len(self._files) > 1 and not self._files[-1].message_count:
+                with contextlib.suppress(OSError):  # a split file without a message
+                    (self.path / self._files[-1].path).unlink(missing_ok=True)
+                    self._files.pop()
+                    ending = ENDS_WITH_SUMMARY
+        try:
+            self._write_metadata_yaml()
+            metadata_error = None
+        except OSError as exc:
+            metadata_error = exc
+        raise BagStorageError(error, path, self.message_count,
+                              self._accepted - self.message_count, ending,
+                              metadata_error) from error
+
     def _write_metadata_yaml(self) -> None:
-        tmp = self.metadata_path.with_suffix(".yaml.tmp")
-        tmp.write_text(dump_yaml(self.metadata()), encoding="utf-8")
-        tmp.replace(self.metadata_path)
+        # Over the reserve in metadata.yaml.tmp (no new room needed while the text fits in it),
+        # then renamed.
+        text = dump_yaml(self.metadata()).encode("utf-8")
+        with os.fdopen(os.open(self._metadata_tmp, os.O_WRONLY | os.O_CREAT, 0o666), "wb") as f:
+            f.write(text)
+            f.truncate()
+            f.flush()
+            os.fsync(f.fileno())
+        self._metadata_tmp.replace(self.metadata_path)
+
+
+def _end_after_failure(current: _OpenFile) -> str:
+    """Cut the file back to its last complete record on disk and end it with a footer if
+    that fits; close it. Returns how it ends (``ENDS_WITH_FOOTER`` …)."""
+    stream = current.stream
+    try:
+        if current.finished:  # summary and footer written, then the sync failed
+            return ENDS_UNKNOWN
+        stream.cut()
+        try:
+            # Data end, an empty summary, the footer and the closing magic.
+            Writer(stream, compression=CompressionType.NONE, use_chunking=False,
+                   index_types=IndexType.NONE,
+                   repeat_channels=False, repeat_schemas=False, use_statistics=False,
+                   use_summary_offsets=False).finish()
+            stream.mark()
+            stream.flush()
+            ending = ENDS_WITH_FOOTER
+        except OSError:
+            stream.cut()
+            ending = ENDS_WITH_RECORD
+        stream.sync()
+        return ending
+    except OSError:
+        return ENDS_UNKNOWN
+    finally:
+        with contextlib.suppress(OSError):
+            stream.close()

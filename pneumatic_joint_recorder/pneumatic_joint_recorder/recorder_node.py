@@ -21,6 +21,18 @@ is written by :class:`~pneumatic_joint_recorder.bag_writer.Rosbag2McapWriter` in
   a running stack), closes the bag (MCAP summary, metadata.yaml), prints its path and exits 0.
   rclpy's own signal handler is not installed (it would shut the context down before the bag is
   closed).
+- A write the file system refuses (disk full, quota, file size limit, I/O error: any
+  ``OSError``) stops the recording for good: the error is logged once (errno, file, the
+  messages on disk and those lost with the refused write), the bag is closed at once with what
+  is on disk (see :mod:`~pneumatic_joint_recorder.bag_writer`: the MCAP file cut back to its
+  last complete record and ended with a footer if that fits, ``metadata.yaml`` counting
+  exactly those messages; a bag whose metadata.yaml could not be written says so), and the
+  subscriptions are dropped. The node stays up, answering the stop signals, until it is
+  stopped, and then exits with ``STORAGE_FAILED_EXIT_CODE`` (3): a stack or launch file that
+  treats an exited node as a failed run runs on, and whoever stops the recorder learns from
+  the code that the bag is incomplete.
+- Exit codes: 0 the bag is complete; 2 it could not be started (a bad parameter, the bag
+  directory exists or cannot be created); 3 the storage refused a write (above).
 - The bag path comes only from the ``output`` parameter, never from a message.
 """
 
@@ -50,6 +62,7 @@ from rclpy.signals import SignalHandlerOptions
 
 from pneumatic_joint_recorder.bag_writer import (
     STORAGE_PRESETS,
+    BagStorageError,
     BagWriterError,
     Rosbag2McapWriter,
     qos_profile_dict,
@@ -62,6 +75,7 @@ from pneumatic_joint_runtime.ros_parameters import ParamSpec, declare_parameters
 DEFAULT_TOPICS = ("plant_state", "valve_command", "joint_states", "trial_sample", "trial_result",
                   "feedforward_table", "run_event", "loop_timing", "/clock")
 DRAIN_LIMIT_S = 5.0  # at most this long taking already received messages after a stop signal
+STORAGE_FAILED_EXIT_CODE = 3  # the storage refused a write: the bag holds what was on disk
 
 PARAMETERS = [
     ParamSpec("output", "", "Bag directory to create (it must not exist). Empty: "
@@ -134,6 +148,7 @@ class RecorderNode(Node):
         self._recorded: dict[str, object] = {}
         self._warned: set[tuple[str, str]] = set()
         self.cutoff_ns: int | None = None  # wall time of the stop signal: nothing later
+        self.failure: BagStorageError | None = None  # the refused write that ended recording
         try:
             self._discovery_timer = self.create_timer(p["discovery_period"], self.discover)
             self.get_logger().info(f"recording {', '.join(self.topics)} into {self.bag_path}")
@@ -152,6 +167,8 @@ class RecorderNode(Node):
         """Subscribe to every wanted topic that has a publisher now."""
         types = dict(self.get_topic_names_and_types())
         for topic in self.topics:
+            if self.failure is not None:
+                return
             if topic not in types:
                 continue
             publishers = self.get_publishers_info_by_topic(topic)
@@ -182,7 +199,11 @@ class RecorderNode(Node):
                             f"{sorted(advertised)}, the installed {type_name} is {type_hash}")
         if not type_hash and len(advertised) == 1:
             type_hash = advertised.pop()
-        self.writer.add_topic(topic, type_name, [offered_qos(q) for q in offers], type_hash)
+        try:
+            self.writer.add_topic(topic, type_name, [offered_qos(q) for q in offers], type_hash)
+        except BagStorageError as failure:  # registering can write the open chunk
+            self._stop_recording(failure)
+            return
         qos = subscription_qos(offers, self.queue_depth)
         # A subscription in the graph is not yet connected to the publishers (discovery goes
         # on): what a publisher sent before that is not in the bag. Say when it is connected.
@@ -216,12 +237,29 @@ class RecorderNode(Node):
     def _on_message(self, topic: str, data: bytes, info: dict) -> None:
         # ``info`` must stay a required parameter: rclpy passes the message info only to
         # callbacks that cannot be called with the message alone.
+        if self.failure is not None:
+            return False  # taken by the executor before the subscriptions were dropped
         received = info.get("received_timestamp") or time.time_ns()
         if self.cutoff_ns is not None and received > self.cutoff_ns:
             return False  # arrived after the stop signal
         sent = info.get("source_timestamp") or received
-        self.writer.write(topic, data, received, sent)
+        try:
+            self.writer.write(topic, data, received, sent)
+        except BagStorageError as failure:
+            self._stop_recording(failure)
+            return False
         return True
+
+    def _stop_recording(self, failure: BagStorageError) -> None:
+        """The storage refused a write (the writer has closed the bag): say so once, drop the
+        subscriptions and the discovery, and stay up until stopped."""
+        self.failure = failure
+        self.get_logger().error(f"recording stopped: {failure}; the node exits with "
+                                f"{STORAGE_FAILED_EXIT_CODE} when it is stopped")
+        self._discovery_timer.cancel()
+        for subscription in self._recorded.values():
+            self.destroy_subscription(subscription)
+        self._recorded.clear()
 
     def take_queued(self) -> int:
         """Take and write what the middleware holds now for every subscription, at most
@@ -241,7 +279,10 @@ class RecorderNode(Node):
 
     def _take(self, topic: str, sub):
         """(raw message, info) of the next message queued on ``sub``, or None when none is (or
-        rclpy cannot take it: a publisher killed mid-write; that one is logged and lost)."""
+        rclpy cannot take it: a publisher killed mid-write; that one is logged and lost; or
+        recording has stopped: ``sub`` is gone)."""
+        if self.failure is not None:
+            return None
         try:
             with sub.handle:
                 return sub.handle.take_message(sub.msg_type, sub.raw)
@@ -267,7 +308,10 @@ class RecorderNode(Node):
         return taken
 
     def close(self) -> Path:
-        self.writer.close()
+        try:
+            self.writer.close()
+        except BagStorageError as failure:  # the last chunk, the summary or metadata.yaml
+            self._stop_recording(failure)
         return self.bag_path
 
 
@@ -311,7 +355,12 @@ def main(args=None) -> int:
         if node is not None:
             path = node.close()
             count = node.writer.message_count
-            print(f"recorder: bag {path} ({count} messages)", flush=True)
+            if node.failure is None:
+                print(f"recorder: bag {path} ({count} messages)", flush=True)
+            else:
+                print(f"recorder: bag {path} ({count} messages, incomplete: "
+                      f"{node.failure.reason})", flush=True)
+                code = STORAGE_FAILED_EXIT_CODE
             node.destroy_node()
         rclpy.try_shutdown()
         for sig, handler in previous.items():
