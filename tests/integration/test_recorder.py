@@ -17,7 +17,10 @@ must be in the bag exactly.
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import math
+import resource
 import time
 from functools import reduce
 from pathlib import Path
@@ -25,7 +28,8 @@ from pathlib import Path
 import pytest
 import yaml
 from ament_index_python.packages import get_package_share_directory
-from mcap.reader import make_reader
+from mcap.exceptions import EndOfFile
+from mcap.reader import NonSeekingReader, make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rclpy.duration import Duration
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
@@ -33,7 +37,10 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
+from small_filesystem import mounted_tmpfs
 
+from pneumatic_joint_bringup.processes import NodeProcess
+from pneumatic_joint_bringup.stack import recorder_connected
 from pneumatic_joint_msgs.msg import (
     FeedforwardTable,
     LoopTiming,
@@ -42,6 +49,7 @@ from pneumatic_joint_msgs.msg import (
     TrialSample,
     ValveCommand,
 )
+from pneumatic_joint_recorder.recorder_node import STORAGE_FAILED_EXIT_CODE
 
 pytestmark = pytest.mark.integration
 
@@ -394,3 +402,103 @@ def test_recorder_follows_its_namespace(launch, probe, tmp_path):
     with AnyReader([bag], default_typestore=our_typestore()) as reader:
         ks = [reader.deserialize(raw, c.msgtype).k for c, _, raw in reader.messages()]
     assert ks == list(range(5))
+
+
+def big_table(trial: int) -> FeedforwardTable:
+    """16 kB of a table (2000 samples), ``trial`` its number in the stream."""
+    return FeedforwardTable(trajectory_id="fill", trial=trial, sample_period=1e-3, delay=3,
+                            law="p_type", convergence_bound=0.5,
+                            torque=[math.sin(1e-3 * k * (trial + 1)) for k in range(2000)])
+
+
+def read_linearly(path: Path) -> tuple[list[tuple], bool]:
+    """The tables in a bag file by a linear read (no summary, no index), and whether the read
+    ran into the file's end (no footer) rather than ending at its footer."""
+    rows = []
+    decoders = DecoderFactory()
+    with path.open("rb") as f:
+        try:
+            for schema, channel, message in NonSeekingReader(f).iter_messages(
+                    log_time_order=False):
+                decoded = decoders.decoder_for(channel.message_encoding, schema)(message.data)
+                rows.append((channel.topic, message.log_time,
+                             fields("/feedforward_table", decoded)))
+        except EndOfFile:
+            return rows, True
+    return rows, False
+
+
+@pytest.mark.parametrize("storage", ["tmpfs", "fsize"])
+def test_recorder_on_a_full_storage_keeps_what_is_on_disk(ros_domain, probe, tmp_path, storage):
+    """The recorder writes its bag to a storage that fills up while the test publishes 6.4 MB
+    of tables; the storage is
+
+    - "tmpfs": a 2 MiB tmpfs mounted for the test (ENOSPC). Mounting needs root, as a
+      loop-mounted image would (so that is no way out where this is refused): this case skips,
+      saying why, where mounting is not permitted;
+    - "fsize": a 1 MiB RLIMIT_FSIZE set on the running recorder (``prlimit``, before it is sent
+      anything; EFBIG, Python ignores SIGXFSZ), possible on any Linux.
+
+    The recorder logs the refusal once (errno, messages on disk), stays up until SIGINT, then
+    exits with its documented code and no traceback. The bag holds a prefix of the stream
+    without a gap, which a linear read finds whole (and rosbags too when the file has its
+    footer), and metadata.yaml counts exactly it.
+    """
+    count = 400
+    with contextlib.ExitStack() as cleanup:
+        if storage == "tmpfs":
+            directory = cleanup.enter_context(mounted_tmpfs(tmp_path / "disk", 2 << 20))
+            refused = errno.ENOSPC
+        else:
+            directory, refused = tmp_path, errno.EFBIG
+        bag = directory / "bag"
+        recorder = NodeProcess("pneumatic_joint_recorder", "recorder", tmp_path / "logs",
+                               {"output": str(bag), "discovery_period": 0.2})
+        cleanup.callback(recorder.stop)  # before the tmpfs is unmounted
+        if storage == "fsize":
+            resource.prlimit(recorder.pid, resource.RLIMIT_FSIZE, (1 << 20, 1 << 20))
+        pub = probe.node.create_publisher(
+            FeedforwardTable, "feedforward_table",
+            QoSProfile(depth=count, reliability=ReliabilityPolicy.RELIABLE))
+        probe.spin_until(lambda: pub.get_subscription_count() >= 1
+                         and recorder_connected(recorder, ["/feedforward_table"]), 30.0,
+                         "the recorder to connect to the table publisher")
+        sent = [big_table(i) for i in range(count)]
+        for msg in sent:
+            pub.publish(msg)
+        assert pub.wait_for_all_acked(Duration(seconds=30))  # or the recorder left
+        probe.spin_until(lambda: "recording stopped" in recorder.output()
+                         or not recorder.running(), 30.0,
+                         "the recorder to say that recording stopped")
+        assert recorder.running(), recorder.output()  # up until it is stopped
+        code = recorder.stop()
+        output = recorder.output()
+        assert code == STORAGE_FAILED_EXIT_CODE, output
+        assert "Traceback" not in output, output
+        assert output.count("recording stopped") == 1, output
+        name = errno.errorcode[refused]
+        assert f"({name}, errno {refused})" in output, output
+        assert "metadata.yaml written" in output, output
+
+        meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+        n = meta["message_count"]
+        assert f"recorder: bag {bag} ({n} messages, incomplete: " in output, output
+        assert f"the bag holds {n} messages" in output, output
+        assert 0 < n < count
+        assert sorted(p.name for p in bag.iterdir()) == ["bag_0.mcap", "metadata.yaml"]
+        assert meta["relative_file_paths"] == ["bag_0.mcap"]
+        assert meta["files"][0]["message_count"] == n
+        assert [(t["topic_metadata"]["name"], t["message_count"])
+                for t in meta["topics_with_message_count"]] == [("/feedforward_table", n)]
+        rows, truncated = read_linearly(bag / "bag_0.mcap")
+        assert truncated == ("ends with its last complete record" in output), output
+        assert [row for _, _, row in rows] \
+            == [fields("/feedforward_table", m) for m in sent[:n]]  # a prefix, no gap
+        times = [t for _, t, _ in rows]
+        assert meta["starting_time"]["nanoseconds_since_epoch"] == min(times)
+        assert meta["duration"]["nanoseconds"] == max(times) - min(times)
+        if not truncated:  # a valid MCAP file (footer, no summary): rosbags reads the bag
+            with AnyReader([bag], default_typestore=our_typestore()) as reader:
+                assert [c.msgcount for c in reader.connections] == [n]
+                assert [(c.topic, t, fields(c.topic, reader.deserialize(raw, c.msgtype)))
+                        for c, t, raw in reader.messages()] == rows

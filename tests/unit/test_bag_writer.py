@@ -1,23 +1,36 @@
-"""The rosbag2 (Jazzy) MCAP bag writer alone: layout, schema text, metadata, size splitting."""
+"""The rosbag2 (Jazzy) MCAP bag writer alone: layout, schema text, metadata, size splitting,
+and a bag on a storage that refuses writes."""
 
 from __future__ import annotations
 
+import contextlib
+import errno
 import json
+import os
+import random
+import resource
+from collections import Counter
 from pathlib import Path
 
 import pytest
 import yaml
 from ament_index_python.packages import get_package_share_directory
-from mcap.reader import make_reader
+from mcap.exceptions import EndOfFile
+from mcap.reader import NonSeekingReader, make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rclpy.serialization import serialize_message
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
+from small_filesystem import mounted_tmpfs
 
 from pneumatic_joint_msgs.msg import PlantState
 from pneumatic_joint_recorder.bag_writer import (
     DELIMITER,
+    ENDS_WITH_FOOTER,
+    ENDS_WITH_RECORD,
+    ENDS_WITH_SUMMARY,
     NO_MESSAGE_START,
+    BagStorageError,
     BagWriterError,
     Rosbag2McapWriter,
     message_definition,
@@ -29,6 +42,8 @@ from pneumatic_joint_recorder.bag_writer import (
 STRING = "std_msgs/msg/String"
 PLANT_STATE = "pneumatic_joint_msgs/msg/PlantState"
 T0 = 1_700_000_000_000_000_000
+_os_write = os.write
+END_RECORDS = 13 + 29 + 8  # bytes of an MCAP file's data end, footer and closing magic
 
 
 def installed(type_name: str, ext: str) -> Path:
@@ -254,3 +269,223 @@ def test_refuses_what_rosbag2_refuses(tmp_path):
     with Rosbag2McapWriter(tmp_path / "unknown") as writer, \
             pytest.raises(BagWriterError, match="add_topic"):
         writer.write("/never_added", b"", T0)
+
+
+# --- a storage that refuses writes ---------------------------------------------------------------
+def text_messages(count: int, size: int = 150, seed: int = 3) -> list[tuple[str, int, bytes]]:
+    """(topic, log time, CDR) of ``count`` std_msgs/String of random letters on two topics, log
+    times increasing (rosbags reads an unindexed file only in time order)."""
+    store, rng = typestore(), random.Random(seed)
+    rows = []
+    for i in range(count):
+        text = "".join(rng.choices("abcdefghijklmnopqrstuvwxyz0123456789", k=size))
+        rows.append(("/a" if i % 3 else "/b", T0 + 1000 * i,
+                     bytes(store.serialize_cdr(store.types[STRING](data=text), STRING))))
+    return rows
+
+
+def fill(writer: Rosbag2McapWriter, messages) -> tuple[int, BagStorageError | None]:
+    """Write ``messages`` until the storage refuses: (messages given to write(), the error),
+    or (all of them, None)."""
+    writer.add_topic("/a", STRING)
+    writer.add_topic("/b", STRING)
+    for i, (topic, t, data) in enumerate(messages):
+        try:
+            writer.write(topic, data, t, t - 7)
+        except BagStorageError as failure:
+            return i + 1, failure
+    return len(messages), None
+
+
+def read_file(path: Path, ending: str) -> list[tuple[str, int, bytes]]:
+    """(topic, log time, data) of a bag file in file order: indexed when it has a summary,
+    else a linear scan (which, without a footer, runs into the end of the file)."""
+    with path.open("rb") as f:
+        if ending == ENDS_WITH_RECORD:
+            rows = []
+            with pytest.raises(EndOfFile):  # no footer: the read runs into the file's end
+                for _, channel, message in NonSeekingReader(f).iter_messages(
+                        log_time_order=False):
+                    rows.append((channel.topic, message.log_time, message.data))
+            return rows
+        reader = make_reader(f)
+        assert (reader.get_summary() is None) == (ending == ENDS_WITH_FOOTER)
+        return [(channel.topic, message.log_time, message.data)
+                for _, channel, message in reader.iter_messages(log_time_order=False)]
+
+
+def check_bag_holds_a_prefix(writer: Rosbag2McapWriter, messages, given: int,
+                             failure: BagStorageError) -> int:
+    """The closed bag's files hold exactly the first N messages written, metadata.yaml says
+    so, and the error counts them; returns N."""
+    bag = writer.path
+    assert writer.closed
+    with pytest.raises(BagWriterError, match="closed"):
+        writer.write("/a", messages[0][2], T0)
+    writer.close()  # nothing more to do
+    assert failure.metadata_error is None and "metadata.yaml written" in str(failure)
+    assert failure.ending in (ENDS_WITH_SUMMARY, ENDS_WITH_FOOTER, ENDS_WITH_RECORD)
+    meta = metadata_of(bag)
+    n = meta["message_count"]
+    assert n == failure.messages_on_disk == writer.message_count
+    assert failure.messages_lost == given - n
+    assert sorted(p.name for p in bag.iterdir()) \
+        == sorted([*meta["relative_file_paths"], "metadata.yaml"])
+    read = []
+    for info in meta["files"]:
+        last = info is meta["files"][-1]
+        rows = read_file(bag / info["path"], failure.ending if last else ENDS_WITH_SUMMARY)
+        assert len(rows) == info["message_count"]
+        if rows:
+            times = [t for _, t, _ in rows]
+            assert info["starting_time"]["nanoseconds_since_epoch"] == min(times)
+            assert info["duration"]["nanoseconds"] == max(times) - min(times)
+        read += rows
+    assert read == messages[:n]  # exactly what was written, up to a point
+    assert {t["topic_metadata"]["name"]: t["message_count"]
+            for t in meta["topics_with_message_count"]} \
+        == {"/a": 0, "/b": 0} | dict(Counter(topic for topic, _, _ in messages[:n]))
+    if n:
+        assert meta["starting_time"]["nanoseconds_since_epoch"] == messages[0][1]
+        assert meta["duration"]["nanoseconds"] == messages[n - 1][1] - messages[0][1]
+    if failure.ending != ENDS_WITH_RECORD:  # every file a valid MCAP file: rosbags reads it
+        with AnyReader([bag]) as reader:
+            assert {c.topic: c.msgcount for c in reader.connections if c.msgcount} \
+                == dict(Counter(topic for topic, _, _ in messages[:n]))
+            assert [(c.topic, t, bytes(raw)) for c, t, raw in reader.messages()] \
+                == messages[:n]
+    return n
+
+
+class LimitedDisk:
+    """``os.write`` for a bag's .mcap files as on a file system with room for ``capacity``
+    bytes of them: a write that does not fit is short (what fits), the next one is refused with
+    ENOSPC, as Linux does; truncating a file gives its room back, unless ``keeps_full`` (another
+    process takes it): then every write after the first refusal is refused."""
+
+    def __init__(self, bag: Path, capacity: int, keeps_full: bool) -> None:
+        self.bag, self.capacity, self.keeps_full = bag, capacity, keeps_full
+        self.refused = False
+
+    def __call__(self, fd: int, data) -> int:
+        try:
+            target = os.readlink(f"/proc/self/fd/{fd}")
+        except OSError:
+            target = ""
+        if not (target.startswith(str(self.bag)) and target.endswith(".mcap")):
+            return _os_write(fd, data)
+        free = self.capacity - sum(p.stat().st_size for p in self.bag.glob("*.mcap"))
+        if free <= 0 or (self.refused and self.keeps_full):
+            self.refused = True
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC))
+        return _os_write(fd, bytes(data[:free]))
+
+
+def mcap_bytes(bag: Path) -> int:
+    return sum(p.stat().st_size for p in bag.glob("*.mcap"))
+
+
+@pytest.mark.parametrize("keeps_full", [False, True], ids=["room_freed", "kept_full"])
+@pytest.mark.parametrize("where", [0.3, 0.75, "close"])
+@pytest.mark.parametrize(("preset", "split"), [("none", 0), ("none", 8192), ("fastwrite", 0),
+                                               ("fastwrite", 8192), ("zstd_fast", 0)])
+def test_a_full_disk_leaves_a_readable_prefix_and_its_metadata(tmp_path, monkeypatch, preset,
+                                                               split, where, keeps_full):
+    """The disk fills up at a point of the bag (30 % or 75 % into the bag's bytes, or at
+    close, in the summary): the writer cuts the file back to its last complete record (the
+    chunk or buffer in the refused write is lost whole), ends it with a footer when there is
+    room, closes the bag and writes metadata.yaml with exactly what is on disk."""
+    messages = text_messages(400)
+    options = {"storage_preset": preset, "max_bag_size_bytes": split, "chunk_size": 2048}
+    reference = Rosbag2McapWriter(tmp_path / "reference", **options)
+    fill(reference, messages)
+    reference.close()
+    size = mcap_bytes(tmp_path / "reference")
+    capacity = size - 20 if where == "close" else int(size * where)
+    bag = tmp_path / "bag"
+    disk = LimitedDisk(bag, capacity, keeps_full)
+    monkeypatch.setattr(os, "write", disk)
+    writer = Rosbag2McapWriter(bag, **options)
+    given, failure = fill(writer, messages)
+    if where == "close":
+        assert given == len(messages) and failure is None
+        with pytest.raises(BagStorageError) as refused:
+            writer.close()
+        failure = refused.value
+    monkeypatch.undo()
+    assert failure is not None and failure.error.errno == errno.ENOSPC
+    assert "ENOSPC" in str(failure) and str(bag) in str(failure)
+    if keeps_full and failure.ending != ENDS_WITH_SUMMARY:  # the last file was refused
+        assert failure.ending == ENDS_WITH_RECORD  # the footer was refused too
+    if failure.ending == ENDS_WITH_RECORD and not keeps_full:
+        assert capacity - mcap_bytes(bag) < END_RECORDS  # the cut freed too little for it
+    n = check_bag_holds_a_prefix(writer, messages, given, failure)
+    assert 0 < n < len(messages) or where == "close"
+    if where == "close" and not split:
+        assert n == len(messages) and failure.messages_lost == 0  # all chunks were on disk
+
+
+def test_metadata_that_cannot_be_written_is_reported(tmp_path, monkeypatch):
+    """When even metadata.yaml is refused (its reserve gone), the error says so."""
+    messages = text_messages(50)
+    bag = tmp_path / "bag"
+    writer = Rosbag2McapWriter(bag, storage_preset="fastwrite")
+    fill(writer, messages[:10])
+    (bag / "metadata.yaml.tmp").unlink()
+    real_open = os.open
+
+    def refuse_metadata(path, flags, *args):
+        if str(path).endswith("metadata.yaml.tmp"):
+            raise OSError(errno.ENOSPC, os.strerror(errno.ENOSPC), str(path))
+        return real_open(path, flags, *args)
+
+    monkeypatch.setattr(os, "write", LimitedDisk(bag, mcap_bytes(bag) + 10, keeps_full=True))
+    monkeypatch.setattr(os, "open", refuse_metadata)
+    with pytest.raises(BagStorageError) as refused:
+        for topic, t, data in messages[10:]:
+            writer.write(topic, data, t)
+        writer.close()
+    monkeypatch.undo()
+    failure = refused.value
+    assert failure.metadata_error is not None and failure.metadata_error.errno == errno.ENOSPC
+    assert "metadata.yaml NOT written" in str(failure)
+    assert not (bag / "metadata.yaml").exists()
+    assert writer.closed
+
+
+@contextlib.contextmanager
+def file_size_limit(limit: int):
+    """RLIMIT_FSIZE (soft) on this process while the block runs: a write past ``limit`` bytes
+    of a file fails with EFBIG (Python ignores SIGXFSZ)."""
+    soft, hard = resource.getrlimit(resource.RLIMIT_FSIZE)
+    resource.setrlimit(resource.RLIMIT_FSIZE, (limit, hard))
+    try:
+        yield
+    finally:
+        resource.setrlimit(resource.RLIMIT_FSIZE, (soft, hard))
+
+
+@pytest.mark.parametrize("preset", ["none", "fastwrite", "zstd_fast"])
+@pytest.mark.parametrize("storage", ["tmpfs", "fsize"])
+def test_a_really_full_storage_leaves_a_readable_bag(tmp_path, preset, storage):
+    """A real refusal: "tmpfs", a 1 MiB tmpfs mounted for the test (ENOSPC; root only, the
+    test skips where mounting is not permitted); "fsize", a 1 MiB RLIMIT_FSIZE on this process
+    while the bag is written (EFBIG; possible anywhere). 4 MiB of messages go to a bag there,
+    which keeps a prefix of them that mcap and rosbags read, and its metadata.yaml."""
+    messages = text_messages(16_000, size=250)
+    if storage == "tmpfs":
+        place, limit, expected = mounted_tmpfs(tmp_path / "disk", 1 << 20), \
+            contextlib.nullcontext(), errno.ENOSPC
+    else:
+        place, limit, expected = contextlib.nullcontext(tmp_path), file_size_limit(1 << 20), \
+            errno.EFBIG
+    with place as directory:
+        with limit:
+            writer = Rosbag2McapWriter(directory / "bag", storage_preset=preset)
+            given, failure = fill(writer, messages)
+        assert failure is not None and failure.error.errno == expected
+        assert failure.ending in (ENDS_WITH_FOOTER, ENDS_WITH_RECORD)
+        n = check_bag_holds_a_prefix(writer, messages, given, failure)
+        assert 0 < n < len(messages)
+        with pytest.raises(BagWriterError):  # nothing more is recorded
+            writer.add_topic("/c", STRING)
