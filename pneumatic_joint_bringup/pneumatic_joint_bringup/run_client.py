@@ -9,7 +9,7 @@
 
 Waits for the controller's ``run_trajectory`` service (and, with learning, for the ILC), calls
 it, prints one line per ``trial_result`` of the run and returns when its ``run_event`` says it
-ended. ``--stop`` calls the controller's ``stop`` service instead. Exit status: 0 the run
+ended. ``--stop`` calls the controller's ``controller/stop`` service instead. Exit status: 0 the run
 finished (or the stop was done), 1 it was stopped or aborted (the reason is printed), 2 the
 request was refused or the stack did not answer in time.
 """
@@ -56,7 +56,7 @@ def request_of(args: argparse.Namespace) -> RunTrajectory.Request:
 
 
 def stop(client: StackClient) -> int:
-    service = client.node.create_client(Trigger, f"{client.prefix}stop")
+    service = client.node.create_client(Trigger, f"{client.prefix}controller/stop")
     client.spin_until(service.service_is_ready, READY_TIMEOUT, "the controller's stop service")
     future = service.call_async(Trigger.Request())
     client.spin_until(future.done, READY_TIMEOUT, "the stop response")

@@ -3,8 +3,9 @@
 Subscribes ``plant_state`` (PlantState) and ``feedforward_table`` (FeedforwardTable, reliable +
 transient local); publishes ``valve_command`` (ValveCommand), ``trial_sample`` (TrialSample,
 one per control step of a trial), ``trial_result`` (TrialResult) and, in realtime mode,
-``loop_timing`` (LoopTiming). Services: ``run_trajectory`` (RunTrajectory) and ``stop``
-(std_srvs/Trigger). All names are relative: ``-r __ns:=/wrist`` namespaces a whole stack.
+``loop_timing`` (LoopTiming). Services: ``run_trajectory`` (RunTrajectory) and ``~/stop``
+(std_srvs/Trigger; node-scoped, ``controller/stop``, so that it collides with no other
+software's ``stop``). All names are relative: ``-r __ns:=/wrist`` namespaces a whole stack.
 Parameters: ``controller_parameters`` (docs/parameters.md); the gains are parameters, or come
 from ``gains_file``.
 
@@ -84,8 +85,14 @@ class ControllerNode(Node):
         super().__init__("controller")
         schema = controller_parameters()
         p = declare_parameters(self, schema.without(GAIN_NAMES))
-        if p["mode"] == "lockstep":  # the plant owns time and publishes /clock
-            self.set_parameters([rclpy.parameter.Parameter("use_sim_time", value=True)])
+        # In lockstep the plant owns time and publishes /clock: the node runs on it, unless
+        # use_sim_time was given explicitly (rclpy has no public way to ask), which is honoured.
+        if p["mode"] == "lockstep":
+            if "use_sim_time" not in self._parameter_overrides:
+                self.set_parameters([rclpy.parameter.Parameter("use_sim_time", value=True)])
+            elif not self.get_parameter("use_sim_time").value:
+                self.get_logger().warning("lockstep with use_sim_time:=false as given: the "
+                                          "node's stamps are wall time, not the plant's /clock")
         self.profile = load_profile(p["profile"])
         from_file = file_gain_values(p["gains_file"], self.profile.name)
         gains = gains_of(declare_parameters(self, schema.select(GAIN_NAMES), from_file))
@@ -132,7 +139,7 @@ class ControllerNode(Node):
         self.create_subscription(FeedforwardTable, "feedforward_table", self._on_table,
                                  LATCHED_QOS)
         self.create_service(RunTrajectory, "run_trajectory", self._on_run)
-        self.create_service(Trigger, "stop", self._on_stop)
+        self.create_service(Trigger, "~/stop", self._on_stop)
         if self.mode == "lockstep":
             # Wall time: simulated time stands still while the plant waits for us.
             self.create_timer(0.01, self._check_lockstep_waits,

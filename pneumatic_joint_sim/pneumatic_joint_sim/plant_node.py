@@ -108,7 +108,7 @@ class PlantNode(Node):
         else:  # taken by the loop thread
             self._command_sub = loop_subscription(self, ValveCommand, "valve_command",
                                                   STREAM_SUBSCRIPTION_QOS)
-        self.create_service(Trigger, "reset", self._on_reset)
+        self.create_service(Trigger, "~/reset", self._on_reset)
         self.get_logger().info(
             f"plant '{profile.name}' in {self.mode} mode at {p['rate_hz']:.0f} Hz, "
             f"friction {'on' if profile.friction.enabled else 'off'}, "

@@ -81,7 +81,7 @@ def test_reset_service_returns_the_joint_to_its_initial_state(launch, probe):
     launch("pneumatic_joint_sim", "plant", params={"mode": "lockstep"})
     states = drive_lockstep(probe, 300)
     assert abs(states[-1][1]) > 1e-3
-    client = probe.node.create_client(Trigger, "reset")
+    client = probe.node.create_client(Trigger, "plant/reset")
     response = probe.call(client, Trigger.Request())
     assert response.success
     after = []

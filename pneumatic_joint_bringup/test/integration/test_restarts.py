@@ -178,7 +178,7 @@ def spin_for(client: StackClient, seconds: float, what: str) -> None:
 
 def call_stop(client: StackClient) -> None:
     """The controller's stop service: ends the run (a running trial aborted)."""
-    stop = client.node.create_client(Trigger, "stop")
+    stop = client.node.create_client(Trigger, "controller/stop")
     assert stop.wait_for_service(timeout_sec=10)
     future = stop.call_async(Trigger.Request())
     client.spin_until(future.done, 10, "the stop service")
