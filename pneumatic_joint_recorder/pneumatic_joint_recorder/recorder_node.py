@@ -129,6 +129,9 @@ class RecorderNode(Node):
         self.bag_path = self.writer.path
         self._recorded: dict[str, object] = {}
         self._warned: set[tuple[str, str]] = set()
+        # Under use_sim_time a message's log time is the node clock's (/clock) at receipt, as
+        # `ros2 bag record --use-sim-time` writes it; the stop cut-off stays on wall time.
+        self.sim_time = self.get_parameter("use_sim_time").value
         self.cutoff_ns: int | None = None  # wall time of the stop signal: nothing later
         self.failure: BagStorageError | None = None  # the refused write that ended recording
         try:
@@ -225,8 +228,9 @@ class RecorderNode(Node):
         if self.cutoff_ns is not None and received > self.cutoff_ns:
             return False  # arrived after the stop signal
         sent = info.get("source_timestamp") or received
+        logged = self.get_clock().now().nanoseconds if self.sim_time else received
         try:
-            self.writer.write(topic, data, received, sent)
+            self.writer.write(topic, data, logged, sent)
         except BagStorageError as failure:
             self._stop_recording(failure)
             return False
@@ -346,10 +350,10 @@ def main(args=None) -> int:
             path = node.close()
             count = node.writer.message_count
             if node.failure is None:
-                print(f"recorder: bag {path} ({count} messages)", flush=True)
+                node.get_logger().info(f"bag {path} ({count} messages)")
             else:
-                print(f"recorder: bag {path} ({count} messages, incomplete: "
-                      f"{node.failure.reason})", flush=True)
+                node.get_logger().error(f"bag {path} ({count} messages, incomplete: "
+                                        f"{node.failure.reason})")
                 code = STORAGE_FAILED_EXIT_CODE
             node.destroy_node()
         rclpy.try_shutdown()

@@ -28,6 +28,7 @@ from pathlib import Path
 import pytest
 import yaml
 from ament_index_python.packages import get_package_share_directory
+from builtin_interfaces.msg import Time
 from mcap.exceptions import EndOfFile
 from mcap.reader import NonSeekingReader, make_reader
 from mcap_ros2.decoder import DecoderFactory
@@ -287,7 +288,7 @@ def test_recorded_lockstep_run_reads_back_with_rosbags_and_mcap(launch, probe, t
     code = recorder.stop()
     output = recorder.log_path.read_text(errors="replace")
     assert code == 0, output
-    assert f"recorder: bag {bag}" in output
+    assert f"[recorder]: bag {bag}" in output
     wall_end = time.time_ns()
 
     # --- metadata.yaml ---------------------------------------------------------------------
@@ -404,6 +405,31 @@ def test_recorder_follows_its_namespace(launch, probe, tmp_path):
     assert ks == list(range(5))
 
 
+def test_under_use_sim_time_the_log_times_are_clock_times(launch, probe, tmp_path):
+    """With use_sim_time the recorder logs each message at the /clock time of its receipt,
+    as ``ros2 bag record --use-sim-time`` does (here: the clock of a probe, far from now)."""
+    bag = tmp_path / "sim_time_bag"
+    recorder = launch("pneumatic_joint_recorder", "recorder",
+                      params={"output": str(bag), "discovery_period": 0.2,
+                              "use_sim_time": True, "topics": "[trial_sample]"})
+    clock = probe.node.create_publisher(Clock, "/clock", 10)
+    samples = probe.node.create_publisher(TrialSample, "trial_sample", RELIABLE)
+    probe.spin_until(lambda: recorder_subscribed(probe, "/trial_sample")
+                     and samples.get_subscription_count() >= 1
+                     and clock.get_subscription_count() >= 1, 30.0, "the recorder to subscribe")
+    sim_ns = 5_000_000_000  # 5 s of simulated time
+    for k in range(5):
+        clock.publish(Clock(clock=Time(sec=5, nanosec=k * 1_000_000)))
+        time.sleep(0.2)  # the recorder's clock has the time before the sample arrives
+        samples.publish(sample(k))
+    assert samples.wait_for_all_acked(Duration(seconds=10))
+    assert recorder.stop() == 0, recorder.log_path.read_text(errors="replace")
+    with AnyReader([bag], default_typestore=our_typestore()) as reader:
+        times = [t for _, t, _ in reader.messages()]
+    assert len(times) == 5
+    assert all(sim_ns <= t < sim_ns + 1_000_000_000 for t in times), times
+
+
 def big_table(trial: int) -> FeedforwardTable:
     """16 kB of a table (2000 samples), ``trial`` its number in the stream."""
     return FeedforwardTable(trajectory_id="fill", trial=trial, sample_period=1e-3, delay=3,
@@ -482,7 +508,7 @@ def test_recorder_on_a_full_storage_keeps_what_is_on_disk(ros_domain, probe, tmp
 
         meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
         n = meta["message_count"]
-        assert f"recorder: bag {bag} ({n} messages, incomplete: " in output, output
+        assert f"]: bag {bag} ({n} messages, incomplete: " in output, output
         assert f"the bag holds {n} messages" in output, output
         assert 0 < n < count
         assert sorted(p.name for p in bag.iterdir()) == ["bag_0.mcap", "metadata.yaml"]

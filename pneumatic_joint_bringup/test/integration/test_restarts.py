@@ -861,7 +861,7 @@ def test_recorders_stopped_and_killed_mid_run(own_domain_context, tmp_path):
           f"{(max(times) - signalled) / 1e6:.1f} ms after the signal, closed "
           f"{(closed - signalled) / 1e6:.0f} ms after it")
     # Counts agree: the recorder's own, metadata.yaml, the MCAP summary, both readers.
-    assert f"recorder: bag {bag} ({count} messages)" in interrupted.process.output()
+    assert f"[recorder]: bag {bag} ({count} messages)" in interrupted.process.output()
     assert meta["message_count"] == count == sum(counts.values())
     assert {t: len(m) for t, m in messages.items()} == {t: c for t, c in counts.items() if c}
     assert set(counts) == set(RECORDED)
