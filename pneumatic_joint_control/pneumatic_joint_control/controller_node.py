@@ -78,6 +78,8 @@ MAX_REPETITIONS = 10_000
 # Realtime watchdog: one wake-up counts at most this many periods of the plant's silence (a
 # longer gap between wake-ups is a pause of this process, not the plant's).
 OWN_PAUSE_PERIODS = 5
+#: How often the graph is looked at for a second node of a role of this stack, s (wall).
+DUPLICATE_CHECK_PERIOD = 1.0
 
 
 class ControllerNode(Node):
@@ -148,6 +150,12 @@ class ControllerNode(Node):
             self.get_logger().info(make_process_realtime(p["realtime_priority"]))
             self.timing_pub = self.create_publisher(LoopTiming, "loop_timing", 10)
             self.create_timer(p["timing_report_period"], self._publish_timing)
+        # A second plant, controller or ILC on this stack's topics (a node started twice, two
+        # stacks in one namespace) would drive or teach the joint twice: looked for in the graph
+        # and reported loudly (an error in the log, a warning in run_trajectory's answer).
+        self._duplicates_seen: str | None = None
+        self.create_timer(DUPLICATE_CHECK_PERIOD, self._warn_of_duplicates,
+                          clock=Clock(clock_type=ClockType.STEADY_TIME))
         self.state_loop.start()
         self.get_logger().info(
             f"controller for '{self.profile.name}' in {self.mode} mode at {p['rate_hz']:.0f} Hz "
@@ -191,10 +199,32 @@ class ControllerNode(Node):
                                 f"{cycle.duration:.3f} s) x {request.repetitions}, learning "
                                 f"{'on' if request.learning else 'off'}")
             self.get_logger().info(response.message)
+            # Warned, not refused: a node killed a moment ago stays in the graph for a while.
+            duplicates = self._duplicates()
+            if duplicates is not None:
+                response.message += f"; WARNING: {duplicates}"
+                self.get_logger().error(duplicates)
         else:
             response.message = reason
             self.get_logger().warning(f"run_trajectory rejected: {reason}")
         return response
+
+    def _duplicates(self) -> str | None:
+        """Why the graph shows more than one node of a role of this stack, or None."""
+        found = [f"{count} publishers of {topic} ({role})"
+                 for topic, role in (("valve_command", "controllers"), ("plant_state", "plants"),
+                                     ("feedforward_table", "ILCs"))
+                 if (count := self.count_publishers(topic)) > 1]
+        if not found:
+            return None
+        return (f"more than one node of a role in this namespace: {', '.join(found)}; two "
+                "would drive or teach the joint at once: stop the extra one")
+
+    def _warn_of_duplicates(self) -> None:
+        reason = self._duplicates()
+        if reason is not None and reason != self._duplicates_seen:
+            self.get_logger().error(reason)
+        self._duplicates_seen = reason
 
     @staticmethod
     def _check_request(request: RunTrajectory.Request) -> str | None:

@@ -157,3 +157,23 @@ def test_a_mode_mismatch_is_refused_with_the_reason(launch, probe):
     assert not response.accepted
     assert "the plant runs in lockstep mode, this controller in realtime" in response.message
     assert controller.running()
+
+
+def test_a_second_controller_in_the_namespace_is_reported_loudly(launch, probe):
+    """Two controllers in one namespace would both answer the plant: each says so in its log,
+    and a run started on one carries the warning in its answer."""
+    launch("pneumatic_joint_sim", "plant", params={"mode": "lockstep"})
+    first = launch("pneumatic_joint_control", "controller", params={"mode": "lockstep"})
+    second = launch("pneumatic_joint_control", "controller", params={"mode": "lockstep"},
+                    remaps={"__node": "controller_copy"})
+    message = "2 publishers of valve_command (controllers)"
+    probe.spin_until(lambda: message in first.output() and message in second.output(), 30,
+                     "both controllers to report the other")
+    client = probe.node.create_client(RunTrajectory, "run_trajectory")
+    for _ in range(50):  # until a controller has a state of the plant
+        response = probe.call(client, request())
+        if "no plant state" not in response.message:
+            break
+    assert response.accepted and "WARNING: more than one node of a role" in response.message
+    assert message in response.message
+    assert first.running() and second.running()
