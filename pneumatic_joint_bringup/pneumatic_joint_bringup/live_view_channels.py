@@ -86,7 +86,8 @@ TRIAL_RESULT = MessageFormat("pneumatic_joint_msgs/msg/TrialResult", {
     "start_angle_error": "number", "start_velocity": "number"})
 RUN_EVENT = MessageFormat("pneumatic_joint_msgs/msg/RunEvent", {
     "header": "header", "event": "string", "trajectory_id": "string", "repetitions": "integer",
-    "samples": "integer", "sample_period": "number", "learning": "boolean",
+    "samples": "integer", "tracked_samples": "integer", "sample_period": "number",
+    "learning": "boolean",
     "message": "string"})
 FEEDFORWARD_TABLE = MessageFormat("pneumatic_joint_msgs/msg/FeedforwardTable", {
     "trajectory_id": "string", "trial": "integer", "sample_period": "number",

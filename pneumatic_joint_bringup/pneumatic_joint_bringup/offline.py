@@ -61,9 +61,11 @@ def run_offline(config: ExperimentConfig,
         trial = assembler.finish(r.trial, r.trajectory_id, r.expected_samples, r.complete,
                                  r.abort_reason)
         if config.learning:
-            if trial.complete and learner.screen_trial(tid, r.e_rms) is None:
+            # As the ILC node: the figures of the samples (equal to the result's).
+            e_max, e_rms = trial.tracking_figures(cycle.tracked)
+            if trial.complete and learner.screen_trial(tid, e_rms) is None:
                 record, _ = learner.learn(tid, r.trial, trial.feedforward_torque, trial.error,
-                                          trial.feedback_torque, r.e_max, r.e_rms)
+                                          trial.feedback_torque, e_max, e_rms)
                 table = record.torque
             else:  # as the ILC node: the next trial runs on the table this one had
                 table = learner.first_table(tid, n)

@@ -14,8 +14,10 @@ import pytest
 
 from pneumatic_joint_control.joint_controller import JointController, Measurement, load_gains
 from pneumatic_joint_control.sequencer import Phase, TrialSequencer
+from pneumatic_joint_control.trajectory_file import load_trajectory_file
 from pneumatic_joint_control.trajectory_generators import DEFAULT_REST_MOVE, DEFAULT_SINE, sine
 from pneumatic_joint_description.profile import load_profile
+from pneumatic_joint_ilc.trial_record import TrialAssembler
 from pneumatic_joint_sim.simulator import PlantSimulator
 
 DT = 1e-3
@@ -86,3 +88,36 @@ def test_offline_runs_are_reproducible():
     first, _ = run(profile, traj)
     second, _ = run(profile, traj)
     assert first == second
+
+
+def test_the_figures_of_a_trials_samples_are_those_of_its_result():
+    """What the ILC computes from a trial's samples (TrialRecord.tracking_figures over the
+    tracked samples) equals the controller's TrialResult to the last bit, also for a trial
+    cycle with a return move (the return's samples do not count)."""
+    profile = load_profile("default_joint")
+    gains = load_gains(GAINS_FILE, profile.name)
+    sim = PlantSimulator(profile, dt=DT)
+    seq = TrialSequencer(JointController(profile, gains, DT), DT)
+    seq.start(trajectory_of_file(), 2, False, sim.measure()[0])
+    tracked = seq.trajectory.tracked
+    assert tracked < seq.trajectory.samples  # a cycle with a return move
+    assembler, checked = TrialAssembler(), 0
+    while seq.phase is not Phase.DONE:
+        out = seq.step(Measurement(*sim.measure()))
+        sim.advance((out.mass_flow_1, out.mass_flow_2))
+        if (s := out.sample) is not None:
+            assembler.add(s.trial, s.k, s.trajectory_id, s.reference, s.angle, s.error,
+                          s.feedforward_torque, s.feedback_torque)
+        if (r := out.result) is not None:
+            record = assembler.finish(r.trial, r.trajectory_id, r.expected_samples, r.complete,
+                                      r.abort_reason)
+            assert record.tracking_figures(tracked) == (r.e_max, r.e_rms)
+            assert record.tracking_figures(tracked) != (record.e_max, record.e_rms)
+            checked += 1
+    assert checked == 2
+
+
+def trajectory_of_file():
+    """The suite's open waypoint trajectory (it ends elsewhere than it starts)."""
+    path = GAINS_FILE.parent.parent / "trajectories" / "open_waypoints.yaml"
+    return load_trajectory_file(path, DT)

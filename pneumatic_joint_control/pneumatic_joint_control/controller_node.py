@@ -432,8 +432,8 @@ class ControllerNode(Node):
         traj = self.sequencer.trajectory
         msg = RunEvent(event=event, trajectory_id=traj.trajectory_id,
                        repetitions=self.sequencer.repetitions, samples=traj.samples,
-                       sample_period=self.dt, learning=self.sequencer.learning,
-                       message=message)
+                       tracked_samples=traj.tracked, sample_period=self.dt,
+                       learning=self.sequencer.learning, message=message)
         msg.header.stamp = self.get_clock().now().to_msg()
         self.event_pub.publish(msg)
 

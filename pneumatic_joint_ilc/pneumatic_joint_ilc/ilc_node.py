@@ -179,6 +179,8 @@ class IlcNode(Node):
             return f"trajectory id {msg.trajectory_id!r} is not 16 hex digits"
         if not 1 <= msg.samples <= MAX_SAMPLES:
             return f"{msg.samples} samples per trial, outside 1..{MAX_SAMPLES}"
+        if not 1 <= msg.tracked_samples <= msg.samples:
+            return f"{msg.tracked_samples} tracked samples, outside 1..{msg.samples}"
         if not math.isclose(msg.sample_period, self.dt, rel_tol=1e-9):
             return f"sample period {msg.sample_period} s, this ILC learns at {self.dt} s"
         return None
@@ -237,8 +239,21 @@ class IlcNode(Node):
         trial = self.assembler.finish(msg.trial, msg.trajectory_id, msg.expected_samples,
                                       msg.complete, msg.abort_reason)
         self.assembler = TrialAssembler()
-        reason = (self.learner.screen_trial(msg.trajectory_id, msg.e_rms)
+        # The figures of the samples this node received, not the ones the result says.
+        e_max, e_rms = trial.tracking_figures(self._started.tracked_samples)
+        if trial.complete and (e_max, e_rms) != (msg.e_max, msg.e_rms):
+            self.get_logger().warning(
+                f"trial {msg.trial}: the result's e_max {msg.e_max!r}, e_rms {msg.e_rms!r} rad "
+                f"are not those of its samples ({e_max!r}, {e_rms!r}); the samples' count")
+        reason = (self.learner.screen_trial(msg.trajectory_id, e_rms)
                   if trial.complete else trial.incomplete_reason)
+        if reason is None:
+            try:
+                record, problem = self.learner.learn(msg.trajectory_id, msg.trial,
+                                                     trial.feedforward_torque, trial.error,
+                                                     trial.feedback_torque, e_max, e_rms)
+            except ValueError as exc:  # a table never changes its length
+                reason = str(exc)
         if reason is not None:
             self.get_logger().warning(f"trial {msg.trial} not learned from: {reason}")
             # Always answer: the next trial runs on the table this one had (the learned one,
@@ -246,14 +261,11 @@ class IlcNode(Node):
             unchanged = self.learner.first_table(msg.trajectory_id, msg.expected_samples)
             self._publish(msg.trajectory_id, msg.trial + 1, unchanged)
             return
-        record, problem = self.learner.learn(msg.trajectory_id, msg.trial,
-                                             trial.feedforward_torque, trial.error,
-                                             trial.feedback_torque, msg.e_max, msg.e_rms)
         self._publish(msg.trajectory_id, msg.trial + 1, record.torque)
         if problem is not None:
             self.get_logger().error(f"table kept in memory only: {problem}")
         self.get_logger().info(
-            f"trial {msg.trial}: e_max {math.degrees(msg.e_max):.4f} deg -> table for trial "
+            f"trial {msg.trial}: e_max {math.degrees(e_max):.4f} deg -> table for trial "
             f"{msg.trial + 1} (max |u| {np.max(np.abs(record.torque)):.3f} N m)")
 
     def _publish(self, trajectory_id: str, trial: int, torque: np.ndarray) -> None:

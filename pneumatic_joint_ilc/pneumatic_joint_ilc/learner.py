@@ -147,9 +147,16 @@ class IterativeLearner:
         Returns:
             The new record, and None or the reason it could not be persisted (it is kept in
             memory either way).
+
+        Raises:
+            ValueError: the trial's length is not that of the trajectory's table: a table
+                never changes its length (a trajectory id names one sample count).
         """
-        torque = self.law.update(u, e, feedback)
         previous = self.tables.get(trajectory_id)
+        if previous is not None and len(previous.torque) != len(u):
+            raise ValueError(f"a trial of {len(u)} samples for trajectory {trajectory_id}, "
+                             f"whose table has {len(previous.torque)}: not learned from")
+        torque = self.law.update(u, e, feedback)
         history = [*(previous.history if previous is not None else []), {
             "trial": int(trial), "e_max": float(e_max), "e_rms": float(e_rms),
             "convergence_bound": float(self.bound)}]

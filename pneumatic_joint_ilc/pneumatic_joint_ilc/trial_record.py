@@ -71,6 +71,23 @@ class TrialRecord:
         """RMS of e over the samples in the record, rad; NaN without samples (see e_max)."""
         return float(np.sqrt(np.mean(self.error ** 2))) if self.error.size else math.nan
 
+    def tracking_figures(self, tracked_samples: int) -> tuple[float, float]:
+        """e_max and e_rms of the requested trajectory, rad: over the samples k < tracked.
+
+        Summed sample by sample in k order, as the controller's sequencer sums them, so that a
+        trial's figures equal those of its ``TrialResult`` to the last bit (0.0, 0.0 without
+        such samples).
+        """
+        e_max = squares = 0.0
+        count = 0
+        for k, error in zip(self.k.tolist(), self.error.tolist(), strict=True):
+            if k < tracked_samples:
+                if abs(error) > e_max:
+                    e_max = abs(error)
+                squares += error * error
+                count += 1
+        return e_max, (math.sqrt(squares / count) if count else 0.0)
+
     def time(self, sample_period: float) -> np.ndarray:
         """Trial time t[k] = k·T_s of the samples, s, shape (M,).
 

@@ -77,3 +77,14 @@ def test_the_reference_survives_a_restart(tmp_path):
 def test_bad_rule_parameters_are_refused(kwargs, match):
     with pytest.raises(ValueError, match=match):
         learner(**kwargs)
+
+
+def test_a_table_never_changes_its_length():
+    """A trial of another length for a trajectory that has a table (only a forged one can be)
+    is refused: the persisted table is not replaced by one of another length."""
+    learner = IterativeLearner(PTypeLaw(gain=1.0, delay=0), 0.5, 1e-3)
+    n = 50
+    learner.learn("0123456789abcdef", 1, np.zeros(n), np.ones(n), np.zeros(n), 1.0, 1.0)
+    with pytest.raises(ValueError, match="whose table has 50"):
+        learner.learn("0123456789abcdef", 2, np.zeros(1), np.ones(1), np.zeros(1), 1.0, 1.0)
+    assert len(learner.tables["0123456789abcdef"].torque) == n

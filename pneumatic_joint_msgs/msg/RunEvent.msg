@@ -1,10 +1,17 @@
 # A run of the controller started or ended. The ILC answers "started" (with learning on) with
 # the table for trial 1: the persisted one of this trajectory, or zeros.
+string STARTED = "started"
+string FINISHED = "finished"
+string STOPPED = "stopped"
+string ABORTED = "aborted"
+
 std_msgs/Header header
-string event               # "started", "finished", "stopped" or "aborted"
+string event               # STARTED, FINISHED, STOPPED or ABORTED
 string trajectory_id
 uint32 repetitions         # trials requested
-uint32 samples             # samples per trial
+uint32 samples             # samples per trial (the trial cycle)
+uint32 tracked_samples     # its first samples that are the requested trajectory (the rest of
+                           # the cycle returns to the start): a trial's e_max and e_rms cover these
 float64 sample_period      # s
 bool learning              # the run feeds the ILC and applies its tables
 string message             # human-readable detail (reason of a stop or abort)

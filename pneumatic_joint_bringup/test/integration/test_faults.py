@@ -185,7 +185,7 @@ def test_forged_runs_and_results_do_not_crash_or_teach_the_ilc(launch, probe, tm
         deadline = time.monotonic() + 0.5
         probe.spin_until(lambda end=deadline: time.monotonic() > end, 5)
     real = RunEvent(event="started", trajectory_id=tid, repetitions=3, samples=100,
-                    sample_period=1e-3, learning=True)
+                    tracked_samples=100, sample_period=1e-3, learning=True)
     events.publish(real)
     probe.spin_until(lambda: any(t.trajectory_id == tid for t in seen), 10, "the table")
     for forged in (TrialResult(trial=1, trajectory_id=tid, learning=True, samples=2**32 - 1,
@@ -208,7 +208,7 @@ def test_forged_runs_and_results_do_not_crash_or_teach_the_ilc(launch, probe, tm
     busy = probe.call(forget, ForgetTable.Request(trajectory_id=tid))
     assert not busy.success and "in use by the run in progress" in busy.message
     events.publish(RunEvent(event="finished", trajectory_id=tid, repetitions=3, samples=100,
-                            sample_period=1e-3, learning=True))
+                            tracked_samples=100, sample_period=1e-3, learning=True))
     deadline = time.monotonic() + 0.5
     probe.spin_until(lambda: time.monotonic() > deadline, 5)
     assert probe.call(forget, ForgetTable.Request(trajectory_id=tid)).success
