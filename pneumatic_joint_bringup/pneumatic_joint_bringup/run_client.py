@@ -24,6 +24,7 @@ import rclpy
 from std_srvs.srv import Trigger
 
 from pneumatic_joint_bringup.stack import StackClient
+from pneumatic_joint_msgs.msg import RunEvent
 from pneumatic_joint_msgs.srv import RunTrajectory
 
 #: Longest wait for the stack to come up, s.
@@ -78,11 +79,12 @@ def follow(client: StackClient, args: argparse.Namespace) -> int:
     except ValueError as exc:  # refused, with the controller's reason
         print(f"run_client: {exc}", file=sys.stderr)
         return 2
-    ends = [e for e in client.events if e.trajectory_id == trajectory_id and e.event != "started"]
+    ends = [e for e in client.events
+            if e.trajectory_id == trajectory_id and e.event != RunEvent.STARTED]
     end = ends[-1] if ends else None
     print(f"run {trajectory_id}: {end.event if end else 'ended'}"
           + (f" ({end.message})" if end is not None and end.message else ""))
-    return 0 if end is None or end.event == "finished" else 1
+    return 0 if end is None or end.event == RunEvent.FINISHED else 1
 
 
 def main(argv=None) -> int:

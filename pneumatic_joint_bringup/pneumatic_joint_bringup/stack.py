@@ -253,9 +253,9 @@ class StackClient:
                 entries.append(entry)
                 if on_trial is not None:
                     on_trial(entry)
-            return (any(e.event != "started" for e in self.events) and \
+            return (any(e.event != RunEvent.STARTED for e in self.events) and \
                 len(entries) >= request.repetitions) or \
-                any(e.event in ("stopped", "aborted") for e in self.events)
+                any(e.event in (RunEvent.STOPPED, RunEvent.ABORTED) for e in self.events)
 
         self.spin_until(progress, timeout, f"{request.repetitions} trials", check)
         return response.trajectory_id, entries

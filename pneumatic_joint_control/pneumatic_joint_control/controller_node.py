@@ -190,7 +190,7 @@ class ControllerNode(Node):
                 else:
                     self.sequencer.start(traj, request.repetitions, request.learning, current)
                     cycle = self.sequencer.trajectory
-                    self._publish_event("started")
+                    self._publish_event(RunEvent.STARTED)
         response.accepted = reason is None
         if reason is None:
             response.trajectory_id = cycle.trajectory_id
@@ -242,7 +242,7 @@ class ControllerNode(Node):
         if result is not None:
             self._publish_result(result)
         if running:
-            self._publish_event("stopped", "stopped by the stop service")
+            self._publish_event(RunEvent.STOPPED, "stopped by the stop service")
         response.success = True
         response.message = "stopped: valves closed" + (
             f", trial {result.trial} aborted" if result is not None else "")
@@ -410,7 +410,7 @@ class ControllerNode(Node):
         running = self.sequencer.phase.running
         result = self.sequencer.abort(reason)
         if running:
-            self._publish_event("aborted", reason)
+            self._publish_event(RunEvent.ABORTED, reason)
             where = f"trial {result.trial}" if result else "approach or rest"
             self.get_logger().error(f"run aborted in its {where}: {reason}")
         return result
@@ -426,7 +426,7 @@ class ControllerNode(Node):
         if out.result is not None:
             self._publish_result(out.result)
             if self.sequencer.phase is Phase.DONE:
-                self._publish_event("finished")
+                self._publish_event(RunEvent.FINISHED)
 
     def _publish_event(self, event: str, message: str = "") -> None:
         traj = self.sequencer.trajectory
@@ -466,7 +466,7 @@ class ControllerNode(Node):
             running = self.sequencer.phase.running
             result = self.sequencer.stop("the controller was shut down")
             if running:
-                self._publish_event("stopped", "the controller was shut down")
+                self._publish_event(RunEvent.STOPPED, "the controller was shut down")
                 self.get_logger().info("shut down in a run: run stopped, valves closed")
             if result is not None:
                 self._publish_result(result)

@@ -138,7 +138,7 @@ class IlcNode(Node):
     # --- runs and trials ---------------------------------------------------------------------
     def _on_run_event(self, msg: RunEvent) -> None:
         with self._lock:
-            if msg.event != "started":
+            if msg.event != RunEvent.STARTED:
                 if self.run is not None and msg.trajectory_id == self.run.trajectory_id:
                     self.run = None  # the run ended; an end of another run changes nothing
                 return

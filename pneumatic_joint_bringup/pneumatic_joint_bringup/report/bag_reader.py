@@ -16,6 +16,7 @@ from pathlib import Path
 from pneumatic_joint_bringup.report.errors import ReportError
 from pneumatic_joint_bringup.report.run_splitter import RunSplitter, trials_of
 from pneumatic_joint_bringup.report.trials import DEFAULT_SAMPLE_PERIOD, TrialData, trial_ranges
+from pneumatic_joint_msgs.msg import RunEvent
 
 MSG_PACKAGE = "pneumatic_joint_msgs"
 TRIAL_SAMPLE = f"{MSG_PACKAGE}/msg/TrialSample"
@@ -133,7 +134,7 @@ def load_trials_from_bag(bag_dir: Path | str, namespace: str = "", *,
                      f"{index + 1} (choose another with --run)")
     trials = trials_of(chosen, notes)
     for event, message in chosen.events:
-        if event in ("stopped", "aborted"):
+        if event in (RunEvent.STOPPED, RunEvent.ABORTED):
             notes.append(f"the run was {event}" + (f": {message}" if message else ""))
     if sample_period is not None:
         if not sample_period > 0:

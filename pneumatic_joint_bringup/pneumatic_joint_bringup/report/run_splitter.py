@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 
 from pneumatic_joint_bringup.report.trials import Trial
 from pneumatic_joint_ilc.trial_record import TrialAssembler
+from pneumatic_joint_msgs.msg import RunEvent
 
 
 @dataclass
@@ -71,7 +72,7 @@ class RunSplitter:
         return run
 
     def event(self, msg) -> None:
-        if msg.event == "started":
+        if msg.event == RunEvent.STARTED:
             self._new_run()
             run = self.current
             run.trajectory_id = msg.trajectory_id

@@ -197,16 +197,16 @@ def test_published_messages_arrive_with_their_content(bridge, probe):
         def run_event(i: int) -> None:
             publishers["run_event"].publish(RunEvent(
                 header=header(i), event="started", trajectory_id="0123456789abcdef",
-                repetitions=i, samples=6801, sample_period=0.001, learning=True,
-                message=f"run {i}"))
+                repetitions=i, samples=6801, tracked_samples=6801, sample_period=0.001,
+                learning=True, message=f"run {i}"))
 
         events = publish_until_received(client, ids[f"{ns}/run_event"], run_event)
         i = events[0]["repetitions"]
         assert events[0] == {"header": {"stamp": {"sec": i, "nanosec": 250_000_000},
                                         "frame_id": "joint"},
                              "event": "started", "trajectory_id": "0123456789abcdef",
-                             "repetitions": i, "samples": 6801, "sample_period": 0.001,
-                             "learning": True, "message": f"run {i}"}
+                             "repetitions": i, "samples": 6801, "tracked_samples": 6801,
+                             "sample_period": 0.001, "learning": True, "message": f"run {i}"}
 
         def table(i: int) -> None:
             publishers["feedforward_table"].publish(FeedforwardTable(
