@@ -28,6 +28,10 @@
   <exec_depend>launch</exec_depend>
   <exec_depend>launch_ros</exec_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>std_msgs</test_depend>
+  <test_depend>builtin_interfaces</test_depend>
+  <test_depend>rcl_interfaces</test_depend>
+  <test_depend>python3-mcap</test_depend>
   <test_depend>python3-websockets</test_depend>
 
   <export>

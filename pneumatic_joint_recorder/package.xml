@@ -13,6 +13,8 @@
   <exec_depend>python3-yaml</exec_depend>
   <exec_depend>python3-mcap</exec_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-rosbags-pip</test_depend>
+  <test_depend>pneumatic_joint_msgs</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

@@ -18,10 +18,13 @@ SIMULATOR = "pneumatic_joint_sim"
 ASSEMBLY = {SIMULATOR, "pneumatic_joint_bringup"}
 
 
-def declared(package: str) -> set[str]:
-    """The project packages ``package``'s package.xml depends on (any dependency tag)."""
+def declared(package: str, tags: tuple[str, ...] = ("depend", "exec_depend")) -> set[str]:
+    """The project packages ``package``'s package.xml depends on with one of ``tags``.
+
+    The default tags are those of the runtime graph (what the README draws).
+    """
     root = ET.parse(ROOT / package / "package.xml").getroot()
-    names = {e.text.strip() for e in root if e.tag.endswith("depend") and e.text}
+    names = {e.text.strip() for e in root if e.tag in tags and e.text}
     return names & set(PACKAGES)
 
 
@@ -58,7 +61,7 @@ def test_the_packages_are_the_expected_ones():
 
 @pytest.mark.parametrize("package", sorted(set(PACKAGES) - ASSEMBLY))
 def test_no_runtime_package_depends_on_the_simulator(package):
-    assert SIMULATOR not in declared(package)
+    assert SIMULATOR not in declared(package, ("depend", "exec_depend", "test_depend"))
     assert SIMULATOR not in imported(package)
     assert SIMULATOR not in (ROOT / package / "package.xml").read_text()
 

@@ -17,7 +17,7 @@
   tools/ros_env.sh therefore sets the range to SUBNET, which leaves the transports to this
   profile; with the interface allow-list below every socket is bound to 127.0.0.1 (the
   multicast discovery socket to its group, joined on the loopback interface), and nothing is
-  sent to another host (tests/integration/test_isolation.py checks a node's sockets). One
+  sent to another host (pneumatic_joint_bringup/test/integration/test_isolation.py checks a node's sockets). One
   caveat: Linux may deliver to that discovery socket the group's datagrams from another
   interface if some other socket of this host has joined the group there; discovery is not
   authenticated (SROS2, see the README, is what authenticates).

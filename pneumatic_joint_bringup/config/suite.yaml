@@ -18,7 +18,7 @@ cases:
   - {trajectory: small_moves.yaml, profile: hand_axis}
   - {trajectory: sine_60deg_0p5hz.yaml, profile: hand_axis}
 # The laws of the suite: a learning law with its parameters (law_params) and the controller
-# gains it runs under: a gains file of the controller package (gains_file; default
+# gains it runs under: a gains file in this package's config/ (gains_file; default
 # controller.yaml, the shipped loop) and overrides of its values (gains).
 laws:
   feedback: {law: feedback}

@@ -50,6 +50,8 @@ def main(argv=None) -> int:
                              "paper's), pd, norm_optimal")
     add_tuning_options(parser)
     parser.add_argument("--profile", default="default_joint")
+    parser.add_argument("--trajectory", default="rest_move",
+                        help="preset (rest_move, sine) or a trajectory YAML file")
     parser.add_argument("--fresh", action="store_true",
                         help="forget the learned table of the trajectory first")
     parser.add_argument("--record-all", action="store_true",
@@ -63,15 +65,16 @@ def main(argv=None) -> int:
     args = parser.parse_args(argv)
     try:
         config = ExperimentConfig(mode=args.mode, law=args.law, profile=args.profile,
-                                  trials=args.trials, gains=dict(args.gain),
+                                  trajectory=args.trajectory, trials=args.trials,
+                                  gains=dict(args.gain), gains_file=args.gains_file,
                                   law_params=dict(args.law_param),
                                   watchdog_timeout=watchdog_timeout(args))
+        trajectory_id = resolve_cycle(config, load_profile(config.profile)).trajectory_id
     except ValueError as exc:
         parser.error(str(exc))  # exits 2 with the usage line, before anything is started
     run_dir = args.runs / time.strftime("%Y%m%d-%H%M%S")
     tables = args.runs / "tables"
     run_dir.mkdir(parents=True)
-    trajectory_id = resolve_cycle(config, load_profile(config.profile)).trajectory_id
     if args.fresh and TableStore(tables).forget(trajectory_id):
         print(f"demo: forgot the learned table of {trajectory_id}")
     print(f"demo: {config.trials} trials of the default trajectory, law {config.law}, "

@@ -44,8 +44,8 @@ def parse_args(argv=None) -> tuple[ExperimentConfig, argparse.Namespace]:
     parser.add_argument("--mode", default="offline", choices=("offline", "lockstep",
                                                               "realtime"))
     parser.add_argument("--law", default=DEFAULT_LAW, choices=sorted(LAW_DEFAULTS),
-                        help="feedback (feedback-error learning, the default), p (the "
-                        "paper's P-type), pd or norm_optimal (default {DEFAULT_LAW})")
+                        help="feedback (feedback-error learning), p (the paper's P-type), pd "
+                        f"or norm_optimal (default {DEFAULT_LAW})")
     add_tuning_options(parser)
     parser.add_argument("--profile", default="default_joint")
     parser.add_argument("--trajectory", default="rest_move",

@@ -23,7 +23,7 @@ from pneumatic_joint_sim.sensor_noise import NoiseLevels
 
 MODES = ("offline", "lockstep", "realtime")
 _PLANT = plant_parameters().defaults()
-#: Sensor noise of "noise on" (the issue's figures): the plant's noise parameters' defaults.
+#: Sensor noise of "noise on": the plant's noise parameters' defaults.
 NOISE_ON = NoiseLevels(angle_std=math.radians(_PLANT["noise_angle_std_deg"]),
                        velocity_std=_PLANT["noise_velocity_std"],
                        pressure_std=_PLANT["noise_pressure_std_pa"])

@@ -1,7 +1,7 @@
 """A joint stack as separate node processes, and the client that drives it.
 
-The stack is plant, controller, ilc and optionally recorder; the client drives it through the
-``run_trajectory`` service.
+The stack is plant, controller, ilc and optionally recorder and live view; the client drives
+it through the ``run_trajectory`` service.
 """
 
 from __future__ import annotations
@@ -240,22 +240,33 @@ class StackClient:
 
     def run(self, request: RunTrajectory.Request, timeout: float,
             on_trial: Callable[[dict], None] | None = None, check=None) -> tuple[str, list]:
-        """Call run_trajectory and follow the run to its end; returns (id, trial entries)."""
+        """Call run_trajectory and follow the run to its end; returns (id, trial entries).
+
+        Only this run's results and events count (those that arrive after the call, of its
+        trajectory id), so that one client can follow one run after the other.
+        """
+        first_result, first_event = len(self.results), len(self.events)
         response = self.start_run(request, check=check)
         if not response.accepted:
             raise ValueError(f"run_trajectory rejected: {response.message}")
+        tid = response.trajectory_id
         entries: list[dict] = []
+        taken = first_result
         started = time.monotonic()
 
         def progress() -> bool:
-            while len(entries) < len(self.results):
-                entry = trial_entry(self.results[len(entries)], started)
+            nonlocal taken
+            for result in self.results[taken:]:
+                taken += 1
+                if result.trajectory_id != tid:
+                    continue
+                entry = trial_entry(result, started)
                 entries.append(entry)
                 if on_trial is not None:
                     on_trial(entry)
-            return (any(e.event != RunEvent.STARTED for e in self.events) and \
-                len(entries) >= request.repetitions) or \
-                any(e.event in (RunEvent.STOPPED, RunEvent.ABORTED) for e in self.events)
+            ends = {e.event for e in self.events[first_event:] if e.trajectory_id == tid}
+            return (bool(ends - {RunEvent.STARTED}) and len(entries) >= request.repetitions) \
+                or bool(ends & {RunEvent.STOPPED, RunEvent.ABORTED})
 
         self.spin_until(progress, timeout, f"{request.repetitions} trials", check)
         return response.trajectory_id, entries

@@ -60,6 +60,19 @@ def test_demo_refuses_a_bad_gain_before_it_starts_anything(tmp_path, capsys):
     assert not (tmp_path / "runs").exists()
 
 
+@pytest.mark.parametrize("argv, message", [
+    (["--trajectory", "no_such_file.yaml"], "no_such_file.yaml"),
+    (["--gains-file", "no_such_gains.yaml"], "no_such_gains.yaml"),
+])
+def test_the_demo_takes_the_trajectory_and_gains_files_it_is_given(tmp_path, capsys, argv,
+                                                                  message):
+    """--trajectory and --gains-file reach the demo's experiment: a missing file is named."""
+    with pytest.raises(SystemExit) as stop:
+        demo_main([*argv, "--runs", str(tmp_path / "runs")])
+    assert stop.value.code == 2
+    assert message in capsys.readouterr().err
+
+
 @pytest.mark.parametrize("param, message", [
     ("gainz=1", "unknown ILC parameter(s) ['gainz']"),
     ("gain=3", "fails the convergence check"),  # the bound is named, not just "bad"

@@ -2,7 +2,8 @@
 
 Subscribes ``plant_state`` (PlantState) and ``feedforward_table`` (FeedforwardTable, reliable +
 transient local); publishes ``valve_command`` (ValveCommand), ``trial_sample`` (TrialSample,
-one per control step of a trial), ``trial_result`` (TrialResult) and, in realtime mode,
+one per control step of a trial), ``trial_result`` (TrialResult), ``run_event`` (RunEvent,
+transient local) and, in realtime mode,
 ``loop_timing`` (LoopTiming). Services: ``run_trajectory`` (RunTrajectory) and ``~/stop``
 (std_srvs/Trigger; node-scoped, ``controller/stop``, so that it collides with no other
 software's ``stop``). All names are relative: ``-r __ns:=/wrist`` namespaces a whole stack.

@@ -34,10 +34,9 @@ split). It is analytic, nothing noisy is differentiated:
 The rate of the velocity term, ``k_d (phi_dd_d - phi_dd)``, is left out, i.e. taken as 0 (good
 tracking: e'' ~ 0); the pressure feedback follows that part with its time constant 1/k_i.
 Why not the model estimate ``phi_dd ~ V_spec (p_1 - p_2)/J``: it ignores friction (Remark
-2.1), so during motion it lags the pressures behind the friction torque; on the default joint it
-raised e_max of the default trajectory from 1.12° to 1.55° (triple pole at 15 rad/s). A
-differentiated velocity would be noisy. The price is a design rule: the damping loop's crossover
-``k_d/J`` must stay well below the pressure loop's ``k_i`` (see ``config/controller.yaml``).
+2.1), so during motion it lags the pressures behind the friction torque. A differentiated
+velocity would be noisy. The price is a design rule: the damping loop's crossover ``k_d/J``
+must stay well below the pressure loop's ``k_i`` (docs/design.md, "Control and learning").
 """
 
 from __future__ import annotations

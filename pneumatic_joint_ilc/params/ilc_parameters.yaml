@@ -3,8 +3,8 @@
 # controller_gains (pneumatic_joint_control/params/gains_parameters.yaml): the loop it learns
 # with. Defaults that the cores own are supplied by pneumatic_joint_ilc.ilc_parameters:
 # disturbance_ratio and disturbance_limit (pneumatic_joint_ilc.learner), law and its allowed
-# values (DEFAULT_LAW, LAW_DEFAULTS of pneumatic_joint_ilc.laws) and the law parameters'
-# "not set" values (UNSET of pneumatic_joint_ilc.laws).
+# values (DEFAULT_LAW, LAW_DEFAULTS of pneumatic_joint_ilc.law_config) and the law parameters'
+# "not set" values (UNSET of pneumatic_joint_ilc.law_config).
 ilc:
   profile:
     type: string

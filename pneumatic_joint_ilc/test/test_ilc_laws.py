@@ -1,8 +1,8 @@
 """Learning laws on a synthetic linear closed loop, the convergence check and the factory.
 
 The synthetic loop is the linearised model of the joint controller (``ClosedLoopModel.
-from_gains``) with the gains of pneumatic_joint_control/config/controller.yaml. Each trial
-gives e_j = G (d - u_j) (+ noise): d is the friction torque of the default joint along the
+from_gains``) with the gains of the paper-like loop (the bringup's controller_paper.yaml). Each
+trial gives e_j = G (d - u_j) (+ noise): d is the friction torque of the default joint along the
 reference (Stribeck, as the plant has it), which the ILC has to learn; e_0 ≈ 1.7°.
 """
 

@@ -14,7 +14,7 @@ from pneumatic_joint_ilc.models import ClosedLoopModel
 from pneumatic_joint_ilc.q_filters import GaussianQ
 
 DT = 1e-3
-# The gains of pneumatic_joint_control/config/controller.yaml (triple pole at 12.5 rad/s).
+# The gains of the paper-like loop, config/controller_paper.yaml (triple pole at 12.5 rad/s).
 GAINS = {"kp": 9.375, "ki": 39.0625, "kd": 0.75, "pressure_gain": 150.0}
 
 

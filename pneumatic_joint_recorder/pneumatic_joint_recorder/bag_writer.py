@@ -63,7 +63,7 @@ METADATA_VERSION = 9  # rosbag2 Jazzy
 STORAGE_IDENTIFIER = "mcap"
 SERIALIZATION_FORMAT = "cdr"
 PROFILE = "ros2"
-LIBRARY = f"pneumatic_joint_bringup rosbag2-compatible recorder; {_MCAP_LIBRARY}"
+LIBRARY = f"pneumatic_joint_recorder rosbag2-compatible recorder; {_MCAP_LIBRARY}"
 DEFAULT_ROS_DISTRO = "jazzy"
 # rosbag2_storage_mcap's get_minimum_split_file_size(): smaller split sizes are refused.
 MINIMUM_SPLIT_SIZE = 1024

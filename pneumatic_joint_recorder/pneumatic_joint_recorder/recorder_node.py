@@ -14,11 +14,13 @@ is written by :class:`~pneumatic_joint_recorder.bag_writer.Rosbag2McapWriter` in
   ``offered_qos_profiles``, the type hash from the installed type description.
 - Times: log time = the DDS receive time (wall clock, ns since the epoch; the time of taking
   the message when the middleware gives none), publish time = the publisher's source
-  timestamp. Wall time, also in lockstep: simulated time is in the recorded ``/clock`` and the
-  messages' header stamps, and wall time keeps the bag ordered the way it was received.
+  timestamp. Wall time by default, also in lockstep: simulated time is in the recorded
+  ``/clock`` and the messages' header stamps, and wall time keeps the bag ordered the way it
+  was received (the report reads such bags). Under ``use_sim_time`` the log time is the node
+  clock's (``/clock``) at receipt, as ``ros2 bag record --use-sim-time`` writes it.
 - Stop with SIGINT (or SIGTERM, or SIGHUP: a closed terminal): the node stops spinning, takes
   every message the middleware received before the signal (not those that keep arriving from
-  a running stack), closes the bag (MCAP summary, metadata.yaml), prints its path and exits 0.
+  a running stack), closes the bag (MCAP summary, metadata.yaml), logs its path and exits 0.
   rclpy's own signal handler is not installed (it would shut the context down before the bag is
   closed).
 - A write the file system refuses (disk full, quota, file size limit, I/O error: any
