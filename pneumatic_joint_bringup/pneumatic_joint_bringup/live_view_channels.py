@@ -80,7 +80,8 @@ TRIAL_SAMPLE = MessageFormat("pneumatic_joint_msgs/msg/TrialSample", {
     "angle": "number", "error": "number", "feedforward_torque": "number",
     "feedback_torque": "number"})
 TRIAL_RESULT = MessageFormat("pneumatic_joint_msgs/msg/TrialResult", {
-    "trial": "integer", "trajectory_id": "string", "learning": "boolean", "samples": "integer",
+    "header": "header", "trial": "integer", "trajectory_id": "string", "learning": "boolean",
+    "samples": "integer",
     "expected_samples": "integer", "complete": "boolean", "abort_reason": "string",
     "e_max": "number", "e_rms": "number", "table_trial": "integer", "table_source": "string",
     "start_angle_error": "number", "start_velocity": "number"})
@@ -90,7 +91,7 @@ RUN_EVENT = MessageFormat("pneumatic_joint_msgs/msg/RunEvent", {
     "learning": "boolean",
     "message": "string"})
 FEEDFORWARD_TABLE = MessageFormat("pneumatic_joint_msgs/msg/FeedforwardTable", {
-    "trajectory_id": "string", "trial": "integer", "sample_period": "number",
+    "header": "header", "trajectory_id": "string", "trial": "integer", "sample_period": "number",
     "delay": "integer", "law": "string", "convergence_bound": "number", "torque": "number[]"})
 
 #: The topics the live view serves (relative to the stack's namespace) and their formats.

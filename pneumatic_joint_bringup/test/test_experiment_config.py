@@ -118,3 +118,12 @@ def test_an_aborted_run_is_named_with_where_to_look(tmp_path):
     note = aborted_note(0, 20, tmp_path / "logs")
     assert "only 0 of 20 trials ran" in note and str(tmp_path / "logs") in note
     assert "--watchdog-ms" in note
+
+
+def test_the_messages_constants_are_the_cores_strings():
+    """The ROS-free cores speak the interfaces' constants without importing them."""
+    from pneumatic_joint_control import sequencer
+    from pneumatic_joint_msgs.msg import TrialResult
+
+    assert (TrialResult.TABLE_NONE, TrialResult.TABLE_MATCHED, TrialResult.TABLE_PREVIOUS) \
+        == (sequencer.TABLE_NONE, sequencer.TABLE_MATCHED, sequencer.TABLE_PREVIOUS)

@@ -439,13 +439,15 @@ class ControllerNode(Node):
         self.event_pub.publish(msg)
 
     def _publish_result(self, r) -> None:
-        self.result_pub.publish(TrialResult(
+        result = TrialResult(
             trial=r.trial, trajectory_id=r.trajectory_id, learning=self.sequencer.learning,
             samples=r.samples,
             expected_samples=r.expected_samples, complete=r.complete,
             abort_reason=r.abort_reason, e_max=r.e_max, e_rms=r.e_rms,
             table_trial=r.table_trial, table_source=r.table_source,
-            start_angle_error=r.start_angle_error, start_velocity=r.start_velocity))
+            start_angle_error=r.start_angle_error, start_velocity=r.start_velocity)
+        result.header.stamp = self.get_clock().now().to_msg()
+        self.result_pub.publish(result)
         self.get_logger().info(
             f"trial {r.trial}: e_max {math.degrees(r.e_max):.4f} deg, e_rms "
             f"{math.degrees(r.e_rms):.4f} deg, start off by "

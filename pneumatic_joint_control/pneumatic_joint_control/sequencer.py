@@ -53,6 +53,9 @@ from pneumatic_joint_control.trial_cycle import DEFAULT_RETURN_HOLD, transition,
 # A trial with more of its samples played late (caught up) than this is not complete: under a
 # load burst the trial is not the repeating one the next should learn from.
 CATCH_UP_BUDGET = 0.01
+#: Which table a trial ran on (TrialResult.table_source; its constants are these strings): none,
+#: the one offered for exactly this trial, or the latest older one of the run.
+TABLE_NONE, TABLE_MATCHED, TABLE_PREVIOUS = "none", "matched", "previous"
 
 
 class Phase(Enum):
@@ -196,7 +199,7 @@ class TrialSequencer:
         # running trial
         self._table: tuple[list[float], list[float]] | None = None
         self._table_trial = 0
-        self._table_source = "none"
+        self._table_source = TABLE_NONE
         self._k_next = 0
         self._trial_start: float | None = None
         self._samples = 0
@@ -388,14 +391,14 @@ class TrialSequencer:
     def _begin_trial(self) -> None:
         self._trial += 1
         j = self._trial
-        self._table, self._table_trial, self._table_source = None, 0, "none"
+        self._table, self._table_trial, self._table_source = None, 0, TABLE_NONE
         if self._learning:
             if j in self._tables:
-                self._table_trial, self._table_source = j, "matched"
+                self._table_trial, self._table_source = j, TABLE_MATCHED
             else:
                 older = [t for t in self._tables if t < j]
                 if older:
-                    self._table_trial, self._table_source = max(older), "previous"
+                    self._table_trial, self._table_source = max(older), TABLE_PREVIOUS
             if self._table_trial:
                 self._table = self._tables[self._table_trial]
                 # Older tables can never be chosen again.

@@ -269,11 +269,13 @@ class IlcNode(Node):
             f"{msg.trial + 1} (max |u| {np.max(np.abs(record.torque)):.3f} N m)")
 
     def _publish(self, trajectory_id: str, trial: int, torque: np.ndarray) -> None:
-        self.table_pub.publish(FeedforwardTable(
+        table = FeedforwardTable(
             trajectory_id=trajectory_id, trial=trial, sample_period=self.dt,
             delay=self.learner.law.delay, law=self.learner.law.name,
             convergence_bound=self.learner.bound,
-            torque=np.asarray(torque, dtype=float)))
+            torque=np.asarray(torque, dtype=float))
+        table.header.stamp = self.get_clock().now().to_msg()
+        self.table_pub.publish(table)
 
     def _on_forget(self, request: ForgetTable.Request, response: ForgetTable.Response):
         with self._lock:

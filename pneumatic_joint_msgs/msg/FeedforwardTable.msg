@@ -1,5 +1,6 @@
 # Learned feedforward torque tau_ILC for one trial of one trajectory (paper eq. 19b).
 # Published reliable + transient local: a late subscriber gets the latest table.
+std_msgs/Header header     # stamp: when the ILC computed it (the ILC's clock)
 string trajectory_id       # the table applies to this trajectory only
 uint32 trial               # the trial it is computed for (j+1)
 float64 sample_period      # s

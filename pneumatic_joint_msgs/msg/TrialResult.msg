@@ -1,4 +1,9 @@
 # Summary of one finished (or aborted) trial.
+string TABLE_NONE = "none"
+string TABLE_MATCHED = "matched"
+string TABLE_PREVIOUS = "previous"
+
+std_msgs/Header header     # stamp: the end of the trial (the controller's clock)
 uint32 trial               # trial number j within the run, 1-based
 string trajectory_id
 bool learning              # the run feeds the ILC (RunTrajectory.learning)
@@ -10,6 +15,7 @@ string abort_reason        # empty when complete
 float64 e_max              # max |e| over the trial's samples of the trajectory, rad
 float64 e_rms              # RMS of e over the same samples, rad
 uint32 table_trial         # trial of the FeedforwardTable applied; 0 = none
-string table_source        # "none", "matched" (table for this trial) or "previous" (older table)
+string table_source        # TABLE_NONE, TABLE_MATCHED (the table for this trial) or
+                           # TABLE_PREVIOUS (an older table of the run)
 float64 start_angle_error  # phi_d[0] - phi[0]: how far from the start angle the trial started, rad
 float64 start_velocity     # phi_dot[0]: how far from rest the trial started, rad/s

@@ -180,7 +180,8 @@ def test_published_messages_arrive_with_their_content(bridge, probe):
 
         def trial_result(i: int) -> None:
             publishers["trial_result"].publish(TrialResult(
-                trial=i, trajectory_id="0123456789abcdef", learning=True, samples=6801,
+                header=header(i), trial=i, trajectory_id="0123456789abcdef", learning=True,
+                samples=6801,
                 expected_samples=6801, complete=True, e_max=0.01 / i, e_rms=0.004 / i,
                 table_trial=i, table_source="matched", start_angle_error=1e-5,
                 start_velocity=-2e-4))
@@ -188,7 +189,9 @@ def test_published_messages_arrive_with_their_content(bridge, probe):
         results = publish_until_received(client, ids[f"{ns}/trial_result"],
                                          trial_result)
         i = results[0]["trial"]
-        assert results[0] == {"trial": i, "trajectory_id": "0123456789abcdef",
+        assert results[0] == {"header": {"stamp": {"sec": i, "nanosec": 250_000_000},
+                                         "frame_id": "joint"},
+                              "trial": i, "trajectory_id": "0123456789abcdef",
                               "learning": True, "samples": 6801, "expected_samples": 6801,
                               "complete": True, "abort_reason": "", "e_max": 0.01 / i,
                               "e_rms": 0.004 / i, "table_trial": i, "table_source": "matched",
@@ -210,12 +213,15 @@ def test_published_messages_arrive_with_their_content(bridge, probe):
 
         def table(i: int) -> None:
             publishers["feedforward_table"].publish(FeedforwardTable(
-                trajectory_id="0123456789abcdef", trial=i, sample_period=0.001, delay=12,
+                header=header(i), trajectory_id="0123456789abcdef", trial=i, sample_period=0.001,
+                delay=12,
                 law="feedback", convergence_bound=0.5, torque=[0.0, 0.5 * i, -0.25]))
 
         tables = publish_until_received(client, ids[f"{ns}/feedforward_table"], table)
         i = tables[0]["trial"]
-        assert tables[0] == {"trajectory_id": "0123456789abcdef", "trial": i,
+        assert tables[0] == {"header": {"stamp": {"sec": i, "nanosec": 250_000_000},
+                                        "frame_id": "joint"},
+                             "trajectory_id": "0123456789abcdef", "trial": i,
                              "sample_period": 0.001, "delay": 12, "law": "feedback",
                              "convergence_bound": 0.5, "torque": [0.0, 0.5 * i, -0.25]}
 
