@@ -29,6 +29,7 @@
   <exec_depend>launch_ros</exec_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>std_msgs</test_depend>
+  <test_depend>lifecycle_msgs</test_depend>
   <test_depend>builtin_interfaces</test_depend>
   <test_depend>rcl_interfaces</test_depend>
   <test_depend>python3-mcap</test_depend>

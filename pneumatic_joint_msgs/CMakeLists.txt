@@ -5,6 +5,7 @@ find_package(ament_cmake REQUIRED)
 find_package(rosidl_default_generators REQUIRED)
 find_package(std_msgs REQUIRED)
 find_package(trajectory_msgs REQUIRED)
+find_package(action_msgs REQUIRED)
 
 rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/PlantState.msg"
@@ -16,7 +17,8 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/RunEvent.msg"
   "srv/RunTrajectory.srv"
   "srv/ForgetTable.srv"
-  DEPENDENCIES std_msgs trajectory_msgs
+  "action/RunTrajectory.action"
+  DEPENDENCIES std_msgs trajectory_msgs action_msgs
 )
 
 ament_export_dependencies(rosidl_default_runtime)

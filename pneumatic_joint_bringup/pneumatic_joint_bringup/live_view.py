@@ -28,12 +28,12 @@ from functools import cache
 from pathlib import Path
 
 import foxglove
-from rclpy.node import Node
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from sensor_msgs.msg import JointState
 
 from pneumatic_joint_bringup.live_view_channels import LIVE_TOPICS
 from pneumatic_joint_msgs.msg import FeedforwardTable, RunEvent, TrialResult, TrialSample
+from pneumatic_joint_runtime.managed_node import ManagedNode, managed_node_parameters
 from pneumatic_joint_runtime.message_loop import MessageLoop
 from pneumatic_joint_runtime.node_main import run_node
 from pneumatic_joint_runtime.parameter_schema import ParameterSchema, package_schema
@@ -50,7 +50,8 @@ LIVE_STREAM_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.BEST_EFFOR
 @cache
 def live_view_parameters() -> ParameterSchema:
     """The schema of the live view node (``params/live_view_parameters.yaml``)."""
-    return package_schema("pneumatic_joint_bringup", "params/live_view_parameters.yaml")
+    return package_schema("pneumatic_joint_bringup", "params/live_view_parameters.yaml").including(
+        managed_node_parameters())
 
 
 def default_port() -> int:
@@ -58,24 +59,34 @@ def default_port() -> int:
     return live_view_parameters().defaults()["port"]
 
 
-class LiveViewNode(Node):
-    """The bridge: each live topic's messages, as JSON, on its channel of the server."""
+class LiveViewNode(ManagedNode):
+    """The bridge: each live topic's messages, as JSON, on its channel of the server.
+
+    A lifecycle node: configure starts the server, activate subscribes to the stack's topics,
+    deactivate unsubscribes, cleanup stops the server.
+    """
 
     def __init__(self) -> None:
         super().__init__("live_view")
-        p = declare_parameters(self, live_view_parameters())
-        self.decimation = p["trial_sample_decimation"]
+        self.p = declare_parameters(self, live_view_parameters())
+        self.decimation = self.p["trial_sample_decimation"]
+        self.server = None
+
+    def configure(self) -> None:
+        port = self.p["port"]
         # This node's channels go to this node's server only. The context is kept: once it is
         # gone, the server advertises no channel to a client (foxglove-sdk 0.30).
         self.sinks = foxglove.Context()
         try:
             self.server = foxglove.start_server(name=self.get_fully_qualified_name(),
-                                                host=HOST, port=p["port"], context=self.sinks)
+                                                host=HOST, port=port, context=self.sinks)
         except RuntimeError as exc:  # the port is taken
-            raise ValueError(f"cannot serve on {HOST}:{p['port']}: {exc}") from None
+            raise ValueError(f"cannot serve on {HOST}:{port}: {exc}") from None
         self.channels = {topic: foxglove.Channel(self.resolve_topic_name(topic),
                                                  schema=fmt.schema(), context=self.sinks)
                          for topic, fmt in LIVE_TOPICS.items()}
+
+    def activate(self) -> None:
         for msg_type, topic, qos in ((JointState, "joint_states", LIVE_STREAM_QOS),
                                      (TrialResult, "trial_result", TRIAL_QOS),
                                      (RunEvent, "run_event", LATCHED_QOS),
@@ -90,6 +101,13 @@ class LiveViewNode(Node):
             f"with k a multiple of {self.decimation})")
         self.sample_loop.start()
 
+    def deactivate(self) -> None:
+        self.sample_loop.stop()
+
+    def cleanup(self) -> None:
+        self.server.stop()
+        self.server = None
+
     def forward(self, topic: str, msg) -> None:
         """Log ``msg`` of ``topic`` on its channel, if a client subscribes to it."""
         channel = self.channels[topic]
@@ -101,13 +119,9 @@ class LiveViewNode(Node):
         if msg.k % self.decimation == 0:
             self.forward("trial_sample", msg)
 
-    def shutdown(self) -> None:
-        self.sample_loop.stop()
-        self.server.stop()
-
 
 def main(args=None) -> int:
-    return run_node(LiveViewNode, "live_view", (ValueError,), args)
+    return run_node(LiveViewNode, "live_view", args)
 
 
 if __name__ == "__main__":

@@ -76,8 +76,8 @@ JOINT_STATE = MessageFormat("sensor_msgs/msg/JointState", {
     "header": "header", "name": "string[]", "position": "number[]", "velocity": "number[]",
     "effort": "number[]"})
 TRIAL_SAMPLE = MessageFormat("pneumatic_joint_msgs/msg/TrialSample", {
-    "trial": "integer", "k": "integer", "trajectory_id": "string", "reference": "number",
-    "angle": "number", "error": "number", "feedforward_torque": "number",
+    "header": "header", "trial": "integer", "k": "integer", "trajectory_id": "string",
+    "reference": "number", "angle": "number", "error": "number", "feedforward_torque": "number",
     "feedback_torque": "number"})
 TRIAL_RESULT = MessageFormat("pneumatic_joint_msgs/msg/TrialResult", {
     "header": "header", "trial": "integer", "trajectory_id": "string", "learning": "boolean",

@@ -122,8 +122,16 @@ def test_an_aborted_run_is_named_with_where_to_look(tmp_path):
 
 def test_the_messages_constants_are_the_cores_strings():
     """The ROS-free cores speak the interfaces' constants without importing them."""
-    from pneumatic_joint_control import sequencer
+    from pneumatic_joint_control import sequencer, trajectory_request
+    from pneumatic_joint_msgs.action import RunTrajectory as RunTrajectoryAction
     from pneumatic_joint_msgs.msg import TrialResult
+    from pneumatic_joint_msgs.srv import RunTrajectory
 
     assert (TrialResult.TABLE_NONE, TrialResult.TABLE_MATCHED, TrialResult.TABLE_PREVIOUS) \
         == (sequencer.TABLE_NONE, sequencer.TABLE_MATCHED, sequencer.TABLE_PREVIOUS)
+    presets = (trajectory_request.PRESET_REST_MOVE, trajectory_request.PRESET_SINE,
+               trajectory_request.PRESET_WAYPOINTS)
+    for interface in (RunTrajectory.Request, RunTrajectoryAction.Goal):
+        constants = (interface.PRESET_REST_MOVE, interface.PRESET_SINE,
+                     interface.PRESET_WAYPOINTS)
+        assert constants == presets

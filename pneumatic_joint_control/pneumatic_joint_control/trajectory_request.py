@@ -47,6 +47,10 @@ def _floats(values: Sequence[float], what: str) -> list[float]:
     return out
 
 
+#: The presets a request can name (the interfaces' PRESET_* constants).
+PRESET_REST_MOVE, PRESET_SINE, PRESET_WAYPOINTS = "rest_move", "sine", "waypoints"
+
+
 def from_request(preset: str, parameters: Sequence[float], waypoint_times: Sequence[float],
                  waypoint_angles: Sequence[float], profile: JointProfile, dt: float,
                  max_duration: float) -> Trajectory:
@@ -73,10 +77,10 @@ def from_request(preset: str, parameters: Sequence[float], waypoint_times: Seque
     params = _floats(parameters, "parameters")
     times = _floats(waypoint_times, "waypoint_times")
     angles = _floats(waypoint_angles, "waypoint_angles")
-    preset = preset or "rest_move"
-    if preset != "waypoints" and (times or angles):
+    preset = preset or PRESET_REST_MOVE
+    if preset != PRESET_WAYPOINTS and (times or angles):
         raise TrajectoryError(f"preset '{preset}' takes no waypoint_times/waypoint_angles")
-    if preset == "rest_move":
+    if preset == PRESET_REST_MOVE:
         if not params:
             traj = default_rest_move(dt)
         else:
@@ -86,7 +90,7 @@ def from_request(preset: str, parameters: Sequence[float], waypoint_times: Seque
                     f"...] (an odd count >= 3), got {len(params)} values")
             pairs = list(zip(params[1::2], params[2::2], strict=True))
             traj = rest_move(pairs, params[0], dt)
-    elif preset == "sine":
+    elif preset == PRESET_SINE:
         if not params:
             params = list(DEFAULT_SINE)
         if len(params) not in (3, 4):
@@ -95,7 +99,7 @@ def from_request(preset: str, parameters: Sequence[float], waypoint_times: Seque
                                   "values")
         offset = params[3] if len(params) == 4 else 0.0
         traj = sine(params[0], params[1], params[2], offset, dt)
-    elif preset == "waypoints":
+    elif preset == PRESET_WAYPOINTS:
         if len(params) > 2:
             raise TrajectoryError("waypoints parameters are [], [move_time] or "
                                   f"[move_time, final_hold], got {len(params)} values")
@@ -104,7 +108,8 @@ def from_request(preset: str, parameters: Sequence[float], waypoint_times: Seque
         traj = waypoints(times, angles, dt, move_time=params[0] if params else None,
                          final_hold=params[1] if len(params) == 2 else 0.5)
     else:
-        raise TrajectoryError(f"unknown preset '{preset}' (known: rest_move, sine, waypoints)")
+        raise TrajectoryError(f"unknown preset '{preset}' (known: {PRESET_REST_MOVE}, "
+                              f"{PRESET_SINE}, {PRESET_WAYPOINTS})")
     validate(traj, profile, max_duration)
     return traj
 

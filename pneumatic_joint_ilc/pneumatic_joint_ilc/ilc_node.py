@@ -17,6 +17,9 @@ trajectory id, persisted (atomically) with their learning history, and reloaded 
 new run continues where the last stopped.
 The 1 kHz samples are taken on a thread of their own (``message_loop``), the rest by the
 executor; both under one lock.
+
+A lifecycle node: configure loads the profile, the gains and the tables and refuses a learning
+law that does not converge; activate subscribes to the runs; deactivate stops following them.
 """
 
 from __future__ import annotations
@@ -30,7 +33,6 @@ import time
 from pathlib import Path
 
 import numpy as np
-from rclpy.node import Node
 
 from pneumatic_joint_control.gain_parameters import GAIN_NAMES, file_gain_values, gains_of
 from pneumatic_joint_control.joint_controller import GainsError
@@ -43,6 +45,7 @@ from pneumatic_joint_ilc.table_store import TableStore, TableStoreError
 from pneumatic_joint_ilc.trial_record import TrialAssembler
 from pneumatic_joint_msgs.msg import FeedforwardTable, RunEvent, TrialResult, TrialSample
 from pneumatic_joint_msgs.srv import ForgetTable
+from pneumatic_joint_runtime.managed_node import ManagedNode
 from pneumatic_joint_runtime.message_loop import MessageLoop
 from pneumatic_joint_runtime.node_main import run_node
 from pneumatic_joint_runtime.package_files import resolve_path
@@ -62,27 +65,38 @@ def default_table_dir() -> Path:
     return Path(ros_home) / "pneumatic_joint_ilc" / "tables"
 
 
-class IlcNode(Node):
+class IlcNode(ManagedNode):
+    CONFIG_ERRORS = (ProfileError, GainsError, ConvergenceError, TableStoreError, ValueError)
+
     def __init__(self) -> None:
         super().__init__("ilc")
-        schema = ilc_parameters()
-        p = declare_parameters(self, schema.without(GAIN_NAMES),
-                               on_set=self._on_set_law_parameters)
+        self.schema = ilc_parameters()
+        self.p = declare_parameters(self, self.schema.without(GAIN_NAMES),
+                                    on_set=self._on_set_law_parameters)
+        self.learner: IterativeLearner | None = None  # configured
+
+    # --- lifecycle ---------------------------------------------------------------------------
+    def configure(self) -> None:
+        """Load the profile, the gains and the tables; refuse a non-convergent law."""
+        p = self.p
         self.profile = load_profile(p["profile"])
         from_file = file_gain_values(p["gains_file"], self.profile.name)
-        self.gains = gains_of(declare_parameters(self, schema.select(GAIN_NAMES), from_file))
-        if from_file is not None:
-            self.get_logger().info(f"the gain parameters take the gains of {p['gains_file']} "
-                                   f"for '{self.profile.name}'")
+        if not self.has_parameter(GAIN_NAMES[0]):  # declared once (a reconfigure keeps them)
+            declare_parameters(self, self.schema.select(GAIN_NAMES), from_file)
+            if from_file is not None:
+                self.get_logger().info(f"the gain parameters take the gains of "
+                                       f"{p['gains_file']} for '{self.profile.name}'")
+        self.gains = gains_of({name: self.get_parameter(name).value for name in GAIN_NAMES})
         self.learning_file = resolve_path(p["learning_file"]) if p["learning_file"] else None
         self.dt = 1.0 / p["rate_hz"]
-        law, bound, note = self._build_law(p)  # refuses a non-convergent configuration
+        law, bound, note = self._build_law(
+            {name: self.get_parameter(name).value for name in LAW_PARAMETERS})
         if note is not None:
             self.get_logger().warning(note)
-        self.learner = IterativeLearner(
+        learner = IterativeLearner(
             law, bound, self.dt, TableStore(Path(p["table_dir"] or default_table_dir())),
             disturbance_ratio=p["disturbance_ratio"], disturbance_limit=p["disturbance_limit"])
-        for problem in self.learner.problems:
+        for problem in learner.problems:
             self.get_logger().error(f"table store: {problem}")
         # The sample loop's thread and the executor (events, results, timer, services,
         # parameters) share the assembler and the learner.
@@ -93,19 +107,32 @@ class IlcNode(Node):
         self._pending_result: TrialResult | None = None
         self._pending_since = 0.0
         self._grace_over = False
-        self.create_timer(0.1, self._check_pending)
-
         self.table_pub = self.create_publisher(FeedforwardTable, "feedforward_table", LATCHED_QOS)
+        self.create_service(ForgetTable, "forget_table", self._on_forget)
+        self.learner = learner
+        self.get_logger().info(
+            f"ilc: law {law.name}, delay {law.delay}, convergence bound {bound:.6f}, "
+            f"{len(learner.tables)} table(s) from {learner.store.directory}")
+
+    def activate(self) -> None:
+        """Follow the runs: subscribe to the run events, the samples and the results."""
+        self.create_timer(0.1, self._check_pending)
         self.create_subscription(RunEvent, "run_event", self._on_run_event, LATCHED_QOS)
         # 1 kHz: taken on a thread of its own, not by the executor (see message_loop).
         self.sample_loop = MessageLoop(self, TrialSample, "trial_sample", TRIAL_QOS,
                                        self._on_sample)
         self.create_subscription(TrialResult, "trial_result", self._on_result, TRIAL_QOS)
-        self.create_service(ForgetTable, "forget_table", self._on_forget)
-        self.get_logger().info(
-            f"ilc: law {law.name}, delay {law.delay}, convergence bound {bound:.6f}, "
-            f"{len(self.learner.tables)} table(s) from {self.learner.store.directory}")
         self.sample_loop.start()
+
+    def deactivate(self) -> None:
+        """Stop following (what was learned is persisted already)."""
+        self.sample_loop.stop()
+        with self._lock:
+            self.run = None
+            self._pending_result = None
+
+    def cleanup(self) -> None:
+        self.learner = None
 
     # --- the law -----------------------------------------------------------------------------
     def _build_law(self, values: dict):
@@ -116,11 +143,13 @@ class IlcNode(Node):
     def _on_set_law_parameters(self, changes: dict) -> str | None:
         """Rebuild the law with the changed law parameters of a valid set at run time.
 
+        Before configure nothing is built: configure checks the values then.
+
         Returns:
             The reason if the law cannot be rebuilt (the set is then refused), else None.
         """
         changed = {name: value for name, value in changes.items() if name in LAW_PARAMETERS}
-        if not changed:
+        if not changed or self.learner is None:
             return None
         values = {name: self.get_parameter(name).value for name in LAW_PARAMETERS}
         values.update(changed)
@@ -298,13 +327,8 @@ class IlcNode(Node):
         return response
 
 
-    def shutdown(self) -> None:
-        self.sample_loop.stop()
-
-
 def main(args=None) -> int:
-    errors = (ProfileError, GainsError, ConvergenceError, TableStoreError, ValueError)
-    return run_node(IlcNode, "ilc", errors, args)
+    return run_node(IlcNode, "ilc", args)
 
 
 if __name__ == "__main__":

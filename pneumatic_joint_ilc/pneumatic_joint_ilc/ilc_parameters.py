@@ -11,6 +11,7 @@ from functools import cache
 from pneumatic_joint_control.gain_parameters import gain_parameters
 from pneumatic_joint_ilc.law_config import DEFAULT_LAW, LAW_DEFAULTS, UNSET
 from pneumatic_joint_ilc.learner import DEFAULT_DISTURBANCE_LIMIT, DEFAULT_DISTURBANCE_RATIO
+from pneumatic_joint_runtime.managed_node import managed_node_parameters
 from pneumatic_joint_runtime.parameter_schema import ParameterSchema, package_schema
 
 #: The parameters of the learning law (settable at run time: the law is rebuilt).
@@ -28,4 +29,4 @@ def ilc_parameters() -> ParameterSchema:
         **{name: {"default_value": value} for name, value in UNSET.items()},
     }
     return package_schema("pneumatic_joint_ilc", "params/ilc_parameters.yaml",
-                          supplied).including(gain_parameters())
+                          supplied).including(managed_node_parameters(), gain_parameters())

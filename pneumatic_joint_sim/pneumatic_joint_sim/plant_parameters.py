@@ -1,9 +1,13 @@
-"""The plant node's parameters: ``params/plant_parameters.yaml`` and the realtime nodes' group."""
+"""The plant node's parameters: ``params/plant_parameters.yaml`` and the shared groups.
+
+The shared groups are those of the lifecycle nodes and of the realtime nodes.
+"""
 
 from __future__ import annotations
 
 from functools import cache
 
+from pneumatic_joint_runtime.managed_node import managed_node_parameters
 from pneumatic_joint_runtime.parameter_schema import ParameterSchema, package_schema
 from pneumatic_joint_runtime.realtime_parameters import realtime_parameters
 
@@ -12,4 +16,4 @@ from pneumatic_joint_runtime.realtime_parameters import realtime_parameters
 def plant_parameters() -> ParameterSchema:
     """The schema of the plant node (every default is the schema file's)."""
     return package_schema("pneumatic_joint_sim", "params/plant_parameters.yaml").including(
-        realtime_parameters())
+        managed_node_parameters(), realtime_parameters())

@@ -126,7 +126,10 @@ def test_realtime_plant_integrates_each_step_with_the_answer_to_its_state(launch
     def on_state(msg: PlantState) -> None:
         if not answered and pub.get_subscription_count() == 0:
             return  # not connected to the plant yet: an answer now would be lost (age 0 after)
-        if answered:
+        # From the first state integrated with a held command on: until then the plant may
+        # not have matched the probe's publisher (discovery is not symmetric), and with no
+        # command at all a state's command_age is 0.
+        if answered and (ages or msg.command_age > 0):
             ages[msg.step] = msg.command_age
         if msg.step % 2:
             if answered:

@@ -623,7 +623,7 @@ def test_controller_stopped_mid_run_ends_it_with_zero_flow(ros_context, tmp_path
         last = latest["command"]
         assert (last.mass_flow_1, last.mass_flow_2) == (0.0, 0.0)
         cut = [r for r in client.results if r.trial == 2]
-        assert cut and not cut[-1].complete and "shut down" in cut[-1].abort_reason
+        assert cut and not cut[-1].complete and "deactivated" in cut[-1].abort_reason
 
 
 # --- controller ------------------------------------------------------------------------------
@@ -683,7 +683,7 @@ def check_controller_restarted(phase: dict) -> None:
     old = results[:phase["old_results"]]
     if sig == signal.SIGINT:
         assert [(r.trial, r.complete) for r in old] == [(1, True), (2, False)], what
-        assert "shut down" in old[1].abort_reason, what
+        assert "deactivated" in old[1].abort_reason, what
     else:
         assert [(r.trial, r.complete) for r in old] == [(1, True)], what
     results = [old[0], *results[phase["old_results"]:]]

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from pneumatic_joint_control.silence_watchdog import SilenceWatchdog
+from pneumatic_joint_runtime.silence_watchdog import SilenceWatchdog
 
 PERIOD = 1e-3
 

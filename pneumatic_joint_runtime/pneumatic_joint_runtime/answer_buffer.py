@@ -1,4 +1,4 @@
-"""The realtime plant's valve commands, applied by the step they answer (a synchronous bus).
+"""A realtime plant's commands, applied by the step they answer (a synchronous bus).
 
 In realtime mode the plant's wall-clock loop is the cycle of the stack: it publishes the state
 of step n, the controller answers it with a command stamped n, and the plant integrates
@@ -8,8 +8,8 @@ trial repeats from one to the next (the learning needs that) as long as the answ
 deadline; with ``delay_steps`` = 1 the integration is the lockstep one. An answer that has not
 arrived in time is replaced by the newest older command and counted late, by how many steps.
 
-ROS-free (duck-typed commands with ``step``, ``mass_flow_1`` and ``mass_flow_2``), so it is
-tested on its own and the plant node only feeds it.
+ROS-free (duck-typed answers with a ``step``), so it is tested on its own; the
+:class:`~pneumatic_joint_runtime.realtime_driver.RealtimePlantDriver` feeds it.
 """
 
 from __future__ import annotations
@@ -19,17 +19,15 @@ from collections import Counter, deque
 from collections.abc import Iterable
 from typing import Protocol
 
-VALVES_CLOSED = (0.0, 0.0)
 
+class Answer(Protocol):
+    """An answer to the state of ``step`` (a valve command)."""
 
-class Command(Protocol):
     step: int
-    mass_flow_1: float
-    mass_flow_2: float
 
 
-class CommandBuffer:
-    """Commands received and not yet due, and the one in use.
+class AnswerBuffer:
+    """Answers received and not yet due, and the one in use.
 
     Args:
         delay_steps: Steps between a state and the integration that uses its answer (>= 1).
@@ -50,13 +48,13 @@ class CommandBuffer:
         self.late = 0
         self.missed = 0
         self.lateness: Counter[int] = Counter()
-        self._queued: deque[Command] = deque(maxlen=1000)
-        self._held: Command | None = None
+        self._queued: deque[Answer] = deque(maxlen=1000)
+        self._held: Answer | None = None
         self._last_arrival = -math.inf
         self._first_step = 0  # answers to earlier states are not taken (see restart)
         self.last_lateness = 0
 
-    def receive(self, commands: Iterable[Command], now: float, step: int) -> None:
+    def receive(self, commands: Iterable[Answer], now: float, step: int) -> None:
         """Take the commands received at wall time ``now`` (s), in arrival order.
 
         ``step`` is the plant's current step (the last state published).
@@ -83,13 +81,14 @@ class CommandBuffer:
                 continue
             self._queued.append(command)
 
-    def due(self, step: int, now: float, timeout: float) -> tuple[float, float]:
-        """Valve mass flows (kg/s) for integrating ``step`` -> ``step + 1`` at wall time ``now``.
+    def due(self, step: int, now: float, timeout: float) -> Answer | None:
+        """The answer to integrate ``step`` -> ``step + 1`` with at wall time ``now``.
 
         The answer to the state of ``step + 1 - delay_steps``; if it has not arrived, the
         newest older command (counted late); no command for longer than ``timeout`` (s):
-        valves closed (counted missed), and what was held is dropped (a command from before
-        a silence is never applied after it).
+        None, the safe input (valves closed; counted missed), and what was held is dropped (a
+        command from before a silence is never applied after it). None too before the first
+        answer.
         """
         self.last_lateness = 0
         if now - self._last_arrival > timeout:
@@ -97,17 +96,17 @@ class CommandBuffer:
                 self.missed += 1
             self._held = None
             self._queued.clear()
-            return VALVES_CLOSED
+            return None
         wanted = step + 1 - self.delay_steps
         while self._queued and self._queued[0].step <= wanted:
             self._held = self._queued.popleft()
         if self._held is None:
-            return VALVES_CLOSED  # no answer yet to a state up to the one wanted (start-up)
+            return None  # no answer yet to a state up to the one wanted (start-up)
         if self._held.step != wanted:
             self.last_lateness = wanted - self._held.step
             self.late += 1
             self.lateness[self.last_lateness] += 1
-        return (self._held.mass_flow_1, self._held.mass_flow_2)
+        return self._held
 
     def restart(self, first_step: int) -> None:
         """Forget every command, and take none that answers a state before ``first_step``.

@@ -1,0 +1,161 @@
+"""The lifecycle (managed) node every node of the stack is, and its shared parameter group.
+
+A ROS 2 managed node (``rclpy.lifecycle``), as a ros2_control controller is: the constructor
+declares the parameters; ``configure`` loads what the node needs (profile, gains, tables) and
+checks it; ``activate`` starts its driver; ``deactivate`` stops it (the controller brings the
+valves to zero flow and ends the run); ``cleanup`` forgets the configuration. A subclass
+implements those four hooks. The entities a hook creates (publishers, subscriptions,
+services, timers, action servers) belong to its state: those of ``activate`` are destroyed after
+``deactivate``, those of ``configure`` after ``cleanup``, so an inactive node takes no
+messages and a cleaned-up one offers nothing.
+
+A hook that fails is logged and answered as a failed transition (the node stays in the state
+it was in), never with a dead node. Unless the ``managed`` parameter says to wait for a
+lifecycle manager, ``node_main.run_node`` configures and activates the node itself.
+"""
+
+from __future__ import annotations
+
+import traceback
+from functools import cache
+
+from rclpy.lifecycle import Node as LifecycleNode
+from rclpy.lifecycle import State, TransitionCallbackReturn
+
+from pneumatic_joint_runtime.parameter_schema import ParameterSchema, package_schema
+
+#: The parameter that makes a node wait for a lifecycle manager.
+MANAGED = "managed"
+
+
+@cache
+def managed_node_parameters() -> ParameterSchema:
+    """The shared group ``managed_node``, for the schemas of the lifecycle nodes."""
+    return package_schema("pneumatic_joint_runtime", "params/managed_node_parameters.yaml")
+
+
+def _entities(node) -> set:
+    return {*node.publishers, *node.subscriptions, *node.services, *node.timers,
+            *node.clients, *node.waitables}
+
+
+class ManagedNode(LifecycleNode):
+    """A lifecycle node whose subclass implements ``configure``/``activate``/``deactivate``.
+
+    ``CONFIG_ERRORS``: the exceptions of a bad configuration (a bad profile, gains file or
+    learning law); ``configure`` raising one fails the transition with its message, kept in
+    :attr:`configure_error`. Any other exception of a hook fails it with a logged traceback.
+
+    Attributes:
+        configured: The node is configured (inactive or active).
+        active: The node is in the active state.
+        finalized: The node was shut down (a lifecycle shutdown transition): its process ends.
+        configure_error: Why the last configure failed (None: it did not).
+    """
+
+    CONFIG_ERRORS: tuple[type[BaseException], ...] = (ValueError,)
+
+    def __init__(self, node_name: str, **kwargs) -> None:
+        super().__init__(node_name, **kwargs)
+        self.configured = False
+        self.active = False
+        self.finalized = False
+        self.configure_error: str | None = None
+        self._owned: dict[str, set] = {"configure": set(), "activate": set()}
+
+    # --- the hooks of a subclass --------------------------------------------------------------
+    def configure(self) -> None:
+        """Load and check the configuration; create the node's interfaces."""
+
+    def activate(self) -> None:
+        """Start working (the driver)."""
+
+    def deactivate(self) -> None:
+        """Stop working, leaving the system in its safe state."""
+
+    def cleanup(self) -> None:
+        """Forget the configuration."""
+
+    # --- rclpy's transition callbacks ---------------------------------------------------------
+    def on_configure(self, state: State) -> TransitionCallbackReturn:
+        self.configure_error = None
+        try:
+            result = self._run_owning("configure", self.configure)
+        except self.CONFIG_ERRORS as exc:
+            self.configure_error = str(exc)
+            self.get_logger().error(f"configure failed: {exc}")
+            return TransitionCallbackReturn.FAILURE
+        self.configured = result == TransitionCallbackReturn.SUCCESS
+        return result
+
+    def on_activate(self, state: State) -> TransitionCallbackReturn:
+        result = self._run_owning("activate", self.activate)
+        self.active = result == TransitionCallbackReturn.SUCCESS
+        return result
+
+    def on_deactivate(self, state: State) -> TransitionCallbackReturn:
+        return self._leave_active()
+
+    def on_cleanup(self, state: State) -> TransitionCallbackReturn:
+        return self._leave_configured()
+
+    def on_shutdown(self, state: State) -> TransitionCallbackReturn:
+        """From any state: deactivate an active node, clean up a configured one."""
+        results = []
+        if self.active:
+            results.append(self._leave_active())
+        if self.configured:
+            results.append(self._leave_configured())
+        self.finalized = True
+        failed = [r for r in results if r != TransitionCallbackReturn.SUCCESS]
+        return failed[0] if failed else TransitionCallbackReturn.SUCCESS
+
+    def on_error(self, state: State) -> TransitionCallbackReturn:
+        self.get_logger().error(f"lifecycle error in state {state.label}")
+        return TransitionCallbackReturn.SUCCESS
+
+    # --- helpers ------------------------------------------------------------------------------
+    def _leave_configured(self) -> TransitionCallbackReturn:
+        self.configured = False
+        result = self._guarded("cleanup", self.cleanup)
+        self._destroy("configure")
+        return result
+
+    def _leave_active(self) -> TransitionCallbackReturn:
+        self.active = False
+        result = self._guarded("deactivate", self.deactivate)
+        self._destroy("activate")
+        return result
+
+    def _run_owning(self, hook: str, function) -> TransitionCallbackReturn:
+        """Run ``function``; the entities it creates are the state's (destroyed if it fails)."""
+        before = _entities(self)
+        result = TransitionCallbackReturn.FAILURE  # also when a configuration error is raised
+        try:
+            result = self._guarded(hook, function, reraise=self.CONFIG_ERRORS)
+        finally:
+            self._owned[hook] |= _entities(self) - before
+            if result != TransitionCallbackReturn.SUCCESS:
+                self._destroy(hook)
+        return result
+
+    def _guarded(self, hook: str, function, reraise=()) -> TransitionCallbackReturn:
+        try:
+            function()
+        except reraise:
+            raise
+        except Exception:
+            self.get_logger().error(f"{hook} failed:\n{traceback.format_exc().rstrip()}")
+            return TransitionCallbackReturn.FAILURE
+        return TransitionCallbackReturn.SUCCESS
+
+    def _destroy(self, hook: str) -> None:
+        for entity in self._owned[hook]:
+            if entity in set(self.waitables):  # an action server: it removes itself
+                entity.destroy()
+                continue
+            for destroy in (self.destroy_publisher, self.destroy_subscription,
+                            self.destroy_service, self.destroy_timer, self.destroy_client):
+                if destroy(entity):
+                    break
+        self._owned[hook] = set()

@@ -1,0 +1,231 @@
+"""The realtime drivers: the plant's 1 kHz wall-clock loop is the cycle of the stack.
+
+Like the cycle of a synchronous fieldbus: the plant's loop (``realtime_loop``, absolute
+deadlines) takes the commands that arrived, integrates one step and publishes the state; the
+controller answers each state as it arrives, on a thread of its own (``message_loop``). Both
+take their 1 kHz input themselves, not through the executor, and run under SCHED_FIFO when the
+process may (``make_process_realtime``). Both publish their timing on ``loop_timing``.
+
+- :class:`RealtimePlantDriver` runs a :class:`~pneumatic_joint_runtime.stepped_system.SteppedPlant`:
+  step n -> n+1 is integrated with the command that answers the state of step
+  n + 1 - ``delay_steps`` (``answer_buffer``): a command that has not arrived in time is
+  replaced by the newest older one and counted late, so the loop's delay is the same for
+  every step and a trial repeats as long as the commands keep their deadline (with a delay of
+  1 the integration is that of lockstep). No command for ``input_timeout``: the safe input.
+- :class:`RealtimeControllerDriver` runs a
+  :class:`~pneumatic_joint_runtime.stepped_system.SteppedController`: the time step and the
+  time are those of the plant's steps, so states lost in a stall make the controller see a
+  longer step. No fresh state for ``input_timeout``: the safe command, and the run in
+  progress ends; the next state starts afresh (a new plant, or the old one back). The silence
+  is counted in the controller's own waking time (``silence_watchdog``), so a pause of the
+  controller's process is not taken for the plant's.
+"""
+
+from __future__ import annotations
+
+import threading
+import time
+from collections.abc import Callable
+
+from pneumatic_joint_msgs.msg import LoopTiming
+from pneumatic_joint_runtime.answer_buffer import AnswerBuffer
+from pneumatic_joint_runtime.message_loop import MessageLoop
+from pneumatic_joint_runtime.realtime_loop import (
+    PeriodRecorder,
+    RealtimeLoop,
+    loop_subscription,
+    loop_timing_message,
+    make_process_realtime,
+    take_all,
+)
+from pneumatic_joint_runtime.silence_watchdog import SilenceWatchdog
+from pneumatic_joint_runtime.stepped_system import SteppedController, SteppedPlant, safe_answer
+from pneumatic_joint_runtime.topic_qos import STREAM_SUBSCRIPTION_QOS
+
+#: Default of the plant's input timeout, s: the age of the latest command after which the
+#: safe input is applied.
+DEFAULT_INPUT_TIMEOUT = 0.02
+#: One wake-up of the controller's watchdog counts at most this many periods of the plant's
+#: silence (a longer gap between wake-ups is a pause of this process, not the plant's).
+OWN_PAUSE_PERIODS = 5
+
+
+class _TimingReport:
+    """The ``loop_timing`` publisher and the timer that publishes a window's statistics."""
+
+    def __init__(self, node, loop: str, report_period: float,
+                 window: Callable[[], tuple[object, dict]]) -> None:
+        self._node, self._loop, self._window = node, loop, window
+        self._pub = node.create_publisher(LoopTiming, "loop_timing", 10)
+        node.create_timer(report_period, self._publish)
+
+    def _publish(self) -> None:
+        stats, counts = self._window()
+        self._pub.publish(loop_timing_message(self._loop, stats,
+                                              self._node.get_clock().now().to_msg(), **counts))
+
+
+class RealtimePlantDriver:
+    """Steps ``plant`` every ``period`` s of wall time with the command due.
+
+    Args:
+        node: The plant's node.
+        plant: What is stepped.
+        command_type: The message type of the commands, taken from ``topic``.
+        topic: The command topic.
+        period: The loop period, s.
+        input_timeout: The current age of the latest command after which the safe input
+            applies, s.
+        delay_steps: Steps between a state and the integration that uses its answer (>= 1).
+        priority: SCHED_FIFO priority of the process's threads (0: normal scheduling).
+        report_period: Period of the ``loop_timing`` report, s.
+    """
+
+    def __init__(self, node, plant: SteppedPlant, command_type, topic: str, period: float,
+                 input_timeout: Callable[[], float], delay_steps: int, priority: int,
+                 report_period: float) -> None:
+        self.lock = threading.Lock()  # the loop thread and the executor share the plant
+        self.commands = AnswerBuffer(delay_steps)
+        self._node, self._plant, self._period = node, plant, period
+        self._command_type, self._topic = command_type, topic
+        self._input_timeout = input_timeout
+        self._priority, self._report_period = priority, report_period
+        self._loop: RealtimeLoop | None = None
+
+    def start(self) -> None:
+        """Run the loop (the node's entities are its own)."""
+        self._node.get_logger().info(make_process_realtime(self._priority))
+        self._subscription = loop_subscription(self._node, self._command_type, self._topic,
+                                               STREAM_SUBSCRIPTION_QOS)
+        self._loop = RealtimeLoop(self._period, self._cycle, self._node.context.ok)
+        _TimingReport(self._node, "plant", self._report_period, self._window)
+        self._loop.start()
+
+    def stop(self) -> None:
+        """Stop the loop."""
+        if self._loop is not None:
+            self._loop.stop()
+            self._loop = None
+
+    def restart(self) -> None:
+        """Return the plant to its initial state; the next state is the first of it."""
+        with self.lock:
+            step = self._plant.step
+            self.commands.restart(step + 1)
+            self._plant.restart(step)
+
+    def _cycle(self, now: float, _period: float) -> None:
+        arrived = take_all(self._subscription)
+        with self.lock:
+            step = self._plant.step
+            self.commands.receive(arrived, now, step)
+            self._plant.update(self.commands.due(step, now, self._input_timeout()))
+            self._plant.publish(self._node.get_clock().now().to_msg(),
+                                self.commands.last_lateness)
+
+    def _window(self):
+        return self._loop.recorder.take_stats(), {"missed_commands": self.commands.missed,
+                                                  "late_commands": self.commands.late}
+
+    def summary(self) -> str:
+        """What the driver counted, for the node's closing log line."""
+        c = self.commands
+        return (f"{self._plant.step} steps: {c.late} with a late command (the newest older one "
+                f"held; steps late: {c.lateness_summary()}), {c.missed} with the safe input "
+                "(no command)")
+
+
+class RealtimeControllerDriver:
+    """Answers each state of the plant as it arrives, with a watchdog on the plant's silence.
+
+    Args:
+        node: The controller's node.
+        controller: What answers.
+        state_type: The message type of the states, taken from ``topic``.
+        topic: The state topic.
+        command_publisher: Where the commands go.
+        period: The plant's step, s.
+        input_timeout: The current longest silence of the plant, s.
+        priority: SCHED_FIFO priority of the process's threads (0: normal scheduling).
+        report_period: Period of the ``loop_timing`` report, s.
+    """
+
+    def __init__(self, node, controller: SteppedController, state_type, topic: str,
+                 command_publisher, period: float, input_timeout: Callable[[], float],
+                 priority: int, report_period: float) -> None:
+        self.lock = threading.Lock()  # the loop thread and the executor share the controller
+        self.last_state = None
+        self._node, self._controller, self._period = node, controller, period
+        self._state_type, self._topic = state_type, topic
+        self._command_pub = command_publisher
+        self._input_timeout = input_timeout
+        self._priority, self._report_period = priority, report_period
+        self._arrivals = PeriodRecorder(period)
+        self._last_arrival: float | None = None  # wall time the last state came
+        self._plant_lost = False  # the watchdog fired since the last state
+        self._silence = SilenceWatchdog(max_step=OWN_PAUSE_PERIODS * period)
+        self._loop: MessageLoop | None = None
+
+    def start(self) -> None:
+        """Answer the plant's states (the node's entities are its own)."""
+        self._node.get_logger().info(make_process_realtime(self._priority))
+        # The watchdog looks every period, also when no state comes.
+        self._loop = MessageLoop(self._node, self._state_type, self._topic,
+                                 STREAM_SUBSCRIPTION_QOS, self._on_state,
+                                 wake_period=self._period, on_wake=self._watch_plant)
+        _TimingReport(self._node, "controller", self._report_period, self._window)
+        self._loop.start()
+
+    def stop(self) -> None:
+        """Stop answering (the loop thread ends)."""
+        if self._loop is not None:
+            self._loop.stop()
+            self._loop = None
+
+    def release(self) -> None:
+        """Nothing is held in realtime: the plant's loop does not wait (lock held)."""
+
+    def safe_command(self):
+        """The controller's safe command, answering the newest state (lock held)."""
+        return safe_answer(self._node, self._controller, self.last_state)
+
+    def _on_state(self, msg) -> None:
+        """(Loop thread.) Answer a state at once, in the plant's time."""
+        now = time.monotonic()
+        with self.lock:  # also over the publishing: it reads the controller's run
+            last = None if self._plant_lost else self.last_state
+            if last is not None and msg.step == last.step:
+                return  # a repeated state: answered already
+            if last is not None and msg.step < last.step:
+                last = None  # steps only grow: a restarted plant, counting from 0 again
+            if last is not None:  # not across a restart or a silence: no period of seconds
+                self._arrivals.record(now - self._last_arrival)
+            self._plant_lost = False
+            self.last_state, self._last_arrival = msg, now
+            self._silence.heard(now)
+            steps = 1 if last is None else msg.step - last.step
+            command = self._controller.update(msg, steps * self._period,
+                                              msg.step * self._period)
+            command.step = msg.step
+            command.header.stamp = self._node.get_clock().now().to_msg()
+            self._command_pub.publish(command)
+            self._controller.publish_outputs()
+
+    def _watch_plant(self) -> None:
+        """(Loop thread, every wake-up.) The safe command when no state came for the timeout."""
+        now = time.monotonic()
+        with self.lock:
+            silent = self._silence.wake(now)
+            if self._last_arrival is None or silent <= self._input_timeout():
+                return
+            age = now - self._last_arrival
+            self._plant_lost = True
+            self._command_pub.publish(self.safe_command())  # the valves first
+            self._controller.input_lost(
+                f"watchdog: no plant state for {age * 1e3:.0f} ms" + (
+                    f" ({silent * 1e3:.0f} ms of it awake: this process was paused too)"
+                    if age - silent > OWN_PAUSE_PERIODS * self._period else ""))
+
+    def _window(self):
+        with self.lock:
+            return self._arrivals.take_stats(), {}
