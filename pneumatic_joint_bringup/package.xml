@@ -30,6 +30,8 @@
   <test_depend>python3-pytest</test_depend>
   <test_depend>std_msgs</test_depend>
   <test_depend>lifecycle_msgs</test_depend>
+  <test_depend>action_msgs</test_depend>
+  <test_depend>diagnostic_msgs</test_depend>
   <test_depend>builtin_interfaces</test_depend>
   <test_depend>rcl_interfaces</test_depend>
   <test_depend>python3-mcap</test_depend>

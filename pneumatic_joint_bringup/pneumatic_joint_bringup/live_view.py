@@ -33,6 +33,7 @@ from sensor_msgs.msg import JointState
 
 from pneumatic_joint_bringup.live_view_channels import LIVE_TOPICS
 from pneumatic_joint_msgs.msg import FeedforwardTable, RunEvent, TrialResult, TrialSample
+from pneumatic_joint_runtime.diagnostics import OK, Diagnostics, Status
 from pneumatic_joint_runtime.managed_node import ManagedNode, managed_node_parameters
 from pneumatic_joint_runtime.message_loop import MessageLoop
 from pneumatic_joint_runtime.node_main import run_node
@@ -85,6 +86,9 @@ class LiveViewNode(ManagedNode):
         self.channels = {topic: foxglove.Channel(self.resolve_topic_name(topic),
                                                  schema=fmt.schema(), context=self.sinks)
                          for topic, fmt in LIVE_TOPICS.items()}
+        Diagnostics(self, "").add("server", lambda: Status(
+            OK, f"serving ws://{HOST}:{self.server.port}",
+            {"port": self.server.port, "channels": len(self.channels)}))
 
     def activate(self) -> None:
         for msg_type, topic, qos in ((JointState, "joint_states", LIVE_STREAM_QOS),

@@ -76,20 +76,19 @@ JOINT_STATE = MessageFormat("sensor_msgs/msg/JointState", {
     "header": "header", "name": "string[]", "position": "number[]", "velocity": "number[]",
     "effort": "number[]"})
 TRIAL_SAMPLE = MessageFormat("pneumatic_joint_msgs/msg/TrialSample", {
-    "header": "header", "trial": "integer", "k": "integer", "trajectory_id": "string",
-    "reference": "number", "angle": "number", "error": "number", "feedforward_torque": "number",
-    "feedback_torque": "number"})
+    "header": "header", "source": "integer", "trial": "integer", "k": "integer",
+    "trajectory_id": "string", "reference": "number", "angle": "number", "error": "number",
+    "feedforward_torque": "number", "feedback_torque": "number"})
 TRIAL_RESULT = MessageFormat("pneumatic_joint_msgs/msg/TrialResult", {
-    "header": "header", "trial": "integer", "trajectory_id": "string", "learning": "boolean",
-    "samples": "integer",
+    "header": "header", "source": "integer", "trial": "integer", "trajectory_id": "string",
+    "learning": "boolean", "samples": "integer",
     "expected_samples": "integer", "complete": "boolean", "abort_reason": "string",
     "e_max": "number", "e_rms": "number", "table_trial": "integer", "table_source": "string",
     "start_angle_error": "number", "start_velocity": "number"})
 RUN_EVENT = MessageFormat("pneumatic_joint_msgs/msg/RunEvent", {
-    "header": "header", "event": "string", "trajectory_id": "string", "repetitions": "integer",
-    "samples": "integer", "tracked_samples": "integer", "sample_period": "number",
-    "learning": "boolean",
-    "message": "string"})
+    "header": "header", "source": "integer", "event": "string", "trajectory_id": "string",
+    "repetitions": "integer", "samples": "integer", "tracked_samples": "integer",
+    "sample_period": "number", "learning": "boolean", "message": "string"})
 FEEDFORWARD_TABLE = MessageFormat("pneumatic_joint_msgs/msg/FeedforwardTable", {
     "header": "header", "trajectory_id": "string", "trial": "integer", "sample_period": "number",
     "delay": "integer", "law": "string", "convergence_bound": "number", "torque": "number[]"})

@@ -3,12 +3,12 @@
 Subscribes ``plant_state`` (PlantState) and ``feedforward_table`` (FeedforwardTable, reliable +
 transient local); publishes ``valve_command`` (ValveCommand), ``trial_sample`` (TrialSample,
 one per control step of a trial), ``trial_result`` (TrialResult), ``run_event`` (RunEvent,
-transient local) and, in realtime mode,
-``loop_timing`` (LoopTiming). Services: ``run_trajectory`` (RunTrajectory) and ``~/stop``
-(std_srvs/Trigger; node-scoped, ``controller/stop``, so that it collides with no other
-software's ``stop``). All names are relative: ``-r __ns:=/wrist`` namespaces a whole stack.
-Parameters: ``controller_parameters`` (docs/parameters.md); the gains are parameters, or come
-from ``gains_file``.
+transient local), ``/diagnostics`` (the plant's states, the run) and, in realtime mode,
+``loop_timing`` (LoopTiming). Action ``run_trajectory`` (``run_action``). Services:
+``run_trajectory`` (RunTrajectory) and ``~/stop`` (std_srvs/Trigger; node-scoped,
+``controller/stop``, so that it collides with no other software's ``stop``). All names are
+relative: ``-r __ns:=/wrist`` namespaces a whole stack. Parameters: ``controller_parameters``
+(docs/parameters.md); the gains are parameters, or come from ``gains_file``.
 
 The node implements the controller's step once
 (:class:`~pneumatic_joint_runtime.stepped_system.SteppedController`: a state in, a command
@@ -33,6 +33,7 @@ the trial cut short) and commands zero flow.
 from __future__ import annotations
 
 import math
+import secrets
 import sys
 
 import numpy as np
@@ -41,7 +42,7 @@ from rclpy.clock import Clock, ClockType
 from std_srvs.srv import Trigger
 
 from pneumatic_joint_control.controller_parameters import controller_parameters
-from pneumatic_joint_control.gain_parameters import GAIN_NAMES, file_gain_values, gains_of
+from pneumatic_joint_control.gain_parameters import GAIN_NAMES, node_gains
 from pneumatic_joint_control.joint_controller import GainsError, JointController, Measurement
 from pneumatic_joint_control.run_action import RunAction
 from pneumatic_joint_control.sequencer import Phase, StepOutput, TrialSequencer
@@ -57,12 +58,18 @@ from pneumatic_joint_msgs.msg import (
     ValveCommand,
 )
 from pneumatic_joint_msgs.srv import RunTrajectory
+from pneumatic_joint_runtime.diagnostics import OK, WARN, Diagnostics, Status
 from pneumatic_joint_runtime.lockstep_driver import LockstepControllerDriver
 from pneumatic_joint_runtime.managed_node import ManagedNode
 from pneumatic_joint_runtime.node_main import run_node, wait_for_acks
 from pneumatic_joint_runtime.realtime_driver import RealtimeControllerDriver
 from pneumatic_joint_runtime.ros_parameters import declare_parameters
-from pneumatic_joint_runtime.topic_qos import LATCHED_QOS, STREAM_PUBLISHER_QOS, TRIAL_QOS
+from pneumatic_joint_runtime.topic_qos import (
+    LATCHED_QOS,
+    LATCHED_SUBSCRIPTION_QOS,
+    STREAM_PUBLISHER_QOS,
+    TRIAL_QOS,
+)
 
 MAX_REPETITIONS = 10_000
 #: How often the graph is looked at for a second node of a role of this stack, s (wall).
@@ -93,13 +100,7 @@ class ControllerNode(ManagedNode):
     def configure(self) -> None:
         p = self.p
         self.profile = load_profile(p["profile"])
-        from_file = file_gain_values(p["gains_file"], self.profile.name)
-        if not self.has_parameter(GAIN_NAMES[0]):  # declared once (a reconfigure keeps them)
-            declare_parameters(self, self.schema.select(GAIN_NAMES), from_file)
-            if from_file is not None:
-                self.get_logger().info(f"the gain parameters take the gains of "
-                                       f"{p['gains_file']} for '{self.profile.name}'")
-        gains = gains_of({name: self.get_parameter(name).value for name in GAIN_NAMES})
+        gains = node_gains(self, self.schema, p["gains_file"], self.profile.name)
         self.joint_name = p["joint_name"]
         self.dt = 1.0 / p["rate_hz"]
         # Lockstep never passes a sample (one step per state): only realtime catches up.
@@ -108,7 +109,9 @@ class ControllerNode(ManagedNode):
             catch_up_limit=p["catch_up_limit"] if self.mode == "realtime" else 0,
             return_hold=p["return_hold"])
         self._outputs: StepOutput | None = None  # of the last update, published after it
-        self._late_in_trial = 0  # states of this trial integrated with a late command
+        # This controller's id in its commands: the plant follows one source (command_source).
+        self.source = secrets.randbits(64)
+        self._late_in_trial = 0  # realtime: states of this trial integrated with a late command
 
         self.command_pub = self.create_publisher(ValveCommand, "valve_command",
                                                  STREAM_PUBLISHER_QOS)
@@ -127,9 +130,13 @@ class ControllerNode(ManagedNode):
                 lambda: self.get_parameter("watchdog_timeout").value,
                 p["realtime_priority"], p["timing_report_period"])
         self.create_subscription(FeedforwardTable, "feedforward_table", self._on_table,
-                                 LATCHED_QOS)
+                                 LATCHED_SUBSCRIPTION_QOS)
         self.create_service(RunTrajectory, "run_trajectory", self._on_run)
         self.run_action = RunAction(self, self._start_run, self._stop_run)
+        self._last_abort: str | None = None  # why the last run was aborted, until the next
+        diagnostics = Diagnostics(self, self.joint_name)
+        diagnostics.add("plant", self.driver.status)
+        diagnostics.add("run", self._run_status)
         self.create_service(Trigger, "~/stop", self._on_stop)
         # A second plant, controller or ILC on this stack's topics (a node started twice, two
         # stacks in one namespace) would drive or teach the joint twice: looked for in the graph
@@ -174,7 +181,8 @@ class ControllerNode(ManagedNode):
                 self._late_in_trial = 0
             self._late_in_trial += state.command_age > 0
         self._outputs, self._outputs_stamp = out, state.header.stamp
-        return ValveCommand(mass_flow_1=out.mass_flow_1, mass_flow_2=out.mass_flow_2)
+        return ValveCommand(source=self.source, mass_flow_1=out.mass_flow_1,
+                            mass_flow_2=out.mass_flow_2)
 
     def publish_outputs(self) -> None:
         out, self._outputs = self._outputs, None
@@ -182,9 +190,9 @@ class ControllerNode(ManagedNode):
             if s is None:
                 continue
             sample = TrialSample(
-                trial=s.trial, k=s.k, trajectory_id=s.trajectory_id, reference=s.reference,
-                angle=s.angle, error=s.error, feedforward_torque=s.feedforward_torque,
-                feedback_torque=s.feedback_torque)
+                source=self.source, trial=s.trial, k=s.k, trajectory_id=s.trajectory_id,
+                reference=s.reference, angle=s.angle, error=s.error,
+                feedforward_torque=s.feedforward_torque, feedback_torque=s.feedback_torque)
             sample.header.stamp = self._outputs_stamp
             self.sample_pub.publish(sample)
         if out.result is not None:
@@ -193,13 +201,14 @@ class ControllerNode(ManagedNode):
                 self._publish_event(RunEvent.FINISHED)
 
     def safe_command(self) -> ValveCommand:
-        return ValveCommand()  # zero flow: valves closed
+        return ValveCommand(source=self.source)  # zero flow: valves closed
 
     def input_lost(self, reason: str) -> None:
         """End a run in progress with ``reason``: the run event, the cut trial's result, the log."""
         if not self.sequencer.phase.running:
             return
         result = self.sequencer.abort(reason)
+        self._last_abort = reason
         self._publish_event(RunEvent.ABORTED, reason)
         where = f"trial {result.trial}" if result else "approach or rest"
         self.get_logger().error(f"run aborted in its {where}: {reason}")
@@ -251,6 +260,7 @@ class ControllerNode(ManagedNode):
                 if reason is None:
                     self.sequencer.start(traj, request.repetitions, request.learning,
                                          self.driver.last_state.angle)
+                    self._last_abort = None
                     cycle = self.sequencer.trajectory
                     self._publish_event(RunEvent.STARTED)
                     if started is not None:
@@ -286,6 +296,25 @@ class ControllerNode(ManagedNode):
             return (f"a run is in progress (trial {self.sequencer.trial} of "
                     f"{self.sequencer.repetitions}): call stop first")
         return None
+
+    def _run_status(self) -> Status:
+        """The diagnostics of the runs: WARN while inactive and after an aborted run."""
+        with self.driver.lock:
+            seq = self.sequencer
+            traj = seq.trajectory
+            values = {"lifecycle": "active" if self.active else "inactive",
+                      "phase": seq.phase.value, "trial": seq.trial,
+                      "repetitions": seq.repetitions,
+                      "trajectory_id": traj.trajectory_id if traj is not None else "",
+                      "learning": seq.learning}
+            if not self.active:
+                return Status(WARN, "inactive: the plant is not answered", values)
+            if self._last_abort is not None:
+                return Status(WARN, f"the last run was aborted: {self._last_abort}", values)
+            if seq.phase.running:
+                return Status(OK, f"running '{traj.name}': {seq.phase.value}, trial "
+                                  f"{seq.trial} of {seq.repetitions}", values)
+            return Status(OK, "idle" if traj is None else f"'{traj.name}' done", values)
 
     def _duplicates(self) -> str | None:
         """Why the graph shows more than one node of a role of this stack, or None."""
@@ -340,6 +369,9 @@ class ControllerNode(ManagedNode):
             if problem is None:
                 self.driver.release()  # a state held for this table
         if problem is None:
+            self.get_logger().debug(
+                f"table for trial {msg.trial} of {msg.trajectory_id} taken ({torque.size} "
+                f"samples, law {msg.law}, max |u| {np.max(np.abs(torque), initial=0.0):.3f} N m)")
             return
         traj = self.sequencer.trajectory
         if (self.sequencer.phase is Phase.DONE and traj is not None
@@ -354,7 +386,7 @@ class ControllerNode(ManagedNode):
     # --- publishing --------------------------------------------------------------------------
     def _publish_event(self, event: str, message: str = "") -> None:
         traj = self.sequencer.trajectory
-        msg = RunEvent(event=event, trajectory_id=traj.trajectory_id,
+        msg = RunEvent(source=self.source, event=event, trajectory_id=traj.trajectory_id,
                        repetitions=self.sequencer.repetitions, samples=traj.samples,
                        tracked_samples=traj.tracked, sample_period=self.dt,
                        learning=self.sequencer.learning, message=message)
@@ -365,8 +397,8 @@ class ControllerNode(ManagedNode):
 
     def _publish_result(self, r) -> None:
         result = TrialResult(
-            trial=r.trial, trajectory_id=r.trajectory_id, learning=self.sequencer.learning,
-            samples=r.samples,
+            source=self.source, trial=r.trial, trajectory_id=r.trajectory_id,
+            learning=self.sequencer.learning, samples=r.samples,
             expected_samples=r.expected_samples, complete=r.complete,
             abort_reason=r.abort_reason, e_max=r.e_max, e_rms=r.e_rms,
             table_trial=r.table_trial, table_source=r.table_source,
@@ -382,7 +414,7 @@ class ControllerNode(ManagedNode):
             f"table {r.table_source}"
             + (f", {r.caught_up} samples played late (caught up)" if r.caught_up else "")
             + (f", {self._late_in_trial} states integrated with a late command"
-               if self.mode == "realtime" else ""))
+               if self._late_in_trial else ""))
 
 
 def _measurement(msg: PlantState) -> Measurement:

@@ -16,6 +16,7 @@ from functools import cache
 from pneumatic_joint_control.joint_controller import ControllerGains, GainsError, load_gains
 from pneumatic_joint_runtime.package_files import resolve_path
 from pneumatic_joint_runtime.parameter_schema import ParameterSchema, package_schema
+from pneumatic_joint_runtime.ros_parameters import declare_parameters
 
 #: The parameter that names a gains file.
 GAINS_FILE = "gains_file"
@@ -68,3 +69,23 @@ def gain_parameters() -> ParameterSchema:
     defaults = gain_values(ControllerGains())
     return package_schema("pneumatic_joint_control", "params/gains_parameters.yaml",
                           {name: {"default_value": value} for name, value in defaults.items()})
+
+
+def node_gains(node, schema: ParameterSchema, gains_file: str,
+               profile_name: str) -> ControllerGains:
+    """The gains of ``node``'s gain parameters, declared from ``schema`` at the first call.
+
+    A lifecycle node calls it at configure: the first time, the parameters are declared with
+    the gains of ``gains_file`` for ``profile_name`` replacing their values (when it is set);
+    a reconfigure reads them as they are (``gains_file`` and the profile are read-only).
+
+    Raises:
+        GainsError: a bad gains file or an invalid gain.
+    """
+    if not node.has_parameter(GAIN_NAMES[0]):
+        from_file = file_gain_values(gains_file, profile_name)
+        declare_parameters(node, schema.select(GAIN_NAMES), from_file)
+        if from_file is not None:
+            node.get_logger().info(f"the gain parameters take the gains of {gains_file} for "
+                                   f"'{profile_name}'")
+    return gains_of({name: node.get_parameter(name).value for name in GAIN_NAMES})

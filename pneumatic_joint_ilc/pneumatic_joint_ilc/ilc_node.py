@@ -1,7 +1,8 @@
 """ROS 2 ILC node: a thin adapter around a :class:`LearningLaw` and a :class:`TableStore`.
 
 Subscribes ``run_event`` (RunEvent), ``trial_sample`` (TrialSample) and ``trial_result``
-(TrialResult); publishes ``feedforward_table`` (FeedforwardTable, reliable + transient local).
+(TrialResult); publishes ``feedforward_table`` (FeedforwardTable, reliable + transient local)
+and ``/diagnostics`` (the learning, the table store).
 Service ``forget_table`` (ForgetTable) drops one trajectory's table and history. Parameters:
 ``ilc_parameters`` (docs/parameters.md): the controller's gains (the loop it learns with) and
 the law's, which may change at run time (the law is rebuilt, or the change refused).
@@ -34,7 +35,7 @@ from pathlib import Path
 
 import numpy as np
 
-from pneumatic_joint_control.gain_parameters import GAIN_NAMES, file_gain_values, gains_of
+from pneumatic_joint_control.gain_parameters import GAIN_NAMES, node_gains
 from pneumatic_joint_control.joint_controller import GainsError
 from pneumatic_joint_control.trajectory import MAX_SAMPLES
 from pneumatic_joint_description.profile import ProfileError, load_profile
@@ -45,13 +46,19 @@ from pneumatic_joint_ilc.table_store import TableStore, TableStoreError
 from pneumatic_joint_ilc.trial_record import TrialAssembler
 from pneumatic_joint_msgs.msg import FeedforwardTable, RunEvent, TrialResult, TrialSample
 from pneumatic_joint_msgs.srv import ForgetTable
+from pneumatic_joint_runtime.diagnostics import ERROR, OK, WARN, Diagnostics, Status
 from pneumatic_joint_runtime.managed_node import ManagedNode
 from pneumatic_joint_runtime.message_loop import MessageLoop
+from pneumatic_joint_runtime.message_source import MessageSource
 from pneumatic_joint_runtime.node_main import run_node
 from pneumatic_joint_runtime.package_files import resolve_path
 from pneumatic_joint_runtime.ros_parameters import declare_parameters
-from pneumatic_joint_runtime.topic_qos import LATCHED_QOS, TRIAL_QOS
+from pneumatic_joint_runtime.topic_qos import LATCHED_QOS, LATCHED_SUBSCRIPTION_QOS, TRIAL_QOS
 
+#: s wall: how long the followed controller may be silent before another's run start is
+#: taken while both publish: longer than its pauses within a run (a rest, the wait for a
+#: table: table_wait_timeout's default).
+CONTROLLER_SILENCE = 5.0
 # s wall: how long a result waits for further samples of its trial. Counted from the latest
 # of them, not from the result: under load the samples (another topic, or through a relay)
 # can lag the result by seconds, and they are complete all the same.
@@ -80,13 +87,7 @@ class IlcNode(ManagedNode):
         """Load the profile, the gains and the tables; refuse a non-convergent law."""
         p = self.p
         self.profile = load_profile(p["profile"])
-        from_file = file_gain_values(p["gains_file"], self.profile.name)
-        if not self.has_parameter(GAIN_NAMES[0]):  # declared once (a reconfigure keeps them)
-            declare_parameters(self, self.schema.select(GAIN_NAMES), from_file)
-            if from_file is not None:
-                self.get_logger().info(f"the gain parameters take the gains of "
-                                       f"{p['gains_file']} for '{self.profile.name}'")
-        self.gains = gains_of({name: self.get_parameter(name).value for name in GAIN_NAMES})
+        self.gains = node_gains(self, self.schema, p["gains_file"], self.profile.name)
         self.learning_file = resolve_path(p["learning_file"]) if p["learning_file"] else None
         self.dt = 1.0 / p["rate_hz"]
         law, bound, note = self._build_law(
@@ -107,8 +108,18 @@ class IlcNode(ManagedNode):
         self._pending_result: TrialResult | None = None
         self._pending_since = 0.0
         self._grace_over = False
+        # The one controller whose runs are followed: by the source id of its messages.
+        self.controllers = MessageSource(lambda: CONTROLLER_SILENCE,
+                                         lambda: self.count_publishers("run_event") > 1,
+                                         "controller message", self.get_logger())
+        self._candidate: RunEvent | None = None  # another controller's start, not yet taken
         self.table_pub = self.create_publisher(FeedforwardTable, "feedforward_table", LATCHED_QOS)
         self.create_service(ForgetTable, "forget_table", self._on_forget)
+        self._store_problem: str | None = None  # the last persistence failure, until a success
+        self._last_trial: tuple[int, float, str | None] | None = None  # trial, e_max, not why
+        self._not_learned = 0  # trials of this run not learned from
+        self._first_e_max: float | None = None  # of the run's first trial learned from
+        Diagnostics(self, self.profile.name).add("learning", self._learning_status)
         self.learner = learner
         self.get_logger().info(
             f"ilc: law {law.name}, delay {law.delay}, convergence bound {bound:.6f}, "
@@ -117,7 +128,8 @@ class IlcNode(ManagedNode):
     def activate(self) -> None:
         """Follow the runs: subscribe to the run events, the samples and the results."""
         self.create_timer(0.1, self._check_pending)
-        self.create_subscription(RunEvent, "run_event", self._on_run_event, LATCHED_QOS)
+        self.create_subscription(RunEvent, "run_event", self._on_run_event,
+                                 LATCHED_SUBSCRIPTION_QOS)
         # 1 kHz: taken on a thread of its own, not by the executor (see message_loop).
         self.sample_loop = MessageLoop(self, TrialSample, "trial_sample", TRIAL_QOS,
                                        self._on_sample)
@@ -167,29 +179,45 @@ class IlcNode(ManagedNode):
     # --- runs and trials ---------------------------------------------------------------------
     def _on_run_event(self, msg: RunEvent) -> None:
         with self._lock:
-            if msg.event != RunEvent.STARTED:
-                if self.run is not None and msg.trajectory_id == self.run.trajectory_id:
-                    self.run = None  # the run ended; an end of another run changes nothing
+            now, started = time.monotonic(), msg.event == RunEvent.STARTED
+            # Only a run's start makes a controller followed.
+            if not (self.controllers.accept(msg.source, now) if started
+                    else self.controllers.follows(msg.source, now)):
+                # Another controller's: its start is taken once the followed one is gone.
+                if started and self._run_problem(msg) is None:
+                    self._candidate = msg
                 return
-            problem = self._run_problem(msg)
-            if problem is not None:
-                self.get_logger().warning(f"run event ignored: {problem}")
-                return
-            self.run = self._started = msg
-            self.assembler = TrialAssembler()
-            self._pending_result = None
-            if not msg.learning:
-                return
-            self.learner.new_run(msg.trajectory_id)
-            record = self.learner.tables.get(msg.trajectory_id)
-            if record is not None:
-                self.get_logger().info(f"continuing the learned table of {msg.trajectory_id} "
-                                       f"({len(record.history)} trials learned)")
-            self._publish(msg.trajectory_id, 1, self.learner.first_table(msg.trajectory_id,
-                                                                         msg.samples))
+            self._candidate = None
+            self._follow_run_event(msg)
+
+    def _follow_run_event(self, msg: RunEvent) -> None:
+        """A run event of the followed controller (lock held)."""
+        if msg.event != RunEvent.STARTED:
+            if self.run is not None and msg.trajectory_id == self.run.trajectory_id:
+                self.run = None  # the run ended; an end of another run changes nothing
+            return
+        problem = self._run_problem(msg)
+        if problem is not None:
+            self.get_logger().warning(f"run event ignored: {problem}")
+            return
+        self.run = self._started = msg
+        self.assembler = TrialAssembler()
+        self._pending_result = None
+        if not msg.learning:
+            return
+        self.learner.new_run(msg.trajectory_id)
+        self._last_trial, self._not_learned, self._first_e_max = None, 0, None
+        record = self.learner.tables.get(msg.trajectory_id)
+        if record is not None:
+            self.get_logger().info(f"continuing the learned table of {msg.trajectory_id} "
+                                   f"({len(record.history)} trials learned)")
+        self._publish(msg.trajectory_id, 1, self.learner.first_table(msg.trajectory_id,
+                                                                     msg.samples))
 
     def _on_sample(self, msg: TrialSample) -> None:
         with self._lock:
+            if not self.controllers.follows(msg.source, time.monotonic()):
+                return  # not the followed controller's
             pending = self._pending_result
             if pending is not None:
                 if (msg.trial, msg.trajectory_id) != (pending.trial, pending.trajectory_id):
@@ -230,6 +258,8 @@ class IlcNode(ManagedNode):
 
     def _on_result(self, msg: TrialResult) -> None:
         with self._lock:
+            if not self.controllers.follows(msg.source, time.monotonic()):
+                return  # not the followed controller's (counted and logged)
             problem = self._result_problem(msg)
             if problem is not None:
                 self.get_logger().warning(f"trial result {msg.trial} ignored: {problem}")
@@ -252,6 +282,11 @@ class IlcNode(ManagedNode):
 
     def _check_pending(self) -> None:
         with self._lock:
+            candidate = self._candidate
+            if candidate is not None and self.controllers.accept(candidate.source,
+                                                                 time.monotonic()):
+                self._candidate = None  # the followed controller is gone: follow this one
+                self._follow_run_event(candidate)
             if self._pending_result is None:
                 return
             if time.monotonic() - self._pending_since <= RESULT_GRACE:
@@ -283,7 +318,11 @@ class IlcNode(ManagedNode):
                                                      trial.feedback_torque, e_max, e_rms)
             except ValueError as exc:  # a table never changes its length
                 reason = str(exc)
+        self._last_trial = (msg.trial, e_max, reason)
+        if self._first_e_max is None and reason is None:
+            self._first_e_max = e_max
         if reason is not None:
+            self._not_learned += 1
             self.get_logger().warning(f"trial {msg.trial} not learned from: {reason}")
             # Always answer: the next trial runs on the table this one had (the learned one,
             # or zeros before anything was learned). A realtime controller waits for it.
@@ -291,6 +330,7 @@ class IlcNode(ManagedNode):
             self._publish(msg.trajectory_id, msg.trial + 1, unchanged)
             return
         self._publish(msg.trajectory_id, msg.trial + 1, record.torque)
+        self._store_problem = problem
         if problem is not None:
             self.get_logger().error(f"table kept in memory only: {problem}")
         self.get_logger().info(
@@ -305,6 +345,34 @@ class IlcNode(ManagedNode):
             torque=np.asarray(torque, dtype=float))
         table.header.stamp = self.get_clock().now().to_msg()
         self.table_pub.publish(table)
+        # The controller may have waited for this table, silent: its silence counts from now.
+        self.controllers.follows(self.controllers.source, time.monotonic())
+        self.get_logger().debug(f"published the table for trial {trial} of {trajectory_id} "
+                                f"({len(table.torque)} samples)")
+
+    def _learning_status(self) -> Status:
+        """The diagnostics of the learning: ERROR for the store, WARN for a trial not learned."""
+        with self._lock:
+            run, last = self.run, self._last_trial
+            values = {"tables": len(self.learner.tables), "law": self.learner.law.name,
+                      "convergence_bound": self.learner.bound,
+                      "run": run.trajectory_id if run is not None else "",
+                      "trials_not_learned_from": self._not_learned}
+            if last is not None:
+                values.update(last_trial=last[0], last_e_max_deg=math.degrees(last[1]))
+            if last is not None and self._first_e_max is not None:
+                values.update(first_e_max_deg=math.degrees(self._first_e_max),
+                              converging=last[1] < self._first_e_max)
+            problems = [*self.learner.problems] + (
+                [self._store_problem] if self._store_problem else [])
+        if problems:
+            return Status(ERROR, f"table store: {problems[-1]}", values)
+        if last is not None and last[2] is not None:
+            return Status(WARN, f"trial {last[0]} not learned from: {last[2]}", values)
+        if last is not None:
+            return Status(OK, f"learned from trial {last[0]}: e_max "
+                              f"{math.degrees(last[1]):.4f} deg", values)
+        return Status(OK, "following the runs" if self.active else "inactive", values)
 
     def _on_forget(self, request: ForgetTable.Request, response: ForgetTable.Response):
         with self._lock:

@@ -2,6 +2,8 @@
 uint8 TIMING_LOCKSTEP = 0  # the plant steps once per command and owns simulated time
 uint8 TIMING_REALTIME = 1  # the plant steps on its 1 kHz wall-clock loop
 std_msgs/Header header     # stamp: time of step k (sim time in lockstep)
+uint64 source              # the sending plant's id (random per configure): a controller
+                           # follows one source
 uint64 step                # step index k since the plant started (or was reset)
 float64 angle              # joint angle phi, rad
 float64 velocity           # joint velocity dphi/dt, rad/s

@@ -6,6 +6,7 @@ string STOPPED = "stopped"
 string ABORTED = "aborted"
 
 std_msgs/Header header
+uint64 source              # the sending controller's id (random per configure)
 string event               # STARTED, FINISHED, STOPPED or ABORTED
 string trajectory_id
 uint32 repetitions         # trials requested

@@ -4,6 +4,7 @@ string TABLE_MATCHED = "matched"
 string TABLE_PREVIOUS = "previous"
 
 std_msgs/Header header     # stamp: the end of the trial (the controller's clock)
+uint64 source              # the sending controller's id (random per configure)
 uint32 trial               # trial number j within the run, 1-based
 string trajectory_id
 bool learning              # the run feeds the ILC (RunTrajectory.learning)

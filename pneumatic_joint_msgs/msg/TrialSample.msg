@@ -1,5 +1,6 @@
 # One sample of a running trial, streamed at the control rate.
 std_msgs/Header header     # stamp: that of the plant state the sample was played with
+uint64 source              # the sending controller's id (random per configure)
 uint32 trial               # trial number j within the run, 1-based
 uint32 k                   # sample index within the trial, 0..samples-1
 string trajectory_id       # id (hash) of the trajectory being tracked

@@ -1,5 +1,7 @@
 # Commanded valve mass flows (paper eq. 3); positive flows into the chamber.
 std_msgs/Header header
 uint64 step                # the PlantState step this command answers
+uint64 source              # the sending controller's id (random per configure): the plant
+                           # follows one source
 float64 mass_flow_1        # chamber 1 mass flow, kg/s
 float64 mass_flow_2        # chamber 2 mass flow, kg/s

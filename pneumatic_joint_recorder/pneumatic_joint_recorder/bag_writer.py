@@ -94,7 +94,6 @@ STORAGE_PRESETS: dict[str, dict] = {
 #: The preset of a writer given none: rosbag2_storage_mcap's default options.
 DEFAULT_STORAGE_PRESET = "none"
 
-_MESSAGE_RECORD_OVERHEAD = 1 + 8 + 2 + 4 + 8 + 8  # opcode, length, channel, sequence, 2 times
 
 # rosbag2's MSG_FIELD_TYPE_REGEX and PRIMITIVE_TYPES (local_message_definition_source.cpp).
 _MSG_FIELD_TYPE = re.compile(r"(?:^|\n)\s*([a-zA-Z0-9_/]+)(?:\[[^\]]*\])?\s+")
@@ -429,7 +428,6 @@ class _OpenFile:
     writer: Writer
     channel_ids: dict[str, int] = field(default_factory=dict)
     schema_ids: dict[str, int] = field(default_factory=dict)
-    pending: int = 0  # bytes of the open chunk (not yet in the stream), uncompressed
     accepted: int = 0  # messages handed to the mcap Writer for this file
     # Messages in the open chunk, in the Writer's memory: (topic, log time).
     unplaced: list[tuple[_Topic, int]] = field(default_factory=list)
@@ -443,8 +441,9 @@ class Rosbag2McapWriter:
 
     ``bag_dir`` must not exist; it is created with ``<name>_0.mcap``. With
     ``max_bag_size_bytes`` > 0 a new file ``<name>_<i>.mcap`` starts before a message once the
-    current file holds that many bytes (bytes written plus the open chunk), as
-    ``ros2 bag record --max-bag-size`` does. ``close()`` finishes the MCAP file (summary with
+    current file holds that many bytes on disk (its written records and chunks, compressed as
+    stored; not the open chunk in memory), as ``ros2 bag record --max-bag-size`` measures
+    a file of rosbag2's MCAP storage. ``close()`` finishes the MCAP file (summary with
     statistics and indexes) and writes ``metadata.yaml``; it is idempotent. Thread-safe.
 
     Every call that writes (``add_topic``, ``write``, ``close``) raises
@@ -563,8 +562,6 @@ class Rosbag2McapWriter:
                        channel_id=current.channel_ids[topic], log_time=log_time_ns, data=data,
                        publish_time=log_time_ns if publish_time_ns is None
                        else int(publish_time_ns), sequence=0)
-            if current.unplaced:  # in the open chunk
-                current.pending += _MESSAGE_RECORD_OVERHEAD + len(data)
 
     def close(self) -> None:
         """Finish the current file and write metadata.yaml. Calling it again does nothing."""
@@ -623,8 +620,8 @@ class Rosbag2McapWriter:
             raise BagWriterError(f"bag {self.path} is closed")
 
     def _current_size(self) -> int:
-        current = self._open
-        return current.stream.tell() + current.pending
+        """Bytes of the current file on disk: written records and chunks, as stored."""
+        return self._open.stream.tell()
 
     def _mcap(self, call: Callable, *args, **kwargs):
         """``call`` (a method of the open file's mcap Writer), then what it put on disk.
@@ -643,7 +640,6 @@ class Rosbag2McapWriter:
         if current.unplaced and after != before:
             current.placed.extend((after, topic, t) for topic, t in current.unplaced)
             current.unplaced.clear()
-            current.pending = 0
         if current.placed and current.placed[0][0] <= stream.complete:
             self._confirm(current)
         return result

@@ -35,6 +35,8 @@ is written by :class:`~pneumatic_joint_recorder.bag_writer.Rosbag2McapWriter` in
   the code that the bag is incomplete.
 - Exit codes: 0 the bag is complete; 2 it could not be started (a bad parameter, the bag
   directory exists or cannot be created); 3 the storage refused a write (above).
+- ``/diagnostics``: the recording (messages written, topics recorded; ERROR once the storage
+  refused a write).
 - The bag path comes only from the ``output`` parameter, never from a message. Parameters:
   ``recorder_parameters`` (docs/parameters.md).
 """
@@ -71,6 +73,7 @@ from pneumatic_joint_recorder.bag_writer import (
     type_description_hash,
 )
 from pneumatic_joint_recorder.recorder_parameters import recorder_parameters
+from pneumatic_joint_runtime.diagnostics import ERROR, OK, Diagnostics, Status
 from pneumatic_joint_runtime.node_main import STOP_SIGNALS
 from pneumatic_joint_runtime.ros_parameters import declare_parameters
 
@@ -137,12 +140,23 @@ class RecorderNode(Node):
         self.cutoff_ns: int | None = None  # wall time of the stop signal: nothing later
         self.failure: BagStorageError | None = None  # the refused write that ended recording
         try:
+            Diagnostics(self, "").add("bag", self._bag_status)
             self._discovery_timer = self.create_timer(p["discovery_period"], self.discover)
             self.get_logger().info(f"recording {', '.join(self.topics)} into {self.bag_path}")
             self.discover()
         except BaseException:
             self.writer.close()  # main() never sees this node: leave a complete (empty) bag
             raise
+
+    def _bag_status(self) -> Status:
+        """The diagnostics of the recording: ERROR once the storage refused a write."""
+        values = {"bag": str(self.bag_path), "messages": self.writer.message_count,
+                  "topics_recorded": len(self._recorded), "topics_wanted": len(self.topics)}
+        if self.failure is not None:
+            return Status(ERROR, f"recording stopped, the bag holds what is on disk: "
+                                 f"{self.failure.reason}", values)
+        return Status(OK, f"recording {len(self._recorded)} of {len(self.topics)} topics",
+                      values)
 
     # --- discovery ---------------------------------------------------------------------------
     def _warn_once(self, topic: str, key: str, text: str) -> None:
@@ -192,6 +206,9 @@ class RecorderNode(Node):
             self._stop_recording(failure)
             return
         qos = subscription_qos(offers, self.queue_depth)
+        self.get_logger().debug(
+            f"{topic}: {len(publishers)} publisher(s) of {type_name}, offers "
+            f"{[offered_qos(o) for o in offers]}")
         # A subscription in the graph is not yet connected to the publishers (discovery goes
         # on): what a publisher sent before that is not in the bag. Say when it is connected.
         matched = SubscriptionEventCallbacks(matched=functools.partial(self._on_matched, topic))

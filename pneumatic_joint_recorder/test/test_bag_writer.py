@@ -127,7 +127,7 @@ def test_size_splitting_writes_numbered_files_listed_in_the_metadata(tmp_path):
             msg = store.types[PLANT_STATE](
                 header=header_type(stamp=time_type(sec=i, nanosec=7), frame_id="joint"), step=i,
                 angle=i * 1e-3, velocity=-i * 1e-2, pressure_1=4e5 + i, pressure_2=4e5 - i,
-                command_age=i % 5, timing_mode=1)
+                command_age=i % 5, timing_mode=1, source=7)
             topic, type_name = "/plant_state", PLANT_STATE
         data = bytes(store.serialize_cdr(msg, type_name))
         t = T0 + i * 1_000_000
@@ -161,8 +161,9 @@ def test_size_splitting_writes_numbered_files_listed_in_the_metadata(tmp_path):
             == {STRING: "ros2msg", PLANT_STATE: "ros2msg"}
         assert [(r.name, r.metadata) for r in records] == [("rosbag2", {"ROS_DISTRO": "jazzy"})] * 2
         if info is not meta["files"][-1]:
-            # Split before the message that found the file at or above the limit.
-            assert 4096 <= path.stat().st_size < 4096 + 4096
+            # Split before the message that found the file's bytes on disk at or above the
+            # limit; the file then also holds the chunk open at the split and the summary.
+            assert 4096 <= path.stat().st_size < 3 * 4096
         read_back += [(topic, t, data) for topic, t, _, data, _ in messages]
         assert all(p == t - 500 for _, t, p, _, _ in messages)
     assert read_back == sent
@@ -256,6 +257,29 @@ def test_storage_presets_are_readable(tmp_path, preset):
     _, summary, _, messages = mcap_summary(bag / f"{preset}_0.mcap")
     assert [decoded.data for *_, decoded in messages] == [str(i) for i in range(20)]
     assert summary.statistics.message_count == 20
+
+
+def test_a_compressed_bag_splits_on_the_bytes_on_disk(tmp_path):
+    """rosbag2 splits on the file's size on disk: compressed chunks count as stored, and what
+    is still in the open chunk (in memory) does not count."""
+    store = typestore()
+    bag = tmp_path / "zstd"
+    writer = Rosbag2McapWriter(bag, storage_preset="zstd_fast", max_bag_size_bytes=4096,
+                               chunk_size=16384)
+    writer.add_topic("/text", STRING, [qos_profile_dict()])
+    raw = 0
+    for i in range(400):  # compressible text: each chunk shrinks to a small share
+        data = bytes(store.serialize_cdr(store.types[STRING](data=f"{i:04d}" + "x" * 200),
+                                         STRING))
+        raw += len(data)
+        writer.write("/text", data, T0 + i)
+    writer.close()
+    meta = metadata_of(bag)
+    sizes = [(bag / f["path"]).stat().st_size for f in meta["files"]]
+    assert raw > 4 * 4096 * len(sizes)  # far more raw bytes than the files hold
+    assert len(sizes) >= 2
+    assert all(size >= 4096 for size in sizes[:-1]), sizes  # never split below the limit
+    assert sum(f["message_count"] for f in meta["files"]) == 400
 
 
 def test_refuses_what_rosbag2_refuses(tmp_path):

@@ -23,7 +23,6 @@ plant waits.
 from __future__ import annotations
 
 import math
-import threading
 import time
 from collections.abc import Callable
 
@@ -32,8 +31,15 @@ from rclpy.clock import Clock as NodeClock
 from rclpy.clock import ClockType
 from rosgraph_msgs.msg import Clock
 
+from pneumatic_joint_runtime.diagnostics import OK, WARN, Status, plant_status
 from pneumatic_joint_runtime.message_loop import MessageLoop
-from pneumatic_joint_runtime.stepped_system import SteppedController, SteppedPlant, safe_answer
+from pneumatic_joint_runtime.message_source import MessageSource
+from pneumatic_joint_runtime.stepped_system import (
+    Driver,
+    SteppedController,
+    SteppedPlant,
+    safe_answer,
+)
 from pneumatic_joint_runtime.topic_qos import STREAM_PUBLISHER_QOS, STREAM_SUBSCRIPTION_QOS
 
 #: s wall: how often a stalled lockstep plant repeats its state (discovery, a lost message).
@@ -55,7 +61,7 @@ def _steady_timer(node, period: float, callback):
     return node.create_timer(period, callback, clock=NodeClock(clock_type=ClockType.STEADY_TIME))
 
 
-class LockstepPlantDriver:
+class LockstepPlantDriver(Driver):
     """Steps ``plant`` once per command that answers its current state.
 
     Args:
@@ -73,7 +79,7 @@ class LockstepPlantDriver:
     def __init__(self, node, plant: SteppedPlant, command_type, topic: str, state_publisher,
                  period: float, input_timeout: Callable[[], float],
                  clock_decimation: int) -> None:
-        self.lock = threading.Lock()  # the loop thread and the executor share the plant
+        super().__init__()  # the loop thread and the executor share the plant
         self.missed = 0  # steps done with the safe input: the controller stayed silent
         self._node, self._plant, self._period = node, plant, period
         self._command_type, self._topic = command_type, topic
@@ -81,8 +87,10 @@ class LockstepPlantDriver:
         self._input_timeout = input_timeout
         self._clock_decimation = clock_decimation
         self._clock_pub = node.create_publisher(Clock, "/clock", STREAM_PUBLISHER_QOS)
+        self.sources = MessageSource(input_timeout, lambda: node.count_publishers(topic) > 1,
+                                     "command", node.get_logger())
         self._last_published: tuple[int, float] | None = None  # (step, wall time)
-        self._loop: MessageLoop | None = None
+        self._reported = (0, 0)  # missed and foreign commands at the last status
 
     def start(self) -> None:
         """Publish the current state and answer commands (the node's entities are its own)."""
@@ -92,12 +100,6 @@ class LockstepPlantDriver:
         with self.lock:
             self._publish()
         self._loop.start()
-
-    def stop(self) -> None:
-        """Stop stepping (the loop thread ends)."""
-        if self._loop is not None:
-            self._loop.stop()
-            self._loop = None
 
     def restart(self) -> None:
         """Return the plant to its initial state as a new step, and publish it."""
@@ -116,6 +118,8 @@ class LockstepPlantDriver:
     def _on_command(self, msg) -> None:
         """(Loop thread.) The answer to the state last published: the next step."""
         with self.lock:
+            if not self.sources.accept(msg.source, time.monotonic()):
+                return  # not this plant's controller
             if msg.step != self._plant.step:
                 return  # answers an older step (a repeated state); the step was done already
             self._plant.update(msg)
@@ -145,8 +149,22 @@ class LockstepPlantDriver:
         return (f"{self._plant.step} steps, {self.missed} done with the safe input (no "
                 "command)")
 
+    def status(self) -> Status:
+        """The diagnostics of the stepping: WARN for steps without command, foreign commands."""
+        with self.lock:
+            step, missed, foreign = self._plant.step, self.missed, self.sources.foreign
+        new_missed, new_foreign = missed - self._reported[0], foreign - self._reported[1]
+        self._reported = (missed, foreign)
+        notes = ([f"{new_missed} steps done with the safe input (no command)"] * bool(new_missed)
+                 + [f"{new_foreign} commands of a foreign source ignored"] * bool(new_foreign))
+        message = f"lockstep, at step {step}" + (
+            f"; since the last report {', '.join(notes)}" if notes else "")
+        return Status(WARN if notes else OK, message,
+                      {"mode": "lockstep", "step": step, "missed_commands": missed,
+                       "foreign_commands": foreign})
 
-class LockstepControllerDriver:
+
+class LockstepControllerDriver(Driver):
     """Answers each state of the plant with one command of ``controller``, stamped its step.
 
     Args:
@@ -166,8 +184,7 @@ class LockstepControllerDriver:
     def __init__(self, node, controller: SteppedController, state_type, topic: str,
                  command_publisher, period: float, input_timeout: Callable[[], float],
                  hold_timeout: Callable[[], float]) -> None:
-        # The loop thread and the executor (services, tables, timers) share the controller.
-        self.lock = threading.Lock()
+        super().__init__()  # the loop thread and the executor share the controller
         self.last_state = None
         self._node, self._controller, self._period = node, controller, period
         self._state_type, self._topic = state_type, topic
@@ -178,7 +195,8 @@ class LockstepControllerDriver:
         self._pending = None  # a state held until the controller is ready
         self._hold_started = 0.0
         self._last_answer_time = 0.0
-        self._loop: MessageLoop | None = None
+        self.plants = MessageSource(input_timeout, lambda: node.count_publishers(topic) > 1,
+                                    "plant state", node.get_logger())
 
     def start(self) -> None:
         """Answer the plant's states (the node's entities are its own)."""
@@ -189,9 +207,7 @@ class LockstepControllerDriver:
 
     def stop(self) -> None:
         """Stop answering (the loop thread ends); a held state is dropped."""
-        if self._loop is not None:
-            self._loop.stop()
-            self._loop = None
+        super().stop()
         with self.lock:
             self._pending = None
 
@@ -203,6 +219,8 @@ class LockstepControllerDriver:
         if not self._controller.ready():
             if self._hold_started == 0.0:
                 self._hold_started = time.monotonic()
+                self._node.get_logger().debug(f"holding the plant at step {msg.step} until "
+                                              "the controller is ready")
             return
         self._pending = None
         self._hold_started = 0.0
@@ -222,10 +240,19 @@ class LockstepControllerDriver:
         """The controller's safe command, answering the newest state (lock held)."""
         return safe_answer(self._node, self._controller, self.last_state)
 
+    def status(self) -> Status:
+        """The diagnostics of the plant's states: ERROR when the plant is gone in a run."""
+        with self.lock:
+            return plant_status(self.last_state, self._last_arrival, self._input_timeout(),
+                                self._controller.idle())
+
     def _on_state(self, msg) -> None:
         """(Loop thread.) Answer a state of the plant."""
+        now = time.monotonic()
         with self.lock:
-            self.last_state, self._last_arrival = msg, time.monotonic()
+            if not self.plants.accept(msg.source, now):
+                return  # not the plant this controller follows
+            self.last_state, self._last_arrival = msg, now
             if self._answered is not None and msg.step == self._answered[0]:
                 self._command_pub.publish(self._answered[1])  # the plant repeated the state
                 return

@@ -23,13 +23,14 @@ process may (``make_process_realtime``). Both publish their timing on ``loop_tim
 
 from __future__ import annotations
 
-import threading
 import time
 from collections.abc import Callable
 
 from pneumatic_joint_msgs.msg import LoopTiming
 from pneumatic_joint_runtime.answer_buffer import AnswerBuffer
+from pneumatic_joint_runtime.diagnostics import ERROR, OK, WARN, Status, plant_status
 from pneumatic_joint_runtime.message_loop import MessageLoop
+from pneumatic_joint_runtime.message_source import MessageSource
 from pneumatic_joint_runtime.realtime_loop import (
     PeriodRecorder,
     RealtimeLoop,
@@ -39,12 +40,19 @@ from pneumatic_joint_runtime.realtime_loop import (
     take_all,
 )
 from pneumatic_joint_runtime.silence_watchdog import SilenceWatchdog
-from pneumatic_joint_runtime.stepped_system import SteppedController, SteppedPlant, safe_answer
+from pneumatic_joint_runtime.stepped_system import (
+    Driver,
+    SteppedController,
+    SteppedPlant,
+    safe_answer,
+)
 from pneumatic_joint_runtime.topic_qos import STREAM_SUBSCRIPTION_QOS
 
 #: Default of the plant's input timeout, s: the age of the latest command after which the
 #: safe input is applied.
 DEFAULT_INPUT_TIMEOUT = 0.02
+#: Share of a report period's steps integrated with a late command above which it warns.
+LATE_SHARE_WARN = 0.01
 #: One wake-up of the controller's watchdog counts at most this many periods of the plant's
 #: silence (a longer gap between wake-ups is a pause of this process, not the plant's).
 OWN_PAUSE_PERIODS = 5
@@ -65,7 +73,7 @@ class _TimingReport:
                                               self._node.get_clock().now().to_msg(), **counts))
 
 
-class RealtimePlantDriver:
+class RealtimePlantDriver(Driver):
     """Steps ``plant`` every ``period`` s of wall time with the command due.
 
     Args:
@@ -84,13 +92,15 @@ class RealtimePlantDriver:
     def __init__(self, node, plant: SteppedPlant, command_type, topic: str, period: float,
                  input_timeout: Callable[[], float], delay_steps: int, priority: int,
                  report_period: float) -> None:
-        self.lock = threading.Lock()  # the loop thread and the executor share the plant
+        super().__init__()  # the loop thread and the executor share the plant
         self.commands = AnswerBuffer(delay_steps)
+        self.sources = MessageSource(input_timeout, lambda: node.count_publishers(topic) > 1,
+                                     "command", node.get_logger())
         self._node, self._plant, self._period = node, plant, period
         self._command_type, self._topic = command_type, topic
         self._input_timeout = input_timeout
         self._priority, self._report_period = priority, report_period
-        self._loop: RealtimeLoop | None = None
+        self._reported = (0,) * 6  # the counts of the last status
 
     def start(self) -> None:
         """Run the loop (the node's entities are its own)."""
@@ -101,12 +111,6 @@ class RealtimePlantDriver:
         _TimingReport(self._node, "plant", self._report_period, self._window)
         self._loop.start()
 
-    def stop(self) -> None:
-        """Stop the loop."""
-        if self._loop is not None:
-            self._loop.stop()
-            self._loop = None
-
     def restart(self) -> None:
         """Return the plant to its initial state; the next state is the first of it."""
         with self.lock:
@@ -115,7 +119,8 @@ class RealtimePlantDriver:
             self._plant.restart(step)
 
     def _cycle(self, now: float, _period: float) -> None:
-        arrived = take_all(self._subscription)
+        arrived = [m for m in take_all(self._subscription)
+                   if self.sources.accept(m.source, now)]
         with self.lock:
             step = self._plant.step
             self.commands.receive(arrived, now, step)
@@ -127,6 +132,35 @@ class RealtimePlantDriver:
         return self._loop.recorder.take_stats(), {"missed_commands": self.commands.missed,
                                                   "late_commands": self.commands.late}
 
+    def status(self) -> Status:
+        """The diagnostics of the loop: late (over 1 %) or foreign (WARN), missed (ERROR).
+
+        Late: loop cycles and commands; missed: steps without any command.
+        """
+        recorder = self._loop.recorder if self._loop is not None else PeriodRecorder(1.0)
+        with self.lock:
+            counts = (self._plant.step, self.commands.late, self.commands.missed,
+                      self.sources.foreign, recorder.cycles, recorder.late_cycles)
+        new = dict(zip(("steps", "late", "missed", "foreign", "cycles", "late_cycles"),
+                       (now - before for now, before in zip(counts, self._reported, strict=True)),
+                       strict=True))
+        self._reported = counts
+        values = dict(zip(("step", "late_commands", "missed_commands", "foreign_commands",
+                           "cycles", "late_cycles"), counts, strict=True), mode="realtime")
+        if new["missed"]:
+            return Status(ERROR, f"{new['missed']} steps with the safe input since the last "
+                                 "report: no command (controller gone?)", values)
+        if new["steps"] and new["late"] > LATE_SHARE_WARN * new["steps"]:
+            return Status(WARN, f"{new['late']} of {new['steps']} steps integrated with a late "
+                                "command", values)
+        if new["cycles"] and new["late_cycles"] > LATE_SHARE_WARN * new["cycles"]:
+            return Status(WARN, f"{new['late_cycles']} of {new['cycles']} loop cycles late",
+                          values)
+        if new["foreign"]:
+            return Status(WARN, f"{new['foreign']} commands of a foreign source ignored",
+                          values)
+        return Status(OK, f"realtime, at step {counts[0]}", values)
+
     def summary(self) -> str:
         """What the driver counted, for the node's closing log line."""
         c = self.commands
@@ -135,7 +169,7 @@ class RealtimePlantDriver:
                 "(no command)")
 
 
-class RealtimeControllerDriver:
+class RealtimeControllerDriver(Driver):
     """Answers each state of the plant as it arrives, with a watchdog on the plant's silence.
 
     Args:
@@ -153,7 +187,7 @@ class RealtimeControllerDriver:
     def __init__(self, node, controller: SteppedController, state_type, topic: str,
                  command_publisher, period: float, input_timeout: Callable[[], float],
                  priority: int, report_period: float) -> None:
-        self.lock = threading.Lock()  # the loop thread and the executor share the controller
+        super().__init__()  # the loop thread and the executor share the controller
         self.last_state = None
         self._node, self._controller, self._period = node, controller, period
         self._state_type, self._topic = state_type, topic
@@ -164,7 +198,8 @@ class RealtimeControllerDriver:
         self._last_arrival: float | None = None  # wall time the last state came
         self._plant_lost = False  # the watchdog fired since the last state
         self._silence = SilenceWatchdog(max_step=OWN_PAUSE_PERIODS * period)
-        self._loop: MessageLoop | None = None
+        self.plants = MessageSource(input_timeout, lambda: node.count_publishers(topic) > 1,
+                                    "plant state", node.get_logger())
 
     def start(self) -> None:
         """Answer the plant's states (the node's entities are its own)."""
@@ -176,12 +211,6 @@ class RealtimeControllerDriver:
         _TimingReport(self._node, "controller", self._report_period, self._window)
         self._loop.start()
 
-    def stop(self) -> None:
-        """Stop answering (the loop thread ends)."""
-        if self._loop is not None:
-            self._loop.stop()
-            self._loop = None
-
     def release(self) -> None:
         """Nothing is held in realtime: the plant's loop does not wait (lock held)."""
 
@@ -189,10 +218,25 @@ class RealtimeControllerDriver:
         """The controller's safe command, answering the newest state (lock held)."""
         return safe_answer(self._node, self._controller, self.last_state)
 
+    def status(self) -> Status:
+        """The diagnostics of the plant's states: ERROR while the watchdog holds the valves."""
+        with self.lock:
+            if self._plant_lost:
+                return Status(ERROR, "watchdog: the plant is silent, zero flow commanded",
+                              {"last_step": self.last_state.step})
+            status = plant_status(self.last_state, self._last_arrival, self._input_timeout(),
+                                  self._controller.idle())
+            arrivals = self._arrivals
+        status.values.update(state_arrivals=arrivals.cycles,
+                             late_arrivals=arrivals.late_cycles)
+        return status
+
     def _on_state(self, msg) -> None:
         """(Loop thread.) Answer a state at once, in the plant's time."""
         now = time.monotonic()
         with self.lock:  # also over the publishing: it reads the controller's run
+            if not self.plants.accept(msg.source, now):
+                return  # not the plant this controller follows
             last = None if self._plant_lost else self.last_state
             if last is not None and msg.step == last.step:
                 return  # a repeated state: answered already

@@ -79,14 +79,23 @@ class LoopStats:
 
 
 class PeriodRecorder:
-    """Fixed-size record of loop periods (no allocation per cycle), summarised on demand."""
+    """Fixed-size record of loop periods (no allocation per cycle), summarised on demand.
+
+    Attributes:
+        cycles: Periods recorded since the start (all windows).
+        late_cycles: Of them, those longer than ``LATE_FACTOR`` times the target.
+    """
 
     def __init__(self, target_period: float, capacity: int = 200_000) -> None:
         self.target_period = target_period
         self._periods = np.zeros(capacity)
         self._count = 0
+        self.cycles = 0
+        self.late_cycles = 0
 
     def record(self, period: float) -> None:
+        self.cycles += 1
+        self.late_cycles += period > LATE_FACTOR * self.target_period
         if self._count < self._periods.size:
             self._periods[self._count] = period
             self._count += 1

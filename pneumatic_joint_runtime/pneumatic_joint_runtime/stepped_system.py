@@ -16,6 +16,7 @@ stamp. Every call is made with the driver's ``lock`` held.
 
 from __future__ import annotations
 
+import threading
 from typing import Protocol
 
 
@@ -79,3 +80,17 @@ def safe_answer(node, controller: SteppedController, last_state):
     command.step = last_state.step if last_state is not None else 0
     command.header.stamp = node.get_clock().now().to_msg()
     return command
+
+
+class Driver:
+    """What every driver has: the ``lock`` its node shares and a loop thread it stops."""
+
+    def __init__(self) -> None:
+        self.lock = threading.Lock()
+        self._loop = None  # the loop thread while the driver runs
+
+    def stop(self) -> None:
+        """Stop the driver: its loop thread ends."""
+        if self._loop is not None:
+            self._loop.stop()
+            self._loop = None

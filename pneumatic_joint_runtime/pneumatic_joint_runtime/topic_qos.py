@@ -18,3 +18,8 @@ TRIAL_QOS = QoSProfile(depth=10000, reliability=ReliabilityPolicy.RELIABLE)
 # /feedforward_table and /run_event: a late subscriber gets the latest one.
 LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                          durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# Their receivers (the controller's tables, the ILC's run events): a queue of 100, so that a
+# burst of other publishers' messages (a second ILC, a script) queued before the executor takes
+# them cannot displace the one of the run; a late subscriber still gets the latest one.
+LATCHED_SUBSCRIPTION_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
+                                      durability=DurabilityPolicy.TRANSIENT_LOCAL)

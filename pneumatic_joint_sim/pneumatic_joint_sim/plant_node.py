@@ -1,7 +1,8 @@
 """ROS 2 plant node: a thin adapter around :class:`PlantSimulator`, run by a timing driver.
 
-Publishes ``plant_state`` (PlantState), ``joint_states`` (sensor_msgs/JointState, decimated) and,
-in lockstep, ``/clock``; subscribes ``valve_command`` (ValveCommand). All names are relative, so
+Publishes ``plant_state`` (PlantState), ``joint_states`` (sensor_msgs/JointState, decimated),
+``/diagnostics`` (the stepping: missed and late commands) and, in lockstep, ``/clock``;
+subscribes ``valve_command`` (ValveCommand). All names are relative, so
 ``--ros-args -r __ns:=/wrist`` moves a whole joint stack under its own prefix (``/clock`` is
 global by nature: one lockstep plant per domain owns simulated time). Service ``~/reset``
 (std_srvs/Trigger). Parameters: ``plant_parameters`` (docs/parameters.md).
@@ -27,6 +28,7 @@ driver, deactivate stops it (the joint holds its state).
 from __future__ import annotations
 
 import math
+import secrets
 import sys
 
 from sensor_msgs.msg import JointState
@@ -35,6 +37,7 @@ from std_srvs.srv import Trigger
 from pneumatic_joint_description.profile import ProfileError, load_profile
 from pneumatic_joint_msgs.msg import PlantState, ValveCommand
 from pneumatic_joint_runtime import lockstep_driver, realtime_driver
+from pneumatic_joint_runtime.diagnostics import Diagnostics
 from pneumatic_joint_runtime.lockstep_driver import LockstepPlantDriver
 from pneumatic_joint_runtime.managed_node import ManagedNode
 from pneumatic_joint_runtime.node_main import run_node
@@ -81,6 +84,8 @@ class PlantNode(ManagedNode):
         self.profile = profile
         self.decimation = p["joint_state_decimation"]
         self.joint_name = p["joint_name"]
+        # This plant's id in its states: a controller follows one source (message_source).
+        self.source = secrets.randbits(64)
         # Steps (and sim time) keep counting across a reset, so /clock never runs backwards.
         self._step_offset = 0
         self.state_pub = self.create_publisher(PlantState, "plant_state", STREAM_PUBLISHER_QOS)
@@ -94,6 +99,7 @@ class PlantNode(ManagedNode):
                 self, self, ValveCommand, "valve_command", self.dt, self._command_timeout,
                 p["command_delay_steps"], p["realtime_priority"], p["timing_report_period"])
         self.create_service(Trigger, "~/reset", self._on_reset)
+        Diagnostics(self, self.joint_name).add("stepping", self.driver.status)
         self.get_logger().info(
             f"plant '{profile.name}' in {self.mode} mode at {p['rate_hz']:.0f} Hz, "
             f"friction {'on' if profile.friction.enabled else 'off'}, "
@@ -121,8 +127,9 @@ class PlantNode(ManagedNode):
     def publish(self, stamp, command_age: int) -> None:
         angle, velocity, p1, p2 = self.sim.measure()
         k = self.step
-        msg = PlantState(step=k, angle=angle, velocity=velocity, pressure_1=p1, pressure_2=p2,
-                         command_age=command_age, timing_mode=self._timing_mode)
+        msg = PlantState(source=self.source, step=k, angle=angle, velocity=velocity,
+                         pressure_1=p1, pressure_2=p2, command_age=command_age,
+                         timing_mode=self._timing_mode)
         msg.header.stamp = stamp
         msg.header.frame_id = self.joint_name
         self.state_pub.publish(msg)
@@ -135,6 +142,7 @@ class PlantNode(ManagedNode):
     def restart(self, first_step: int) -> None:
         self.sim.reset()
         self._step_offset = first_step
+        self.get_logger().debug(f"reset: the initial state is step {first_step}")
 
     def _command_timeout(self) -> float:
         return self.get_parameter("command_timeout").value or DEFAULT_COMMAND_TIMEOUT[self.mode]

@@ -14,9 +14,19 @@ from rcl_interfaces.srv import SetParameters
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.processes import NodeProcess
 from pneumatic_joint_bringup.stack import JointStack, StackClient
-from pneumatic_joint_msgs.msg import FeedforwardTable, RunEvent, TrialSample
+from pneumatic_joint_msgs.msg import (
+    FeedforwardTable,
+    PlantState,
+    RunEvent,
+    TrialSample,
+    ValveCommand,
+)
 from pneumatic_joint_msgs.srv import ForgetTable, RunTrajectory
-from pneumatic_joint_runtime.topic_qos import LATCHED_QOS
+from pneumatic_joint_runtime.topic_qos import (
+    LATCHED_QOS,
+    STREAM_PUBLISHER_QOS,
+    STREAM_SUBSCRIPTION_QOS,
+)
 
 pytestmark = pytest.mark.integration
 SINE = RunTrajectory.Request(preset="sine", parameters=[0.3, 0.2, 2.0], repetitions=3,
@@ -212,3 +222,43 @@ def test_forged_runs_and_results_do_not_crash_or_teach_the_ilc(launch, probe, tm
     deadline = time.monotonic() + 0.5
     probe.spin_until(lambda: time.monotonic() > deadline, 5)
     assert probe.call(forget, ForgetTable.Request(trajectory_id=tid)).success
+
+
+def lockstep_run_results(ros_context, tmp_path, spoof: bool) -> tuple[list, str]:
+    """A lockstep plant and controller run a short rest-move twice; with ``spoof`` a probe
+    answers every plant state too, with huge flows and a source of its own. Returns the
+    trials' (e_max, e_rms) and the plant's log."""
+    stack = JointStack(ExperimentConfig(mode="lockstep"), tmp_path / "logs", ilc=False)
+    client = StackClient(ros_context)
+    try:
+        client.wait_ready(ilc=False, check=stack.check_running)
+        if spoof:
+            publisher = client.node.create_publisher(ValveCommand, "valve_command",
+                                                     STREAM_PUBLISHER_QOS)
+
+            def answer(state: PlantState) -> None:
+                publisher.publish(ValveCommand(step=state.step, source=1, mass_flow_1=1e30,
+                                               mass_flow_2=-1e30))
+
+            client.node.create_subscription(PlantState, "plant_state", answer,
+                                            STREAM_SUBSCRIPTION_QOS)
+            client.spin_until(lambda: publisher.get_subscription_count() > 0, 30,
+                              "the plant hearing the spoofer")
+        request = RunTrajectory.Request(preset="rest_move", parameters=[0.4, 0.3, 0.0, 0.4, 0.4],
+                                        repetitions=2, learning=False)
+        _, trials = client.run(request, timeout=180, check=stack.check_running)
+    finally:
+        client.destroy()
+        codes = stack.stop()
+    assert all(code == 0 for code in codes.values()), codes
+    plant_log = next(p for p in stack.processes if p.name == "plant").output()
+    return [(t["e_max_deg"], t["e_rms_deg"]) for t in trials], plant_log
+
+
+def test_spoofed_valve_commands_do_not_drive_the_lockstep_plant(ros_context, tmp_path):
+    """A second publisher answering every state first (17.9) is ignored: the run's figures are
+    those of a clean run to the last digit, and the plant says what it ignored."""
+    clean, _ = lockstep_run_results(ros_context, tmp_path / "clean", spoof=False)
+    spoofed, plant_log = lockstep_run_results(ros_context, tmp_path / "spoofed", spoof=True)
+    assert len(clean) == 2 and spoofed == clean
+    assert "ignored a command of source 0000000000000001" in plant_log

@@ -180,8 +180,8 @@ def test_published_messages_arrive_with_their_content(bridge, probe):
 
         def trial_result(i: int) -> None:
             publishers["trial_result"].publish(TrialResult(
-                header=header(i), trial=i, trajectory_id="0123456789abcdef", learning=True,
-                samples=6801,
+                header=header(i), source=0xC0FFEE, trial=i, trajectory_id="0123456789abcdef",
+                learning=True, samples=6801,
                 expected_samples=6801, complete=True, e_max=0.01 / i, e_rms=0.004 / i,
                 table_trial=i, table_source="matched", start_angle_error=1e-5,
                 start_velocity=-2e-4))
@@ -191,7 +191,8 @@ def test_published_messages_arrive_with_their_content(bridge, probe):
         i = results[0]["trial"]
         assert results[0] == {"header": {"stamp": {"sec": i, "nanosec": 250_000_000},
                                          "frame_id": "joint"},
-                              "trial": i, "trajectory_id": "0123456789abcdef",
+                              "source": 0xC0FFEE, "trial": i,
+                              "trajectory_id": "0123456789abcdef",
                               "learning": True, "samples": 6801, "expected_samples": 6801,
                               "complete": True, "abort_reason": "", "e_max": 0.01 / i,
                               "e_rms": 0.004 / i, "table_trial": i, "table_source": "matched",
@@ -207,7 +208,8 @@ def test_published_messages_arrive_with_their_content(bridge, probe):
         i = events[0]["repetitions"]
         assert events[0] == {"header": {"stamp": {"sec": i, "nanosec": 250_000_000},
                                         "frame_id": "joint"},
-                             "event": "started", "trajectory_id": "0123456789abcdef",
+                             "source": 0, "event": "started",
+                             "trajectory_id": "0123456789abcdef",
                              "repetitions": i, "samples": 6801, "tracked_samples": 6801,
                              "sample_period": 0.001, "learning": True, "message": f"run {i}"}
 
@@ -264,8 +266,9 @@ def test_trial_samples_are_decimated_by_their_index(bridge, probe):
     for r in received:
         assert r["k"] % DECIMATION == 0, keys
         expected = sample(r["trial"], r["k"])
-        assert r == {field: getattr(expected, field)
-                     for field in LIVE_TOPICS["trial_sample"].fields}
+        fields = [f for f in LIVE_TOPICS["trial_sample"].fields if f != "header"]
+        assert {f: r[f] for f in fields} == {f: getattr(expected, f) for f in fields}
+        assert r["header"] == {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""}
     for j in later:
         assert sorted(k for t, k in keys if t == j) == list(range(0, per_trial, DECIMATION))
 

@@ -1,0 +1,213 @@
+"""A learning run under hostile traffic: random malformed and forged messages of every type.
+
+A probe on the stack's domain publishes, while a lockstep learning run goes on, a random
+message of a random type of the stack every few ms: plant states, valve commands, trial
+samples, results, run events and tables, each with a random sender id and values from the
+plausible to the absurd (NaN, inf, 1e30, 2³²−1 sizes, steps going back, the run's own
+trajectory id with the wrong sizes or trial numbers). The run's per-trial errors must equal
+those of the same run without the probe to the last digit (lockstep), the table store must
+hold the run's table only, and every node must stay up and stop with 0.
+
+The probe starts once the ILC follows the run (it answered the run's start with a table): a
+receiver follows the first sender it hears of a stream (``message_source``), so a forger
+heard before the stack's own nodes would be followed.
+A table forged to the run's exact id, trial and length within the drive's torque is not in the
+mix: tables are checked against the run, not by their sender (docs/security.md).
+"""
+
+from __future__ import annotations
+
+import random
+
+import pytest
+
+from pneumatic_joint_bringup.experiment_config import ExperimentConfig
+from pneumatic_joint_bringup.stack import JointStack, StackClient
+from pneumatic_joint_msgs.msg import (
+    FeedforwardTable,
+    PlantState,
+    RunEvent,
+    TrialResult,
+    TrialSample,
+    ValveCommand,
+)
+from pneumatic_joint_msgs.srv import RunTrajectory
+from pneumatic_joint_runtime.topic_qos import LATCHED_QOS, STREAM_PUBLISHER_QOS, TRIAL_QOS
+
+pytestmark = pytest.mark.integration
+#: A short rest-move (hold, to 0.4 rad, hold, back, hold).
+REST_MOVE = [0.4, 0.3, 0.0, 0.4, 0.4]
+#: The probe's period, s: six message types at 200 Hz.
+PROBE_PERIOD = 0.005
+
+
+class HostileProbe:
+    """Publishes a random forged message of a random type every ``PROBE_PERIOD`` s."""
+
+    def __init__(self, client: StackClient, seed: int) -> None:
+        self.rng = random.Random(seed)
+        self.sent = 0
+        self.trajectory_id = "0" * 16
+        self.samples = 1
+        node = client.node
+        self.publishers = {
+            PlantState: node.create_publisher(PlantState, "plant_state", STREAM_PUBLISHER_QOS),
+            ValveCommand: node.create_publisher(ValveCommand, "valve_command",
+                                                STREAM_PUBLISHER_QOS),
+            TrialSample: node.create_publisher(TrialSample, "trial_sample", TRIAL_QOS),
+            TrialResult: node.create_publisher(TrialResult, "trial_result", TRIAL_QOS),
+            RunEvent: node.create_publisher(RunEvent, "run_event", LATCHED_QOS),
+            FeedforwardTable: node.create_publisher(FeedforwardTable, "feedforward_table",
+                                                    LATCHED_QOS),
+        }
+        self._timer = None
+        self._node = node
+
+    def start(self, trajectory_id: str, samples: int) -> None:
+        self.trajectory_id, self.samples = trajectory_id, samples
+        self._timer = self._node.create_timer(PROBE_PERIOD, self.publish_one)
+
+    def stop(self) -> None:
+        if self._timer is not None:
+            self._node.destroy_timer(self._timer)
+            self._timer = None
+
+    # --- random values ----------------------------------------------------------------------
+    def _float(self) -> float:
+        return self.rng.choice([float("nan"), float("inf"), -float("inf"), 1e30, -1e30, 0.0,
+                                self.rng.uniform(-3.0, 3.0)])
+
+    def _count(self) -> int:
+        return self.rng.choice([0, 1, self.samples - 1, self.samples, self.samples + 1,
+                                2**32 - 1, self.rng.randrange(2**32)])
+
+    def _id(self) -> str:
+        return self.rng.choice([self.trajectory_id, f"{self.rng.getrandbits(64):016x}",
+                                "../../etc/passwd", "", "Z" * 16])
+
+    def _source(self) -> int:
+        return self.rng.getrandbits(64)
+
+    # --- the messages -----------------------------------------------------------------------
+    def publish_one(self) -> None:
+        kind = self.rng.choice(list(self.publishers))
+        forge = {PlantState: self._plant_state, ValveCommand: self._valve_command,
+                 TrialSample: self._trial_sample, TrialResult: self._trial_result,
+                 RunEvent: self._run_event, FeedforwardTable: self._feedforward_table}[kind]
+        self.publishers[kind].publish(forge())
+        self.sent += 1
+
+    def _plant_state(self) -> PlantState:
+        return PlantState(source=self._source(), step=self.rng.randrange(2**40),
+                          angle=self._float(), velocity=self._float(),
+                          pressure_1=self._float(), pressure_2=self._float(),
+                          command_age=self.rng.randrange(2**32),
+                          timing_mode=self.rng.randrange(256))
+
+    def _valve_command(self) -> ValveCommand:
+        return ValveCommand(source=self._source(), step=self.rng.randrange(2**40),
+                            mass_flow_1=self._float(), mass_flow_2=self._float())
+
+    def _trial_sample(self) -> TrialSample:
+        return TrialSample(source=self._source(), trial=self.rng.randrange(1, 25),
+                           k=self._count(), trajectory_id=self._id(), reference=self._float(),
+                           angle=self._float(), error=self._float(),
+                           feedforward_torque=self._float(), feedback_torque=self._float())
+
+    def _trial_result(self) -> TrialResult:
+        return TrialResult(source=self._source(), trial=self.rng.randrange(0, 25),
+                           trajectory_id=self._id(), learning=self.rng.random() < 0.5,
+                           samples=self._count(), expected_samples=self._count(),
+                           complete=self.rng.random() < 0.5, e_max=self._float(),
+                           e_rms=self._float(), table_trial=self.rng.randrange(25),
+                           table_source=self.rng.choice(["none", "matched", "x"]))
+
+    def _run_event(self) -> RunEvent:
+        return RunEvent(source=self._source(),
+                        event=self.rng.choice([RunEvent.STARTED, RunEvent.FINISHED,
+                                               RunEvent.STOPPED, RunEvent.ABORTED, "?"]),
+                        trajectory_id=self._id(), repetitions=self._count(),
+                        samples=self._count(), tracked_samples=self._count(),
+                        sample_period=self.rng.choice([1e-3, 0.0, float("nan"), 1.0]),
+                        learning=self.rng.random() < 0.5)
+
+    def _feedforward_table(self) -> FeedforwardTable:
+        length = self.rng.choice([0, 1, self.samples - 1, self.samples, self.samples + 1])
+        # The run's length only with an absurd value in it: a well-formed table of the run's
+        # id, trial and length is not a forgery these checks can tell (see the module doc).
+        torque = [self.rng.uniform(-1.0, 1.0) for _ in range(length)]
+        if length == self.samples and length:
+            torque[self.rng.randrange(length)] = self.rng.choice([float("nan"), 1e6, -1e30])
+        return FeedforwardTable(trajectory_id=self._id(), trial=self.rng.randrange(0, 25),
+                                sample_period=1e-3, delay=self.rng.randrange(100),
+                                law="forged", convergence_bound=self._float(), torque=torque)
+
+
+def learning_run(ros_context, tmp_path, trials: int, hostile: bool) -> dict:
+    """A lockstep learning run of ``trials`` trials, with the probe or without."""
+    stack = JointStack(ExperimentConfig(mode="lockstep"), tmp_path / "logs",
+                       table_dir=tmp_path / "tables")
+    client = StackClient(ros_context)
+    probe = HostileProbe(client, seed=trials) if hostile else None
+    tables: list[FeedforwardTable] = []
+    client.node.create_subscription(FeedforwardTable, "feedforward_table", tables.append,
+                                    LATCHED_QOS)
+    try:
+        client.wait_ready(check=stack.check_running)
+        request = RunTrajectory.Request(preset=RunTrajectory.Request.PRESET_REST_MOVE,
+                                        parameters=REST_MOVE, repetitions=trials,
+                                        learning=True)
+        response = client.start_run(request, check=stack.check_running)
+        assert response.accepted, response.message
+        tid = response.trajectory_id
+        # The controller's id, from its start event; the probe's messages are others'.
+        client.spin_until(lambda: any(e.trajectory_id == tid for e in client.events), 30,
+                          "the run's start event")
+        source = next(e.source for e in client.events if e.trajectory_id == tid)
+        # The probe begins once the ILC follows the run: it answered the start with a table.
+        client.spin_until(lambda: any(t.trajectory_id == tid and t.trial == 1 for t in tables),
+                          30, "the ILC's table for trial 1")
+        if probe is not None:
+            probe.start(tid, response.samples)
+
+        def ended() -> bool:
+            return any(e.event != RunEvent.STARTED and e.trajectory_id == tid
+                       and e.source == source for e in client.events)
+
+        client.spin_until(ended, 120 + 20 * trials, f"the end of {trials} trials",
+                          check=stack.check_running)
+        if probe is not None:
+            probe.stop()
+    finally:
+        client.destroy()
+        codes = stack.stop()
+    assert all(code == 0 for code in codes.values()), codes
+    ours = [r for r in client.results if r.trajectory_id == tid and r.source == source]
+    return {"figures": [(r.trial, r.complete, r.e_max, r.e_rms, r.table_source) for r in ours],
+            "tables": sorted(p.name for p in (tmp_path / "tables").iterdir()),
+            "trajectory_id": tid,
+            "sent": probe.sent if probe is not None else 0,
+            "logs": {p.name: p.output() for p in stack.processes}}
+
+
+def check_hostile_run(ros_context, tmp_path, trials: int) -> None:
+    clean = learning_run(ros_context, tmp_path / "clean", trials, hostile=False)
+    hostile = learning_run(ros_context, tmp_path / "hostile", trials, hostile=True)
+    assert len(clean["figures"]) == trials and all(f[1] for f in clean["figures"])
+    assert hostile["figures"] == clean["figures"]  # to the last bit
+    assert hostile["sent"] > 100 * trials
+    assert hostile["tables"] == clean["tables"] == [f"{clean['trajectory_id']}.json"]
+    logs = hostile["logs"]
+    assert "ignored a command of source" in logs["plant"]
+    assert "ignored a plant state of source" in logs["controller"]
+    assert "ignored a controller message of source" in logs["ilc"]
+
+
+def test_a_short_learning_run_is_untouched_by_hostile_traffic(ros_context, tmp_path):
+    check_hostile_run(ros_context, tmp_path, trials=3)
+
+
+@pytest.mark.soak
+@pytest.mark.timeout(1800)
+def test_a_20_trial_learning_run_is_untouched_by_hostile_traffic(ros_context, tmp_path):
+    check_hostile_run(ros_context, tmp_path, trials=20)

@@ -1,0 +1,94 @@
+"""``/diagnostics`` of a node: its tasks' states as ``diagnostic_msgs/DiagnosticArray``.
+
+As ``diagnostic_updater`` does for C++ and rclpy nodes on a full install (it is not among the
+PyPI wheels): each node registers a task per thing a robot monitor should show (the loop's
+timing, the plant's watchdog, the table store), and every ``period`` seconds (steady time)
+one array with a status per task is published on the global ``/diagnostics``, the topic
+``diagnostic_aggregator`` and ``rqt_robot_monitor`` read. A status is named ``<node>: <task>``
+(the node's fully qualified name, so two namespaced stacks stay apart) and carries the
+joint's name as ``hardware_id``.
+
+A task returns a :class:`Status`; a task that raises is reported as an ERROR status with
+the exception, never a dead timer.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
+from rclpy.clock import Clock, ClockType
+
+OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
+#: The default report period, s (diagnostic_updater's default is 1 s too).
+DEFAULT_PERIOD = 1.0
+
+
+@dataclass(frozen=True)
+class Status:
+    """One task's state: level (OK, WARN or ERROR), a one-line message and its values."""
+
+    level: bytes
+    message: str
+    values: dict[str, object] = field(default_factory=dict)
+
+
+class Diagnostics:
+    """Publishes the statuses of ``node``'s tasks on ``/diagnostics``.
+
+    Args:
+        node: The node (its publisher and timer are created here).
+        hardware_id: What the statuses are about (the joint's name).
+        period: The report period, s.
+    """
+
+    def __init__(self, node, hardware_id: str, period: float = DEFAULT_PERIOD) -> None:
+        self._node, self._hardware_id = node, hardware_id
+        self._tasks: list[tuple[str, Callable[[], Status]]] = []
+        self._pub = node.create_publisher(DiagnosticArray, "/diagnostics", 10)
+        node.create_timer(period, self.publish, clock=Clock(clock_type=ClockType.STEADY_TIME))
+
+    def add(self, task: str, check: Callable[[], Status]) -> None:
+        """Report ``check()`` as the status of ``task``."""
+        self._tasks.append((task, check))
+
+    def statuses(self) -> list[DiagnosticStatus]:
+        """The statuses of the tasks now."""
+        prefix = self._node.get_fully_qualified_name().lstrip("/")
+        out = []
+        for task, check in self._tasks:
+            try:
+                status = check()
+            except Exception as exc:  # a broken check is a finding, not a dead timer
+                status = Status(ERROR, f"the check failed: {exc!r}")
+            out.append(DiagnosticStatus(
+                level=status.level, name=f"{prefix}: {task}", message=status.message,
+                hardware_id=self._hardware_id,
+                values=[KeyValue(key=k, value=_text(v)) for k, v in status.values.items()]))
+        return out
+
+    def publish(self) -> None:
+        msg = DiagnosticArray(status=self.statuses())
+        msg.header.stamp = self._node.get_clock().now().to_msg()
+        self._pub.publish(msg)
+
+
+def _text(value) -> str:
+    return f"{value:.6g}" if isinstance(value, float) else str(value)
+
+
+def plant_status(last_state, last_arrival: float | None, timeout: float, idle: bool) -> Status:
+    """A controller's view of the plant: its last state, and how long ago it came.
+
+    WARN before the first state and for a silence longer than ``timeout`` s between runs;
+    ERROR for such a silence in a run.
+    """
+    if last_state is None:
+        return Status(WARN, "no plant state received yet")
+    silent = time.monotonic() - last_arrival
+    values = {"last_step": last_state.step, "silent_s": silent}
+    if silent > timeout:
+        return Status(WARN if idle else ERROR, f"no plant state for {silent:.1f} s", values)
+    return Status(OK, f"plant at step {last_state.step}", values)
