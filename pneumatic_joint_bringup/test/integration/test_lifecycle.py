@@ -25,8 +25,9 @@ from ros_harness import NodeProcess
 
 pytestmark = pytest.mark.integration
 LATEST = QoSProfile(depth=5, reliability=ReliabilityPolicy.BEST_EFFORT)
-#: Three trials of a 3 s sine (0.3 rad, 0.5 Hz): long enough to be deactivated in one.
-RUN = RunTrajectory.Request(preset="sine", parameters=[0.3, 0.5, 3.0], repetitions=3,
+#: Three trials of one 1 Hz sine cycle of 0.3 rad (1 s each): long enough to be deactivated
+#: in one.
+RUN = RunTrajectory.Request(preset="sine", parameters=[0.3, 1.0, 1.0], repetitions=3,
                             learning=False)
 
 
@@ -98,7 +99,7 @@ def test_a_managed_controller_follows_its_lifecycle(managed_controller):
     client.spin_until(lambda: len(commands) > 10, 30, "the controller answering")
     accepted = client.start_run(RUN)
     assert accepted.accepted, accepted.message
-    client.spin_until(lambda: any(s.trial == 2 and s.k >= 500 for s in samples), 120,
+    client.spin_until(lambda: any(s.trial == 2 and s.k >= 200 for s in samples), 120,
                       "trial 2 under way")
 
     assert controller.change(Transition.TRANSITION_DEACTIVATE)
