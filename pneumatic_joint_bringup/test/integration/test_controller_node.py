@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import math
+import time
 
 import pytest
 
@@ -150,10 +151,12 @@ def test_a_mode_mismatch_is_refused_with_the_reason(launch, probe):
     controller = launch("pneumatic_joint_control", "controller",
                         params={"mode": "realtime", "realtime_priority": 0})
     client = probe.node.create_client(RunTrajectory, "run_trajectory")
-    for _ in range(50):  # until the controller has a state of the plant
+    deadline = time.monotonic() + 30.0
+    while True:  # until the controller has a state of the plant (discovery takes a while)
         response = probe.call(client, request())
-        if "no plant state" not in response.message:
+        if "no plant state" not in response.message or time.monotonic() > deadline:
             break
+        time.sleep(0.1)
     assert not response.accepted
     assert "the plant runs in lockstep mode, this controller in realtime" in response.message
     assert controller.running()
