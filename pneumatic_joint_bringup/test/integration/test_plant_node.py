@@ -26,9 +26,12 @@ def drive_lockstep(probe, steps: int, namespace: str = "") -> list[tuple]:
     pub = probe.node.create_publisher(ValveCommand, f"{prefix}valve_command", QOS)
 
     def on_state(msg: PlantState) -> None:
-        if states and msg.step <= states[-1][0]:
-            return  # a repeated state, already answered
-        states.append((msg.step, msg.angle, msg.velocity, msg.pressure_1, msg.pressure_2))
+        if states and msg.step < states[-1][0]:
+            return  # an old state
+        if not states or msg.step > states[-1][0]:
+            states.append((msg.step, msg.angle, msg.velocity, msg.pressure_1, msg.pressure_2))
+        # A repeated state gets the same command again, as the controller answers it: the
+        # first answer may go out before the plant's subscription has matched this publisher.
         m1, m2 = command_sequence(len(states) - 1)
         pub.publish(ValveCommand(step=msg.step, mass_flow_1=m1, mass_flow_2=m2))
 
