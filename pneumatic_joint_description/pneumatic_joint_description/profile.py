@@ -234,18 +234,31 @@ def default_profile() -> JointProfile:
     return load_profile(DEFAULT_PROFILE)
 
 
-def load_profile(name_or_path: str) -> JointProfile:
-    """Load a profile by name (``default_joint``, ``hand_axis``) or by path to a YAML file."""
+def read_description(name_or_path: str, directory: Path, what: str,
+                     error: type[ProfileError] = ProfileError) -> tuple[object, Path]:
+    """The YAML contents of a description file, and its path.
+
+    ``name_or_path`` is the name of a file in ``directory`` (without ``.yaml``) or a path;
+    ``what`` names the kind in the errors ("joint profile", "robot").
+
+    Raises:
+        ProfileError: (``error``) no such file, naming the known ones, or an unreadable one.
+    """
     path = Path(name_or_path)
     if path.suffix not in (".yaml", ".yml"):
-        path = profile_directory() / f"{name_or_path}.yaml"
+        path = directory / f"{name_or_path}.yaml"
     try:
-        data = yaml.safe_load(path.read_text())
+        return yaml.safe_load(path.read_text()), path
     except FileNotFoundError:
-        known = sorted(p.stem for p in profile_directory().glob("*.yaml"))
-        raise ProfileError(f"no joint profile '{name_or_path}' (known: {known})") from None
+        known = sorted(p.stem for p in directory.glob("*.yaml"))
+        raise error(f"no {what} '{name_or_path}' (known: {known})") from None
     except (OSError, yaml.YAMLError) as exc:
-        raise ProfileError(f"cannot read joint profile {path}: {exc}") from None
+        raise error(f"cannot read {what} {path}: {exc}") from None
+
+
+def load_profile(name_or_path: str) -> JointProfile:
+    """Load a profile by name (``default_joint``, ``hand_axis``) or by path to a YAML file."""
+    data, path = read_description(name_or_path, profile_directory(), "joint profile")
     try:
         return profile_from_dict(data)
     except TypeError as exc:

@@ -21,13 +21,12 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
-import yaml
-
 from pneumatic_joint_description.profile import (
     JointProfile,
     ProfileError,
     load_profile,
     profile_directory,
+    read_description,
 )
 
 #: Standard gravity, m/s².
@@ -105,16 +104,7 @@ def load_robot(name_or_path: str) -> Robot:
         RobotError: the file is missing or malformed, a joint's profile is unknown, or a
             joint's load exceeds ``MAX_LOAD_SHARE`` of its drive's torque.
     """
-    path = Path(name_or_path)
-    if path.suffix not in (".yaml", ".yml"):
-        path = robot_directory() / f"{name_or_path}.yaml"
-    try:
-        data = yaml.safe_load(path.read_text())
-    except FileNotFoundError:
-        known = sorted(p.stem for p in robot_directory().glob("*.yaml"))
-        raise RobotError(f"no robot '{name_or_path}' (known: {known})") from None
-    except (OSError, yaml.YAMLError) as exc:
-        raise RobotError(f"cannot read robot {path}: {exc}") from None
+    data, path = read_description(name_or_path, robot_directory(), "robot", RobotError)
     return robot_from_dict(data, str(path))
 
 
