@@ -48,7 +48,12 @@ import numpy as np
 
 from pneumatic_joint_control.joint_controller import JointController, Measurement, Reference
 from pneumatic_joint_control.trajectory import Trajectory
-from pneumatic_joint_control.trial_cycle import DEFAULT_RETURN_HOLD, transition, trial_cycle
+from pneumatic_joint_control.trial_cycle import (
+    DEFAULT_RETURN_HOLD,
+    hold_to,
+    transition,
+    trial_cycle,
+)
 
 # A trial with more of its samples played late (caught up) than this is not complete: under a
 # load burst the trial is not the repeating one the next should learn from.
@@ -234,7 +239,8 @@ class TrialSequencer:
         return self._learning
 
     def start(self, trajectory: Trajectory, repetitions: int, learning: bool,
-              current_angle: float) -> None:
+              current_angle: float, cycle_samples: int | None = None,
+              approach_move: float | None = None) -> None:
         """Begin a run of the trial cycle of ``trajectory``; forgets all tables.
 
         A trial still running is dropped without a result: call ``stop`` first to get it.
@@ -244,6 +250,10 @@ class TrialSequencer:
             repetitions: Number of trials, >= 1.
             learning: Apply offered tables.
             current_angle: Measured joint angle now, rad (start of the approach).
+            cycle_samples: A robot's joints share one time base: the trial cycle is held at
+                its end (``hold_to``) to this many samples. None: the cycle's own length.
+            approach_move: Likewise, the approach move takes this long, s (``transition``'s
+                ``common_move``). None: the joint's own time.
         """
         if abs(trajectory.dt - self.dt) > 1e-12 * self.dt:
             raise ValueError(f"trajectory is sampled at {trajectory.dt} s, the sequencer "
@@ -252,7 +262,10 @@ class TrialSequencer:
             raise ValueError(f"repetitions must be an integer >= 1, got {repetitions!r}")
         if not math.isfinite(current_angle):
             raise ValueError(f"current angle must be finite, got {current_angle!r}")
-        self._trajectory = trial_cycle(trajectory, self.controller.profile, self.return_hold)
+        cycle = trial_cycle(trajectory, self.controller.profile, self.return_hold)
+        # A robot's joints: every joint's figures cover the common requested motion.
+        self._trajectory = cycle if cycle_samples is None else hold_to(
+            cycle, cycle_samples, tracked_samples=trajectory.samples)
         self._repetitions = int(repetitions)
         self._learning = bool(learning)
         self._trial = 0
@@ -260,7 +273,7 @@ class TrialSequencer:
         self._table = None
         self._rest_torque = 0.0
         self.controller.reset()
-        self._begin_transition(float(current_angle))
+        self._begin_transition(float(current_angle), approach_move)
 
     def stop(self, reason: str = "stopped") -> TrialResultData | None:
         """End the run now; zero valve flow from the next step on.
@@ -341,7 +354,8 @@ class TrialSequencer:
 
     # --- the step ---------------------------------------------------------------------
     def step(self, meas: Measurement, dt: float | None = None,
-             trial_time: float | None = None, now: float | None = None) -> StepOutput:
+             trial_time: float | None = None, now: float | None = None,
+             hold: bool = False) -> StepOutput:
         """One control step.
 
         Parameters:
@@ -355,6 +369,9 @@ class TrialSequencer:
                 that never runs backwards (the controller node: the plant's step × period),
                 s. The sequencer remembers ``now`` of the step that emitted k = 0 and
                 uses ``trial_time = now - that``. Ignored when ``trial_time`` is given.
+            hold: Keep holding the start angle before the next trial even though this
+                joint's table is there: a robot's joints start a trial together, when every
+                joint has its table (``RobotSequencer``).
 
         Returns:
             Valve commands, plus the trial sample and, at the end of a trial, its result.
@@ -368,7 +385,7 @@ class TrialSequencer:
         if phase is not Phase.TRIAL:
             transition = self._transition
             k = self._transition_k
-            if k < transition.samples - 1 or self.waiting_for_table():
+            if k < transition.samples - 1 or hold or self.waiting_for_table():
                 if k < transition.samples - 1:
                     self._transition_k = k + 1
                     if k + 1 >= self._move_steps:
@@ -380,10 +397,10 @@ class TrialSequencer:
         return self._trial_step(meas, dt, trial_time, now)
 
     # --- internals --------------------------------------------------------------------
-    def _begin_transition(self, from_angle: float) -> None:
+    def _begin_transition(self, from_angle: float, common_move: float | None = None) -> None:
         self._transition, self._move_steps = transition(
             from_angle, self._trajectory.start_angle, self.rest_time, self.controller.profile,
-            self.dt, "approach")
+            self.dt, "approach", common_move)
         self.phase = Phase.APPROACH if self._move_steps else Phase.REST
         self._transition_k = 0
         self._proceed = False

@@ -33,13 +33,16 @@ runs it, like any other.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
+from typing import TypeVar
 
 import yaml
 
 from pneumatic_joint_control.trajectory import MAX_POINTS, Trajectory, TrajectoryError
 from pneumatic_joint_control.trajectory_generators import default_rest_move, rest_move, sine
+
+T = TypeVar("T")
 
 PRESETS = ("waypoints", "rest_move", "sine")
 #: Keys each preset takes besides ``name``, ``dt`` and ``preset``.
@@ -167,24 +170,35 @@ def rest_move_default(dt: float, name: str) -> Trajectory:
                       default.jerk)
 
 
+def definition_data(text: str):
+    """The contents of a trajectory file's YAML text; a TrajectoryError if it is not YAML."""
+    try:
+        return yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        raise TrajectoryError(f"the trajectory definition is not valid YAML: {exc}") from None
+
+
 def parse_trajectory_text(text: str, dt: float | None = None,
                           default_name: str = "trajectory") -> Trajectory:
     """The trajectory of a trajectory file's YAML text (``RunTrajectory.definition``)."""
-    try:
-        data = yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise TrajectoryError(f"the trajectory definition is not valid YAML: {exc}") from None
-    return trajectory_from_mapping(data, dt, default_name)
+    return trajectory_from_mapping(definition_data(text), dt, default_name)
 
 
 def load_trajectory_file(path: str | Path, dt: float | None = None) -> Trajectory:
     """Read a trajectory file (module docstring); errors name the file."""
+    return load_definition(path, lambda text, path: parse_trajectory_text(
+        text, dt, default_name=path.stem))
+
+
+def load_definition(path: str | Path, parse: Callable[[str, Path], T],
+                    what: str = "trajectory file") -> T:
+    """``parse(text, path)`` of the file at ``path``; every TrajectoryError names the file."""
     path = Path(path)
     try:
         text = path.read_text()
     except OSError as exc:
-        raise TrajectoryError(f"cannot read trajectory file {path}: {exc}") from None
+        raise TrajectoryError(f"cannot read {what} {path}: {exc}") from None
     try:
-        return parse_trajectory_text(text, dt, default_name=path.stem)
+        return parse(text, path)
     except TrajectoryError as exc:
         raise TrajectoryError(f"{path}: {exc}") from None

@@ -114,6 +114,85 @@ def from_request(preset: str, parameters: Sequence[float], waypoint_times: Seque
     return traj
 
 
+def request_source(request) -> str:
+    """Which trajectory source a ``RunTrajectory`` request gives, by its field's name.
+
+    ``"joint_trajectory"`` (with points), ``"definition"`` (non-empty) or ``"preset"`` (its
+    name, ``parameters`` or ``waypoint_times``); a request that gives none asks for the default
+    preset.
+
+    Raises:
+        TrajectoryError: more than one is given.
+    """
+    given = [name for name, present in (
+        ("joint_trajectory", bool(request.joint_trajectory.points)),
+        ("definition", bool(request.definition)),
+        ("preset", bool(request.preset or request.parameters or request.waypoint_times)))
+        if present]
+    if len(given) > 1:
+        raise TrajectoryError(f"give one of joint_trajectory, definition or preset, got "
+                              f"{' and '.join(given)}")
+    return given[0] if given else "preset"
+
+
+def checked_definition(definition: str) -> str:
+    """``definition`` (a trajectory file's text), refused before parsing when too long.
+
+    Raises:
+        TrajectoryError: more than ``MAX_DEFINITION_BYTES`` characters.
+    """
+    if len(definition) > MAX_DEFINITION_BYTES:
+        raise TrajectoryError(f"definition has {len(definition)} characters, more "
+                              f"than {MAX_DEFINITION_BYTES}")
+    return definition
+
+
+def _per_point(joint_names: Sequence[str]) -> str:
+    """What each point must carry for ``joint_names``, as an error message says it."""
+    n = len(joint_names)
+    if n == 1:
+        return f"1 position (and 0 or 1 velocity) for joint {joint_names[0]!r}"
+    return f"{n} positions (and 0 or {n} velocities) for joints {list(joint_names)}"
+
+
+def joint_trajectory_points(jt, joint_names: Sequence[str]) -> tuple[
+        list[float], list[list[float]], list[list[float] | None]]:
+    """The points of a ``trajectory_msgs/JointTrajectory``, one column per joint.
+
+    Args:
+        jt: The JointTrajectory (duck-typed: ``points[i].positions``, ``.velocities``,
+            ``.time_from_start.sec`` / ``.nanosec``).
+        joint_names: The joints of each point's positions, in their order.
+
+    Returns:
+        ``(times, positions, velocities)``: every point's ``time_from_start`` (s); per joint,
+        in the order of ``joint_names``, its position at every point (rad) and its velocity at
+        every point (rad/s), or None when the points give no velocities.
+
+    Raises:
+        TrajectoryError: more than ``MAX_POINTS`` points, a point without one position per
+            joint or with velocities for some joints only, velocities for some points only.
+    """
+    if len(jt.points) > MAX_POINTS:
+        raise TrajectoryError(f"joint_trajectory has {len(jt.points)} points, more than "
+                              f"{MAX_POINTS}")
+    n = len(joint_names)
+    times, positions, velocities = [], [], []
+    for i, point in enumerate(jt.points):
+        if len(point.positions) != n or len(point.velocities) not in (0, n):
+            raise TrajectoryError(f"point {i} must have {_per_point(joint_names)}")
+        times.append(point.time_from_start.sec + 1e-9 * point.time_from_start.nanosec)
+        positions.append(point.positions)
+        velocities.append(point.velocities if len(point.velocities) else None)
+    given_v = [v is not None for v in velocities]
+    if any(given_v) and not all(given_v):
+        raise TrajectoryError("give velocities for every point or for none")
+    columns = [[p[j] for p in positions] for j in range(n)]
+    if not any(given_v):
+        return times, columns, [None] * n
+    return times, columns, [[v[j] for v in velocities] for j in range(n)]
+
+
 def trajectory_of_request(request, joint_name: str, profile: JointProfile, dt: float,
                           max_duration: float) -> Trajectory:
     """Build and validate the trajectory a ``RunTrajectory`` request asks for.
@@ -125,41 +204,17 @@ def trajectory_of_request(request, joint_name: str, profile: JointProfile, dt: f
     Raises:
         TrajectoryError: the reason, as a user should read it.
     """
-    jt = request.joint_trajectory
-    given = [name for name, present in (("joint_trajectory", bool(jt.points)),
-                                        ("definition", bool(request.definition)),
-                                        ("preset", bool(request.preset or request.parameters
-                                                        or request.waypoint_times)))
-             if present]
-    if len(given) > 1:
-        raise TrajectoryError(f"give one of joint_trajectory, definition or preset, got "
-                              f"{' and '.join(given)}")
-    if given == ["joint_trajectory"]:
+    source = request_source(request)
+    if source == "joint_trajectory":
+        jt = request.joint_trajectory
         names = list(jt.joint_names)
         if names not in ([], [joint_name]):
             raise TrajectoryError(f"joint_trajectory names joints {names}; this controller "
                                   f"drives [{joint_name!r}]")
-        if len(jt.points) > MAX_POINTS:
-            raise TrajectoryError(f"joint_trajectory has {len(jt.points)} points, more than "
-                                  f"{MAX_POINTS}")
-        times, positions, velocities = [], [], []
-        for i, point in enumerate(jt.points):
-            if len(point.positions) != 1 or len(point.velocities) not in (0, 1):
-                raise TrajectoryError(f"point {i} must have 1 position (and 0 or 1 velocity) "
-                                      f"for joint {joint_name!r}")
-            times.append(point.time_from_start.sec + 1e-9 * point.time_from_start.nanosec)
-            positions.append(point.positions[0])
-            velocities.append(point.velocities[0] if point.velocities else None)
-        given_v = [v is not None for v in velocities]
-        if any(given_v) and not all(given_v):
-            raise TrajectoryError("give velocities for every point or for none")
-        traj = from_joint_trajectory(times, positions, velocities if all(given_v) else None,
-                                     dt)
-    elif given == ["definition"]:
-        if len(request.definition) > MAX_DEFINITION_BYTES:
-            raise TrajectoryError(f"definition has {len(request.definition)} characters, more "
-                                  f"than {MAX_DEFINITION_BYTES}")
-        traj = parse_trajectory_text(request.definition, dt)
+        times, (positions,), (velocities,) = joint_trajectory_points(jt, [joint_name])
+        traj = from_joint_trajectory(times, positions, velocities, dt)
+    elif source == "definition":
+        traj = parse_trajectory_text(checked_definition(request.definition), dt)
     else:
         return from_request(request.preset, request.parameters, request.waypoint_times,
                             request.waypoint_angles, profile, dt, max_duration)

@@ -39,25 +39,61 @@ MIN_APPROACH_TIME = 0.5
 DEFAULT_RETURN_HOLD = 0.5
 
 
+def move_time(from_angle: float, to_angle: float, profile: JointProfile) -> float:
+    """How long an approach or return move from ``from_angle`` to ``to_angle`` takes, s.
+
+    ``APPROACH_LIMIT_FRACTION`` of the joint's limits, at least ``MIN_APPROACH_TIME``; 0 when
+    the angles are within ``APPROACH_TOLERANCE`` (no move).
+    """
+    distance = to_angle - from_angle
+    if abs(distance) <= APPROACH_TOLERANCE:
+        return 0.0
+    lim = profile.limits
+    return max(MIN_APPROACH_TIME, septic_move_time(
+        distance, APPROACH_LIMIT_FRACTION * lim.max_velocity,
+        APPROACH_LIMIT_FRACTION * lim.max_acceleration))
+
+
 def transition(from_angle: float, to_angle: float, hold: float, profile: JointProfile,
-               dt: float, name: str) -> tuple[Trajectory, int]:
+               dt: float, name: str, common_move: float | None = None) -> tuple[Trajectory, int]:
     """A septic move from rest at ``from_angle`` to rest at ``to_angle``, then ``hold`` s.
 
-    The move takes ``APPROACH_LIMIT_FRACTION`` of the joint's limits, at least
-    ``MIN_APPROACH_TIME``; none when the angles are within ``APPROACH_TOLERANCE``.
+    The move takes :func:`move_time` (none when that is 0), or ``common_move`` s when given:
+    the joints of a robot move together, every joint's move as long as the slowest one's (a
+    joint already at its target holds it as long). ``name`` names the trajectory, ``dt`` is
+    its sample period, s.
 
     Returns:
         The trajectory and the number of its samples that belong to the move (0 without one).
     """
-    distance = to_angle - from_angle
-    if abs(distance) <= APPROACH_TOLERANCE:
+    move = move_time(from_angle, to_angle, profile) if common_move is None else common_move
+    if move <= 0.0:
         return rest_move([(hold, to_angle)], [], dt, name=name), 0
-    lim = profile.limits
-    move = max(MIN_APPROACH_TIME, septic_move_time(
-        distance, APPROACH_LIMIT_FRACTION * lim.max_velocity,
-        APPROACH_LIMIT_FRACTION * lim.max_acceleration))
     return (rest_move([(0.0, from_angle), (hold, to_angle)], move, dt, name=name),
             round(move / dt))
+
+
+def hold_to(trajectory: Trajectory, samples: int,
+            tracked_samples: int | None = None) -> Trajectory:
+    """``trajectory`` held at rest at its end angle until it has ``samples`` samples.
+
+    The joints of a robot share one time base: a shorter motion waits for the longest.
+    ``tracked_samples`` of the result: given, or the trajectory's (the hold comes after the
+    tracked part). A trajectory already ``samples`` long is returned itself, so its id does not
+    change.
+    """
+    extra = samples - trajectory.samples
+    if extra < 0:
+        raise ValueError(f"{trajectory.name} has {trajectory.samples} samples, more than "
+                         f"{samples}")
+    if extra == 0:
+        return trajectory
+    arrays = [np.concatenate([trajectory.angle, np.full(extra, trajectory.end_angle)])] + [
+        np.concatenate([getattr(trajectory, key), np.zeros(extra)])
+        for key in ("velocity", "acceleration", "jerk")]
+    return Trajectory(trajectory.name, trajectory.dt, *arrays,
+                      tracked_samples=trajectory.tracked_samples if tracked_samples is None
+                      else tracked_samples)
 
 
 def trial_cycle(trajectory: Trajectory, profile: JointProfile,

@@ -6,11 +6,13 @@ numbers for the same profile, seed and command sequence.
 
 from __future__ import annotations
 
+from collections.abc import Callable
+
 import numpy as np
 
 from pneumatic_joint_description.profile import JointProfile
 
-from .model import PneumaticJointModel
+from .model import ANGLE, PneumaticJointModel
 from .sensor_noise import NoiseLevels, SensorNoise
 
 
@@ -29,13 +31,18 @@ class PlantSimulator:
         initial_angle: rad; initial_p1, initial_p2: Pa (default p_mean). The joint starts at
             rest with zero valve flow.
         substeps: Sub-steps per step (``None``: the model's choice for this profile).
+        load: The angle-dependent load torque the joint carries (a link's gravity), N m as a
+            function of the true angle, rad; held over each step at the step's start angle,
+            like the valve command. None: no such load.
     """
 
     def __init__(self, profile: JointProfile, dt: float = 1e-3,
                  noise: NoiseLevels = NoiseLevels(), seed: int = 0,  # noqa: B008 (frozen, immutable)
                  initial_angle: float = 0.0, initial_p1: float | None = None,
-                 initial_p2: float | None = None, substeps: int | None = None):
+                 initial_p2: float | None = None, substeps: int | None = None,
+                 load: Callable[[float], float] | None = None):
         self.profile = profile
+        self.load = load
         self.model = PneumaticJointModel(profile, dt, substeps)
         self.dt = self.model.dt
         self._initial = self.model.initial_state(initial_angle, initial_p1, initial_p2)
@@ -57,7 +64,12 @@ class PlantSimulator:
         return self._measurement
 
     def advance(self, mass_flow_cmd: tuple[float, float], load_torque: float = 0.0) -> None:
-        """Integrate from step k to k+1 with the valve command (kg/s) and load (N m) held."""
+        """Integrate from step k to k+1 with the valve command (kg/s) and load (N m) held.
+
+        ``load_torque`` comes on top of the simulator's own angle-dependent ``load``.
+        """
+        if self.load is not None:
+            load_torque += self.load(float(self._x[ANGLE]))
         self._x = self.model.step(self._x, mass_flow_cmd, load_torque)
         self._k += 1
         self._measurement = self._noise.measure(self._x)
