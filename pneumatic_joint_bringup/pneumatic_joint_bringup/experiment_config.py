@@ -6,15 +6,18 @@ import math
 import time
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
+from types import SimpleNamespace
 
 from pneumatic_joint_bringup.joint_config import joint_gains, learning_file
 from pneumatic_joint_control.controller_parameters import controller_parameters
 from pneumatic_joint_control.joint_controller import ControllerGains, GainsError
+from pneumatic_joint_control.robot_trajectory import RobotTrajectory, robot_trajectory_of_request
 from pneumatic_joint_control.trajectory import Trajectory, validate
 from pneumatic_joint_control.trajectory_file import load_trajectory_file
 from pneumatic_joint_control.trajectory_request import from_request
 from pneumatic_joint_control.trial_cycle import DEFAULT_RETURN_HOLD, trial_cycle
-from pneumatic_joint_description.profile import JointProfile, load_profile
+from pneumatic_joint_description.profile import JointProfile, ProfileError, load_profile
+from pneumatic_joint_description.robot import Robot, load_robot, single_joint_robot
 from pneumatic_joint_ilc.ilc_parameters import ilc_parameters
 from pneumatic_joint_ilc.law_config import DEFAULT_LAW
 from pneumatic_joint_ilc.learner import build_learning
@@ -43,6 +46,9 @@ class ExperimentConfig:
             ILC's model of the loop alike.
         watchdog_timeout: The controller's plant-state watchdog, s (realtime); None keeps the
             node's default.
+        robot: A robot description (name or file): the experiment runs every joint of it
+            (``profile`` is then unused; the trajectory is a robot trajectory file, or a preset
+            every joint runs for its own profile). None: the single joint of ``profile``.
     """
 
     mode: str = "offline"
@@ -61,6 +67,7 @@ class ExperimentConfig:
     return_hold: float = DEFAULT_RETURN_HOLD
     dt: float = 1e-3
     watchdog_timeout: float | None = None
+    robot: str | None = None
 
     def __post_init__(self) -> None:
         if self.mode not in MODES:
@@ -90,12 +97,26 @@ class ExperimentConfig:
                              "and the ILC's model of it)")
         # The law the ILC builds (also without learning: the node starts with it): refused
         # here, not by a node later.
-        profile = load_profile(self.profile)
+        for profile in self.profiles():
+            try:
+                build_learning(profile, self.controller_gains(profile.name), self.dt, self.law,
+                               self.law_params, learning_file())
+            except ValueError as exc:  # unknown law or parameter, bad value, bound >= 1
+                raise ValueError(f"learning law ({profile.name}): {exc}") from None
+
+    def joint_robot(self) -> Robot:
+        """The robot the experiment runs: ``robot``'s, or the single joint of ``profile``."""
+        if self.robot is None:
+            return single_joint_robot(load_profile(self.profile))
         try:
-            build_learning(profile, self.controller_gains(profile.name), self.dt, self.law,
-                           self.law_params, learning_file())
-        except ValueError as exc:  # unknown law or parameter, bad value, bound >= 1
-            raise ValueError(f"learning law: {exc}") from None
+            return load_robot(self.robot)
+        except ProfileError as exc:
+            raise ValueError(str(exc)) from None
+
+    def profiles(self) -> list[JointProfile]:
+        """The joints' profiles, each once, in the robot's order."""
+        unique = {joint.profile.name: joint.profile for joint in self.joint_robot().joints}
+        return list(unique.values())
 
     def controller_gains(self, profile_name: str) -> ControllerGains:
         """The gains of the joint ``profile_name`` from ``gains_file``, with ``gains`` applied.
@@ -124,6 +145,17 @@ def resolve_trajectory(config: ExperimentConfig, profile: JointProfile) -> Traje
     return traj
 
 
+def resolve_robot_trajectory(config: ExperimentConfig, robot: Robot) -> RobotTrajectory:
+    """The validated robot trajectory of ``config``: a robot trajectory file, or a preset."""
+    path = config.trajectory_file()
+    request = SimpleNamespace(
+        preset="" if path is not None else config.trajectory, parameters=[],
+        waypoint_times=[], waypoint_angles=[],
+        definition=path.read_text() if path is not None else "",
+        joint_trajectory=SimpleNamespace(joint_names=[], points=[]))
+    return robot_trajectory_of_request(request, robot, config.dt, MAX_DURATION)
+
+
 def resolve_cycle(config: ExperimentConfig, profile: JointProfile) -> Trajectory:
     """The trial cycle the controller plays for ``config`` (its id is the tables' key)."""
     return trial_cycle(resolve_trajectory(config, profile), profile, config.return_hold)
@@ -149,3 +181,29 @@ def report(config: ExperimentConfig, trajectory_id: str, trials: list[dict], **e
     return {"mode": config.mode, "law": config.law, "profile": config.profile,
             "trajectory_id": trajectory_id, "trials": trials,
             "config": asdict(config), **extra}
+
+
+def robot_report(config: ExperimentConfig, robot, trajectory_id: str,
+                 joint_trials: list[list[dict]], **extra) -> dict:
+    """A robot experiment's JSON report: per joint (robot order) what ``report`` has of one.
+
+    ``trajectory_id`` is the robot trial cycle's (every joint's tables' key); ``joints[i]``:
+    the joint's name, profile, the peak of its load (N m) and its ``trials`` rows.
+    """
+    joints = [{"name": joint.name, "profile": joint.profile.name,
+               "load_peak_nm": joint.load.peak if joint.load is not None else 0.0,
+               "trajectory_id": trajectory_id, "trials": trials}
+              for joint, trials in zip(robot.joints, joint_trials, strict=True)]
+    return {"mode": config.mode, "law": config.law, "robot": robot.name,
+            "trajectory_id": trajectory_id, "joints": joints, "config": asdict(config),
+            **extra}
+
+
+def robot_trial_entries(result, started: float) -> list[dict]:
+    """Per joint the ``trial_entry`` row of a RobotTrialResult (its arrays per joint)."""
+    return [trial_entry(SimpleNamespace(
+        trial=result.trial, complete=result.complete, e_max=e_max, e_rms=e_rms,
+        start_angle_error=start_error, start_velocity=start_velocity, table_source=source),
+        started) for e_max, e_rms, start_error, start_velocity, source in zip(
+        result.e_max, result.e_rms, result.start_angle_error, result.start_velocity,
+        result.table_source, strict=True)]

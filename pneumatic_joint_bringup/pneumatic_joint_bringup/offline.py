@@ -9,71 +9,142 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable
+from dataclasses import dataclass, field
 
 from pneumatic_joint_bringup.experiment_config import (
     ExperimentConfig,
     report,
     resolve_trajectory,
+    robot_report,
     trial_entry,
 )
 from pneumatic_joint_bringup.joint_config import learning_file
 from pneumatic_joint_control.joint_controller import JointController, Measurement
+from pneumatic_joint_control.robot_sequencer import RobotSequencer
+from pneumatic_joint_control.robot_trajectory import RobotTrajectory
 from pneumatic_joint_control.sequencer import Phase, TrialSequencer
+from pneumatic_joint_control.trajectory import Trajectory
 from pneumatic_joint_description.profile import load_profile
+from pneumatic_joint_description.robot import Robot, single_joint_robot
 from pneumatic_joint_ilc.learner import IterativeLearner, build_learning
 from pneumatic_joint_ilc.trial_record import TrialAssembler
-from pneumatic_joint_sim.simulator import PlantSimulator
+from pneumatic_joint_sim.robot_plant import RobotPlant
 
 
 def run_offline(config: ExperimentConfig,
                 on_trial: Callable[[dict], None] | None = None) -> dict:
-    """Run ``config.trials`` trials of the configured trajectory and return the report."""
+    """Run ``config.trials`` trials of the configured trajectory and return the report.
+
+    The single joint is a robot of one joint (:func:`run_robot_offline`), number for number.
+    """
     profile = load_profile(config.profile)
-    gains = config.controller_gains(profile.name)
-    plant = PlantSimulator(profile if config.friction else profile.without_friction(),
-                           dt=config.dt, noise=config.noise_levels, seed=config.seed)
-    sequencer = TrialSequencer(JointController(profile, gains, config.dt), config.dt,
-                               rest_time=config.rest_time, return_hold=config.return_hold)
-    law, bound, note = build_learning(profile, gains, config.dt, config.law, config.law_params,
-                                      learning_file())
-    # Deterministic, like lockstep: a trial skipped as disturbed would rerun bit for bit, so the
-    # disturbed-trial rule (for realtime runs on a shared machine) is off.
-    learner = IterativeLearner(law, bound, config.dt, disturbance_ratio=0.0)
-    sequencer.start(resolve_trajectory(config, profile), config.trials, config.learning,
-                    plant.measure()[0])
-    cycle = sequencer.trajectory
-    tid, n = cycle.trajectory_id, cycle.samples
-    assembler = TrialAssembler()  # as the ILC node's, so both learn from the same trials
-    trials: list[dict] = []
+    robot = single_joint_robot(profile)
+    trajectory = resolve_trajectory(config, profile)
+    run = _run_robot(config, robot, RobotTrajectory(trajectory.name, tuple(robot.joint_names),
+                                                    (trajectory,)),
+                     None if on_trial is None else lambda entries: on_trial(entries[0]))
+    joint = run.joints[0]
+    return report(config, joint.trajectory_id, joint.trials,
+                  convergence_bound=joint.learner.bound, convergence_note=joint.note,
+                  wall_time_s=run.wall_time_s, simulated_time_s=run.simulated_time_s)
+
+
+def run_robot_offline(config: ExperimentConfig, robot: Robot, trajectory: RobotTrajectory,
+                      on_trial: Callable[[list[dict]], None] | None = None) -> dict:
+    """Run ``config.trials`` trials of ``robot`` tracking ``trajectory``.
+
+    Every joint has its own controller (the gains of its profile), its own learning law and
+    its own tables; all run on one time base. ``on_trial`` gets every trial's rows, one per
+    joint (robot order).
+
+    Returns:
+        The robot's report (``robot_report``): per joint its trials, as a single joint's.
+    """
+    run = _run_robot(config, robot, trajectory, on_trial)
+    return robot_report(config, robot, run.trajectory_id, [joint.trials for joint in run.joints],
+                        convergence_bounds=[joint.learner.bound for joint in run.joints],
+                        wall_time_s=run.wall_time_s, simulated_time_s=run.simulated_time_s)
+
+
+@dataclass
+class _JointRun:
+    """What a run keeps of one joint: its learner, its cycle's id and its trial rows."""
+
+    learner: IterativeLearner
+    note: str | None
+    trajectory_id: str = ""
+    trials: list[dict] = field(default_factory=list)
+    assembler: TrialAssembler = field(default_factory=TrialAssembler)
+
+
+@dataclass(frozen=True)
+class _RobotRun:
+    trajectory_id: str  # the robot trial cycle's
+    joints: list[_JointRun]
+    wall_time_s: float
+    simulated_time_s: float
+
+
+def _run_robot(config: ExperimentConfig, robot: Robot, trajectory: RobotTrajectory,
+               on_trial: Callable[[list[dict]], None] | None) -> _RobotRun:
+    plant = RobotPlant(robot, dt=config.dt, noise=config.noise_levels, seed=config.seed,
+                       friction=config.friction)
+    sequencers, joints = [], []
+    for joint in robot.joints:
+        gains = config.controller_gains(joint.profile.name)
+        sequencers.append(TrialSequencer(JointController(joint.profile, gains, config.dt),
+                                         config.dt, rest_time=config.rest_time,
+                                         return_hold=config.return_hold))
+        law, bound, note = build_learning(joint.profile, gains, config.dt, config.law,
+                                          config.law_params, learning_file())
+        # Deterministic, like lockstep: a trial skipped as disturbed would rerun bit for bit,
+        # so the disturbed-trial rule (for realtime runs on a shared machine) is off.
+        joints.append(_JointRun(IterativeLearner(law, bound, config.dt, disturbance_ratio=0.0),
+                                note))
+    sequencer = RobotSequencer(sequencers)
+    sequencer.start(trajectory, config.trials, config.learning,
+                    [m[0] for m in plant.measure()])
+    robot_id, cycles = sequencer.trajectory.trajectory_id, sequencer.trajectory.joints
+    for run, cycle in zip(joints, cycles, strict=True):
+        run.trajectory_id = cycle.trajectory_id
     started = time.monotonic()
     if config.learning:
-        sequencer.offer_table(tid, 1, learner.first_table(tid, n))
+        sequencer.offer_table(robot_id, 1, [run.learner.first_table(c.trajectory_id, c.samples)
+                                            for run, c in zip(joints, cycles, strict=True)])
     while sequencer.phase is not Phase.DONE:
-        out = sequencer.step(Measurement(*plant.measure()))
-        plant.advance((out.mass_flow_1, out.mass_flow_2))
-        s = out.sample
-        if s is not None:
-            assembler.add(s.trial, s.k, s.trajectory_id, s.reference, s.angle, s.error,
-                          s.feedforward_torque, s.feedback_torque)
-        r = out.result
-        if r is None:
+        out = sequencer.step([Measurement(*m) for m in plant.measure()])
+        plant.advance(out.flows)
+        if out.samples is not None:
+            for run, s in zip(joints, out.samples, strict=True):
+                run.assembler.add(s.trial, s.k, s.trajectory_id, s.reference, s.angle, s.error,
+                                  s.feedforward_torque, s.feedback_torque)
+        if out.results is None:
             continue
-        trial = assembler.finish(r.trial, r.trajectory_id, r.expected_samples, r.complete,
-                                 r.abort_reason)
+        tables = [_learn(config, run, result, cycle)
+                  for run, result, cycle in zip(joints, out.results, cycles, strict=True)]
         if config.learning:
-            # As the ILC node: the figures of the samples (equal to the result's).
-            e_max, e_rms = trial.tracking_figures(cycle.tracked)
-            if trial.complete and learner.screen_trial(tid, e_rms) is None:
-                record, _ = learner.learn(tid, r.trial, trial.feedforward_torque, trial.error,
-                                          trial.feedback_torque, e_max, e_rms)
-                table = record.torque
-            else:  # as the ILC node: the next trial runs on the table this one had
-                table = learner.first_table(tid, n)
-            sequencer.offer_table(tid, r.trial + 1, table)
-        entry = trial_entry(r, started)
-        trials.append(entry)
+            sequencer.offer_table(robot_id, out.results[0].trial + 1, tables)
+        entries = [trial_entry(result, started) for result in out.results]
+        for run, entry in zip(joints, entries, strict=True):
+            run.trials.append(entry)
         if on_trial is not None:
-            on_trial(entry)
-    return report(config, tid, trials, convergence_bound=learner.bound, convergence_note=note,
-                  wall_time_s=time.monotonic() - started,
-                  simulated_time_s=plant.step_index * config.dt)
+            on_trial(entries)
+    return _RobotRun(robot_id, joints, time.monotonic() - started, plant.step_index * config.dt)
+
+
+def _learn(config: ExperimentConfig, run: _JointRun, r, cycle: Trajectory):
+    """The table for the trial after ``r`` of one joint, as the ILC node computes it."""
+    trial = run.assembler.finish(r.trial, r.trajectory_id, r.expected_samples, r.complete,
+                                 r.abort_reason)
+    run.assembler = TrialAssembler()  # as the ILC node's, so both learn from the same trials
+    if not config.learning:
+        return None
+    learner, tid = run.learner, cycle.trajectory_id
+    # As the ILC node: the figures of the samples (equal to the result's).
+    e_max, e_rms = trial.tracking_figures(cycle.tracked)
+    if trial.complete and learner.screen_trial(tid, e_rms) is None:
+        record, _ = learner.learn(tid, r.trial, trial.feedforward_torque, trial.error,
+                                  trial.feedback_torque, e_max, e_rms)
+        return record.torque
+    # As the ILC node: the next trial runs on the table this one had.
+    return learner.first_table(tid, cycle.samples)

@@ -25,6 +25,7 @@ from pathlib import Path
 import yaml
 
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
+from pneumatic_joint_bringup.generated_block import replace_block
 from pneumatic_joint_bringup.joint_config import share_dir
 from pneumatic_joint_bringup.offline import run_offline
 
@@ -173,11 +174,8 @@ def readme_block(rows: list[dict]) -> str:
 
 def update_readme(path: Path, rows: list[dict]) -> None:
     """Replace the suite block of the README at ``path`` (it must have the markers)."""
-    text = path.read_text()
-    begin, end = text.find(README_BEGIN), text.find(README_END)
-    if begin < 0 or end < begin:
-        raise ValueError(f"{path} has no suite block ({README_BEGIN!r} ... {README_END!r})")
-    path.write_text(text[:begin] + readme_block(rows) + text[end + len(README_END):])
+    path.write_text(replace_block(path.read_text(), README_BEGIN, README_END,
+                                  readme_block(rows), str(path)))
 
 
 def _names(text: str | None) -> list[str] | None:
