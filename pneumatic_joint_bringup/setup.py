@@ -13,6 +13,7 @@ setup(
         ("share/" + package_name, ["package.xml"]),
         ("share/" + package_name + "/config", glob("config/*.yaml") + glob("config/*.xml")),
         ("share/" + package_name + "/config/params", glob("config/params/*.yaml")),
+        ("share/" + package_name + "/config/trajectories", glob("config/trajectories/*.yaml")),
         ("share/" + package_name + "/trajectories", glob("trajectories/*.yaml")),
         ("share/" + package_name + "/launch", glob("launch/*.launch.py")),
         ("share/" + package_name + "/params", glob("params/*.yaml")),

@@ -22,5 +22,6 @@ setup(
     license="Apache-2.0",
     entry_points={"console_scripts": [
         "ilc = pneumatic_joint_ilc.ilc_node:main",
+        "robot_ilc = pneumatic_joint_ilc.robot_ilc_node:main",
     ]},
 )

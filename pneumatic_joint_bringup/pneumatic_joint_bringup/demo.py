@@ -7,12 +7,18 @@ SIGINT, and leaves ``runs/<timestamp>/`` with the bag, ``report.json``, ``report
 plots (paper Fig. 7a-c). Learned tables persist in ``runs/tables``: a second demo continues
 learning where the first stopped, unless ``--fresh``. ``--live-view`` starts the Foxglove
 bridge (``live_view``) beside the stack, to watch the run live in Foxglove.
+
+``--robot cobot6`` runs a whole robot instead: robot_plant, robot_controller, robot_ilc and
+the recorder, every joint learning its own table (in ``runs/tables/<robot>/<joint>``);
+``report.md`` has a row per joint and the convergence of all, each joint's own report is in
+``<joint>/``.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import shutil
 import sys
 import time
 from pathlib import Path
@@ -21,14 +27,22 @@ from pneumatic_joint_bringup.experiment import (
     aborted_note,
     add_tuning_options,
     add_watchdog_option,
+    print_robot_trial,
     print_trial,
     watchdog_timeout,
 )
-from pneumatic_joint_bringup.experiment_config import ExperimentConfig, report, resolve_cycle
+from pneumatic_joint_bringup.experiment_config import (
+    ExperimentConfig,
+    report,
+    resolve_cycle,
+    resolve_robot_trajectory,
+    robot_report,
+)
 from pneumatic_joint_bringup.joint_config import share_dir
 from pneumatic_joint_bringup.live_view import HOST, LAYOUT, default_port
 from pneumatic_joint_bringup.report.bag_reader import load_trials_from_bag
 from pneumatic_joint_bringup.report.markdown import write_report
+from pneumatic_joint_bringup.report.robot_report import write_robot_report
 from pneumatic_joint_bringup.stack import own_domain, run_stack
 from pneumatic_joint_description.profile import load_profile
 from pneumatic_joint_ilc.law_config import DEFAULT_LAW, LAW_DEFAULTS
@@ -39,6 +53,9 @@ from pneumatic_joint_ilc.table_store import TableStore
 #: trial's samples) only with --record-all: recording costs the lockstep loop throughput.
 DEMO_TOPICS = ("trial_sample", "trial_result", "run_event", "feedforward_table",
                "joint_states", "loop_timing", "/clock")
+#: The same of a robot (``--robot``).
+ROBOT_DEMO_TOPICS = ("robot_trial_sample", "robot_trial_result", "run_event",
+                     "robot_feedforward_table", "joint_states", "loop_timing", "/clock")
 
 
 def main(argv=None) -> int:
@@ -50,8 +67,11 @@ def main(argv=None) -> int:
                              "paper's), pd, norm_optimal")
     add_tuning_options(parser)
     parser.add_argument("--profile", default="default_joint")
+    parser.add_argument("--robot", help="run every joint of this robot (a name such as cobot6, "
+                        "or a robot YAML file) instead of the one joint of --profile")
     parser.add_argument("--trajectory", default="rest_move",
-                        help="preset (rest_move, sine) or a trajectory YAML file")
+                        help="preset (rest_move, sine) or a trajectory YAML file (with "
+                        "--robot: a robot trajectory file, or a preset every joint runs)")
     parser.add_argument("--fresh", action="store_true",
                         help="forget the learned table of the trajectory first")
     parser.add_argument("--record-all", action="store_true",
@@ -68,13 +88,19 @@ def main(argv=None) -> int:
                                   trajectory=args.trajectory, trials=args.trials,
                                   gains=dict(args.gain), gains_file=args.gains_file,
                                   law_params=dict(args.law_param),
-                                  watchdog_timeout=watchdog_timeout(args))
-        trajectory_id = resolve_cycle(config, load_profile(config.profile)).trajectory_id
+                                  watchdog_timeout=watchdog_timeout(args), robot=args.robot)
+        if config.robot is None:
+            trajectory_id = resolve_cycle(config, load_profile(config.profile)).trajectory_id
+        else:
+            robot = config.joint_robot()
+            resolve_robot_trajectory(config, robot)  # refused here, not by the controller
     except ValueError as exc:
         parser.error(str(exc))  # exits 2 with the usage line, before anything is started
     run_dir = args.runs / time.strftime("%Y%m%d-%H%M%S")
     tables = args.runs / "tables"
     run_dir.mkdir(parents=True)
+    if config.robot is not None:
+        return _robot_demo(config, robot, args, run_dir, tables / robot.name)
     if args.fresh and TableStore(tables).forget(trajectory_id):
         print(f"demo: forgot the learned table of {trajectory_id}")
     print(f"demo: {config.trials} trials of the default trajectory, law {config.law}, "
@@ -102,6 +128,40 @@ def main(argv=None) -> int:
     print(f"demo: bag {run_dir / 'bag'}")
     if trials:
         print(f"demo: report {markdown} (plots beside it)")
+    return 0 if note is None else 1
+
+
+def _robot_demo(config: ExperimentConfig, robot, args, run_dir: Path, tables: Path) -> int:
+    """The demo of a whole robot (``--robot``); the exit status."""
+    if args.fresh and tables.exists():
+        shutil.rmtree(tables)
+        print(f"demo: forgot the learned tables of {robot.name}")
+    print(f"demo: {config.trials} trials of '{config.trajectory}' on {robot.name} "
+          f"({', '.join(robot.joint_names)}), law {config.law}, {config.mode} mode; "
+          "robot_plant, robot_controller, robot_ilc and recorder as processes", flush=True)
+    started = time.monotonic()
+    with own_domain():
+        tid, trials = run_stack(config, run_dir / "logs", print_robot_trial, table_dir=tables,
+                                bag=run_dir / "bag", bag_topics=None if args.record_all
+                                else list(ROBOT_DEMO_TOPICS))
+    joint_trials = [list(rows) for rows in zip(*trials, strict=True)] if trials else \
+        [[] for _ in robot.joints]
+    result = robot_report(config, robot, tid, joint_trials,
+                          wall_time_s=round(time.monotonic() - started, 1))
+    (run_dir / "report.json").write_text(json.dumps(result, indent=2) + "\n")
+    note = aborted_note(len(trials), config.trials, run_dir / "logs")
+    if trials:
+        joints = [(joint.name, load_trials_from_bag(run_dir / "bag", joint=i))
+                  for i, joint in enumerate(robot.joints)]
+        markdown = write_robot_report(result, run_dir, f"ILC demo: {robot.name}, {config.law} "
+                                                       f"law, {config.mode}", joints)
+        for joint, rows in zip(robot.joints, joint_trials, strict=True):
+            first, last = rows[0], rows[-1]
+            print(f"demo: {joint.name:16s} e_max {first['e_max_deg']:.4f} deg -> "
+                  f"{last['e_max_deg']:.4f} deg ({first['e_max_deg'] / last['e_max_deg']:.0f}x)")
+        print(f"demo: {time.monotonic() - started:.0f} s; report {markdown}")
+    if note is not None:
+        print(f"demo: {note}")
     return 0 if note is None else 1
 
 

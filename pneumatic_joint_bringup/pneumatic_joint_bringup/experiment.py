@@ -21,8 +21,13 @@ import sys
 import tempfile
 from pathlib import Path
 
-from pneumatic_joint_bringup.experiment_config import ExperimentConfig, report
-from pneumatic_joint_bringup.offline import run_offline
+from pneumatic_joint_bringup.experiment_config import (
+    ExperimentConfig,
+    report,
+    resolve_robot_trajectory,
+    robot_report,
+)
+from pneumatic_joint_bringup.offline import run_offline, run_robot_offline
 from pneumatic_joint_control.controller_parameters import controller_parameters
 from pneumatic_joint_ilc.law_config import DEFAULT_LAW, LAW_DEFAULTS
 
@@ -48,8 +53,11 @@ def parse_args(argv=None) -> tuple[ExperimentConfig, argparse.Namespace]:
                         f"or norm_optimal (default {DEFAULT_LAW})")
     add_tuning_options(parser)
     parser.add_argument("--profile", default="default_joint")
+    parser.add_argument("--robot", help="run every joint of this robot (cobot6, or a robot "
+                        "YAML file); the report has a trials list per joint")
     parser.add_argument("--trajectory", default="rest_move",
-                        help="preset (rest_move, sine) or a trajectory YAML file")
+                        help="preset (rest_move, sine) or a trajectory YAML file (with --robot: "
+                        "a robot trajectory file, or a preset every joint runs)")
     parser.add_argument("--trials", type=int, default=20)
     parser.add_argument("--noise", action="store_true", help="sensor noise on")
     parser.add_argument("--no-friction", action="store_true", help="plant friction off")
@@ -66,7 +74,7 @@ def parse_args(argv=None) -> tuple[ExperimentConfig, argparse.Namespace]:
                               profile=args.profile, trajectory=args.trajectory,
                               trials=args.trials, learning=not args.no_learning,
                               noise=args.noise, friction=not args.no_friction, seed=args.seed,
-                              watchdog_timeout=watchdog_timeout(args))
+                              watchdog_timeout=watchdog_timeout(args), robot=args.robot)
     return config, args
 
 
@@ -117,7 +125,18 @@ def print_trial(entry: dict) -> None:
           flush=True)
 
 
+def print_robot_trial(entries: list[dict]) -> None:
+    """A robot trial's line: every joint's e_max, in the robot's order."""
+    first = entries[0]
+    print(f"trial {first['trial']:3d}  e_max "
+          + " ".join(f"{entry['e_max_deg']:8.4f}" for entry in entries)
+          + f" deg  {'complete' if all(e['complete'] for e in entries) else 'INCOMPLETE'}  "
+          f"{first.get('elapsed_s', 0):7.1f} s", flush=True)
+
+
 def run(config: ExperimentConfig, args: argparse.Namespace) -> dict:
+    if config.robot is not None:
+        return run_robot(config, args)
     if config.mode == "offline":
         result = run_offline(config, print_trial)
         if result["convergence_note"]:
@@ -132,6 +151,23 @@ def run(config: ExperimentConfig, args: argparse.Namespace) -> dict:
     return report(config, tid, trials)
 
 
+def run_robot(config: ExperimentConfig, args: argparse.Namespace) -> dict:
+    """The experiment of a robot (``--robot``): its report has a ``trials`` list per joint."""
+    robot = config.joint_robot()
+    if config.mode == "offline":
+        return run_robot_offline(config, robot, resolve_robot_trajectory(config, robot),
+                                 print_robot_trial)
+    from pneumatic_joint_bringup.stack import own_domain, run_stack
+
+    with tempfile.TemporaryDirectory(prefix="ilc_tables_") as fresh, own_domain():
+        log_dir = args.log_dir or Path(fresh) / "logs"
+        tid, trials = run_stack(config, log_dir, print_robot_trial,
+                                table_dir=args.table_dir or Path(fresh))
+    joint_trials = [list(rows) for rows in zip(*trials, strict=True)] if trials else \
+        [[] for _ in robot.joints]
+    return robot_report(config, robot, tid, joint_trials)
+
+
 def main(argv=None) -> int:
     try:
         config, args = parse_args(argv)
@@ -144,7 +180,8 @@ def main(argv=None) -> int:
         args.output.parent.mkdir(parents=True, exist_ok=True)
         args.output.write_text(text + "\n")
         print(f"report: {args.output}")
-    note = aborted_note(len(result["trials"]), config.trials, args.log_dir)
+    ran = len(result["joints"][0]["trials"]) if "joints" in result else len(result["trials"])
+    note = aborted_note(ran, config.trials, args.log_dir)
     if note is not None:  # the report holds the trials that ran; the exit status says so
         print(f"experiment: {note}", file=sys.stderr)
         return 1

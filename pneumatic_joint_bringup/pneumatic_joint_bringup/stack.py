@@ -21,12 +21,22 @@ from domain_coordinator import domain_id
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
-from pneumatic_joint_bringup.experiment_config import ExperimentConfig, trial_entry
+from pneumatic_joint_bringup.experiment_config import (
+    ExperimentConfig,
+    robot_trial_entries,
+    trial_entry,
+)
 from pneumatic_joint_bringup.joint_config import learning_file
 from pneumatic_joint_bringup.processes import NodeProcess
 from pneumatic_joint_bringup.stack_nodes import stack_nodes
 from pneumatic_joint_description.profile import load_profile
-from pneumatic_joint_msgs.msg import PlantState, RunEvent, TrialResult
+from pneumatic_joint_msgs.msg import (
+    PlantState,
+    RobotState,
+    RobotTrialResult,
+    RunEvent,
+    TrialResult,
+)
 from pneumatic_joint_msgs.srv import RunTrajectory
 from pneumatic_joint_runtime.topic_qos import TRIAL_QOS
 
@@ -34,6 +44,9 @@ from pneumatic_joint_runtime.topic_qos import TRIAL_QOS
 # publishers before the run starts, or their first messages are missing from the bag (the
 # ILC's table publisher connected 3 s after the others in a test).
 RUN_RECORD_TOPICS = ("trial_sample", "trial_result", "run_event", "feedforward_table")
+#: The same of a robot's stack.
+ROBOT_RECORD_TOPICS = ("robot_trial_sample", "robot_trial_result", "run_event",
+                       "robot_feedforward_table")
 
 
 def recorder_connected(recorder: NodeProcess, topics) -> bool:
@@ -68,7 +81,8 @@ class JointStack:
         self.record_topics: list[str] = []  # absolute: what the recorder must connect to
         if bag is not None:
             prefix = f"/{namespace.strip('/')}/" if namespace else "/"
-            self.record_topics = [prefix + t for t in RUN_RECORD_TOPICS
+            self.record_topics = [prefix + t for t in (ROBOT_RECORD_TOPICS if config.robot
+                                                       else RUN_RECORD_TOPICS)
                                   if bag_topics is None or t in bag_topics]
         nodes = stack_nodes(config, write_gains(config, log_dir), learning_file(), table_dir,
                             bag, bag_topics, ilc, controller_params, live_view)
@@ -129,8 +143,12 @@ def write_gains(config: ExperimentConfig, log_dir: Path) -> Path:
     The gains are ``ExperimentConfig.controller_gains``; the file is for the controller and the
     ILC.
     """
-    gains = config.controller_gains(load_profile(config.profile).name)
-    text = yaml.safe_dump(asdict(gains), sort_keys=False)
+    if config.robot is None:
+        data = asdict(config.controller_gains(load_profile(config.profile).name))
+    else:  # every joint profile of the robot its own gains
+        data = {"profiles": {profile.name: asdict(config.controller_gains(profile.name))
+                             for profile in config.profiles()}}
+    text = yaml.safe_dump(data, sort_keys=False)
     # Named by its content: stacks sharing a log directory never overwrite each other's.
     digest = hashlib.sha256(text.encode()).hexdigest()[:12]
     path = Path(log_dir) / f"controller_gains_{digest}.yaml"
@@ -156,9 +174,13 @@ def run_request(config: ExperimentConfig) -> RunTrajectory.Request:
 class StackClient:
     """The experiment's own node: waits for a stack, runs a request, follows its trials."""
 
-    def __init__(self, context, namespace: str = "") -> None:
+    def __init__(self, context, namespace: str = "", robot: bool = False) -> None:
         prefix = f"{namespace.rstrip('/')}/" if namespace else ""
         self.prefix = prefix
+        # A robot's stack: its robot_* topics and messages, a result row per joint.
+        self.robot = robot
+        self.roles = ("robot_", RobotState, RobotTrialResult) if robot else (
+            "", PlantState, TrialResult)
         # One name per stack: rosout's logger is per node name.
         tag = namespace.strip("/").replace("/", "_")
         self.node = Node(f"experiment_{tag}" if tag else "experiment", context=context)
@@ -170,7 +192,7 @@ class StackClient:
         self.last_step = 0
         self.client = self.node.create_client(RunTrajectory, f"{prefix}run_trajectory")
         self._follow = [
-            self.node.create_subscription(TrialResult, f"{prefix}trial_result",
+            self.node.create_subscription(self.roles[2], f"{prefix}{self.roles[0]}trial_result",
                                           self.results.append, TRIAL_QOS),
             self.node.create_subscription(RunEvent, f"{prefix}run_event", self.events.append,
                                           TRIAL_QOS)]
@@ -180,8 +202,9 @@ class StackClient:
     def watch_states(self) -> None:
         """Follow the plant's steps (first_step, last_step) until wait_ready is done."""
         if self._state_sub is None:
-            self._state_sub = self.node.create_subscription(
-                PlantState, f"{self.prefix}plant_state", self._on_state, 10)
+            state = f"{self.prefix}{self.roles[0]}{'state' if self.robot else 'plant_state'}"
+            self._state_sub = self.node.create_subscription(self.roles[1], state,
+                                                            self._on_state, 10)
 
     def _on_state(self, msg: PlantState) -> None:
         if self.first_step is None:
@@ -213,8 +236,10 @@ class StackClient:
             # graph: a result sent before the connection is lost (discovery can take seconds).
             following = all(sub.get_publisher_count() > 0 for sub in self._follow)
             return (self.client.service_is_ready() and stepping and following
-                    and (not ilc or all(subscribed_by(node, f"{prefix}{topic}", "ilc")
-                                        for topic in ("run_event", "trial_result"))))
+                    and (not ilc or all(subscribed_by(node, f"{prefix}{topic}",
+                                                      f"{self.roles[0]}ilc")
+                                        for topic in ("run_event",
+                                                      f"{self.roles[0]}trial_result"))))
 
         self.watch_states()
         self.spin_until(ready, timeout, "the joint stack to come up", check)
@@ -260,7 +285,8 @@ class StackClient:
                 taken += 1
                 if result.trajectory_id != tid:
                     continue
-                entry = trial_entry(result, started)
+                entry = (robot_trial_entries(result, started) if self.robot
+                         else trial_entry(result, started))
                 entries.append(entry)
                 if on_trial is not None:
                     on_trial(entry)
@@ -310,7 +336,7 @@ def run_stack(config: ExperimentConfig, log_dir: Path, on_trial=None, namespace=
     rclpy.init(context=context)
     stack = JointStack(config, log_dir, namespace, table_dir, bag, bag_topics=bag_topics,
                        live_view=live_view)
-    client = StackClient(context, namespace or "")
+    client = StackClient(context, namespace or "", robot=config.robot is not None)
     try:
         client.wait_ready(check=stack.check_running)
         if stack.recorder is not None:

@@ -57,6 +57,9 @@ def stack_nodes(config: ExperimentConfig, gains_file: Path | str, learning_file:
             port).
     """
     mode = "realtime" if config.mode == "realtime" else "lockstep"
+    # A robot's nodes serve all its joints; the joints (profiles, loads) are its description's.
+    prefix, joint = ("robot_", {"robot": config.robot}) if config.robot else (
+        "", {"profile": config.profile})
     nodes = []
     if bag is not None:
         params = {"output": str(bag)}
@@ -65,24 +68,24 @@ def stack_nodes(config: ExperimentConfig, gains_file: Path | str, learning_file:
         nodes.append(NodeSpec("pneumatic_joint_recorder", "recorder", params,
                               OFF_PATH_NICENESS))
     rate_hz = 1.0 / config.dt
-    plant = {"mode": mode, "profile": config.profile, "rate_hz": rate_hz,
+    plant = {"mode": mode, **joint, "rate_hz": rate_hz,
              "friction": config.friction, "noise": config.noise, "seed": config.seed}
     if config.noise:
         noise = config.noise_levels
         plant.update(noise_angle_std_deg=noise.angle_std * 180.0 / math.pi,
                      noise_pressure_std_pa=noise.pressure_std,
                      noise_velocity_std=noise.velocity_std)
-    nodes.append(NodeSpec("pneumatic_joint_sim", "plant", plant))
-    controller = {"mode": mode, "profile": config.profile, "rate_hz": rate_hz,
+    nodes.append(NodeSpec("pneumatic_joint_sim", prefix + "plant", plant))
+    controller = {"mode": mode, **joint, "rate_hz": rate_hz,
                   "rest_time": config.rest_time, "return_hold": config.return_hold,
                   "gains_file": str(gains_file)}
     if config.watchdog_timeout is not None:
         controller["watchdog_timeout"] = config.watchdog_timeout
-    nodes.append(NodeSpec("pneumatic_joint_control", "controller",
+    nodes.append(NodeSpec("pneumatic_joint_control", prefix + "controller",
                           {**controller, **(controller_params or {})}))
     if ilc:
         # The ILC's model is of the loop the controller runs.
-        params = {"profile": config.profile, "rate_hz": rate_hz, "law": config.law,
+        params = {**joint, "rate_hz": rate_hz, "law": config.law,
                   **config.law_params,
                   "gains_file": str(gains_file), "learning_file": str(learning_file)}
         if mode == "lockstep":
@@ -90,7 +93,7 @@ def stack_nodes(config: ExperimentConfig, gains_file: Path | str, learning_file:
             params["disturbance_ratio"] = 0.0
         if table_dir is not None:
             params["table_dir"] = str(table_dir)
-        nodes.append(NodeSpec("pneumatic_joint_ilc", "ilc", params, OFF_PATH_NICENESS))
+        nodes.append(NodeSpec("pneumatic_joint_ilc", prefix + "ilc", params, OFF_PATH_NICENESS))
     if live_view:
         nodes.append(NodeSpec("pneumatic_joint_bringup", "live_view", {}, OFF_PATH_NICENESS))
     return nodes

@@ -78,10 +78,15 @@ DUPLICATE_CHECK_PERIOD = 1.0
 
 class ControllerNode(ManagedNode):
     CONFIG_ERRORS = (ProfileError, GainsError, ValueError)
+    #: The exchange with the plant and the trial outputs: message types and topics.
+    STATE, COMMAND, SAMPLE, RESULT, TABLE = (PlantState, ValveCommand, TrialSample,
+                                             TrialResult, FeedforwardTable)
+    STATE_TOPIC, COMMAND_TOPIC, SAMPLE_TOPIC, RESULT_TOPIC, TABLE_TOPIC = (
+        "plant_state", "valve_command", "trial_sample", "trial_result", "feedforward_table")
 
-    def __init__(self) -> None:
-        super().__init__("controller")
-        self.schema = controller_parameters()
+    def __init__(self, name: str = "controller", schema=None) -> None:
+        super().__init__(name)
+        self.schema = controller_parameters() if schema is None else schema
         self.p = declare_parameters(self, self.schema.without(GAIN_NAMES))
         self.mode = self.p["mode"]
         # In lockstep the plant owns time and publishes /clock: the node runs on it, unless
@@ -99,42 +104,35 @@ class ControllerNode(ManagedNode):
     # --- lifecycle ---------------------------------------------------------------------------
     def configure(self) -> None:
         p = self.p
-        self.profile = load_profile(p["profile"])
-        gains = node_gains(self, self.schema, p["gains_file"], self.profile.name)
-        self.joint_name = p["joint_name"]
         self.dt = 1.0 / p["rate_hz"]
-        # Lockstep never passes a sample (one step per state): only realtime catches up.
-        self.sequencer = TrialSequencer(
-            JointController(self.profile, gains, self.dt), self.dt, rest_time=p["rest_time"],
-            catch_up_limit=p["catch_up_limit"] if self.mode == "realtime" else 0,
-            return_hold=p["return_hold"])
+        what = self._build_sequencer(p)
         self._outputs: StepOutput | None = None  # of the last update, published after it
         # This controller's id in its commands: the plant follows one source (command_source).
         self.source = secrets.randbits(64)
         self._late_in_trial = 0  # realtime: states of this trial integrated with a late command
 
-        self.command_pub = self.create_publisher(ValveCommand, "valve_command",
+        self.command_pub = self.create_publisher(self.COMMAND, self.COMMAND_TOPIC,
                                                  STREAM_PUBLISHER_QOS)
-        self.sample_pub = self.create_publisher(TrialSample, "trial_sample", TRIAL_QOS)
-        self.result_pub = self.create_publisher(TrialResult, "trial_result", TRIAL_QOS)
+        self.sample_pub = self.create_publisher(self.SAMPLE, self.SAMPLE_TOPIC, TRIAL_QOS)
+        self.result_pub = self.create_publisher(self.RESULT, self.RESULT_TOPIC, TRIAL_QOS)
         # Transient local: an ILC that joins (or matches) late still sees the run start.
         self.event_pub = self.create_publisher(RunEvent, "run_event", LATCHED_QOS)
         if self.mode == "lockstep":
             self.driver = LockstepControllerDriver(
-                self, self, PlantState, "plant_state", self.command_pub, self.dt,
+                self, self, self.STATE, self.STATE_TOPIC, self.command_pub, self.dt,
                 lambda: self.get_parameter("plant_timeout").value,
                 lambda: self.get_parameter("table_wait_timeout").value)
         else:
             self.driver = RealtimeControllerDriver(
-                self, self, PlantState, "plant_state", self.command_pub, self.dt,
+                self, self, self.STATE, self.STATE_TOPIC, self.command_pub, self.dt,
                 lambda: self.get_parameter("watchdog_timeout").value,
                 p["realtime_priority"], p["timing_report_period"])
-        self.create_subscription(FeedforwardTable, "feedforward_table", self._on_table,
+        self.create_subscription(self.TABLE, self.TABLE_TOPIC, self._on_table,
                                  LATCHED_SUBSCRIPTION_QOS)
         self.create_service(RunTrajectory, "run_trajectory", self._on_run)
-        self.run_action = RunAction(self, self._start_run, self._stop_run)
+        self.run_action = self._run_action()
         self._last_abort: str | None = None  # why the last run was aborted, until the next
-        diagnostics = Diagnostics(self, self.joint_name)
+        diagnostics = Diagnostics(self, self.hardware_id)
         diagnostics.add("plant", self.driver.status)
         diagnostics.add("run", self._run_status)
         self.create_service(Trigger, "~/stop", self._on_stop)
@@ -144,9 +142,25 @@ class ControllerNode(ManagedNode):
         self._duplicates_seen: str | None = None
         self.create_timer(DUPLICATE_CHECK_PERIOD, self._warn_of_duplicates,
                           clock=Clock(clock_type=ClockType.STEADY_TIME))
-        self.get_logger().info(
-            f"controller for '{self.profile.name}' in {self.mode} mode at {p['rate_hz']:.0f} Hz "
-            f"(kp {gains.kp}, ki {gains.ki}, kd {gains.kd}, k_p {gains.pressure_gain} 1/s)")
+        self.get_logger().info(f"controller for {what} in {self.mode} mode at "
+                               f"{p['rate_hz']:.0f} Hz")
+
+    def _build_sequencer(self, p: dict) -> str:
+        """Build ``sequencer`` and ``hardware_id``; say what is controlled, with the gains."""
+        self.profile = load_profile(p["profile"])
+        gains = node_gains(self, self.schema, p["gains_file"], self.profile.name)
+        self.joint_name = self.hardware_id = p["joint_name"]
+        # Lockstep never passes a sample (one step per state): only realtime catches up.
+        self.sequencer = TrialSequencer(
+            JointController(self.profile, gains, self.dt), self.dt, rest_time=p["rest_time"],
+            catch_up_limit=p["catch_up_limit"] if self.mode == "realtime" else 0,
+            return_hold=p["return_hold"])
+        return (f"'{self.profile.name}' (kp {gains.kp}, ki {gains.ki}, kd {gains.kd}, k_p "
+                f"{gains.pressure_gain} 1/s)")
+
+    def _run_action(self) -> RunAction | None:
+        """The ``run_trajectory`` action server (its feedback is a TrialResult)."""
+        return RunAction(self, self._start_run, self._stop_run)
 
     def activate(self) -> None:
         self.driver.start()
@@ -210,7 +224,7 @@ class ControllerNode(ManagedNode):
         result = self.sequencer.abort(reason)
         self._last_abort = reason
         self._publish_event(RunEvent.ABORTED, reason)
-        where = f"trial {result.trial}" if result else "approach or rest"
+        where = f"trial {self.sequencer.trial}" if result else "approach or rest"
         self.get_logger().error(f"run aborted in its {where}: {reason}")
         if result is not None:
             self._publish_result(result)
@@ -250,8 +264,7 @@ class ControllerNode(ManagedNode):
         traj = None
         if reason is None:
             try:
-                traj = trajectory_of_request(request, self.joint_name, self.profile, self.dt,
-                                             self.get_parameter("max_duration").value)
+                traj = self._trajectory_of(request, self.get_parameter("max_duration").value)
             except TrajectoryError as exc:
                 reason = str(exc)
         if reason is None:
@@ -259,7 +272,7 @@ class ControllerNode(ManagedNode):
                 reason = self._refusal()
                 if reason is None:
                     self.sequencer.start(traj, request.repetitions, request.learning,
-                                         self.driver.last_state.angle)
+                                         self._angles(self.driver.last_state))
                     self._last_abort = None
                     cycle = self.sequencer.trajectory
                     self._publish_event(RunEvent.STARTED)
@@ -285,9 +298,9 @@ class ControllerNode(ManagedNode):
             return "the controller is not active: activate it first"
         if last is None:
             return "no plant state received yet: is the plant running?"
-        if not math.isfinite(last.angle):
-            return (f"the last plant state's angle is {last.angle}: no run starts from a "
-                    "failed sensor")
+        problem = self._state_problem(last)
+        if problem is not None:
+            return problem
         if last.timing_mode != self._plant_timing:
             plant = "lockstep" if last.timing_mode == PlantState.TIMING_LOCKSTEP else "realtime"
             return (f"the plant runs in {plant} mode, this controller in {self.mode}: start "
@@ -295,6 +308,24 @@ class ControllerNode(ManagedNode):
         if self.sequencer.phase.running:
             return (f"a run is in progress (trial {self.sequencer.trial} of "
                     f"{self.sequencer.repetitions}): call stop first")
+        return None
+
+    def _trajectory_of(self, request: RunTrajectory.Request, max_duration: float):
+        """The validated trajectory ``request`` asks for (a TrajectoryError if none)."""
+        return trajectory_of_request(request, self.joint_name, self.profile, self.dt,
+                                     max_duration)
+
+    @staticmethod
+    def _angles(state: PlantState) -> float:
+        """Where the joint is, rad (its approach starts there; a robot's: every joint's)."""
+        return state.angle
+
+    @staticmethod
+    def _state_problem(state: PlantState) -> str | None:
+        """Why no run can start from ``state``, or None."""
+        if not math.isfinite(state.angle):
+            return (f"the last plant state's angle is {state.angle}: no run starts from a "
+                    "failed sensor")
         return None
 
     def _run_status(self) -> Status:
@@ -319,8 +350,8 @@ class ControllerNode(ManagedNode):
     def _duplicates(self) -> str | None:
         """Why the graph shows more than one node of a role of this stack, or None."""
         found = [f"{count} publishers of {topic} ({role})"
-                 for topic, role in (("valve_command", "controllers"), ("plant_state", "plants"),
-                                     ("feedforward_table", "ILCs"))
+                 for topic, role in ((self.COMMAND_TOPIC, "controllers"),
+                                     (self.STATE_TOPIC, "plants"), (self.TABLE_TOPIC, "ILCs"))
                  if (count := self.count_publishers(topic)) > 1]
         if not found:
             return None
@@ -345,7 +376,7 @@ class ControllerNode(ManagedNode):
         result = self._stop_run("stopped by the stop service")
         response.success = True
         response.message = "stopped: valves closed" + (
-            f", trial {result.trial} aborted" if result is not None else "")
+            f", trial {self.sequencer.trial} aborted" if result is not None else "")
         self.get_logger().info(response.message)
         return response
 
@@ -392,7 +423,7 @@ class ControllerNode(ManagedNode):
                        learning=self.sequencer.learning, message=message)
         msg.header.stamp = self.get_clock().now().to_msg()
         self.event_pub.publish(msg)
-        if event != RunEvent.STARTED:
+        if event != RunEvent.STARTED and self.run_action is not None:
             self.run_action.run_ended(msg)
 
     def _publish_result(self, r) -> None:
@@ -405,7 +436,8 @@ class ControllerNode(ManagedNode):
             start_angle_error=r.start_angle_error, start_velocity=r.start_velocity)
         result.header.stamp = self.get_clock().now().to_msg()
         self.result_pub.publish(result)
-        self.run_action.trial_ended(result)
+        if self.run_action is not None:
+            self.run_action.trial_ended(result)
         self.get_logger().info(
             f"trial {r.trial}: e_max {math.degrees(r.e_max):.4f} deg, e_rms "
             f"{math.degrees(r.e_rms):.4f} deg, start off by "

@@ -7,11 +7,12 @@ from __future__ import annotations
 
 from functools import cache
 
-from pneumatic_joint_control.gain_parameters import gain_parameters
+from pneumatic_joint_control.gain_parameters import GAIN_NAMES, gain_parameters
 from pneumatic_joint_control.trial_cycle import DEFAULT_RETURN_HOLD
 from pneumatic_joint_runtime.managed_node import managed_node_parameters
 from pneumatic_joint_runtime.parameter_schema import ParameterSchema, package_schema
 from pneumatic_joint_runtime.realtime_parameters import realtime_parameters
+from pneumatic_joint_runtime.robot_parameters import robot_schema
 
 
 @cache
@@ -20,3 +21,12 @@ def controller_parameters() -> ParameterSchema:
     own = package_schema("pneumatic_joint_control", "params/controller_parameters.yaml",
                          {"return_hold": {"default_value": DEFAULT_RETURN_HOLD}})
     return own.including(managed_node_parameters(), realtime_parameters(), gain_parameters())
+
+
+@cache
+def robot_controller_parameters() -> ParameterSchema:
+    """The robot controller node's schema: the controller's, ``robot`` for the per-joint ones.
+
+    No gain parameters: every joint's gains are ``gains_file``'s for its profile.
+    """
+    return robot_schema(controller_parameters(), "robot_controller", GAIN_NAMES)

@@ -89,3 +89,16 @@ def node_gains(node, schema: ParameterSchema, gains_file: str,
             node.get_logger().info(f"the gain parameters take the gains of {gains_file} for "
                                    f"'{profile_name}'")
     return gains_of({name: node.get_parameter(name).value for name in GAIN_NAMES})
+
+
+def profile_gains(gains_file: str, profile_name: str) -> ControllerGains:
+    """The gains of joint ``profile_name``: ``gains_file``'s, or the built-in ones without it.
+
+    The nodes of a robot take every joint's gains so (they have no gain parameters: the joints'
+    profiles differ).
+
+    Raises:
+        GainsError: a bad gains file or an invalid gain.
+    """
+    values = file_gain_values(gains_file, profile_name)
+    return ControllerGains() if values is None else gains_of(values)

@@ -74,10 +74,13 @@ def default_table_dir() -> Path:
 
 class IlcNode(ManagedNode):
     CONFIG_ERRORS = (ProfileError, GainsError, ConvergenceError, TableStoreError, ValueError)
+    #: What is learned from and what is published: message types and topics.
+    SAMPLE, RESULT, TABLE = TrialSample, TrialResult, FeedforwardTable
+    SAMPLE_TOPIC, RESULT_TOPIC, TABLE_TOPIC = "trial_sample", "trial_result", "feedforward_table"
 
-    def __init__(self) -> None:
-        super().__init__("ilc")
-        self.schema = ilc_parameters()
+    def __init__(self, name: str = "ilc", schema=None) -> None:
+        super().__init__(name)
+        self.schema = ilc_parameters() if schema is None else schema
         self.p = declare_parameters(self, self.schema.without(GAIN_NAMES),
                                     on_set=self._on_set_law_parameters)
         self.learner: IterativeLearner | None = None  # configured
@@ -86,23 +89,15 @@ class IlcNode(ManagedNode):
     def configure(self) -> None:
         """Load the profile, the gains and the tables; refuse a non-convergent law."""
         p = self.p
-        self.profile = load_profile(p["profile"])
-        self.gains = node_gains(self, self.schema, p["gains_file"], self.profile.name)
         self.learning_file = resolve_path(p["learning_file"]) if p["learning_file"] else None
         self.dt = 1.0 / p["rate_hz"]
-        law, bound, note = self._build_law(
-            {name: self.get_parameter(name).value for name in LAW_PARAMETERS})
-        if note is not None:
-            self.get_logger().warning(note)
-        learner = IterativeLearner(
-            law, bound, self.dt, TableStore(Path(p["table_dir"] or default_table_dir())),
-            disturbance_ratio=p["disturbance_ratio"], disturbance_limit=p["disturbance_limit"])
+        learner = self._build_learner(p, Path(p["table_dir"] or default_table_dir()))
         for problem in learner.problems:
             self.get_logger().error(f"table store: {problem}")
         # The sample loop's thread and the executor (events, results, timer, services,
         # parameters) share the assembler and the learner.
         self._lock = threading.Lock()
-        self.assembler = TrialAssembler()
+        self.assembler = self._new_assembler()
         self.run: RunEvent | None = None
         self._started: RunEvent | None = None  # the last run seen to start (results of it count)
         self._pending_result: TrialResult | None = None
@@ -113,17 +108,34 @@ class IlcNode(ManagedNode):
                                          lambda: self.count_publishers("run_event") > 1,
                                          "controller message", self.get_logger())
         self._candidate: RunEvent | None = None  # another controller's start, not yet taken
-        self.table_pub = self.create_publisher(FeedforwardTable, "feedforward_table", LATCHED_QOS)
+        self.table_pub = self.create_publisher(self.TABLE, self.TABLE_TOPIC, LATCHED_QOS)
         self.create_service(ForgetTable, "forget_table", self._on_forget)
         self._store_problem: str | None = None  # the last persistence failure, until a success
         self._last_trial: tuple[int, float, str | None] | None = None  # trial, e_max, not why
         self._not_learned = 0  # trials of this run not learned from
         self._first_e_max: float | None = None  # of the run's first trial learned from
-        Diagnostics(self, self.profile.name).add("learning", self._learning_status)
+        Diagnostics(self, self.hardware_id).add("learning", self._learning_status)
         self.learner = learner
+
+    def _build_learner(self, p: dict, table_dir: Path) -> IterativeLearner:
+        """The learner of the node's joint, its tables loaded from ``table_dir``."""
+        self.profile = load_profile(p["profile"])
+        self.hardware_id = self.profile.name
+        self.gains = node_gains(self, self.schema, p["gains_file"], self.profile.name)
+        law, bound, note = self._build_law(
+            {name: self.get_parameter(name).value for name in LAW_PARAMETERS})
+        if note is not None:
+            self.get_logger().warning(note)
+        learner = IterativeLearner(
+            law, bound, self.dt, TableStore(table_dir),
+            disturbance_ratio=p["disturbance_ratio"], disturbance_limit=p["disturbance_limit"])
         self.get_logger().info(
             f"ilc: law {law.name}, delay {law.delay}, convergence bound {bound:.6f}, "
             f"{len(learner.tables)} table(s) from {learner.store.directory}")
+        return learner
+
+    def _new_assembler(self) -> TrialAssembler:
+        return TrialAssembler()
 
     def activate(self) -> None:
         """Follow the runs: subscribe to the run events, the samples and the results."""
@@ -131,9 +143,9 @@ class IlcNode(ManagedNode):
         self.create_subscription(RunEvent, "run_event", self._on_run_event,
                                  LATCHED_SUBSCRIPTION_QOS)
         # 1 kHz: taken on a thread of its own, not by the executor (see message_loop).
-        self.sample_loop = MessageLoop(self, TrialSample, "trial_sample", TRIAL_QOS,
+        self.sample_loop = MessageLoop(self, self.SAMPLE, self.SAMPLE_TOPIC, TRIAL_QOS,
                                        self._on_sample)
-        self.create_subscription(TrialResult, "trial_result", self._on_result, TRIAL_QOS)
+        self.create_subscription(self.RESULT, self.RESULT_TOPIC, self._on_result, TRIAL_QOS)
         self.sample_loop.start()
 
     def deactivate(self) -> None:
@@ -166,15 +178,23 @@ class IlcNode(ManagedNode):
         values = {name: self.get_parameter(name).value for name in LAW_PARAMETERS}
         values.update(changed)
         try:
-            law, bound, note = self._build_law(values)
+            laws = self._build_laws(values)
         except (ConvergenceError, ValueError) as exc:
             return str(exc)
+        with self._lock:
+            for learner, (law, bound) in zip(self._joint_learners(), laws, strict=True):
+                learner.set_law(law, bound)
+        law = laws[0][0]
+        self.get_logger().info(f"law now {law.name}, delay {law.delay}, bound "
+                               f"{max(bound for _, bound in laws):.6f}")
+        return None
+
+    def _build_laws(self, values: dict) -> list[tuple]:
+        """Every joint's (law, bound) for the law parameters ``values``; notes are logged."""
+        law, bound, note = self._build_law(values)
         if note is not None:
             self.get_logger().warning(note)
-        with self._lock:
-            self.learner.set_law(law, bound)
-        self.get_logger().info(f"law now {law.name}, delay {law.delay}, bound {bound:.6f}")
-        return None
+        return [(law, bound)]
 
     # --- runs and trials ---------------------------------------------------------------------
     def _on_run_event(self, msg: RunEvent) -> None:
@@ -201,7 +221,7 @@ class IlcNode(ManagedNode):
             self.get_logger().warning(f"run event ignored: {problem}")
             return
         self.run = self._started = msg
-        self.assembler = TrialAssembler()
+        self.assembler = self._new_assembler()
         self._pending_result = None
         if not msg.learning:
             return
@@ -252,7 +272,7 @@ class IlcNode(ManagedNode):
                     f"samples, the run is {run.trajectory_id!r} of {run.samples}")
         if not 1 <= msg.trial <= run.repetitions:
             return f"trial {msg.trial} is outside the run's 1..{run.repetitions}"
-        if not (math.isfinite(msg.e_max) and math.isfinite(msg.e_rms)):
+        if not all(map(math.isfinite, (*np.atleast_1d(msg.e_max), *np.atleast_1d(msg.e_rms)))):
             return f"non-finite figures (e_max {msg.e_max}, e_rms {msg.e_rms})"
         return None
 
@@ -265,7 +285,7 @@ class IlcNode(ManagedNode):
                 self.get_logger().warning(f"trial result {msg.trial} ignored: {problem}")
                 return
             if not msg.learning:
-                self.assembler = TrialAssembler()
+                self.assembler = self._new_assembler()
                 return
             # Samples and results are different topics: DDS keeps no order between them, so the
             # last samples of a trial may still be queued when its result arrives. Learn once the
@@ -300,42 +320,72 @@ class IlcNode(ManagedNode):
 
     def _finish(self, msg: TrialResult) -> None:
         self._pending_result = None
-        trial = self.assembler.finish(msg.trial, msg.trajectory_id, msg.expected_samples,
-                                      msg.complete, msg.abort_reason)
-        self.assembler = TrialAssembler()
+        records = self.assembler.finish(msg.trial, msg.trajectory_id, msg.expected_samples,
+                                        msg.complete, msg.abort_reason)
+        self.assembler = self._new_assembler()
+        learners = self._joint_learners()
+        if not isinstance(records, tuple):
+            records = (records,)
+        tables, figures, reasons = [], [], []
+        for i, (learner, trial, reported) in enumerate(zip(
+                learners, records, zip(np.atleast_1d(msg.e_max), np.atleast_1d(msg.e_rms),
+                                       strict=True), strict=True)):
+            table, e_max, reason = self._learn_joint(i, learner, trial, reported, msg)
+            tables.append(table)
+            figures.append(e_max)
+            reasons.append(reason)
+        reason = next((r for r in reasons if r is not None), None)
+        self._last_trial = (msg.trial, max(figures), reason)
+        if self._first_e_max is None and reason is None:
+            self._first_e_max = max(figures)
+        self._not_learned += reason is not None
+        # Always answer: a joint not learned from runs the next trial on the table this one
+        # had (the learned one, or zeros before anything was learned). A realtime controller
+        # waits for it.
+        self._publish(msg.trajectory_id, msg.trial + 1, self._joined(tables))
+
+    def _learn_joint(self, i: int, learner: IterativeLearner, trial, reported, msg):
+        """Joint ``i``'s table for the trial after ``msg``'s, its e_max, why not learned."""
+        who = self._joint_label(i)
         # The figures of the samples this node received, not the ones the result says.
         e_max, e_rms = trial.tracking_figures(self._started.tracked_samples)
-        if trial.complete and (e_max, e_rms) != (msg.e_max, msg.e_rms):
+        if trial.complete and (e_max, e_rms) != tuple(reported):
             self.get_logger().warning(
-                f"trial {msg.trial}: the result's e_max {msg.e_max!r}, e_rms {msg.e_rms!r} rad "
-                f"are not those of its samples ({e_max!r}, {e_rms!r}); the samples' count")
-        reason = (self.learner.screen_trial(msg.trajectory_id, e_rms)
+                f"{who}trial {msg.trial}: the result's e_max {reported[0]!r}, e_rms "
+                f"{reported[1]!r} rad are not those of its samples ({e_max!r}, {e_rms!r}); the "
+                "samples' count")
+        reason = (learner.screen_trial(msg.trajectory_id, e_rms)
                   if trial.complete else trial.incomplete_reason)
         if reason is None:
             try:
-                record, problem = self.learner.learn(msg.trajectory_id, msg.trial,
-                                                     trial.feedforward_torque, trial.error,
-                                                     trial.feedback_torque, e_max, e_rms)
+                record, problem = learner.learn(msg.trajectory_id, msg.trial,
+                                                trial.feedforward_torque, trial.error,
+                                                trial.feedback_torque, e_max, e_rms)
             except ValueError as exc:  # a table never changes its length
                 reason = str(exc)
-        self._last_trial = (msg.trial, e_max, reason)
-        if self._first_e_max is None and reason is None:
-            self._first_e_max = e_max
         if reason is not None:
-            self._not_learned += 1
-            self.get_logger().warning(f"trial {msg.trial} not learned from: {reason}")
-            # Always answer: the next trial runs on the table this one had (the learned one,
-            # or zeros before anything was learned). A realtime controller waits for it.
-            unchanged = self.learner.first_table(msg.trajectory_id, msg.expected_samples)
-            self._publish(msg.trajectory_id, msg.trial + 1, unchanged)
-            return
-        self._publish(msg.trajectory_id, msg.trial + 1, record.torque)
+            self.get_logger().warning(f"{who}trial {msg.trial} not learned from: {reason}")
+            return learner.first_table(msg.trajectory_id, msg.expected_samples), e_max, reason
         self._store_problem = problem
         if problem is not None:
-            self.get_logger().error(f"table kept in memory only: {problem}")
+            self.get_logger().error(f"{who}table kept in memory only: {problem}")
         self.get_logger().info(
-            f"trial {msg.trial}: e_max {math.degrees(e_max):.4f} deg -> table for trial "
+            f"{who}trial {msg.trial}: e_max {math.degrees(e_max):.4f} deg -> table for trial "
             f"{msg.trial + 1} (max |u| {np.max(np.abs(record.torque)):.3f} N m)")
+        return record.torque, e_max, None
+
+    def _joint_learners(self) -> tuple[IterativeLearner, ...]:
+        return (self.learner,)
+
+    @staticmethod
+    def _joint_label(_index: int) -> str:
+        """How the log names joint ``_index`` ("" for the one joint)."""
+        return ""
+
+    @staticmethod
+    def _joined(tables: list[np.ndarray]) -> np.ndarray:
+        """The joints' tables as ``_publish`` takes them: the one joint's."""
+        return tables[0]
 
     def _publish(self, trajectory_id: str, trial: int, torque: np.ndarray) -> None:
         table = FeedforwardTable(

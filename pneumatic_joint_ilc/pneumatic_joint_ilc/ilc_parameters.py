@@ -8,11 +8,12 @@ from __future__ import annotations
 
 from functools import cache
 
-from pneumatic_joint_control.gain_parameters import gain_parameters
+from pneumatic_joint_control.gain_parameters import GAIN_NAMES, gain_parameters
 from pneumatic_joint_ilc.law_config import DEFAULT_LAW, LAW_DEFAULTS, UNSET
 from pneumatic_joint_ilc.learner import DEFAULT_DISTURBANCE_LIMIT, DEFAULT_DISTURBANCE_RATIO
 from pneumatic_joint_runtime.managed_node import managed_node_parameters
 from pneumatic_joint_runtime.parameter_schema import ParameterSchema, package_schema
+from pneumatic_joint_runtime.robot_parameters import robot_schema
 
 #: The parameters of the learning law (settable at run time: the law is rebuilt).
 LAW_PARAMETERS = ("law", *UNSET)
@@ -30,3 +31,12 @@ def ilc_parameters() -> ParameterSchema:
     }
     return package_schema("pneumatic_joint_ilc", "params/ilc_parameters.yaml",
                           supplied).including(managed_node_parameters(), gain_parameters())
+
+
+@cache
+def robot_ilc_parameters() -> ParameterSchema:
+    """The robot ILC node's schema: the ILC's, ``robot`` for the per-joint ones.
+
+    No gain parameters: every joint's gains are ``gains_file``'s for its profile.
+    """
+    return robot_schema(ilc_parameters(), "robot_ilc", GAIN_NAMES)

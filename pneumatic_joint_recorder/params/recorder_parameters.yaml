@@ -13,9 +13,12 @@ recorder:
     read_only: true
   topics:
     type: string_array
-    # The topics of one joint stack (relative: they follow the node's namespace) and /clock.
+    # The topics of one joint stack and of a robot's (relative: they follow the node's
+    # namespace) and /clock.
     default_value: [plant_state, valve_command, joint_states, trial_sample, trial_result,
-                    feedforward_table, run_event, loop_timing, /clock]
+                    feedforward_table, run_event, loop_timing, robot_state,
+                    robot_valve_command, robot_trial_sample, robot_trial_result,
+                    robot_feedforward_table, /clock]
     description: >-
       Topics to record; relative names are resolved in the node's namespace (and remapped).
     read_only: true

@@ -55,10 +55,13 @@ DEFAULT_COMMAND_TIMEOUT = {"lockstep": lockstep_driver.DEFAULT_INPUT_TIMEOUT,
 
 class PlantNode(ManagedNode):
     CONFIG_ERRORS = (ProfileError, ValueError)
+    #: The exchange with the controller: the state published, the command answering it.
+    STATE, COMMAND = PlantState, ValveCommand
+    STATE_TOPIC, COMMAND_TOPIC = "plant_state", "valve_command"
 
-    def __init__(self) -> None:
-        super().__init__("plant")
-        self.p = declare_parameters(self, plant_parameters())
+    def __init__(self, name: str = "plant", schema=None) -> None:
+        super().__init__(name)
+        self.p = declare_parameters(self, plant_parameters() if schema is None else schema)
         self.mode = self.p["mode"]
         self._timing_mode = (PlantState.TIMING_LOCKSTEP if self.mode == "lockstep"
                              else PlantState.TIMING_REALTIME)
@@ -67,43 +70,49 @@ class PlantNode(ManagedNode):
     # --- lifecycle ---------------------------------------------------------------------------
     def configure(self) -> None:
         p = self.p
-        profile = load_profile(p["profile"])
-        if not p["friction"]:
-            profile = profile.without_friction()
         noise = NoiseLevels()
         if p["noise"]:
             noise = NoiseLevels(angle_std=math.radians(p["noise_angle_std_deg"]),
                                 velocity_std=p["noise_velocity_std"],
                                 pressure_std=p["noise_pressure_std_pa"])
         self.dt = 1.0 / p["rate_hz"]
+        what = self._build_simulator(p, noise)
+        self.decimation = p["joint_state_decimation"]
+        # This plant's id in its states: a controller follows one source (message_source).
+        self.source = secrets.randbits(64)
+        # Steps (and sim time) keep counting across a reset, so /clock never runs backwards.
+        self._step_offset = 0
+        self.state_pub = self.create_publisher(self.STATE, self.STATE_TOPIC,
+                                               STREAM_PUBLISHER_QOS)
+        self.joint_pub = self.create_publisher(JointState, "joint_states", STREAM_PUBLISHER_QOS)
+        if self.mode == "lockstep":
+            self.driver = LockstepPlantDriver(
+                self, self, self.COMMAND, self.COMMAND_TOPIC, self.state_pub, self.dt,
+                self._command_timeout, p["clock_decimation"])
+        else:
+            self.driver = RealtimePlantDriver(
+                self, self, self.COMMAND, self.COMMAND_TOPIC, self.dt, self._command_timeout,
+                p["command_delay_steps"], p["realtime_priority"], p["timing_report_period"])
+        self.create_service(Trigger, "~/reset", self._on_reset)
+        Diagnostics(self, self.hardware_id).add("stepping", self.driver.status)
+        self.get_logger().info(
+            f"plant {what} in {self.mode} mode at {p['rate_hz']:.0f} Hz, "
+            f"friction {'on' if p['friction'] else 'off'}, "
+            f"noise {'on' if p['noise'] else 'off'}")
+
+    def _build_simulator(self, p: dict, noise: NoiseLevels) -> str:
+        """Build ``sim`` (``step_index``, ``advance``, ``reset``); say what it simulates."""
+        profile = load_profile(p["profile"])
+        if not p["friction"]:
+            profile = profile.without_friction()
         self.sim = PlantSimulator(
             profile, dt=self.dt, noise=noise, seed=p["seed"],
             initial_angle=math.radians(p["initial_angle_deg"]),
             initial_p1=p["initial_pressure_1_pa"] or None,
             initial_p2=p["initial_pressure_2_pa"] or None)
         self.profile = profile
-        self.decimation = p["joint_state_decimation"]
-        self.joint_name = p["joint_name"]
-        # This plant's id in its states: a controller follows one source (message_source).
-        self.source = secrets.randbits(64)
-        # Steps (and sim time) keep counting across a reset, so /clock never runs backwards.
-        self._step_offset = 0
-        self.state_pub = self.create_publisher(PlantState, "plant_state", STREAM_PUBLISHER_QOS)
-        self.joint_pub = self.create_publisher(JointState, "joint_states", STREAM_PUBLISHER_QOS)
-        if self.mode == "lockstep":
-            self.driver = LockstepPlantDriver(
-                self, self, ValveCommand, "valve_command", self.state_pub, self.dt,
-                self._command_timeout, p["clock_decimation"])
-        else:
-            self.driver = RealtimePlantDriver(
-                self, self, ValveCommand, "valve_command", self.dt, self._command_timeout,
-                p["command_delay_steps"], p["realtime_priority"], p["timing_report_period"])
-        self.create_service(Trigger, "~/reset", self._on_reset)
-        Diagnostics(self, self.joint_name).add("stepping", self.driver.status)
-        self.get_logger().info(
-            f"plant '{profile.name}' in {self.mode} mode at {p['rate_hz']:.0f} Hz, "
-            f"friction {'on' if profile.friction.enabled else 'off'}, "
-            f"noise {'on' if p['noise'] else 'off'}")
+        self.joint_name = self.hardware_id = p["joint_name"]
+        return f"'{profile.name}'"
 
     def activate(self) -> None:
         self.driver.start()

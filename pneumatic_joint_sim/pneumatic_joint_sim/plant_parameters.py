@@ -10,6 +10,7 @@ from functools import cache
 from pneumatic_joint_runtime.managed_node import managed_node_parameters
 from pneumatic_joint_runtime.parameter_schema import ParameterSchema, package_schema
 from pneumatic_joint_runtime.realtime_parameters import realtime_parameters
+from pneumatic_joint_runtime.robot_parameters import robot_schema
 
 
 @cache
@@ -17,3 +18,9 @@ def plant_parameters() -> ParameterSchema:
     """The schema of the plant node (every default is the schema file's)."""
     return package_schema("pneumatic_joint_sim", "params/plant_parameters.yaml").including(
         managed_node_parameters(), realtime_parameters())
+
+
+@cache
+def robot_plant_parameters() -> ParameterSchema:
+    """The schema of the robot plant node: the plant's, ``robot`` for the per-joint ones."""
+    return robot_schema(plant_parameters(), "robot_plant")

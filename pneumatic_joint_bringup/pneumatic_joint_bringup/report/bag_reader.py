@@ -12,6 +12,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable
 from pathlib import Path
+from types import SimpleNamespace
 
 from pneumatic_joint_bringup.report.errors import ReportError
 from pneumatic_joint_bringup.report.run_splitter import RunSplitter, trials_of
@@ -25,6 +26,16 @@ RUN_EVENT = f"{MSG_PACKAGE}/msg/RunEvent"
 FEEDFORWARD_TABLE = f"{MSG_PACKAGE}/msg/FeedforwardTable"
 TOPICS = {"trial_sample": TRIAL_SAMPLE, "trial_result": TRIAL_RESULT, "run_event": RUN_EVENT,
           "feedforward_table": FEEDFORWARD_TABLE}
+#: A robot's stack: the same, every joint's values in arrays (by the same roles).
+ROBOT_TOPICS = {"robot_trial_sample": f"{MSG_PACKAGE}/msg/RobotTrialSample",
+                "robot_trial_result": f"{MSG_PACKAGE}/msg/RobotTrialResult",
+                "run_event": RUN_EVENT,
+                "robot_feedforward_table": f"{MSG_PACKAGE}/msg/RobotFeedforwardTable"}
+#: The fields of the robot messages that hold one value per joint.
+PER_JOINT_FIELDS = frozenset((
+    "reference", "angle", "error", "feedforward_torque", "feedback_torque", "e_max", "e_rms",
+    "table_trial", "table_source", "start_angle_error", "start_velocity", "convergence_bound",
+    "delay"))
 
 
 def _normalize_namespace(namespace: str) -> str:
@@ -55,26 +66,43 @@ def _typestore():
     return store
 
 
-def _read_bag(bag: Path, namespace: str) -> RunSplitter:
+def _joint_view(msg, joint: int):
+    """A robot message as the message of its joint ``joint``: its per-joint fields indexed."""
+    fields = {name: getattr(msg, name) for name in msg.__dataclass_fields__}
+    for name in PER_JOINT_FIELDS & fields.keys():
+        values = fields[name]
+        if joint >= len(values):
+            raise ReportError(f"a robot message has {len(values)} values of '{name}', no "
+                              f"joint {joint}")
+        fields[name] = values[joint]
+    return SimpleNamespace(**fields)
+
+
+def _read_bag(bag: Path, namespace: str, joint: int | None = None) -> RunSplitter:
     from rosbags.highlevel import AnyReader
 
     splitter = RunSplitter()
-    handlers = {"trial_sample": splitter.sample, "trial_result": splitter.result,
-                "run_event": splitter.event, "feedforward_table": splitter.table}
+    topics, prefix = (TOPICS, "") if joint is None else (ROBOT_TOPICS, "robot_")
+    roles = dict(zip(topics, (splitter.sample, splitter.result, splitter.event, splitter.table),
+                     strict=True))
+    handlers = roles if joint is None else {
+        name: (lambda msg, handle=handle: handle(_joint_view(msg, joint)))
+        for name, handle in roles.items()}
     try:
         with AnyReader([bag], default_typestore=_typestore()) as reader:
-            wanted = {f"{namespace}/{name}": name for name in TOPICS}
+            wanted = {f"{namespace}/{name}": name for name in topics}
             present = {c.topic for c in reader.connections}
-            if not {f"{namespace}/trial_result", f"{namespace}/trial_sample"} & present:
+            if not {f"{namespace}/{prefix}trial_result",
+                    f"{namespace}/{prefix}trial_sample"} & present:
                 raise ReportError(_missing_topics_message(bag, namespace, present))
             connections = []
             for c in reader.connections:
                 name = wanted.get(c.topic)
                 if name is None:
                     continue
-                if c.msgtype != TOPICS[name]:
+                if c.msgtype != topics[name]:
                     raise ReportError(f"{c.topic} in {bag} is {c.msgtype}, expected "
-                                      f"{TOPICS[name]}")
+                                      f"{topics[name]}")
                 connections.append(c)
             for connection, _time, raw in reader.messages(connections=connections):
                 msg = reader.deserialize(raw, connection.msgtype)
@@ -98,7 +126,8 @@ def _missing_topics_message(bag: Path, namespace: str, present: Iterable[str]) -
 
 
 def load_trials_from_bag(bag_dir: Path | str, namespace: str = "", *,
-                         run: int = -1, sample_period: float | None = None) -> TrialData:
+                         run: int = -1, sample_period: float | None = None,
+                         joint: int | None = None) -> TrialData:
     """The trials of one run recorded in a rosbag2 bag (results and time series).
 
     Parameters:
@@ -106,6 +135,8 @@ def load_trials_from_bag(bag_dir: Path | str, namespace: str = "", *,
         namespace: The joint stack's namespace ("/wrist"); "" for the root namespace.
         run: Which run of the bag, 1-based; negative counts from the end (-1: the last).
         sample_period: Overrides the sample period from the bag, s.
+        joint: A robot's bag (``robot_trial_sample``, ...): the trials of its joint of this
+            index, in the robot's order. None: a single joint's bag.
     """
     bag = Path(bag_dir)
     if not bag.exists():
@@ -118,7 +149,7 @@ def load_trials_from_bag(bag_dir: Path | str, namespace: str = "", *,
         raise ReportError(f"not a rosbag2 bag (no metadata.yaml; an interrupted recording? "
                           f"'ros2 bag reindex' rebuilds it): {bag}")
     namespace = _normalize_namespace(namespace)
-    splitter = _read_bag(bag, namespace)
+    splitter = _read_bag(bag, namespace, joint)
     runs = [r for r in splitter.runs if not r.empty]
     if not runs:
         raise ReportError(f"no trial messages in bag {bag}")

@@ -276,6 +276,26 @@ def figure_convergence(data: TrialData):
     return fig
 
 
+def figure_robot_convergence(joints: Sequence[tuple[str, TrialData]]):
+    """e_max (deg) per trial of every joint of a robot, one curve per joint (log ordinate)."""
+    if not joints:
+        return None
+    fig = _figure()
+    ax = fig.add_subplot()
+    for name, data in joints:
+        number = [t.trial for t in data.trials if t.e_max_deg > 0]
+        value = [t.e_max_deg for t in data.trials if t.e_max_deg > 0]
+        ax.plot(number, value, linewidth=1.2, marker="o", markersize=3.5, label=name)
+    from matplotlib.ticker import MaxNLocator
+
+    ax.set_yscale("log")
+    ax.xaxis.set_major_locator(MaxNLocator(integer=True))
+    _style(ax, "trial j", "max tracking error e_max [deg]",
+           "Convergence of every joint: e_max per trial (log scale)")
+    _legend(fig, ax)
+    return fig
+
+
 def save_figure(fig, path: Path) -> None:
     """Write ``fig`` as a PNG file at ``path``."""
     try:

@@ -24,28 +24,35 @@ def load_trials_from_json(path: Path | str) -> TrialData:
                           f"{exc.msg})") from None
     if not isinstance(document, dict) or not isinstance(document.get("trials"), list):
         raise ReportError(f"not an experiment report (no 'trials' list): {path}")
+    trials = trials_of_entries(document["trials"], str(document.get("trajectory_id", "")),
+                               str(path))
+    info = {key: document[key] for key in ("mode", "law", "profile", "convergence_bound")
+            if key in document}
+    return TrialData(trials=trials, source=str(path), kind="json",
+                     trajectory_id=str(document.get("trajectory_id", "")), info=info)
+
+
+def trials_of_entries(entries, trajectory_id: str, where: str) -> list[Trial]:
+    """The trials of a report's ``trials`` rows (errors in degrees), sorted by number."""
     trials = []
-    for i, entry in enumerate(document["trials"]):
+    for i, entry in enumerate(entries):
         try:
             trials.append(Trial(
                 trial=int(entry["trial"]), e_max=math.radians(float(entry["e_max_deg"])),
                 e_rms=math.radians(float(entry["e_rms_deg"])),
                 complete=_as_bool(entry.get("complete", True)),
-                trajectory_id=str(document.get("trajectory_id", "")),
+                trajectory_id=trajectory_id,
                 abort_reason=str(entry.get("abort_reason", "")),
                 table_source=str(entry.get("table_source", "")),
                 start_angle_error=None if entry.get("start_error_deg") is None
                 else math.radians(float(entry["start_error_deg"]))))
         except (TypeError, KeyError, ValueError) as exc:
-            raise ReportError(f"bad trial entry {i} in {path}: {type(exc).__name__} "
+            raise ReportError(f"bad trial entry {i} in {where}: {type(exc).__name__} "
                               f"{exc}") from None
     if not trials:
-        raise ReportError(f"no trials in JSON report {path}")
+        raise ReportError(f"no trials in JSON report {where}")
     trials.sort(key=lambda t: t.trial)
-    info = {key: document[key] for key in ("mode", "law", "profile", "convergence_bound")
-            if key in document}
-    return TrialData(trials=trials, source=str(path), kind="json",
-                     trajectory_id=str(document.get("trajectory_id", "")), info=info)
+    return trials
 
 
 def _as_bool(value) -> bool:

@@ -1,0 +1,88 @@
+"""A whole robot through three processes: robot_plant, robot_controller and robot_ilc."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import pytest
+
+from pneumatic_joint_bringup.experiment_config import (
+    ExperimentConfig,
+    resolve_robot_trajectory,
+)
+from pneumatic_joint_bringup.offline import run_offline, run_robot_offline
+from pneumatic_joint_bringup.report.bag_reader import load_trials_from_bag
+from pneumatic_joint_bringup.stack import run_stack
+from pneumatic_joint_description.robot import load_robot
+
+pytestmark = pytest.mark.integration
+
+CONFIG = Path(__file__).resolve().parents[2] / "config"
+WAVE = str(CONFIG / "trajectories" / "cobot6_wave.yaml")
+SHORT = """\
+name: short_pick_and_place
+preset: waypoints
+start: {angle_deg: 0.0, hold: 0.3}
+segments:
+  - {angle_deg: 40.0, move_time: 0.5, hold: 0.5}
+  - {angle_deg: 0.0, move_time: 0.5, hold: 0.4}
+"""
+
+
+def test_six_joints_learn_in_lockstep_as_offline_and_persist_per_joint(ros_domain, tmp_path):
+    """cobot6 (gravity on four of its joints): every joint's per-trial figures through DDS
+    and three processes are the offline path's to 1e-9 rad, and every joint learns."""
+    config = ExperimentConfig(mode="lockstep", robot="cobot6", trajectory=WAVE, trials=3)
+    tables = tmp_path / "tables"
+    tid, trials = run_stack(config, tmp_path / "logs", table_dir=tables, timeout=300,
+                            bag=tmp_path / "bag")
+    robot = load_robot("cobot6")
+    offline = run_robot_offline(config, robot, resolve_robot_trajectory(config, robot))
+    assert tid == offline["trajectory_id"]
+    assert len(trials) == 3
+    for joint, off in enumerate(offline["joints"]):
+        ros = [trial[joint] for trial in trials]
+        for r, o in zip(ros, off["trials"], strict=True):
+            assert r["complete"] and o["complete"]
+            for key in ("e_max_deg", "e_rms_deg", "start_error_deg"):
+                assert abs(math.radians(r[key] - o[key])) < 1e-9, (off["name"], key, r, o)
+        assert ros[2]["e_max_deg"] < 0.7 * ros[0]["e_max_deg"], off["name"]
+        # Each joint's table, learned from trial 3, persisted under its own name.
+        stored = json.loads((tables / off["name"] / f"{tid}.json").read_text())
+        assert stored["trial"] == 4 and len(stored["history"]) == 3
+        # The bag holds every joint's samples: read back per joint (rosbags), they give the
+        # results' figures.
+        recorded = load_trials_from_bag(tmp_path / "bag", joint=joint)
+        assert [t.series.samples for t in recorded.trials] == [t.expected_samples
+                                                              for t in recorded.trials]
+        for t, r in zip(recorded.trials, ros, strict=True):
+            assert t.series.e_max == pytest.approx(math.radians(r["e_max_deg"]), abs=1e-12)
+
+
+def test_a_robot_of_one_joint_is_the_single_joint(ros_domain, tmp_path):
+    """The robot nodes with a one-joint robot give the single joint's numbers, to the bit."""
+    robot_file = tmp_path / "one.yaml"
+    robot_file.write_text("name: one\njoints:\n  - {name: joint, profile: default_joint}\n")
+    trajectory = tmp_path / "short.yaml"
+    trajectory.write_text(SHORT)
+    config = ExperimentConfig(mode="lockstep", robot=str(robot_file),
+                              trajectory=str(trajectory), trials=3)
+    tid, trials = run_stack(config, tmp_path / "logs", table_dir=tmp_path / "tables",
+                            timeout=300)
+    single = run_offline(ExperimentConfig(trajectory=str(trajectory), trials=3))
+    assert tid == single["trajectory_id"]
+    for (ros,), off in zip(trials, single["trials"], strict=True):
+        for key in ("e_max_deg", "e_rms_deg", "start_error_deg", "complete", "table_source"):
+            assert ros[key] == off[key], (key, ros, off)
+
+
+def test_six_joints_learn_in_realtime(ros_domain, tmp_path):
+    """cobot6 at 1 kHz wall clock: every joint's error falls over 4 trials."""
+    config = ExperimentConfig(mode="realtime", robot="cobot6", trajectory=WAVE, trials=4)
+    _, trials = run_stack(config, tmp_path / "logs", table_dir=tmp_path / "tables",
+                          timeout=300)
+    assert len(trials) == 4
+    for joint in range(6):
+        assert trials[-1][joint]["e_max_deg"] < 0.5 * trials[0][joint]["e_max_deg"], joint

@@ -1,0 +1,111 @@
+"""ROS 2 robot ILC node: one learner per joint of a robot, one table message per trial.
+
+The ILC node (``ilc_node``) for a robot: subscribes ``run_event``, ``robot_trial_sample``
+(RobotTrialSample) and ``robot_trial_result`` (RobotTrialResult); publishes
+``robot_feedforward_table`` (RobotFeedforwardTable: every joint's table for the next trial,
+reliable + transient local) and ``/diagnostics``. Each joint learns from its own error with
+the law built for its own loop (its profile and the gains of ``gains_file`` for it); its
+tables persist in ``table_dir/<joint name>``, keyed by the robot trajectory's id. Service
+``forget_table`` forgets a trajectory's tables of every joint. Parameters: the ILC's
+(``ilc_parameters``) with ``robot`` for the per-joint ones.
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+
+from pneumatic_joint_control.gain_parameters import profile_gains
+from pneumatic_joint_description.robot import load_robot
+from pneumatic_joint_ilc.ilc_node import IlcNode
+from pneumatic_joint_ilc.ilc_parameters import LAW_PARAMETERS, robot_ilc_parameters
+from pneumatic_joint_ilc.learner import IterativeLearner, build_learning
+from pneumatic_joint_ilc.robot_learning import RobotAssembler, RobotLearner
+from pneumatic_joint_ilc.table_store import TableStore
+from pneumatic_joint_msgs.msg import RobotFeedforwardTable, RobotTrialResult, RobotTrialSample
+from pneumatic_joint_runtime.node_main import run_node
+
+
+class RobotIlcNode(IlcNode):
+    SAMPLE, RESULT, TABLE = RobotTrialSample, RobotTrialResult, RobotFeedforwardTable
+    SAMPLE_TOPIC, RESULT_TOPIC, TABLE_TOPIC = ("robot_trial_sample", "robot_trial_result",
+                                               "robot_feedforward_table")
+
+    def __init__(self) -> None:
+        super().__init__("robot_ilc", robot_ilc_parameters())
+
+    def _build_learner(self, p: dict, table_dir: Path) -> RobotLearner:
+        self.robot = load_robot(p["robot"])
+        self.hardware_id, self.names = self.robot.name, self.robot.joint_names
+        self.joint_gains = [profile_gains(p["gains_file"], joint.profile.name)
+                            for joint in self.robot.joints]
+        laws = self._build_laws({name: self.get_parameter(name).value
+                                 for name in LAW_PARAMETERS})
+        learner = RobotLearner([
+            IterativeLearner(law, bound, self.dt, TableStore(table_dir / joint.name),
+                             disturbance_ratio=p["disturbance_ratio"],
+                             disturbance_limit=p["disturbance_limit"])
+            for joint, (law, bound) in zip(self.robot.joints, laws, strict=True)])
+        self.get_logger().info(
+            f"robot ilc for '{self.robot.name}' ({len(self.names)} joints): law "
+            f"{learner.law.name}, convergence bounds "
+            f"{', '.join(f'{bound:.4f}' for _, bound in laws)}, {len(learner.tables)} "
+            f"table(s) from {table_dir}")
+        return learner
+
+    def _build_laws(self, values: dict) -> list[tuple]:
+        """Every joint's (law, bound) for the law parameters ``values``; notes are logged."""
+        params = {k: v for k, v in values.items() if k in LAW_PARAMETERS and k != "law"}
+        laws = []
+        for joint, gains in zip(self.robot.joints, self.joint_gains, strict=True):
+            law, bound, note = build_learning(joint.profile, gains, self.dt, values["law"],
+                                              params, self.learning_file)
+            if note is not None:
+                self.get_logger().warning(f"joint {joint.name}: {note}")
+            laws.append((law, bound))
+        return laws
+
+    def _result_problem(self, msg: RobotTrialResult) -> str | None:
+        if list(msg.name) != self.names or len(msg.e_max) != len(self.names) \
+                or len(msg.e_rms) != len(self.names):
+            return (f"it is for joints {list(msg.name)} with {len(msg.e_max)} figures, this "
+                    f"robot's are {self.names}")
+        return super()._result_problem(msg)
+
+    def _new_assembler(self) -> RobotAssembler:
+        return RobotAssembler(len(self.names))
+
+    def _joint_learners(self) -> tuple[IterativeLearner, ...]:
+        return self.learner.joints
+
+    def _joint_label(self, index: int) -> str:
+        return f"joint {self.names[index]}: "
+
+    @staticmethod
+    def _joined(tables: list[np.ndarray]) -> np.ndarray:
+        return np.stack(tables)
+
+    def _publish(self, trajectory_id: str, trial: int, torque: np.ndarray) -> None:
+        torque = np.asarray(torque, dtype=float)
+        table = RobotFeedforwardTable(
+            trajectory_id=trajectory_id, trial=trial, sample_period=self.dt,
+            law=self.learner.law.name, name=self.names,
+            delay=[learner.law.delay for learner in self.learner.joints],
+            convergence_bound=[learner.bound for learner in self.learner.joints],
+            samples=torque.shape[1], torque=torque.ravel())
+        table.header.stamp = self.get_clock().now().to_msg()
+        self.table_pub.publish(table)
+        # The controller may have waited for these tables, silent: its silence counts from now.
+        self.controllers.follows(self.controllers.source, time.monotonic())
+        self.get_logger().debug(f"published the tables for trial {trial} of {trajectory_id}")
+
+
+def main(args=None) -> int:
+    return run_node(RobotIlcNode, "robot_ilc", args)
+
+
+if __name__ == "__main__":
+    sys.exit(main())

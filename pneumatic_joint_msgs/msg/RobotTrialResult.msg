@@ -1,0 +1,19 @@
+# Summary of one finished (or aborted) robot trial (TrialResult per joint); the arrays are in
+# the robot's joint order. A robot trial starts and ends at the same step for every joint.
+std_msgs/Header header     # stamp: the end of the trial (the controller's clock)
+uint64 source              # the sending controller's id (random per configure)
+uint32 trial               # trial number j within the run, 1-based
+string trajectory_id       # the robot trajectory's id
+string[] name              # the joints
+string[] joint_trajectory_id  # each joint's trial cycle id: the key of its learned table
+bool learning              # the run feeds the ILC
+uint32 samples             # samples streamed in this trial
+uint32 expected_samples    # samples of the (common) trial cycle
+bool complete              # all samples ran; false after an abort, a watchdog or a stop
+string abort_reason        # empty when complete
+float64[] e_max            # max |e| over the trial's samples of the trajectory, rad
+float64[] e_rms            # RMS of e over the same samples, rad
+uint32[] table_trial       # trial of the table applied; 0 = none
+string[] table_source      # TrialResult.TABLE_*
+float64[] start_angle_error  # phi_d[0] - phi[0], rad
+float64[] start_velocity   # phi_dot[0], rad/s
