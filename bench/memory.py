@@ -25,10 +25,17 @@ GROWTH_MAX = 0.10
 
 
 def run(_seconds: float) -> dict:
+    return resident_growth(ExperimentConfig(mode="lockstep", law="feedback", rest_time=0.1))
+
+
+def resident_growth(config: ExperimentConfig) -> dict:
+    """Every node's resident size over ``TRIALS`` trials of ``REQUEST`` on ``config``'s stack.
+
+    A robot's stack (``config.robot``) runs the waypoint preset on every joint.
+    """
     with ros_session() as (context, tmp):
-        stack = JointStack(ExperimentConfig(mode="lockstep", law="feedback", rest_time=0.1),
-                           tmp / "logs", table_dir=tmp / "tables")
-        client = StackClient(context)
+        stack = JointStack(config, tmp / "logs", table_dir=tmp / "tables")
+        client = StackClient(context, robot=config.robot is not None)
         try:
             client.wait_ready(check=stack.check_running)
             started = time.monotonic()

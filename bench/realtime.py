@@ -13,7 +13,7 @@ import numpy as np
 
 from bench.bare_loop import BareLoop
 from bench.benchmark import Benchmark, Goal
-from bench.machine import CpuShares
+from bench.machine import CpuShares, ProcessCpu
 from bench.ros_session import ros_session, start_sine
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.stack import JointStack, StackClient
@@ -52,26 +52,44 @@ def _window_stats(windows: list[LoopTiming]) -> dict:
             "late_fraction": round(sum(w.late_cycles for w in windows) / cycles, 5)}
 
 
-def realtime_windows(context, seconds: float,
-                     log_dir: Path) -> tuple[list[LoopTiming], np.ndarray, dict]:
-    """Loop timing of a realtime plant + controller and of a bare loop beside them, for ``seconds``.
+def stack_timing(stack, client: StackClient,
+                 seconds: float) -> tuple[list[LoopTiming], np.ndarray, dict, dict]:
+    """Loop timing of a started realtime stack running a sine, and of a bare loop beside it.
+
+    Args:
+        stack: The stack's node processes (``processes``, ``check_running``), just started.
+        client: Its client (on the stack's topics).
+        seconds: How long to measure, s.
 
     Returns:
         The loop_timing windows of the plant and the controller running a trial, the periods of
-        the bare loop (run beside them in a process of its own), and the machine's CPU shares
-        meanwhile.
+        the bare loop (run beside them in a process of its own), the machine's CPU shares
+        meanwhile and the CPU share of each node process (by name).
     """
     windows: list[LoopTiming] = []
+    client.node.create_subscription(LoopTiming, "loop_timing", windows.append, 100)
+    start_sine(stack, client, False, repetitions=10)
+    beside, cpu = BareLoop(seconds), CpuShares()
+    nodes = ProcessCpu({p.name: p.pid for p in stack.processes})
+    windows.clear()
+    t0 = time.monotonic()
+    client.spin_until(lambda: time.monotonic() - t0 > seconds, seconds + 30, "timing",
+                      stack.check_running)
+    node_shares = nodes.read()
+    return [w for w in windows if w.cycles], beside.periods(), cpu.read(), node_shares
+
+
+def realtime_windows(context, seconds: float,
+                     log_dir: Path) -> tuple[list[LoopTiming], np.ndarray, dict, dict]:
+    """Loop timing of a realtime plant + controller and of a bare loop beside them, for ``seconds``.
+
+    Returns:
+        What :func:`stack_timing` returns.
+    """
     stack = JointStack(ExperimentConfig(mode="realtime"), log_dir, ilc=False)
     client = StackClient(context)
-    client.node.create_subscription(LoopTiming, "loop_timing", windows.append, 100)
     try:
-        start_sine(stack, client, False, repetitions=10)
-        beside, cpu = BareLoop(seconds), CpuShares()
-        windows.clear()
-        t0 = time.monotonic()
-        client.spin_until(lambda: time.monotonic() - t0 > seconds, seconds + 30, "timing")
-        return [w for w in windows if w.cycles], beside.periods(), cpu.read()
+        return stack_timing(stack, client, seconds)
     finally:
         client.destroy()
         stack.stop()
@@ -89,7 +107,20 @@ def _late_command_fraction(windows: list[LoopTiming]) -> float:
     return round((plant[-1].late_commands - plant[0].late_commands) / steps, 5)
 
 
-def run(seconds: float) -> dict:
+def timing_rounds(seconds: float, measure=realtime_windows) -> dict:
+    """The bare loop alone, then a stack with the bare loop beside it, :data:`ROUNDS` times.
+
+    Args:
+        seconds: The whole measurement, s: ``seconds`` / ROUNDS a round (bare loop and stack
+            alike).
+        measure: Measures a stack: ``measure(context, seconds, log_dir)`` returns what
+            :func:`stack_timing` returns.
+
+    Returns:
+        ``bare``, ``beside``: the bare loop's periods alone and beside the stack (the rounds'
+        joined); ``windows``: every round's loop_timing windows; ``rounds``: per round its
+        figures.
+    """
     share = seconds / ROUNDS
     bare, beside, windows, rounds = [], [], [], []
     with ros_session() as (context, tmp):
@@ -97,7 +128,7 @@ def run(seconds: float) -> dict:
             cpu = CpuShares()
             bare.append(BareLoop(share).periods())
             cpu_bare = cpu.read()
-            got, periods, cpu_stack = realtime_windows(context, share, tmp)
+            got, periods, cpu_stack, cpu_nodes = measure(context, share, tmp)
             beside.append(periods)
             windows += got
             ctl = [w for w in got if w.loop == "controller"]
@@ -105,8 +136,16 @@ def run(seconds: float) -> dict:
                            "beside_p99_ms": round(_window_p99(periods) * 1e3, 3),
                            "controller": _window_stats(ctl),
                            "late_command_fraction": _late_command_fraction(got),
-                           "cpu_shares_bare_alone": cpu_bare, "cpu_shares_stack": cpu_stack})
-    base, near = _stats(np.concatenate(bare)), _stats(np.concatenate(beside))
+                           "cpu_shares_bare_alone": cpu_bare, "cpu_shares_stack": cpu_stack,
+                           "cpu_share_per_process": cpu_nodes})
+    return {"bare": np.concatenate(bare), "beside": np.concatenate(beside), "windows": windows,
+            "rounds": rounds}
+
+
+def run(seconds: float) -> dict:
+    measured = timing_rounds(seconds)
+    windows, rounds = measured["windows"], measured["rounds"]
+    base, near = _stats(measured["bare"]), _stats(measured["beside"])
     controller = _window_stats([w for w in windows if w.loop == "controller"])
     plant = _window_stats([w for w in windows if w.loop == "plant"])
     rows = [("realtime 1 kHz loop", "p50 ms", "p99 ms", "max ms", "late", "p99 / bare")]

@@ -2,7 +2,19 @@
 
 from __future__ import annotations
 
-from bench import compute, ilc_update, lockstep, memory, offline_rate, realtime, scale
+from bench import (
+    compute,
+    ilc_update,
+    lockstep,
+    memory,
+    offline_rate,
+    realtime,
+    robot_learning,
+    robot_lockstep,
+    robot_memory,
+    robot_realtime,
+    scale,
+)
 from bench.benchmark import Benchmark
 
 BENCHMARKS: dict[str, Benchmark] = {
@@ -13,4 +25,8 @@ BENCHMARKS: dict[str, Benchmark] = {
     "scale": scale.BENCHMARK,
     "memory": memory.BENCHMARK,
     "realtime": realtime.BENCHMARK,
+    "robot_lockstep": robot_lockstep.BENCHMARK,
+    "robot_realtime": robot_realtime.BENCHMARK,
+    "robot_memory": robot_memory.BENCHMARK,
+    "robot_learning": robot_learning.BENCHMARK,
 }

@@ -27,7 +27,7 @@ SETTLE = 3.0  # s after the trials started: discovery and the ILCs' start-up are
 
 
 class SimTimes:
-    """The latest simulated time of each namespace, from its ``clock``.
+    """The latest simulated time of each namespace, from its ``clock`` (``""``: ``/clock``).
 
     The clock comes every 10th step: a step counter that costs the loops less than following the
     1 kHz states.
@@ -57,36 +57,52 @@ class SimTimes:
                 raise TimeoutError(f"stacks stalled: {self.latest}")
             self.executor.spin_once(timeout_sec=0.05)
 
+    def rates(self, seconds: float) -> np.ndarray:
+        """Steps per second of each namespace in 1 s windows for ``seconds`` (at least one).
+
+        Returns:
+            One row per window, one column per namespace (in the order given).
+        """
+        rows = []
+        for _ in range(max(1, round(seconds))):
+            t0, s0 = time.monotonic(), dict(self.latest)
+            self.spin_for(1.0)
+            wall = time.monotonic() - t0
+            rows.append([(self.latest[ns] - s0[ns]) / DT / wall for ns in self.latest])
+        return np.array(rows)
+
     def destroy(self) -> None:
         self.executor.shutdown()
         self.node.destroy_node()
 
 
-def stacks_rates(context, count: int, seconds: float, log_dir: Path) -> np.ndarray:
+def stacks_rates(context, count: int, seconds: float, log_dir: Path,
+                 ilc: bool = True) -> np.ndarray:
     """Steps per second of ``count`` namespaced lockstep stacks running at once.
+
+    Args:
+        context: The rclpy context of the session.
+        count: How many stacks.
+        seconds: How long to count, s (1 s windows).
+        log_dir: Where the nodes' output goes.
+        ilc: Whether each stack has its ILC (else plant + controller).
 
     Returns:
         One row per 1 s window, one column per stack.
     """
     namespaces = [f"/joint{i + 1}" for i in range(count)]
     stacks = {ns: JointStack(ExperimentConfig(mode="lockstep", rest_time=REST_TIME), log_dir,
-                             namespace=ns) for ns in namespaces}
+                             namespace=ns, ilc=ilc) for ns in namespaces}
     clients = {ns: StackClient(context, ns) for ns in namespaces}
     times = SimTimes(context, namespaces)
     try:
         for ns in namespaces:
-            start_sine(stacks[ns], clients[ns], ilc=True)
+            start_sine(stacks[ns], clients[ns], ilc=ilc)
         times.spin_for(0.5)
         times.spin_until_all_past({ns: t + 2 * REST_TIME for ns, t in times.latest.items()},
                                   60)
         times.spin_for(SETTLE)
-        rows = []
-        for _ in range(max(1, round(seconds))):
-            t0, s0 = time.monotonic(), dict(times.latest)
-            times.spin_for(1.0)
-            wall = time.monotonic() - t0
-            rows.append([(times.latest[ns] - s0[ns]) / DT / wall for ns in namespaces])
-        return np.array(rows)
+        return times.rates(seconds)
     finally:
         times.destroy()
         for ns in namespaces:

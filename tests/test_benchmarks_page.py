@@ -7,7 +7,7 @@ import math
 
 from bench.benchmark import Goal
 from bench.registry import BENCHMARKS
-from bench.render import PAGE, RESULTS, load_results, render
+from bench.render import PAGE, README, RESULTS, load_results, readme_with_scaling, render
 
 
 def test_every_benchmark_has_its_results_committed():
@@ -17,6 +17,13 @@ def test_every_benchmark_has_its_results_committed():
 def test_the_committed_page_is_the_rendering_of_the_committed_results():
     assert PAGE.read_text() == render(load_results(RESULTS)), (
         "docs/benchmarks.md differs from its rendering: run `python -m bench.render`")
+
+
+def test_the_readmes_robot_scaling_table_is_the_rendering_of_the_committed_results():
+    text = README.read_text()
+    assert text == readme_with_scaling(text, load_results(RESULTS)), (
+        "the README's robot scaling block differs from its rendering: run `python -m "
+        "bench.render`")
 
 
 def test_the_page_judges_the_goals_from_the_figures():
