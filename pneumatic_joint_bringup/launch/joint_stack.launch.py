@@ -1,5 +1,7 @@
 r"""Launch one joint stack on a full ROS 2 install: plant, controller, ILC, optionally recorder.
 
+``robot:=cobot6`` launches a robot's stack instead (robot_plant, robot_controller, robot_ilc).
+
 ``record:=DIR`` adds the recorder, ``live_view:=true`` the Foxglove bridge. The nodes and their
 parameters are those the stack module starts as processes (``pneumatic_joint_bringup.stack_nodes``).
 
@@ -24,6 +26,8 @@ ARGUMENTS = {
     "mode": ("lockstep", "Timing mode: lockstep (the plant owns time) or realtime (1 kHz)."),
     "law": (DEFAULT_LAW, "Learning law of the ILC (feedback, p, pd, norm_optimal)."),
     "profile": ("default_joint", "Joint profile (a name in pneumatic_joint_description)."),
+    "robot": ("", "A robot (cobot6, or a robot file): robot_plant, robot_controller and "
+              "robot_ilc serve all its joints; profile is then unused. Empty: one joint."),
     "namespace": ("", "Namespace of the whole stack (empty: the root)."),
     "record": ("", "Bag directory of the recorder (empty: no recorder)."),
     "table_dir": ("", "Directory of the ILC's persisted tables (empty: the ILC's default)."),
@@ -33,7 +37,8 @@ ARGUMENTS = {
 
 def nodes_for(values: dict[str, str]) -> list[NodeSpec]:
     """The stack's nodes for the launch arguments ``values`` (name -> text)."""
-    config = ExperimentConfig(mode=values["mode"], law=values["law"], profile=values["profile"])
+    config = ExperimentConfig(mode=values["mode"], law=values["law"], profile=values["profile"],
+                              robot=values["robot"] or None)
     return stack_nodes(config, config_file(GAINS_FILE), learning_file(),
                        table_dir=Path(values["table_dir"]) if values["table_dir"] else None,
                        bag=Path(values["record"]) if values["record"] else None,

@@ -42,10 +42,7 @@ def case_trajectory(case: str) -> str:
 def run_case(job: tuple[str, str, int]) -> dict:
     """One robot trajectory: the robot's run and every joint's run alone; the figures."""
     robot_name, case, trials = job
-    config = ExperimentConfig(robot=robot_name, trajectory=case_trajectory(case), trials=trials)
-    robot = load_robot(robot_name)
-    trajectory = resolve_robot_trajectory(config, robot)
-    together = run_robot_offline(config, robot, trajectory)
+    config, robot, trajectory, together = robot_run(robot_name, case, trials)
     joints = []
     for i, (joint, result) in enumerate(zip(robot.joints, together["joints"], strict=True)):
         alone = Robot(joint.name, (RobotJoint(joint.name, joint.profile),))
@@ -56,6 +53,19 @@ def run_case(job: tuple[str, str, int]) -> dict:
                        "robot": _figures(result["trials"]), "alone": _figures(single["trials"])})
     return {"robot": robot_name, "case": case, "trials": trials, "joints": joints,
             "wall_time_s": round(together["wall_time_s"], 1)}
+
+
+def robot_run(robot_name: str, case: str, trials: int):
+    """The robot's offline run of a case: (config, robot, trajectory, report)."""
+    config = ExperimentConfig(robot=robot_name, trajectory=case_trajectory(case), trials=trials)
+    robot = load_robot(robot_name)
+    trajectory = resolve_robot_trajectory(config, robot)
+    return config, robot, trajectory, run_robot_offline(config, robot, trajectory)
+
+
+def robot_figures(robot_name: str, case: str, trials: int) -> list[dict]:
+    """Per joint the figures of the robot's run of a case (``run_case``'s ``robot``)."""
+    return [_figures(joint["trials"]) for joint in robot_run(robot_name, case, trials)[3]["joints"]]
 
 
 def _figures(trials: list[dict]) -> dict:

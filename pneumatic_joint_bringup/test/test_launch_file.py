@@ -86,3 +86,11 @@ def test_the_launch_description_declares_the_arguments():
     description = launch_module().generate_launch_description()
     declared = {a.name for a in description.get_launch_arguments()}
     assert declared == set(launch_module().ARGUMENTS)
+
+
+def test_a_robot_launches_the_robot_nodes():
+    module = launch_module()
+    nodes = module.nodes_for(defaults(module, robot="cobot6"))
+    assert [n.executable for n in nodes] == ["robot_plant", "robot_controller", "robot_ilc"]
+    assert all(n.parameters["robot"] == "cobot6" and "profile" not in n.parameters
+               for n in nodes)

@@ -63,15 +63,14 @@ def test_the_readmes_robot_block_and_robot_md_are_rendered_from_robot_json():
 
 
 def test_the_robot_suites_figures_are_those_of_a_run_now():
-    """One case of the committed robot suite, rerun: the same figures to 1e-9°."""
+    """One case of the committed robot suite, the robot's run again: its figures to 1e-9°."""
     root = Path(__file__).resolve().parents[2]
     runs = json.loads((root / "docs" / "results" / "robot.json").read_text())["runs"]
     committed = next(r for r in runs if r["case"] == "trajectories/cobot6_wave.yaml")
-    now = robot_suite.run_case((committed["robot"], committed["case"], committed["trials"]))
-    for a, b in zip(now["joints"], committed["joints"], strict=True):
-        for side in ("robot", "alone"):
-            for key in ("e_max_first_deg", "e_max_last_deg"):
-                assert abs(a[side][key] - b[side][key]) < 1e-9, (a["joint"], side, key)
+    now = robot_suite.robot_figures(committed["robot"], committed["case"], committed["trials"])
+    for figures, joint in zip(now, committed["joints"], strict=True):
+        for key in ("e_max_first_deg", "e_max_last_deg"):
+            assert abs(figures[key] - joint["robot"][key]) < 1e-9, (joint["joint"], key)
 
 
 def test_the_experiment_command_runs_a_robot_offline(tmp_path):

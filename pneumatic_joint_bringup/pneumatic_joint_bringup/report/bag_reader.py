@@ -122,6 +122,9 @@ def _missing_topics_message(bag: Path, namespace: str, present: Iterable[str]) -
     message = f"no trial_result or trial_sample topic in {where} of bag {bag}"
     if others:
         message += f"; the bag has them under {', '.join(others)} (use --namespace)"
+    robot = {"robot_trial_result", "robot_trial_sample"}
+    if any(t.rsplit("/", 1)[-1] in robot for t in present):
+        message += "; it is a robot's bag (robot_trial_result): choose a joint (--joint)"
     return message
 
 

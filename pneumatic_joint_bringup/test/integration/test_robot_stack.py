@@ -13,6 +13,7 @@ from pneumatic_joint_bringup.experiment_config import (
     resolve_robot_trajectory,
 )
 from pneumatic_joint_bringup.offline import run_offline, run_robot_offline
+from pneumatic_joint_bringup.report import cli as report_cli
 from pneumatic_joint_bringup.report.bag_reader import load_trials_from_bag
 from pneumatic_joint_bringup.stack import run_stack
 from pneumatic_joint_description.robot import load_robot
@@ -59,6 +60,12 @@ def test_six_joints_learn_in_lockstep_as_offline_and_persist_per_joint(ros_domai
                                                               for t in recorded.trials]
         for t, r in zip(recorded.trials, ros, strict=True):
             assert t.series.e_max == pytest.approx(math.radians(r["e_max_deg"]), abs=1e-12)
+    # The report command: one joint of the robot's bag; without a joint, the reason.
+    assert report_cli.main(["--bag", str(tmp_path / "bag"), "--joint", "5", "--output",
+                            str(tmp_path / "hand_roll")]) == 0
+    assert (tmp_path / "hand_roll" / "fig7a_tracking.png").stat().st_size > 10_000
+    assert report_cli.main(["--bag", str(tmp_path / "bag"), "--output",
+                            str(tmp_path / "none")]) == 2
 
 
 def test_a_robot_of_one_joint_is_the_single_joint(ros_domain, tmp_path):
