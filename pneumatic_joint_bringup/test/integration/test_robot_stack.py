@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import signal
 from pathlib import Path
 
 import pytest
@@ -15,8 +16,10 @@ from pneumatic_joint_bringup.experiment_config import (
 from pneumatic_joint_bringup.offline import run_offline, run_robot_offline
 from pneumatic_joint_bringup.report import cli as report_cli
 from pneumatic_joint_bringup.report.bag_reader import load_trials_from_bag
-from pneumatic_joint_bringup.stack import run_stack
+from pneumatic_joint_bringup.stack import JointStack, StackClient, run_request, run_stack
 from pneumatic_joint_description.robot import load_robot
+from pneumatic_joint_msgs.msg import RobotTrialSample, RunEvent
+from pneumatic_joint_runtime.topic_qos import TRIAL_QOS
 
 pytestmark = pytest.mark.integration
 
@@ -93,3 +96,39 @@ def test_six_joints_learn_in_realtime(ros_domain, tmp_path):
     assert len(trials) == 4
     for joint in range(6):
         assert trials[-1][joint]["e_max_deg"] < 0.5 * trials[0][joint]["e_max_deg"], joint
+
+
+def test_a_robot_plant_gone_in_realtime_trips_the_watchdog_and_nothing_is_learned(
+        ros_context, tmp_path):
+    """The robot plant is killed in trial 1 of a realtime learning run: the controller's
+    watchdog aborts the run, the trial is not learned from, the tables stay unwritten."""
+    tables = tmp_path / "tables"
+    stack = JointStack(ExperimentConfig(mode="realtime", robot="cobot6", trajectory=WAVE),
+                       tmp_path / "logs", table_dir=tables)
+    client = StackClient(ros_context, robot=True)
+    try:
+        client.wait_ready(check=stack.check_running)
+        request = run_request(ExperimentConfig(robot="cobot6", trajectory=WAVE, trials=3))
+        response = client.start_run(request, check=stack.check_running)
+        assert response.accepted, response.message
+        samples: list = []
+        client.node.create_subscription(RobotTrialSample, "robot_trial_sample",
+                                        samples.append, TRIAL_QOS)
+        client.spin_until(lambda: len(samples) > 300, 30, "trial 1 under way",
+                          stack.check_running)
+        plant = next(p for p in stack.processes if p.name == "robot_plant")
+        assert plant.stop(signal.SIGKILL) == -signal.SIGKILL
+        client.spin_until(lambda: any(e.event == RunEvent.ABORTED for e in client.events), 10,
+                          "the watchdog's abort")
+        client.spin_until(lambda: client.results, 5, "the cut trial's result")
+    finally:
+        client.destroy()
+        codes = stack.stop()
+    assert codes["robot_controller"] == 0 and codes["robot_ilc"] == 0, codes
+    aborted = next(e for e in client.events if e.event == RunEvent.ABORTED)
+    assert "watchdog" in aborted.message
+    cut = client.results[-1]
+    assert cut.trial == 1 and not cut.complete and "watchdog" in cut.abort_reason
+    ilc = next(p for p in stack.processes if p.name == "robot_ilc").output()
+    assert "trial 1 not learned from" in ilc
+    assert not any(tables.rglob("*.json"))
