@@ -18,7 +18,6 @@ from __future__ import annotations
 
 import argparse
 import json
-import shutil
 import sys
 import time
 from pathlib import Path
@@ -40,12 +39,14 @@ from pneumatic_joint_bringup.experiment_config import (
 )
 from pneumatic_joint_bringup.joint_config import share_dir
 from pneumatic_joint_bringup.live_view import HOST, LAYOUT, default_port
+from pneumatic_joint_bringup.offline import robot_cycle
 from pneumatic_joint_bringup.report.bag_reader import load_trials_from_bag
 from pneumatic_joint_bringup.report.markdown import write_report
 from pneumatic_joint_bringup.report.robot_report import write_robot_report
 from pneumatic_joint_bringup.stack import own_domain, run_stack
 from pneumatic_joint_description.profile import load_profile
 from pneumatic_joint_ilc.law_config import DEFAULT_LAW, LAW_DEFAULTS
+from pneumatic_joint_ilc.robot_learning import joint_table_dir
 from pneumatic_joint_ilc.table_store import TableStore
 
 #: What the demo records by default: everything the report and a replay of the learning
@@ -93,14 +94,16 @@ def main(argv=None) -> int:
             trajectory_id = resolve_cycle(config, load_profile(config.profile)).trajectory_id
         else:
             robot = config.joint_robot()
-            resolve_robot_trajectory(config, robot)  # refused here, not by the controller
+            # Refused here, not by the controller; its cycle's id keys the joints' tables.
+            trajectory_id = robot_cycle(config, robot,
+                                        resolve_robot_trajectory(config, robot)).trajectory_id
     except ValueError as exc:
         parser.error(str(exc))  # exits 2 with the usage line, before anything is started
     run_dir = args.runs / time.strftime("%Y%m%d-%H%M%S")
     tables = args.runs / "tables"
     run_dir.mkdir(parents=True)
     if config.robot is not None:
-        return _robot_demo(config, robot, args, run_dir, tables / robot.name)
+        return _robot_demo(config, robot, args, run_dir, tables / robot.name, trajectory_id)
     if args.fresh and TableStore(tables).forget(trajectory_id):
         print(f"demo: forgot the learned table of {trajectory_id}")
     print(f"demo: {config.trials} trials of the default trajectory, law {config.law}, "
@@ -131,11 +134,13 @@ def main(argv=None) -> int:
     return 0 if note is None else 1
 
 
-def _robot_demo(config: ExperimentConfig, robot, args, run_dir: Path, tables: Path) -> int:
+def _robot_demo(config: ExperimentConfig, robot, args, run_dir: Path, tables: Path,
+                trajectory_id: str) -> int:
     """The demo of a whole robot (``--robot``); the exit status."""
-    if args.fresh and tables.exists():
-        shutil.rmtree(tables)
-        print(f"demo: forgot the learned tables of {robot.name}")
+    names = robot.joint_names
+    if args.fresh and any([TableStore(joint_table_dir(tables, names, name)).forget(trajectory_id)
+                           for name in names]):
+        print(f"demo: forgot the learned tables of {trajectory_id}")
     print(f"demo: {config.trials} trials of '{config.trajectory}' on {robot.name} "
           f"({', '.join(robot.joint_names)}), law {config.law}, {config.mode} mode; "
           "robot_plant, robot_controller, robot_ilc and recorder as processes", flush=True)

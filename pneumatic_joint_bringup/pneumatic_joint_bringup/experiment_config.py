@@ -199,11 +199,17 @@ def robot_report(config: ExperimentConfig, robot, trajectory_id: str,
             **extra}
 
 
-def robot_trial_entries(result, started: float) -> list[dict]:
-    """Per joint the ``trial_entry`` row of a RobotTrialResult (its arrays per joint)."""
+def robot_trial_entries(result, started: float) -> list[dict] | None:
+    """Per joint the ``trial_entry`` row of a RobotTrialResult (its arrays per joint).
+
+    None for a result whose arrays do not have one value per joint (not a robot controller's).
+    """
+    columns = (result.e_max, result.e_rms, result.start_angle_error, result.start_velocity,
+               result.table_source)
+    if any(len(column) != len(result.name) for column in columns) or not result.name:
+        return None
     return [trial_entry(SimpleNamespace(
         trial=result.trial, complete=result.complete, e_max=e_max, e_rms=e_rms,
         start_angle_error=start_error, start_velocity=start_velocity, table_source=source),
-        started) for e_max, e_rms, start_error, start_velocity, source in zip(
-        result.e_max, result.e_rms, result.start_angle_error, result.start_velocity,
-        result.table_source, strict=True)]
+        started) for e_max, e_rms, start_error, start_velocity, source in zip(*columns,
+                                                                             strict=True)]

@@ -89,19 +89,17 @@ def _run_robot(config: ExperimentConfig, robot: Robot, trajectory: RobotTrajecto
                on_trial: Callable[[list[dict]], None] | None) -> _RobotRun:
     plant = RobotPlant(robot, dt=config.dt, noise=config.noise_levels, seed=config.seed,
                        friction=config.friction)
-    sequencers, joints = [], []
+    joints = []
     for joint in robot.joints:
-        gains = config.controller_gains(joint.profile.name)
-        sequencers.append(TrialSequencer(JointController(joint.profile, gains, config.dt),
-                                         config.dt, rest_time=config.rest_time,
-                                         return_hold=config.return_hold))
-        law, bound, note = build_learning(joint.profile, gains, config.dt, config.law,
-                                          config.law_params, learning_file())
+        law, bound, note = build_learning(joint.profile,
+                                          config.controller_gains(joint.profile.name),
+                                          config.dt, config.law, config.law_params,
+                                          learning_file())
         # Deterministic, like lockstep: a trial skipped as disturbed would rerun bit for bit,
         # so the disturbed-trial rule (for realtime runs on a shared machine) is off.
         joints.append(_JointRun(IterativeLearner(law, bound, config.dt, disturbance_ratio=0.0),
                                 note))
-    sequencer = RobotSequencer(sequencers)
+    sequencer = robot_sequencer(config, robot)
     sequencer.start(trajectory, config.trials, config.learning,
                     [m[0] for m in plant.measure()])
     robot_id, cycles = sequencer.trajectory.trajectory_id, sequencer.trajectory.joints
@@ -130,6 +128,26 @@ def _run_robot(config: ExperimentConfig, robot: Robot, trajectory: RobotTrajecto
         if on_trial is not None:
             on_trial(entries)
     return _RobotRun(robot_id, joints, time.monotonic() - started, plant.step_index * config.dt)
+
+
+def robot_sequencer(config: ExperimentConfig, robot: Robot) -> RobotSequencer:
+    """The robot's sequencer as the robot controller builds it: a joint's gains its profile's."""
+    return RobotSequencer([
+        TrialSequencer(JointController(joint.profile,
+                                       config.controller_gains(joint.profile.name), config.dt),
+                       config.dt, rest_time=config.rest_time, return_hold=config.return_hold)
+        for joint in robot.joints])
+
+
+def robot_cycle(config: ExperimentConfig, robot: Robot,
+                trajectory: RobotTrajectory) -> RobotTrajectory:
+    """The joints' trial cycles of ``trajectory`` on their common time base.
+
+    Its id is the key of every joint's tables (what the robot controller's run announces).
+    """
+    sequencer = robot_sequencer(config, robot)
+    sequencer.start(trajectory, 1, False, [joint.start_angle for joint in trajectory.joints])
+    return sequencer.trajectory
 
 
 def _learn(config: ExperimentConfig, run: _JointRun, r, cycle: Trajectory):

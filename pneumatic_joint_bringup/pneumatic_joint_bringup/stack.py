@@ -287,6 +287,8 @@ class StackClient:
                     continue
                 entry = (robot_trial_entries(result, started) if self.robot
                          else trial_entry(result, started))
+                if entry is None:  # a malformed (forged) result: the controller's never are
+                    continue
                 entries.append(entry)
                 if on_trial is not None:
                     on_trial(entry)

@@ -21,6 +21,8 @@ from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
 from pneumatic_joint_bringup.processes import NodeProcess, executable  # noqa: F401 (re-export)
+from pneumatic_joint_bringup.stack import JointStack, StackClient
+from pneumatic_joint_msgs.msg import RunEvent
 
 ROOT = Path(__file__).resolve().parents[2]
 INSTALL = ROOT / "install"
@@ -84,3 +86,34 @@ def new_context(domain_id: int):
 
 def signal_name(code: int) -> str:
     return signal.Signals(-code).name if code < 0 else str(code)
+
+
+def run_with_probe(client: StackClient, stack: JointStack, request, tables: list,
+                   probe) -> tuple[str, int]:
+    """Run ``request`` to its end, ``probe`` (or None) started once the ILC follows the run.
+
+    ``tables``: the ILC's tables as they arrive. Returns the run's id and its controller's id.
+    """
+    client.wait_ready(check=stack.check_running)
+    response = client.start_run(request, check=stack.check_running)
+    assert response.accepted, response.message
+    tid = response.trajectory_id
+    # The controller's id, from its start event; the probe's messages are others'.
+    client.spin_until(lambda: any(e.trajectory_id == tid for e in client.events), 30,
+                      "the run's start event")
+    source = next(e.source for e in client.events if e.trajectory_id == tid)
+    # The probe begins once the ILC follows the run: it answered the start with a table.
+    client.spin_until(lambda: any(t.trajectory_id == tid and t.trial == 1 for t in tables),
+                      30, "the ILC's table for trial 1")
+    if probe is not None:
+        probe.start(tid, response.samples)
+
+    def ended() -> bool:
+        return any(e.event != RunEvent.STARTED and e.trajectory_id == tid
+                   and e.source == source for e in client.events)
+
+    client.spin_until(ended, 120 + 20 * request.repetitions,
+                      f"the end of {request.repetitions} trials", check=stack.check_running)
+    if probe is not None:
+        probe.stop()
+    return tid, source

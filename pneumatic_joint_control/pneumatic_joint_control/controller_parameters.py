@@ -23,10 +23,18 @@ def controller_parameters() -> ParameterSchema:
     return own.including(managed_node_parameters(), realtime_parameters(), gain_parameters())
 
 
+#: ``gains_file`` of the robot nodes (they have no gain parameters).
+ROBOT_GAINS_FILE = (
+    "Controller gains YAML (a path, or package://<package>/<path>): overrides of the built-in "
+    "gains, per joint profile under 'profiles'; every joint takes the gains of its profile. "
+    "Empty: the built-in gains for every joint.")
+
+
 @cache
 def robot_controller_parameters() -> ParameterSchema:
     """The robot controller node's schema: the controller's, ``robot`` for the per-joint ones.
 
     No gain parameters: every joint's gains are ``gains_file``'s for its profile.
     """
-    return robot_schema(controller_parameters(), "robot_controller", GAIN_NAMES)
+    return robot_schema(controller_parameters(), "robot_controller", GAIN_NAMES,
+                        {"gains_file": ROBOT_GAINS_FILE})

@@ -132,8 +132,8 @@ class RobotSequencer:
             torques: tau_ILC[i][k], N m, one row per joint.
 
         Returns:
-            None if every joint took its table, else the first refusal, with the joint's name
-            (the joints that took theirs keep them; the others run on their last table).
+            None if every joint took its table, else the first refusal, with the joint's name;
+            then no joint takes its table (as one joint's table is taken whole or not at all).
         """
         traj = self._trajectory
         if traj is None:
@@ -143,14 +143,14 @@ class RobotSequencer:
                     f"{traj.trajectory_id!r}")
         if len(torques) != len(self.joints):
             return f"{len(torques)} tables for a robot of {len(self.joints)} joints"
-        problems = [(name, problem) for name, s, cycle, torque in
-                    zip(traj.joint_names, self.joints, traj.joints, torques, strict=True)
-                    if (problem := s.offer_table(cycle.trajectory_id, trial, torque))
-                    is not None]
-        if not problems:
-            return None
-        name, problem = problems[0]
-        return problem if len(self.joints) == 1 else f"joint {name}: {problem}"
+        for name, s, cycle, torque in zip(traj.joint_names, self.joints, traj.joints, torques,
+                                          strict=True):
+            problem = s.table_problem(cycle.trajectory_id, trial, torque)
+            if problem is not None:
+                return problem if len(self.joints) == 1 else f"joint {name}: {problem}"
+        for s, torque in zip(self.joints, torques, strict=True):
+            s.store_table(trial, torque)
+        return None
 
     def waiting_for_table(self) -> bool:
         """True while any joint's next trial waits for its table."""

@@ -300,9 +300,18 @@ class TrialSequencer:
             torque: tau_ILC[k], N m, shape (N,).
 
         Returns:
-            None if stored, else why it was ignored: no run, learning off, another trajectory,
-            a bad trial number, shape or value, a torque beyond the drive's, or a trial other
-            than the next one (or the running one).
+            None if stored, else why it was ignored (:meth:`table_problem`).
+        """
+        problem = self.table_problem(trajectory_id, trial, torque)
+        if problem is None:
+            self.store_table(trial, torque)
+        return problem
+
+    def table_problem(self, trajectory_id: str, trial: int, torque: np.ndarray) -> str | None:
+        """Why ``offer_table`` would ignore this table, or None if it would store it.
+
+        No run, learning off, another trajectory, a bad trial number, shape or value, a torque
+        beyond the drive's, or a trial other than the next one (or the running one).
         """
         traj = self._trajectory
         if traj is None or not self.phase.running:
@@ -328,10 +337,14 @@ class TrialSequencer:
             # would not be bounded.
             return (f"table for trial {trial}: the run is at trial {self._trial} of "
                     f"{self._repetitions}, only the next trial's table is taken")
-        # Central differences inside, one-sided at the ends: the pressure-rate feedforward.
-        rate = np.gradient(table, traj.dt)
-        self._tables[int(trial)] = (table.tolist(), rate.tolist())
         return None
+
+    def store_table(self, trial: int, torque: np.ndarray) -> None:
+        """Store a table that :meth:`table_problem` found nothing wrong with."""
+        table = np.asarray(torque, dtype=np.float64)
+        # Central differences inside, one-sided at the ends: the pressure-rate feedforward.
+        rate = np.gradient(table, self._trajectory.dt)
+        self._tables[int(trial)] = (table.tolist(), rate.tolist())
 
     def waiting_for_table(self) -> bool:
         """True when the next trial of a learning run could start but has no table.

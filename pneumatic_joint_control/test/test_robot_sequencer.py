@@ -84,13 +84,15 @@ def test_the_joints_wait_for_the_last_table_together():
         rest_move([(0.01, 0.0), (0.02, 0.1), (0.01, 0.0)], 0.05, DT)]))
     seq.start(traj, 1, True, [0.0, 0.0])
     n = seq.trajectory.samples
-    # Joint a's table is taken, joint b's refused (beyond its drive): b waits, and a with it.
+    # Joint b's table is refused (beyond its drive): the message is refused whole, as one
+    # joint's bad table is, and both joints wait.
     problem = seq.offer_table(seq.trajectory.trajectory_id, 1,
                               [np.zeros(n), np.full(n, 10 * HAND.max_torque)])
     assert problem.startswith("joint b:")
     for _ in range(200):
         seq.step([at(p) for p in profiles])
-    assert seq.waiting_for_table() and {s.phase for s in seq.joints} == {Phase.REST}
+    assert all(s.waiting_for_table() for s in seq.joints)  # joint a has no table either
+    assert {s.phase for s in seq.joints} == {Phase.REST}
     seq.proceed_without_table()
     out = seq.step([at(p) for p in profiles])
     assert [s.k for s in out.samples] == [0, 0]

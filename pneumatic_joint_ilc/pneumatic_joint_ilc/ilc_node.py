@@ -326,14 +326,18 @@ class IlcNode(ManagedNode):
         learners = self._joint_learners()
         if not isinstance(records, tuple):
             records = (records,)
-        tables, figures, reasons = [], [], []
+        tables, figures, reasons, stored = [], [], [], []
         for i, (learner, trial, reported) in enumerate(zip(
                 learners, records, zip(np.atleast_1d(msg.e_max), np.atleast_1d(msg.e_rms),
                                        strict=True), strict=True)):
-            table, e_max, reason = self._learn_joint(i, learner, trial, reported, msg)
+            table, e_max, reason, store_problem = self._learn_joint(i, learner, trial,
+                                                                    reported, msg)
             tables.append(table)
             figures.append(e_max)
             reasons.append(reason)
+            stored.append(store_problem)
+        if any(reason is None for reason in reasons):  # a table was learned and persisted
+            self._store_problem = next((p for p in stored if p is not None), None)
         reason = next((r for r in reasons if r is not None), None)
         self._last_trial = (msg.trial, max(figures), reason)
         if self._first_e_max is None and reason is None:
@@ -345,15 +349,20 @@ class IlcNode(ManagedNode):
         self._publish(msg.trajectory_id, msg.trial + 1, self._joined(tables))
 
     def _learn_joint(self, i: int, learner: IterativeLearner, trial, reported, msg):
-        """Joint ``i``'s table for the trial after ``msg``'s, its e_max, why not learned."""
+        """Joint ``i``'s learning from the trial of ``msg``.
+
+        Returns:
+            The table for the next trial, the trial's e_max, why it was not learned from and
+            why the table could not be persisted (None each when it was).
+        """
         who = self._joint_label(i)
         # The figures of the samples this node received, not the ones the result says.
         e_max, e_rms = trial.tracking_figures(self._started.tracked_samples)
         if trial.complete and (e_max, e_rms) != tuple(reported):
             self.get_logger().warning(
-                f"{who}trial {msg.trial}: the result's e_max {reported[0]!r}, e_rms "
-                f"{reported[1]!r} rad are not those of its samples ({e_max!r}, {e_rms!r}); the "
-                "samples' count")
+                f"{who}trial {msg.trial}: the result's e_max {float(reported[0])!r}, e_rms "
+                f"{float(reported[1])!r} rad are not those of its samples ({e_max!r}, "
+                f"{e_rms!r}); the samples' count")
         reason = (learner.screen_trial(msg.trajectory_id, e_rms)
                   if trial.complete else trial.incomplete_reason)
         if reason is None:
@@ -365,14 +374,14 @@ class IlcNode(ManagedNode):
                 reason = str(exc)
         if reason is not None:
             self.get_logger().warning(f"{who}trial {msg.trial} not learned from: {reason}")
-            return learner.first_table(msg.trajectory_id, msg.expected_samples), e_max, reason
-        self._store_problem = problem
+            return (learner.first_table(msg.trajectory_id, msg.expected_samples), e_max, reason,
+                    None)
         if problem is not None:
             self.get_logger().error(f"{who}table kept in memory only: {problem}")
         self.get_logger().info(
             f"{who}trial {msg.trial}: e_max {math.degrees(e_max):.4f} deg -> table for trial "
             f"{msg.trial + 1} (max |u| {np.max(np.abs(record.torque)):.3f} N m)")
-        return record.torque, e_max, None
+        return record.torque, e_max, None, problem
 
     def _joint_learners(self) -> tuple[IterativeLearner, ...]:
         return (self.learner,)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 from functools import cache
 
+from pneumatic_joint_control.controller_parameters import ROBOT_GAINS_FILE
 from pneumatic_joint_control.gain_parameters import GAIN_NAMES, gain_parameters
 from pneumatic_joint_ilc.law_config import DEFAULT_LAW, LAW_DEFAULTS, UNSET
 from pneumatic_joint_ilc.learner import DEFAULT_DISTURBANCE_LIMIT, DEFAULT_DISTURBANCE_RATIO
@@ -39,4 +40,5 @@ def robot_ilc_parameters() -> ParameterSchema:
 
     No gain parameters: every joint's gains are ``gains_file``'s for its profile.
     """
-    return robot_schema(ilc_parameters(), "robot_ilc", GAIN_NAMES)
+    return robot_schema(ilc_parameters(), "robot_ilc", GAIN_NAMES,
+                        {"gains_file": ROBOT_GAINS_FILE})

@@ -5,7 +5,8 @@ The ILC node (``ilc_node``) for a robot: subscribes ``run_event``, ``robot_trial
 ``robot_feedforward_table`` (RobotFeedforwardTable: every joint's table for the next trial,
 reliable + transient local) and ``/diagnostics``. Each joint learns from its own error with
 the law built for its own loop (its profile and the gains of ``gains_file`` for it); its
-tables persist in ``table_dir/<joint name>``, keyed by the robot trajectory's id. Service
+tables persist in ``table_dir/<joint name>`` (a robot of one joint: in ``table_dir``), keyed
+by the robot trajectory's id. Service
 ``forget_table`` forgets a trajectory's tables of every joint. Parameters: the ILC's
 (``ilc_parameters``) with ``robot`` for the per-joint ones.
 """
@@ -23,7 +24,7 @@ from pneumatic_joint_description.robot import load_robot
 from pneumatic_joint_ilc.ilc_node import IlcNode
 from pneumatic_joint_ilc.ilc_parameters import LAW_PARAMETERS, robot_ilc_parameters
 from pneumatic_joint_ilc.learner import IterativeLearner, build_learning
-from pneumatic_joint_ilc.robot_learning import RobotAssembler, RobotLearner
+from pneumatic_joint_ilc.robot_learning import RobotAssembler, RobotLearner, joint_table_dir
 from pneumatic_joint_ilc.table_store import TableStore
 from pneumatic_joint_msgs.msg import RobotFeedforwardTable, RobotTrialResult, RobotTrialSample
 from pneumatic_joint_runtime.node_main import run_node
@@ -45,7 +46,8 @@ class RobotIlcNode(IlcNode):
         laws = self._build_laws({name: self.get_parameter(name).value
                                  for name in LAW_PARAMETERS})
         learner = RobotLearner([
-            IterativeLearner(law, bound, self.dt, TableStore(table_dir / joint.name),
+            IterativeLearner(law, bound, self.dt,
+                             TableStore(joint_table_dir(table_dir, self.names, joint.name)),
                              disturbance_ratio=p["disturbance_ratio"],
                              disturbance_limit=p["disturbance_limit"])
             for joint, (law, bound) in zip(self.robot.joints, laws, strict=True)])

@@ -2,18 +2,28 @@
 
 Every joint learns from its own error with its own law (the model of its own loop); what the
 joints share is the robot trajectory, whose id keys every joint's table (each joint's tables
-persist in a directory of their own, named by the joint). For a robot of one joint the id is
-the joint's trial cycle's id: the tables are the single joint's.
+persist in a directory of their own, named by the joint: ``joint_table_dir``). For a robot of
+one joint the id is the joint's trial cycle's id and the directory the table directory: the
+tables are the single joint's.
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
+from pathlib import Path
 
 import numpy as np
 
 from pneumatic_joint_ilc.learner import IterativeLearner
 from pneumatic_joint_ilc.trial_record import TrialAssembler, TrialRecord
+
+
+def joint_table_dir(table_dir: Path, joint_names: Sequence[str], joint: str) -> Path:
+    """Where joint ``joint``'s tables persist: ``table_dir/<joint>``.
+
+    A robot of one joint's are the single joint's, in ``table_dir`` itself.
+    """
+    return Path(table_dir) if len(joint_names) == 1 else Path(table_dir) / joint
 
 
 class RobotAssembler:

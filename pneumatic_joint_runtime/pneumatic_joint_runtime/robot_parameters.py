@@ -18,11 +18,14 @@ def robot_parameters() -> ParameterSchema:
     return package_schema("pneumatic_joint_runtime", "params/robot_parameters.yaml")
 
 
-def robot_schema(joint_schema: ParameterSchema, name: str,
-                 without: tuple[str, ...] = ()) -> ParameterSchema:
+def robot_schema(joint_schema: ParameterSchema, name: str, without: tuple[str, ...] = (),
+                 descriptions: dict[str, str] | None = None) -> ParameterSchema:
     """A single-joint node's schema for the node ``name`` of a robot.
 
-    ``robot`` replaces the per-joint parameters (``PER_JOINT``) and those in ``without``.
+    ``robot`` replaces the per-joint parameters (``PER_JOINT``) and those in ``without``;
+    ``descriptions`` replaces the descriptions of parameters that mean more for a robot.
     """
     kept = joint_schema.without(p for p in (*PER_JOINT, *without) if p in joint_schema)
-    return replace(kept, name=name).including(robot_parameters())
+    described = tuple(replace(p, description=(descriptions or {}).get(p.name, p.description))
+                      for p in kept.parameters)
+    return replace(kept, name=name, parameters=described).including(robot_parameters())

@@ -97,11 +97,14 @@ class PlantNode(ManagedNode):
         Diagnostics(self, self.hardware_id).add("stepping", self.driver.status)
         self.get_logger().info(
             f"plant {what} in {self.mode} mode at {p['rate_hz']:.0f} Hz, "
-            f"friction {'on' if p['friction'] else 'off'}, "
+            f"friction {'on' if self.friction else 'off'}, "
             f"noise {'on' if p['noise'] else 'off'}")
 
     def _build_simulator(self, p: dict, noise: NoiseLevels) -> str:
-        """Build ``sim`` (``step_index``, ``advance``, ``reset``); say what it simulates."""
+        """Build ``sim`` (``step_index``, ``advance``, ``reset``); say what it simulates.
+
+        Sets ``friction`` too: whether the simulated joint has friction.
+        """
         profile = load_profile(p["profile"])
         if not p["friction"]:
             profile = profile.without_friction()
@@ -110,7 +113,7 @@ class PlantNode(ManagedNode):
             initial_angle=math.radians(p["initial_angle_deg"]),
             initial_p1=p["initial_pressure_1_pa"] or None,
             initial_p2=p["initial_pressure_2_pa"] or None)
-        self.profile = profile
+        self.profile, self.friction = profile, profile.friction.enabled
         self.joint_name = self.hardware_id = p["joint_name"]
         return f"'{profile.name}'"
 

@@ -36,6 +36,7 @@ class RobotPlantNode(PlantNode):
         self.sim = RobotPlant(robot, dt=self.dt, noise=noise, seed=p["seed"],
                               friction=p["friction"])
         self.robot, self.hardware_id = robot, robot.name
+        self.friction = any(joint.profile.friction.enabled for joint in self.sim.joints)
         self.names = robot.joint_names
         self._v_spec = [joint.profile.v_spec for joint in robot.joints]
         self._zero = [(0.0, 0.0)] * len(robot.joints)

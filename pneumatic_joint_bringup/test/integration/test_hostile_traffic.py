@@ -33,6 +33,7 @@ from pneumatic_joint_msgs.msg import (
 )
 from pneumatic_joint_msgs.srv import RunTrajectory
 from pneumatic_joint_runtime.topic_qos import LATCHED_QOS, STREAM_PUBLISHER_QOS, TRIAL_QOS
+from ros_harness import run_with_probe
 
 pytestmark = pytest.mark.integration
 #: A short rest-move (hold, to 0.4 rad, hold, back, hold).
@@ -153,31 +154,10 @@ def learning_run(ros_context, tmp_path, trials: int, hostile: bool) -> dict:
     client.node.create_subscription(FeedforwardTable, "feedforward_table", tables.append,
                                     LATCHED_QOS)
     try:
-        client.wait_ready(check=stack.check_running)
         request = RunTrajectory.Request(preset=RunTrajectory.Request.PRESET_REST_MOVE,
                                         parameters=REST_MOVE, repetitions=trials,
                                         learning=True)
-        response = client.start_run(request, check=stack.check_running)
-        assert response.accepted, response.message
-        tid = response.trajectory_id
-        # The controller's id, from its start event; the probe's messages are others'.
-        client.spin_until(lambda: any(e.trajectory_id == tid for e in client.events), 30,
-                          "the run's start event")
-        source = next(e.source for e in client.events if e.trajectory_id == tid)
-        # The probe begins once the ILC follows the run: it answered the start with a table.
-        client.spin_until(lambda: any(t.trajectory_id == tid and t.trial == 1 for t in tables),
-                          30, "the ILC's table for trial 1")
-        if probe is not None:
-            probe.start(tid, response.samples)
-
-        def ended() -> bool:
-            return any(e.event != RunEvent.STARTED and e.trajectory_id == tid
-                       and e.source == source for e in client.events)
-
-        client.spin_until(ended, 120 + 20 * trials, f"the end of {trials} trials",
-                          check=stack.check_running)
-        if probe is not None:
-            probe.stop()
+        tid, source = run_with_probe(client, stack, request, tables, probe)
     finally:
         client.destroy()
         codes = stack.stop()

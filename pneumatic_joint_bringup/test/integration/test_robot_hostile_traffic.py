@@ -25,6 +25,7 @@ from pneumatic_joint_msgs.msg import (
 )
 from pneumatic_joint_msgs.srv import RunTrajectory
 from pneumatic_joint_runtime.topic_qos import LATCHED_QOS, STREAM_PUBLISHER_QOS, TRIAL_QOS
+from ros_harness import run_with_probe
 
 pytestmark = pytest.mark.integration
 ROBOT = "name: pair\njoints:\n  - {name: shoulder, profile: default_joint, load: {mass: 0.5, " \
@@ -116,25 +117,10 @@ def robot_run(ros_context, tmp_path, hostile: bool) -> dict:
     client.node.create_subscription(RobotFeedforwardTable, "robot_feedforward_table",
                                     tables.append, LATCHED_QOS)
     try:
-        client.wait_ready(check=stack.check_running)
         request = RunTrajectory.Request(preset=RunTrajectory.Request.PRESET_REST_MOVE,
                                         parameters=[0.3, 0.3, 0.0, 0.3, 0.3], repetitions=3,
                                         learning=True)
-        response = client.start_run(request, check=stack.check_running)
-        assert response.accepted, response.message
-        tid = response.trajectory_id
-        client.spin_until(lambda: any(e.trajectory_id == tid for e in client.events), 30,
-                          "the run's start event")
-        source = next(e.source for e in client.events if e.trajectory_id == tid)
-        client.spin_until(lambda: any(t.trajectory_id == tid and t.trial == 1 for t in tables),
-                          30, "the ILC's tables for trial 1")
-        if probe is not None:
-            probe.start(tid, response.samples)
-        client.spin_until(lambda: any(e.event != RunEvent.STARTED and e.trajectory_id == tid
-                                      and e.source == source for e in client.events),
-                          200, "the end of the run", check=stack.check_running)
-        if probe is not None:
-            probe.stop()
+        tid, source = run_with_probe(client, stack, request, tables, probe)
     finally:
         client.destroy()
         codes = stack.stop()

@@ -86,6 +86,8 @@ def test_a_robot_of_one_joint_is_the_single_joint(ros_domain, tmp_path):
     for (ros,), off in zip(trials, single["trials"], strict=True):
         for key in ("e_max_deg", "e_rms_deg", "start_error_deg", "complete", "table_source"):
             assert ros[key] == off[key], (key, ros, off)
+    # Its table is where the single joint's ILC keeps it (and would continue from it).
+    assert (tmp_path / "tables" / f"{tid}.json").is_file()
 
 
 def test_six_joints_learn_in_realtime(ros_domain, tmp_path):
