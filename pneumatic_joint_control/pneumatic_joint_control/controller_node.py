@@ -38,7 +38,6 @@ import sys
 
 import numpy as np
 import rclpy
-from rclpy.clock import Clock, ClockType
 from std_srvs.srv import Trigger
 
 from pneumatic_joint_control.controller_parameters import controller_parameters
@@ -64,6 +63,7 @@ from pneumatic_joint_runtime.managed_node import ManagedNode
 from pneumatic_joint_runtime.node_main import run_node, wait_for_acks
 from pneumatic_joint_runtime.realtime_driver import RealtimeControllerDriver
 from pneumatic_joint_runtime.ros_parameters import declare_parameters
+from pneumatic_joint_runtime.steady_timer import steady_timer
 from pneumatic_joint_runtime.topic_qos import (
     LATCHED_QOS,
     LATCHED_SUBSCRIPTION_QOS,
@@ -140,8 +140,7 @@ class ControllerNode(ManagedNode):
         # stacks in one namespace) would drive or teach the joint twice: looked for in the graph
         # and reported loudly (an error in the log, a warning in run_trajectory's answer).
         self._duplicates_seen: str | None = None
-        self.create_timer(DUPLICATE_CHECK_PERIOD, self._warn_of_duplicates,
-                          clock=Clock(clock_type=ClockType.STEADY_TIME))
+        steady_timer(self, DUPLICATE_CHECK_PERIOD, self._warn_of_duplicates)
         self.get_logger().info(f"controller for {what} in {self.mode} mode at "
                                f"{p['rate_hz']:.0f} Hz")
 

@@ -53,6 +53,7 @@ from pneumatic_joint_runtime.message_source import MessageSource
 from pneumatic_joint_runtime.node_main import run_node
 from pneumatic_joint_runtime.package_files import resolve_path
 from pneumatic_joint_runtime.ros_parameters import declare_parameters
+from pneumatic_joint_runtime.steady_timer import steady_timer
 from pneumatic_joint_runtime.topic_qos import LATCHED_QOS, LATCHED_SUBSCRIPTION_QOS, TRIAL_QOS
 
 #: s wall: how long the followed controller may be silent before another's run start is
@@ -139,7 +140,7 @@ class IlcNode(ManagedNode):
 
     def activate(self) -> None:
         """Follow the runs: subscribe to the run events, the samples and the results."""
-        self.create_timer(0.1, self._check_pending)
+        steady_timer(self, 0.1, self._check_pending)
         self.create_subscription(RunEvent, "run_event", self._on_run_event,
                                  LATCHED_SUBSCRIPTION_QOS)
         # 1 kHz: taken on a thread of its own, not by the executor (see message_loop).

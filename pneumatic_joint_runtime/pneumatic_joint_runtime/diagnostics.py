@@ -19,7 +19,8 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 
 from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
-from rclpy.clock import Clock, ClockType
+
+from pneumatic_joint_runtime.steady_timer import steady_timer
 
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
 #: The default report period, s (diagnostic_updater's default is 1 s too).
@@ -48,7 +49,7 @@ class Diagnostics:
         self._node, self._hardware_id = node, hardware_id
         self._tasks: list[tuple[str, Callable[[], Status]]] = []
         self._pub = node.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        node.create_timer(period, self.publish, clock=Clock(clock_type=ClockType.STEADY_TIME))
+        steady_timer(node, period, self.publish)
 
     def add(self, task: str, check: Callable[[], Status]) -> None:
         """Report ``check()`` as the status of ``task``."""

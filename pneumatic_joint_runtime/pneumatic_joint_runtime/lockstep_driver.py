@@ -27,13 +27,12 @@ import time
 from collections.abc import Callable
 
 from builtin_interfaces.msg import Time
-from rclpy.clock import Clock as NodeClock
-from rclpy.clock import ClockType
 from rosgraph_msgs.msg import Clock
 
 from pneumatic_joint_runtime.diagnostics import OK, WARN, Status, plant_status
 from pneumatic_joint_runtime.message_loop import MessageLoop
 from pneumatic_joint_runtime.message_source import MessageSource
+from pneumatic_joint_runtime.steady_timer import steady_timer
 from pneumatic_joint_runtime.stepped_system import (
     Driver,
     SteppedController,
@@ -55,10 +54,6 @@ def sim_stamp(seconds: float) -> Time:
     """``seconds`` of simulated time as a message stamp."""
     sec = math.floor(seconds)
     return Time(sec=int(sec), nanosec=round((seconds - sec) * 1e9) % 1_000_000_000)
-
-
-def _steady_timer(node, period: float, callback):
-    return node.create_timer(period, callback, clock=NodeClock(clock_type=ClockType.STEADY_TIME))
 
 
 class LockstepPlantDriver(Driver):
@@ -94,7 +89,7 @@ class LockstepPlantDriver(Driver):
 
     def start(self) -> None:
         """Publish the current state and answer commands (the node's entities are its own)."""
-        _steady_timer(self._node, REPEAT_PERIOD, self._watch)
+        steady_timer(self._node, REPEAT_PERIOD, self._watch)
         self._loop = MessageLoop(self._node, self._command_type, self._topic,
                                  STREAM_SUBSCRIPTION_QOS, self._on_command)
         with self.lock:
@@ -200,7 +195,7 @@ class LockstepControllerDriver(Driver):
 
     def start(self) -> None:
         """Answer the plant's states (the node's entities are its own)."""
-        _steady_timer(self._node, WAIT_CHECK_PERIOD, self._check_waits)
+        steady_timer(self._node, WAIT_CHECK_PERIOD, self._check_waits)
         self._loop = MessageLoop(self._node, self._state_type, self._topic,
                                  STREAM_SUBSCRIPTION_QOS, self._on_state)
         self._loop.start()

@@ -40,6 +40,7 @@ from pneumatic_joint_runtime.realtime_loop import (
     take_all,
 )
 from pneumatic_joint_runtime.silence_watchdog import SilenceWatchdog
+from pneumatic_joint_runtime.steady_timer import steady_timer
 from pneumatic_joint_runtime.stepped_system import (
     Driver,
     SteppedController,
@@ -65,7 +66,7 @@ class _TimingReport:
                  window: Callable[[], tuple[object, dict]]) -> None:
         self._node, self._loop, self._window = node, loop, window
         self._pub = node.create_publisher(LoopTiming, "loop_timing", 10)
-        node.create_timer(report_period, self._publish)
+        steady_timer(node, report_period, self._publish)
 
     def _publish(self) -> None:
         stats, counts = self._window()
