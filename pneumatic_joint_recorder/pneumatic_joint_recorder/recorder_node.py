@@ -6,7 +6,9 @@ is written by :class:`~pneumatic_joint_recorder.bag_writer.Rosbag2McapWriter` in
 - Topics (parameter ``topics``): by default the project's topics of one joint stack, relative to
   the node's namespace (``--ros-args -r __ns:=/wrist`` records ``/wrist/plant_state`` …), plus
   ``/clock``. A topic is subscribed once it has a publisher; the graph is polled every
-  ``discovery_period`` s, so topics that appear later are picked up.
+  ``discovery_period`` s of steady time (also under ``use_sim_time``, whether ``/clock`` runs
+  or not, as ``ros2 bag record --use-sim-time`` subscribes), so topics that appear later are
+  picked up.
 - Each subscription is raw (``raw=True``): the CDR bytes go into the bag unchanged. Its QoS
   follows the publishers' offers like rosbag2's ``adapt_request_to_offers``: reliable when all
   publishers are reliable, transient local when all are (``feedforward_table``: a late recorder
@@ -76,6 +78,7 @@ from pneumatic_joint_recorder.recorder_parameters import recorder_parameters
 from pneumatic_joint_runtime.diagnostics import ERROR, OK, Diagnostics, Status
 from pneumatic_joint_runtime.node_main import STOP_SIGNALS
 from pneumatic_joint_runtime.ros_parameters import declare_parameters
+from pneumatic_joint_runtime.steady_timer import steady_timer
 
 DRAIN_LIMIT_S = 5.0  # at most this long taking already received messages after a stop signal
 STORAGE_FAILED_EXIT_CODE = 3  # the storage refused a write: the bag holds what was on disk
@@ -141,7 +144,7 @@ class RecorderNode(Node):
         self.failure: BagStorageError | None = None  # the refused write that ended recording
         try:
             Diagnostics(self, "").add("bag", self._bag_status)
-            self._discovery_timer = self.create_timer(p["discovery_period"], self.discover)
+            self._discovery_timer = steady_timer(self, p["discovery_period"], self.discover)
             self.get_logger().info(f"recording {', '.join(self.topics)} into {self.bag_path}")
             self.discover()
         except BaseException:

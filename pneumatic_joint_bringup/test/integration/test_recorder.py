@@ -29,6 +29,7 @@ import pytest
 import yaml
 from ament_index_python.packages import get_package_share_directory
 from builtin_interfaces.msg import Time
+from diagnostic_msgs.msg import DiagnosticArray
 from mcap.exceptions import EndOfFile
 from mcap.reader import NonSeekingReader, make_reader
 from mcap_ros2.decoder import DecoderFactory
@@ -407,27 +408,52 @@ def test_recorder_follows_its_namespace(launch, probe, tmp_path):
 
 def test_under_use_sim_time_the_log_times_are_clock_times(launch, probe, tmp_path):
     """With use_sim_time the recorder logs each message at the /clock time of its receipt,
-    as ``ros2 bag record --use-sim-time`` does (here: the clock of a probe, far from now)."""
+    as ``ros2 bag record --use-sim-time`` does (here: the clock of a probe, far from now).
+
+    The topic appears after the recorder has started and no /clock runs until the recorder has
+    subscribed to it: it discovers topics whether simulated time runs or not. Before each
+    sample the test waits until the recorder's clock has the time just published (the stamp of
+    its /diagnostics is its clock's time).
+    """
     bag = tmp_path / "sim_time_bag"
     recorder = launch("pneumatic_joint_recorder", "recorder",
                       params={"output": str(bag), "discovery_period": 0.2,
                               "use_sim_time": True, "topics": "[trial_sample]"})
+    recorder_time: list[int] = []
+
+    def on_diagnostics(msg: DiagnosticArray) -> None:
+        if any(s.name == "recorder: bag" for s in msg.status):
+            recorder_time.append(msg.header.stamp.sec * 1_000_000_000 + msg.header.stamp.nanosec)
+
+    probe.node.create_subscription(DiagnosticArray, "/diagnostics", on_diagnostics, 100)
+    # The topic appears only after the recorder's first discovery (made before its first
+    # /diagnostics): it is found by the periodic one.
+    probe.spin_until(lambda: bool(recorder_time), 30.0, "the recorder's /diagnostics")
     clock = probe.node.create_publisher(Clock, "/clock", 10)
     samples = probe.node.create_publisher(TrialSample, "trial_sample", RELIABLE)
     probe.spin_until(lambda: recorder_subscribed(probe, "/trial_sample")
                      and samples.get_subscription_count() >= 1
                      and clock.get_subscription_count() >= 1, 30.0, "the recorder to subscribe")
     sim_ns = 5_000_000_000  # 5 s of simulated time
-    for k in range(5):
-        clock.publish(Clock(clock=Time(sec=5, nanosec=k * 1_000_000)))
-        time.sleep(0.2)  # the recorder's clock has the time before the sample arrives
+    published = [sim_ns + k * 1_000_000 for k in range(5)]
+
+    def recorder_clock_at(t: int) -> bool:
+        # The recorder's time source takes /clock best effort: published until it has it.
+        clock.publish(Clock(clock=Time(sec=t // 1_000_000_000, nanosec=t % 1_000_000_000)))
+        return bool(recorder_time) and recorder_time[-1] >= t
+
+    for k, t in enumerate(published):
+        probe.spin_until(lambda t=t: recorder_clock_at(t), 30.0, f"the recorder's clock at {t}")
         samples.publish(sample(k))
-    assert samples.wait_for_all_acked(Duration(seconds=10))
+        assert samples.wait_for_all_acked(Duration(seconds=10))
     assert recorder.stop() == 0, recorder.log_path.read_text(errors="replace")
     with AnyReader([bag], default_typestore=our_typestore()) as reader:
         times = [t for _, t, _ in reader.messages()]
     assert len(times) == 5
-    assert all(sim_ns <= t < sim_ns + 1_000_000_000 for t in times), times
+    # Sample k was received when the recorder's clock was at published[k] or later (the next
+    # /clock can be taken first), never at the node's wall time.
+    assert all(t >= p for t, p in zip(times, published, strict=True)), times
+    assert all(t <= published[-1] for t in times), times
 
 
 def big_table(trial: int) -> FeedforwardTable:
