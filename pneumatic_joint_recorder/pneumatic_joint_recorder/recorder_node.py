@@ -51,8 +51,10 @@ import signal
 import sys
 import threading
 import time
+import traceback
 from datetime import datetime
 from pathlib import Path
+from typing import NoReturn
 
 import rclpy
 from rclpy.event_handler import QoSSubscriptionMatchedInfo, SubscriptionEventCallbacks
@@ -76,7 +78,7 @@ from pneumatic_joint_recorder.bag_writer import (
 )
 from pneumatic_joint_recorder.recorder_parameters import recorder_parameters
 from pneumatic_joint_runtime.diagnostics import ERROR, OK, Diagnostics, Status
-from pneumatic_joint_runtime.node_main import STOP_SIGNALS
+from pneumatic_joint_runtime.node_main import STOP_SIGNALS, teardown
 from pneumatic_joint_runtime.ros_parameters import declare_parameters
 from pneumatic_joint_runtime.steady_timer import steady_timer
 
@@ -331,7 +333,7 @@ class RecorderNode(Node):
         return self.bag_path
 
 
-def main(args=None) -> int:
+def main(args=None) -> NoReturn:
     stop = threading.Event()
     stopped_at: list[int] = []
     node = None
@@ -346,7 +348,8 @@ def main(args=None) -> int:
     # Our own handlers: rclpy's would shut the context down (and raise in spin) before the bag
     # is closed; here SIGINT only ends the spin loop and the bag is closed below.
     rclpy.init(args=args, signal_handler_options=SignalHandlerOptions.NO)
-    previous = {sig: signal.signal(sig, on_signal) for sig in STOP_SIGNALS}
+    for sig in STOP_SIGNALS:
+        signal.signal(sig, on_signal)
     code = 0
     try:
         node = RecorderNode()
@@ -367,6 +370,9 @@ def main(args=None) -> int:
     except (ValueError, BagWriterError, FileExistsError, OSError) as exc:
         print(f"recorder: {exc}", file=sys.stderr)
         code = 2
+    except BaseException:
+        traceback.print_exc()
+        code = 1
     finally:
         if node is not None:
             path = node.close()
@@ -377,11 +383,7 @@ def main(args=None) -> int:
                 node.get_logger().error(f"bag {path} ({count} messages, incomplete: "
                                         f"{node.failure.reason})")
                 code = STORAGE_FAILED_EXIT_CODE
-            node.destroy_node()
-        rclpy.try_shutdown()
-        for sig, handler in previous.items():
-            signal.signal(sig, handler)
-    return code
+        teardown(node, code)  # the bag is closed: end the process within a bounded time
 
 
 if __name__ == "__main__":
