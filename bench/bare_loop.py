@@ -17,6 +17,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pneumatic_joint_bringup.processes import dies_with_parent
 from pneumatic_joint_runtime.realtime_loop import RealtimeLoop, make_process_realtime
 from pneumatic_joint_runtime.realtime_parameters import realtime_parameters
 
@@ -26,7 +27,7 @@ class BareLoop:
 
     def __init__(self, seconds: float) -> None:
         self._proc = subprocess.Popen([sys.executable, "-m", "bench.bare_loop", str(seconds)],
-                                      stdout=subprocess.PIPE,
+                                      stdout=subprocess.PIPE, preexec_fn=dies_with_parent(),
                                       cwd=Path(__file__).resolve().parents[1])
 
     def periods(self) -> np.ndarray:

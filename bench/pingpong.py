@@ -17,13 +17,15 @@ from rclpy.executors import ExternalShutdownException, SingleThreadedExecutor
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_msgs.msg import UInt64
 
+from pneumatic_joint_bringup.processes import dies_with_parent
+
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 
 
 def ping_pong_rate(context, seconds: float) -> float:
     """Round trips per second between this process and a pong process."""
     pong = subprocess.Popen([sys.executable, "-m", "bench.pingpong"], env=os.environ.copy(),
-                            cwd=Path(__file__).resolve().parents[1])
+                            preexec_fn=dies_with_parent(), cwd=Path(__file__).resolve().parents[1])
     node = rclpy.create_node("bench_ping", context=context)
     executor = SingleThreadedExecutor(context=context)
     executor.add_node(node)

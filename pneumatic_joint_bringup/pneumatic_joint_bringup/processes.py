@@ -3,18 +3,44 @@
 ``ros2`` and ``launch`` are not available from PyPI, so the experiment, the demo and the
 integration tests start the installed executables (``<prefix>/lib/<pkg>/<exe>``) directly,
 with ``--ros-args``, and stop them with SIGINT, so that each node shuts down cleanly (a bag
-closed, a realtime plant's valves left closed).
+closed, a realtime plant's valves left closed). Every process started here ends with the tool
+or test that started it: if that dies (killed, crashed), the kernel sends its children SIGTERM,
+which stops a node as cleanly as SIGINT, so no orphan stays on the ROS domain to mix into the
+next run there.
 """
 
 from __future__ import annotations
 
+import ctypes
 import os
 import signal
 import subprocess
 import time
+from collections.abc import Callable
 from pathlib import Path
 
 from ament_index_python.packages import get_package_prefix
+
+_PR_SET_PDEATHSIG = 1
+_LIBC = ctypes.CDLL(None, use_errno=True)
+
+
+def dies_with_parent(niceness: int = 0) -> Callable[[], None]:
+    """A ``preexec_fn`` for :class:`subprocess.Popen`: the child gets SIGTERM when its parent ends.
+
+    The kernel sends it when the thread that started the child ends, so start children from a
+    thread that lives as long as they do (the main thread). A parent that ended before the child
+    could ask ends the child at once. ``niceness`` is added to the child's nice value.
+    """
+    parent = os.getpid()
+
+    def preexec() -> None:
+        _LIBC.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+        if os.getppid() != parent:
+            os._exit(1)
+        if niceness:
+            os.nice(niceness)
+    return preexec
 
 
 def executable(package: str, name: str) -> Path:
@@ -62,7 +88,7 @@ class NodeProcess:
         self.proc = subprocess.Popen(cmd, stdout=self._log, stderr=subprocess.STDOUT,
                                      stdin=subprocess.DEVNULL, env=os.environ.copy(),
                                      start_new_session=True,
-                                     preexec_fn=(lambda: os.nice(niceness)) if niceness else None)
+                                     preexec_fn=dies_with_parent(niceness))
 
     @property
     def pid(self) -> int:
