@@ -8,7 +8,8 @@ from pathlib import Path
 
 import rclpy
 
-from pneumatic_joint_bringup.stack import JointStack, StackClient, own_domain
+from pneumatic_joint_bringup.domain import own_domain
+from pneumatic_joint_bringup.stack import JointStack, StackClient
 from pneumatic_joint_msgs.srv import RunTrajectory
 
 

@@ -22,6 +22,7 @@ import sys
 import time
 from pathlib import Path
 
+from pneumatic_joint_bringup.domain import own_domain
 from pneumatic_joint_bringup.experiment import (
     aborted_note,
     add_tuning_options,
@@ -43,7 +44,7 @@ from pneumatic_joint_bringup.offline import robot_cycle
 from pneumatic_joint_bringup.report.bag_reader import load_trials_from_bag
 from pneumatic_joint_bringup.report.markdown import write_report
 from pneumatic_joint_bringup.report.robot_report import write_robot_report
-from pneumatic_joint_bringup.stack import own_domain, run_stack
+from pneumatic_joint_bringup.stack import run_stack
 from pneumatic_joint_description.profile import load_profile
 from pneumatic_joint_ilc.law_config import DEFAULT_LAW, LAW_DEFAULTS
 from pneumatic_joint_ilc.robot_learning import joint_table_dir

@@ -142,7 +142,8 @@ def run(config: ExperimentConfig, args: argparse.Namespace) -> dict:
         if result["convergence_note"]:
             print(f"experiment: warning: {result['convergence_note']}", file=sys.stderr)
         return result
-    from pneumatic_joint_bringup.stack import own_domain, run_stack
+    from pneumatic_joint_bringup.domain import own_domain
+    from pneumatic_joint_bringup.stack import run_stack
 
     with tempfile.TemporaryDirectory(prefix="ilc_tables_") as fresh, own_domain():
         log_dir = args.log_dir or Path(fresh) / "logs"
@@ -157,7 +158,8 @@ def run_robot(config: ExperimentConfig, args: argparse.Namespace) -> dict:
     if config.mode == "offline":
         return run_robot_offline(config, robot, resolve_robot_trajectory(config, robot),
                                  print_robot_trial)
-    from pneumatic_joint_bringup.stack import own_domain, run_stack
+    from pneumatic_joint_bringup.domain import own_domain
+    from pneumatic_joint_bringup.stack import run_stack
 
     with tempfile.TemporaryDirectory(prefix="ilc_tables_") as fresh, own_domain():
         log_dir = args.log_dir or Path(fresh) / "logs"

@@ -6,18 +6,15 @@ it through the ``run_trajectory`` service.
 
 from __future__ import annotations
 
-import contextlib
 import hashlib
-import os
 import re
 import time
-from collections.abc import Callable, Iterator
+from collections.abc import Callable
 from dataclasses import asdict
 from pathlib import Path
 
 import rclpy
 import yaml
-from domain_coordinator import domain_id
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
@@ -111,30 +108,6 @@ class JointStack:
         order = [p for p in self.processes if p.name != "recorder"] + \
                 [p for p in self.processes if p.name == "recorder"]
         return {p.name: p.stop() for p in order}
-
-
-@contextlib.contextmanager
-def own_domain() -> Iterator[int]:
-    """A ROS domain no other process on this machine uses, for the duration of the block.
-
-    It is set in the environment that the node processes inherit; after the block the environment
-    is as it was.
-    """
-    before = {key: os.environ.get(key)
-              for key in ("ROS_DOMAIN_ID", "ROS_AUTOMATIC_DISCOVERY_RANGE")}
-    with domain_id() as domain:
-        os.environ["ROS_DOMAIN_ID"] = str(domain)
-        # tools/ros_env.sh sets the loopback-only Fast DDS profile (and SUBNET, so that
-        # rmw_fastrtps keeps it); without it, at least stay on this machine.
-        os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
-        try:
-            yield domain
-        finally:
-            for key, value in before.items():
-                if value is None:
-                    os.environ.pop(key, None)
-                else:
-                    os.environ[key] = value
 
 
 def write_gains(config: ExperimentConfig, log_dir: Path) -> Path:

@@ -7,7 +7,7 @@ import os
 import pytest
 import rclpy
 
-from pneumatic_joint_bringup.stack import own_domain
+from pneumatic_joint_bringup.domain import own_domain
 from ros_harness import INSTALL, NodeProcess, TestNode, new_context
 
 pytestmark = pytest.mark.integration

@@ -45,9 +45,10 @@ from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_typestore
 from std_srvs.srv import Trigger
 
+from pneumatic_joint_bringup.domain import own_domain
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.processes import NodeProcess
-from pneumatic_joint_bringup.stack import JointStack, StackClient, own_domain, recorder_connected
+from pneumatic_joint_bringup.stack import JointStack, StackClient, recorder_connected
 from pneumatic_joint_control.trajectory_request import from_request
 from pneumatic_joint_description.profile import load_profile
 from pneumatic_joint_ilc.table_store import TableRecord, TableStore
