@@ -18,7 +18,10 @@ import time
 from pathlib import Path
 
 import pytest
+import rclpy
+from rclpy.node import Node
 
+from pneumatic_joint_bringup.domain import own_domain, participant_ports
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.stack import JointStack, StackClient, run_request
 
@@ -126,3 +129,20 @@ def test_a_node_ends_when_the_tool_that_started_it_is_killed(ros_domain, tmp_pat
             parent.wait()
     # It was stopped, not killed: its deactivate ran and logged what the driver counted.
     assert "done with the safe input" in log.read_text(errors="replace")
+
+
+def test_a_domain_with_a_participant_on_it_is_not_taken(ros_domain):
+    """A participant that reserved nothing (as a node left over from a killed run) keeps its
+    domain from being handed out."""
+    with own_domain() as free:
+        pass  # the domain a tool would take now
+    context = rclpy.Context()
+    rclpy.init(context=context, domain_id=free)
+    squatter = Node("squatter", context=context)
+    try:
+        assert participant_ports(free), "the participant's discovery port is not seen"
+        with own_domain() as taken:
+            assert taken != free
+    finally:
+        squatter.destroy_node()
+        rclpy.shutdown(context=context)
