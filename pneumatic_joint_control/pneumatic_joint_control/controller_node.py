@@ -67,6 +67,7 @@ from pneumatic_joint_runtime.steady_timer import steady_timer
 from pneumatic_joint_runtime.topic_qos import (
     LATCHED_QOS,
     LATCHED_SUBSCRIPTION_QOS,
+    SERVICE_QOS,
     STREAM_PUBLISHER_QOS,
     TRIAL_QOS,
 )
@@ -129,13 +130,14 @@ class ControllerNode(ManagedNode):
                 p["realtime_priority"], p["timing_report_period"])
         self.create_subscription(self.TABLE, self.TABLE_TOPIC, self._on_table,
                                  LATCHED_SUBSCRIPTION_QOS)
-        self.create_service(RunTrajectory, "run_trajectory", self._on_run)
+        self.create_service(RunTrajectory, "run_trajectory", self._on_run,
+                            qos_profile=SERVICE_QOS)
         self.run_action = self._run_action()
         self._last_abort: str | None = None  # why the last run was aborted, until the next
         diagnostics = Diagnostics(self, self.hardware_id)
         diagnostics.add("plant", self.driver.status)
         diagnostics.add("run", self._run_status)
-        self.create_service(Trigger, "~/stop", self._on_stop)
+        self.create_service(Trigger, "~/stop", self._on_stop, qos_profile=SERVICE_QOS)
         # A second plant, controller or ILC on this stack's topics (a node started twice, two
         # stacks in one namespace) would drive or teach the joint twice: looked for in the graph
         # and reported loudly (an error in the log, a warning in run_trajectory's answer).
@@ -260,6 +262,9 @@ class ControllerNode(ManagedNode):
             (None, what runs) or (the reason it does not start, "").
         """
         reason = self._check_request(request)
+        if reason is None:  # cheap first: a flood of calls during a run builds nothing
+            with self.driver.lock:
+                reason = self._refusal()
         traj = None
         if reason is None:
             try:

@@ -24,6 +24,7 @@ from rclpy.task import Future
 from pneumatic_joint_msgs.action import RunTrajectory
 from pneumatic_joint_msgs.msg import RunEvent, TrialResult
 from pneumatic_joint_msgs.srv import RunTrajectory as RunTrajectoryService
+from pneumatic_joint_runtime.topic_qos import SERVICE_QOS
 
 #: The goal's fields that are the service's request fields.
 REQUEST_FIELDS = tuple(RunTrajectoryService.Request.get_fields_and_field_types())
@@ -56,7 +57,10 @@ class RunAction:
         self._goal: _Goal | None = None
         self._server = ActionServer(node, RunTrajectory, "run_trajectory", self._execute,
                                     goal_callback=lambda _goal: GoalResponse.ACCEPT,
-                                    cancel_callback=self._on_cancel)
+                                    cancel_callback=self._on_cancel,
+                                    goal_service_qos_profile=SERVICE_QOS,
+                                    result_service_qos_profile=SERVICE_QOS,
+                                    cancel_service_qos_profile=SERVICE_QOS)
 
     def trial_ended(self, result: TrialResult) -> None:
         """A trial's result (any thread): feedback of the goal whose run it is."""

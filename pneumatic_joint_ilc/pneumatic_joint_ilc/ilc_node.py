@@ -54,7 +54,12 @@ from pneumatic_joint_runtime.node_main import run_node
 from pneumatic_joint_runtime.package_files import resolve_path
 from pneumatic_joint_runtime.ros_parameters import declare_parameters
 from pneumatic_joint_runtime.steady_timer import steady_timer
-from pneumatic_joint_runtime.topic_qos import LATCHED_QOS, LATCHED_SUBSCRIPTION_QOS, TRIAL_QOS
+from pneumatic_joint_runtime.topic_qos import (
+    LATCHED_QOS,
+    LATCHED_SUBSCRIPTION_QOS,
+    SERVICE_QOS,
+    TRIAL_QOS,
+)
 
 #: s wall: how long the followed controller may be silent before another's run start is
 #: taken while both publish: longer than its pauses within a run (a rest, the wait for a
@@ -110,7 +115,7 @@ class IlcNode(ManagedNode):
                                          "controller message", self.get_logger())
         self._candidate: RunEvent | None = None  # another controller's start, not yet taken
         self.table_pub = self.create_publisher(self.TABLE, self.TABLE_TOPIC, LATCHED_QOS)
-        self.create_service(ForgetTable, "forget_table", self._on_forget)
+        self.create_service(ForgetTable, "forget_table", self._on_forget, qos_profile=SERVICE_QOS)
         self._store_problem: str | None = None  # the last persistence failure, until a success
         self._last_trial: tuple[int, float, str | None] | None = None  # trial, e_max, not why
         self._not_learned = 0  # trials of this run not learned from

@@ -1,6 +1,6 @@
 """QoS of the stack's topics: one definition for every node and client that uses them."""
 
-from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
+from rclpy.qos import DurabilityPolicy, HistoryPolicy, QoSProfile, ReliabilityPolicy
 
 # The 1 kHz streams (/plant_state, /valve_command, /joint_states, /clock). A reliable writer
 # keeps its last `depth` samples to re-send to a reader that lost some. Loop partners are never
@@ -23,3 +23,7 @@ LATCHED_QOS = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
 # them cannot displace the one of the run; a late subscriber still gets the latest one.
 LATCHED_SUBSCRIPTION_QOS = QoSProfile(depth=100, reliability=ReliabilityPolicy.RELIABLE,
                                       durability=DurabilityPolicy.TRANSIENT_LOCAL)
+# The services and the action a user calls (run_trajectory, stop, forget_table, reset): every
+# request is kept until it is answered (ROS's default keeps the last 10, so a burst of calls
+# lost all but those). A client that keeps its own responses the same way gets every answer.
+SERVICE_QOS = QoSProfile(history=HistoryPolicy.KEEP_ALL, reliability=ReliabilityPolicy.RELIABLE)

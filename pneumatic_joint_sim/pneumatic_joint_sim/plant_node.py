@@ -43,7 +43,7 @@ from pneumatic_joint_runtime.managed_node import ManagedNode
 from pneumatic_joint_runtime.node_main import run_node
 from pneumatic_joint_runtime.realtime_driver import RealtimePlantDriver
 from pneumatic_joint_runtime.ros_parameters import declare_parameters
-from pneumatic_joint_runtime.topic_qos import STREAM_PUBLISHER_QOS
+from pneumatic_joint_runtime.topic_qos import SERVICE_QOS, STREAM_PUBLISHER_QOS
 from pneumatic_joint_sim.plant_parameters import plant_parameters
 from pneumatic_joint_sim.sensor_noise import NoiseLevels
 from pneumatic_joint_sim.simulator import PlantSimulator
@@ -93,7 +93,7 @@ class PlantNode(ManagedNode):
             self.driver = RealtimePlantDriver(
                 self, self, self.COMMAND, self.COMMAND_TOPIC, self.dt, self._command_timeout,
                 p["command_delay_steps"], p["realtime_priority"], p["timing_report_period"])
-        self.create_service(Trigger, "~/reset", self._on_reset)
+        self.create_service(Trigger, "~/reset", self._on_reset, qos_profile=SERVICE_QOS)
         Diagnostics(self, self.hardware_id).add("stepping", self.driver.status)
         self.get_logger().info(
             f"plant {what} in {self.mode} mode at {p['rate_hz']:.0f} Hz, "

@@ -10,6 +10,8 @@ from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.stack import JointStack, StackClient
 from pneumatic_joint_msgs.action import RunTrajectory
 from pneumatic_joint_msgs.msg import RunEvent
+from pneumatic_joint_msgs.srv import RunTrajectory as RunTrajectoryService
+from pneumatic_joint_runtime.topic_qos import SERVICE_QOS
 
 pytestmark = pytest.mark.integration
 
@@ -91,3 +93,34 @@ def test_a_goal_that_cannot_start_is_aborted_with_the_reason(action_stack):
     client.spin_until(done.done, 30, "the goal's result")
     assert done.result().status == GoalStatus.STATUS_ABORTED
     assert "repetitions must be at least 1" in done.result().result.message
+
+
+def test_a_flood_of_calls_and_goals_during_a_run_gets_every_answer(action_stack):
+    """1,000 service calls and 100 goals in a burst while a run is in progress: each is
+    answered (refused: the run goes on), none is lost in a queue."""
+    client, action = action_stack
+    running = send(client, action, goal(100, learning=False), [])
+    service = client.node.create_client(RunTrajectoryService, "run_trajectory",
+                                        qos_profile=SERVICE_QOS)
+    flooder = ActionClient(client.node, RunTrajectory, "run_trajectory",
+                           goal_service_qos_profile=SERVICE_QOS,
+                           result_service_qos_profile=SERVICE_QOS,
+                           cancel_service_qos_profile=SERVICE_QOS)
+    assert service.wait_for_service(timeout_sec=30) and flooder.wait_for_server(timeout_sec=30)
+    request = RunTrajectoryService.Request(preset="rest_move", repetitions=1)
+    calls = [service.call_async(request) for _ in range(1000)]
+    goals = [flooder.send_goal_async(goal(1)) for _ in range(100)]
+    client.spin_until(lambda: all(f.done() for f in calls + goals), 180,
+                      "an answer to every call and goal")
+    assert all(not f.result().accepted and "in progress" in f.result().message for f in calls)
+    handles = [f.result() for f in goals]
+    results = [h.get_result_async() for h in handles if h.accepted]
+    client.spin_until(lambda: all(r.done() for r in results), 60, "every goal's result")
+    assert all(r.result().status == GoalStatus.STATUS_ABORTED
+               and "in progress" in r.result().result.message for r in results)
+    # The run in progress was not disturbed by any of it.
+    assert running.status == GoalStatus.STATUS_EXECUTING
+    canceled = running.cancel_goal_async()
+    client.spin_until(canceled.done, 30, "the cancel's answer")
+    flooder.destroy()
+    client.node.destroy_client(service)
