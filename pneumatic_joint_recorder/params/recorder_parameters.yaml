@@ -1,8 +1,9 @@
 # Parameters of the recorder node, in generate_parameter_library's schema
 # (pneumatic_joint_runtime.parameter_schema). storage_preset's default and allowed values are
 # the bag writer's (DEFAULT_STORAGE_PRESET, STORAGE_PRESETS of
-# pneumatic_joint_recorder.bag_writer): pneumatic_joint_recorder.recorder_parameters supplies
-# them.
+# pneumatic_joint_recorder.bag_writer), the default topics the stack's (STACK_TOPIC_TYPES of
+# pneumatic_joint_recorder.stack_topics, which gives each its type):
+# pneumatic_joint_recorder.recorder_parameters supplies them.
 recorder:
   output:
     type: string
@@ -13,12 +14,8 @@ recorder:
     read_only: true
   topics:
     type: string_array
-    # The topics of one joint stack and of a robot's (relative: they follow the node's
-    # namespace) and /clock.
-    default_value: [plant_state, valve_command, joint_states, trial_sample, trial_result,
-                    feedforward_table, run_event, loop_timing, robot_state,
-                    robot_valve_command, robot_trial_sample, robot_trial_result,
-                    robot_feedforward_table, /clock]
+    # Default: the topics of one joint stack and of a robot's (relative: they follow the
+    # node's namespace) and /clock.
     description: >-
       Topics to record; relative names are resolved in the node's namespace (and remapped).
     read_only: true

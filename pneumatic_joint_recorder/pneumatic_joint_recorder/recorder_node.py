@@ -9,6 +9,12 @@ is written by :class:`~pneumatic_joint_recorder.bag_writer.Rosbag2McapWriter` in
   ``discovery_period`` s of steady time (also under ``use_sim_time``, whether ``/clock`` runs
   or not, as ``ros2 bag record --use-sim-time`` subscribes), so topics that appear later are
   picked up.
+- Types: a stack topic (:data:`~pneumatic_joint_recorder.stack_topics.STACK_TOPIC_TYPES`, by
+  name) is recorded with the stack's type only, whichever publisher appeared first; a
+  publisher of another type on it is warned about (log and ``/diagnostics`` WARN) and not
+  subscribed to. Another topic is recorded with the type of its publishers when first seen
+  (several types then: not recorded, warned); a publisher of another type appearing later is
+  warned about and not recorded.
 - Each subscription is raw (``raw=True``): the CDR bytes go into the bag unchanged. Its QoS
   follows the publishers' offers like rosbag2's ``adapt_request_to_offers``: reliable when all
   publishers are reliable, transient local when all are (``feedforward_table``: a late recorder
@@ -37,8 +43,8 @@ is written by :class:`~pneumatic_joint_recorder.bag_writer.Rosbag2McapWriter` in
   the code that the bag is incomplete.
 - Exit codes: 0 the bag is complete; 2 it could not be started (a bad parameter, the bag
   directory exists or cannot be created); 3 the storage refused a write (above).
-- ``/diagnostics``: the recording (messages written, topics recorded; ERROR once the storage
-  refused a write).
+- ``/diagnostics``: the recording (messages written, topics recorded; WARN while a publisher of
+  another type is on a wanted topic, ERROR once the storage refused a write).
 - The bag path comes only from the ``output`` parameter, never from a message. Parameters:
   ``recorder_parameters`` (docs/parameters.md).
 """
@@ -77,7 +83,8 @@ from pneumatic_joint_recorder.bag_writer import (
     type_description_hash,
 )
 from pneumatic_joint_recorder.recorder_parameters import recorder_parameters
-from pneumatic_joint_runtime.diagnostics import ERROR, OK, Diagnostics, Status
+from pneumatic_joint_recorder.stack_topics import stack_type
+from pneumatic_joint_runtime.diagnostics import ERROR, OK, WARN, Diagnostics, Status
 from pneumatic_joint_runtime.node_main import STOP_SIGNALS, teardown
 from pneumatic_joint_runtime.ros_parameters import declare_parameters
 from pneumatic_joint_runtime.steady_timer import steady_timer
@@ -130,7 +137,12 @@ class RecorderNode(Node):
     def __init__(self) -> None:
         super().__init__("recorder")
         p = declare_parameters(self, recorder_parameters())
-        self.topics = list(dict.fromkeys(self.resolve_topic_name(t) for t in p["topics"]))
+        # Each wanted topic's full name and the stack's type of it (None: not a stack topic).
+        self.expected: dict[str, str | None] = {}
+        for name in p["topics"]:
+            resolved = self.resolve_topic_name(name)
+            self.expected.setdefault(resolved, stack_type(name, resolved))
+        self.topics = list(self.expected)
         self.queue_depth = p["queue_depth"]
         output = Path(p["output"]) if p["output"] else default_bag_path()
         self.writer = Rosbag2McapWriter(
@@ -138,6 +150,9 @@ class RecorderNode(Node):
             max_bag_size_bytes=round(p["max_bag_size_mb"] * 1e6))
         self.bag_path = self.writer.path
         self._recorded: dict[str, object] = {}
+        self._recorded_types: dict[str, str] = {}
+        # Per wanted topic, the types of its publishers that are not recorded (last discovery).
+        self._foreign: dict[str, list[str]] = {}
         self._warned: set[tuple[str, str]] = set()
         # Under use_sim_time a message's log time is the node clock's (/clock) at receipt, as
         # `ros2 bag record --use-sim-time` writes it; the stop cut-off stays on wall time.
@@ -154,12 +169,20 @@ class RecorderNode(Node):
             raise
 
     def _bag_status(self) -> Status:
-        """The diagnostics of the recording: ERROR once the storage refused a write."""
+        """The diagnostics of the recording.
+
+        WARN while a wanted topic has a publisher of a type not recorded, ERROR once the
+        storage refused a write.
+        """
         values = {"bag": str(self.bag_path), "messages": self.writer.message_count,
                   "topics_recorded": len(self._recorded), "topics_wanted": len(self.topics)}
         if self.failure is not None:
             return Status(ERROR, f"recording stopped, the bag holds what is on disk: "
                                  f"{self.failure.reason}", values)
+        if self._foreign:
+            others = "; ".join(f"{topic} {', '.join(names)}"
+                               for topic, names in self._foreign.items())
+            return Status(WARN, f"publishers of types not recorded: {others}", values)
         return Status(OK, f"recording {len(self._recorded)} of {len(self.topics)} topics",
                       values)
 
@@ -170,25 +193,57 @@ class RecorderNode(Node):
             self.get_logger().warning(text)
 
     def discover(self) -> None:
-        """Subscribe to every wanted topic that has a publisher now."""
+        """Subscribe to every wanted topic that has a publisher of the type to record now."""
         types = dict(self.get_topic_names_and_types())
+        foreign: dict[str, list[str]] = {}
         for topic in self.topics:
             if self.failure is not None:
                 return
             if topic not in types:
                 continue
-            publishers = self.get_publishers_info_by_topic(topic)
+            by_type: dict[str, list] = {}
+            for info in self.get_publishers_info_by_topic(topic):
+                by_type.setdefault(info.topic_type, []).append(info)
+            if not by_type:
+                continue
+            type_name = self._type_to_record(topic, sorted(by_type))
+            others = sorted(set(by_type) - {type_name})
+            if others:
+                foreign[topic] = others
+                self._warn_foreign(topic, type_name, others)
+            if type_name not in by_type:
+                continue
             if topic in self._recorded:
-                self._check_new_publishers(topic, publishers)
-                continue
-            if not publishers:
-                continue
-            names = sorted({info.topic_type for info in publishers})
-            if len(names) != 1:
-                self._warn_once(topic, "types", f"{topic}: publishers of several types {names}, "
-                                "not recorded")
-                continue
-            self._subscribe(topic, names[0], publishers)
+                self._check_new_publishers(topic, by_type[type_name])
+            else:
+                self._subscribe(topic, type_name, by_type[type_name])
+        self._foreign = foreign
+
+    def _type_to_record(self, topic: str, names: list[str]) -> str | None:
+        """The type ``topic`` is (to be) recorded with, its publishers being of ``names``.
+
+        The stack's type for a stack topic; else the type recorded, or the one type of the
+        publishers first seen (None for several: not recorded).
+        """
+        if self.expected[topic] is not None:
+            return self.expected[topic]
+        if topic in self._recorded_types:
+            return self._recorded_types[topic]
+        return names[0] if len(names) == 1 else None
+
+    def _warn_foreign(self, topic: str, type_name: str | None, others: list[str]) -> None:
+        if type_name is None:
+            self._warn_once(topic, "types", f"{topic}: publishers of several types {others}, "
+                            "not recorded")
+            return
+        for name in others:
+            if self.expected[topic] is not None:
+                text = f"{topic}: a publisher of {name}, not of the stack's {type_name}: " \
+                       "not recorded"
+            else:
+                text = f"{topic}: a publisher of {name} appeared; the topic is recorded as " \
+                       f"{type_name}, the other type is not"
+            self._warn_once(topic, f"type {name}", text)
 
     def _subscribe(self, topic: str, type_name: str, publishers) -> None:
         try:
@@ -220,6 +275,7 @@ class RecorderNode(Node):
         self._recorded[topic] = self.create_subscription(
             msg_type, topic, functools.partial(self._on_message, topic), qos, raw=True,
             event_callbacks=matched)
+        self._recorded_types[topic] = type_name
         self.get_logger().info(
             f"recording {topic} [{type_name}] ({ReliabilityPolicy(qos.reliability).name.lower()}"
             f", {DurabilityPolicy(qos.durability).name.lower()})")

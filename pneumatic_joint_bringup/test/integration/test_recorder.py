@@ -26,20 +26,23 @@ from functools import reduce
 from pathlib import Path
 
 import pytest
+import rclpy
 import yaml
 from ament_index_python.packages import get_package_share_directory
 from builtin_interfaces.msg import Time
-from diagnostic_msgs.msg import DiagnosticArray
+from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
 from mcap.exceptions import EndOfFile
 from mcap.reader import NonSeekingReader, make_reader
 from mcap_ros2.decoder import DecoderFactory
 from rclpy.duration import Duration
+from rclpy.node import Node
 from rclpy.qos import DurabilityPolicy, QoSProfile, ReliabilityPolicy
 from rosbags.highlevel import AnyReader
 from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from rosgraph_msgs.msg import Clock
 from sensor_msgs.msg import JointState
 from small_filesystem import mounted_tmpfs
+from std_msgs.msg import String
 
 from pneumatic_joint_bringup.processes import NodeProcess
 from pneumatic_joint_bringup.stack import recorder_connected
@@ -52,6 +55,7 @@ from pneumatic_joint_msgs.msg import (
     ValveCommand,
 )
 from pneumatic_joint_recorder.recorder_node import STORAGE_FAILED_EXIT_CODE
+from ros_harness import new_context
 
 pytestmark = pytest.mark.integration
 
@@ -404,6 +408,64 @@ def test_recorder_follows_its_namespace(launch, probe, tmp_path):
     with AnyReader([bag], default_typestore=our_typestore()) as reader:
         ks = [reader.deserialize(raw, c.msgtype).k for c, _, raw in reader.messages()]
     assert ks == list(range(5))
+
+
+@pytest.fixture
+def other_participant(ros_domain):
+    """A node of its own DDS participant: one participant cannot have a topic of two types."""
+    context = new_context(ros_domain)
+    node = Node("other_participant", context=context)
+    yield node
+    node.destroy_node()
+    rclpy.shutdown(context=context)
+
+
+def test_a_stack_topic_is_recorded_with_the_stacks_type_only(launch, probe, other_participant,
+                                                             tmp_path):
+    """A ``std_msgs/String`` publisher on plant_state before the plant: the recorder warns (log
+    and /diagnostics WARN) and does not subscribe to it; once the plant runs, the bag holds its
+    PlantStates and no String."""
+    bag = tmp_path / "typed_bag"
+    levels: list[bytes] = []
+    probe.node.create_subscription(
+        DiagnosticArray, "/diagnostics",
+        lambda msg: levels.extend(s.level for s in msg.status if s.name == "recorder: bag"), 100)
+    strings = other_participant.create_publisher(String, "plant_state", RELIABLE)
+
+    def string_published() -> bool:
+        strings.publish(String(data="not a plant state"))
+        return True
+
+    recorder = launch("pneumatic_joint_recorder", "recorder",
+                      params={"output": str(bag), "discovery_period": 0.2})
+    warning = ("/plant_state: a publisher of std_msgs/msg/String, not of the stack's "
+               "pneumatic_joint_msgs/msg/PlantState: not recorded")
+    probe.spin_until(lambda: string_published() and warning in recorder.output()
+                     and levels and levels[-1] == DiagnosticStatus.WARN, 30.0,
+                     "the recorder's warning about the String publisher")
+    assert not recorder_subscribed(probe, "/plant_state")
+
+    plant = launch("pneumatic_joint_sim", "plant", params={"mode": "lockstep"})
+    states: list[PlantState] = []
+    probe.node.create_subscription(PlantState, "plant_state", states.append, RELIABLE)
+    probe.spin_until(lambda: string_published()
+                     and recorder_connected(recorder, ["/plant_state"]), 30.0,
+                     "the recorder to connect to the plant")
+    seen = len(states)
+    probe.spin_until(lambda: string_published() and len(states) >= seen + 3, 30.0,
+                     "the plant's states after the recorder connected")
+    assert strings.get_subscription_count() == 0  # nobody takes the Strings
+    assert plant.stop() == 0, plant.output()
+    assert recorder.stop() == 0, recorder.output()
+    assert recorder.output().count(warning) == 1, recorder.output()
+
+    with AnyReader([bag], default_typestore=our_typestore()) as reader:
+        types = {c.topic: c.msgtype for c in reader.connections}
+        steps = [reader.deserialize(raw, c.msgtype).step
+                 for c, _, raw in reader.messages() if c.topic == "/plant_state"]
+    assert types["/plant_state"] == "pneumatic_joint_msgs/msg/PlantState"
+    assert "std_msgs/msg/String" not in types.values()
+    assert steps and set(steps) == {0}  # the lockstep plant's first state, repeated
 
 
 def test_under_use_sim_time_the_log_times_are_clock_times(launch, probe, tmp_path):
