@@ -11,9 +11,10 @@ import time
 from pathlib import Path
 
 from bench.benchmark import Benchmark, Goal
+from pneumatic_joint_bringup.domain import own_domain
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig, resolve_robot_trajectory
 from pneumatic_joint_bringup.offline import run_robot_offline
-from pneumatic_joint_bringup.stack import own_domain, run_stack
+from pneumatic_joint_bringup.stack import run_stack
 
 ROBOT = "cobot6"
 TRIALS = 20
