@@ -27,6 +27,7 @@ from pneumatic_joint_bringup.experiment import (
     aborted_note,
     add_tuning_options,
     add_watchdog_option,
+    foreign_note,
     print_robot_trial,
     print_trial,
     watchdog_timeout,
@@ -119,7 +120,7 @@ def main(argv=None) -> int:
                                 else list(DEMO_TOPICS), live_view=args.live_view)
     result = report(config, tid, trials, wall_time_s=round(time.monotonic() - started, 1))
     (run_dir / "report.json").write_text(json.dumps(result, indent=2) + "\n")
-    note = aborted_note(len(trials), config.trials, run_dir / "logs")
+    notes = _notes(trials, config.trials, run_dir / "logs")
     if trials:  # a run aborted before its first trial ended has nothing to plot
         markdown = write_report(load_trials_from_bag(run_dir / "bag"), run_dir,
                                 title=f"ILC demo: {config.law} law, {config.mode}")
@@ -127,12 +128,12 @@ def main(argv=None) -> int:
         print(f"demo: e_max {first['e_max_deg']:.4f} deg (trial {first['trial']}) -> "
               f"{last['e_max_deg']:.4f} deg (trial {last['trial']}), "
               f"{time.monotonic() - started:.0f} s")
-    if note is not None:
+    for note in notes:
         print(f"demo: {note}")
     print(f"demo: bag {run_dir / 'bag'}")
     if trials:
         print(f"demo: report {markdown} (plots beside it)")
-    return 0 if note is None else 1
+    return 1 if notes else 0
 
 
 def _robot_demo(config: ExperimentConfig, robot, args, run_dir: Path, tables: Path,
@@ -155,7 +156,7 @@ def _robot_demo(config: ExperimentConfig, robot, args, run_dir: Path, tables: Pa
     result = robot_report(config, robot, tid, joint_trials,
                           wall_time_s=round(time.monotonic() - started, 1))
     (run_dir / "report.json").write_text(json.dumps(result, indent=2) + "\n")
-    note = aborted_note(len(trials), config.trials, run_dir / "logs")
+    notes = _notes(trials, config.trials, run_dir / "logs")
     if trials:
         joints = [(joint.name, load_trials_from_bag(run_dir / "bag", joint=i))
                   for i, joint in enumerate(robot.joints)]
@@ -166,9 +167,15 @@ def _robot_demo(config: ExperimentConfig, robot, args, run_dir: Path, tables: Pa
             print(f"demo: {joint.name:16s} e_max {first['e_max_deg']:.4f} deg -> "
                   f"{last['e_max_deg']:.4f} deg ({first['e_max_deg'] / last['e_max_deg']:.0f}x)")
         print(f"demo: {time.monotonic() - started:.0f} s; report {markdown}")
-    if note is not None:
+    for note in notes:
         print(f"demo: {note}")
-    return 0 if note is None else 1
+    return 1 if notes else 0
+
+
+def _notes(trials: list, wanted: int, log_dir: Path) -> list[str]:
+    """What to tell the user after the run: trials missing, foreign traffic (the exit is 1)."""
+    return [note for note in (aborted_note(len(trials), wanted, log_dir), foreign_note(trials))
+            if note is not None]
 
 
 if __name__ == "__main__":

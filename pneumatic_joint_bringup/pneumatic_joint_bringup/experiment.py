@@ -117,6 +117,21 @@ def aborted_note(ran: int, wanted: int, log_dir: Path | None) -> str | None:
             "--watchdog-ms 100 tolerates more)")
 
 
+def foreign_note(trials: list) -> str | None:
+    """What to tell the user when trials saw messages without the stack's MAC, else None.
+
+    ``trials``: the rows of ``trial_entry`` (a robot's: a list of rows per trial).
+    """
+    rows = [row for trial in trials for row in (trial if isinstance(trial, list) else [trial])]
+    foreign = {row["trial"]: row["foreign_messages"] for row in rows
+               if row.get("foreign_messages")}
+    if not foreign:
+        return None
+    return ("foreign traffic: the controller ignored messages without this stack's MAC in "
+            + ", ".join(f"trial {trial} ({count})" for trial, count in foreign.items())
+            + ": another process publishes on the stack's topics (nothing of it was taken)")
+
+
 def print_trial(entry: dict) -> None:
     print(f"trial {entry['trial']:3d}  e_max {entry['e_max_deg']:9.5f} deg  "
           f"e_rms {entry['e_rms_deg']:9.5f} deg  "
@@ -183,11 +198,13 @@ def main(argv=None) -> int:
         args.output.write_text(text + "\n")
         print(f"report: {args.output}")
     ran = len(result["joints"][0]["trials"]) if "joints" in result else len(result["trials"])
-    note = aborted_note(ran, config.trials, args.log_dir)
-    if note is not None:  # the report holds the trials that ran; the exit status says so
+    notes = [note for note in (
+        aborted_note(ran, config.trials, args.log_dir),
+        foreign_note([row for joint in result["joints"] for row in joint["trials"]]
+                     if "joints" in result else result["trials"])) if note is not None]
+    for note in notes:  # the report holds the trials that ran; the exit status says so
         print(f"experiment: {note}", file=sys.stderr)
-        return 1
-    return 0
+    return 1 if notes else 0
 
 
 if __name__ == "__main__":

@@ -168,12 +168,18 @@ def trial_entry(result, started: float) -> dict:
         result: A ``TrialResultData`` or a ``TrialResult`` message (errors in rad).
         started: The monotonic time the experiment started, s, for the elapsed time.
     """
-    return {"trial": int(result.trial), "e_max_deg": math.degrees(result.e_max),
-            "e_rms_deg": math.degrees(result.e_rms), "complete": bool(result.complete),
-            "start_error_deg": math.degrees(result.start_angle_error),
-            "start_velocity_deg_s": math.degrees(result.start_velocity),
-            "table_source": result.table_source,
-            "elapsed_s": round(time.monotonic() - started, 3)}
+    entry = {"trial": int(result.trial), "e_max_deg": math.degrees(result.e_max),
+             "e_rms_deg": math.degrees(result.e_rms), "complete": bool(result.complete),
+             "start_error_deg": math.degrees(result.start_angle_error),
+             "start_velocity_deg_s": math.degrees(result.start_velocity),
+             "table_source": result.table_source,
+             "elapsed_s": round(time.monotonic() - started, 3)}
+    # A result message counts the messages without the stack's MAC its controller refused in
+    # the trial: a row says so only when there were some (offline runs have none).
+    foreign = getattr(result, "foreign_messages", 0)
+    if foreign:
+        entry["foreign_messages"] = int(foreign)
+    return entry
 
 
 def report(config: ExperimentConfig, trajectory_id: str, trials: list[dict], **extra) -> dict:
@@ -210,6 +216,7 @@ def robot_trial_entries(result, started: float) -> list[dict] | None:
         return None
     return [trial_entry(SimpleNamespace(
         trial=result.trial, complete=result.complete, e_max=e_max, e_rms=e_rms,
-        start_angle_error=start_error, start_velocity=start_velocity, table_source=source),
+        start_angle_error=start_error, start_velocity=start_velocity, table_source=source,
+        foreign_messages=result.foreign_messages),
         started) for e_max, e_rms, start_error, start_velocity, source in zip(*columns,
                                                                              strict=True)]

@@ -35,6 +35,8 @@ from pneumatic_joint_msgs.msg import (
     TrialResult,
 )
 from pneumatic_joint_msgs.srv import RunTrajectory
+from pneumatic_joint_runtime.member_topics import StackMembership
+from pneumatic_joint_runtime.membership import new_key_file, read_key_file
 from pneumatic_joint_runtime.topic_qos import TRIAL_QOS
 
 # What a run's record is made of (relative names): the recorder must be connected to their
@@ -65,12 +67,17 @@ def subscribed_by(node: Node, topic: str, name: str) -> bool:
 
 
 class JointStack:
-    """Start the nodes of one joint for ``config``; :meth:`stop` ends them with SIGINT."""
+    """Start the nodes of one joint for ``config``; :meth:`stop` ends them with SIGINT.
+
+    Its nodes are the members of its runs: they share one key file (``key_file``, by default
+    a new one in ``log_dir``) and take no stream message without its MAC.
+    """
 
     def __init__(self, config: ExperimentConfig, log_dir: Path, namespace: str | None = None,
                  table_dir: Path | None = None, bag: Path | None = None,
                  ilc: bool = True, bag_topics: list[str] | None = None,
-                 controller_params: dict | None = None, live_view: bool = False) -> None:
+                 controller_params: dict | None = None, live_view: bool = False,
+                 key_file: Path | None = None) -> None:
         # /clock is global by nature; a namespaced lockstep stack keeps its time to itself.
         remaps = {"/clock": f"{namespace.rstrip('/')}/clock"} if namespace else None
         self.processes: list[NodeProcess] = []
@@ -81,8 +88,9 @@ class JointStack:
             self.record_topics = [prefix + t for t in (ROBOT_RECORD_TOPICS if config.robot
                                                        else RUN_RECORD_TOPICS)
                                   if bag_topics is None or t in bag_topics]
+        self.key_file = Path(key_file) if key_file is not None else new_key_file(log_dir)
         nodes = stack_nodes(config, write_gains(config, log_dir), learning_file(), table_dir,
-                            bag, bag_topics, ilc, controller_params, live_view)
+                            bag, bag_topics, ilc, controller_params, live_view, self.key_file)
         try:
             for node in nodes:
                 self.processes.append(NodeProcess(node.package, node.executable, log_dir,
@@ -145,9 +153,14 @@ def run_request(config: ExperimentConfig) -> RunTrajectory.Request:
 
 
 class StackClient:
-    """The experiment's own node: waits for a stack, runs a request, follows its trials."""
+    """The experiment's own node: waits for a stack, runs a request, follows its trials.
 
-    def __init__(self, context, namespace: str = "", robot: bool = False) -> None:
+    With the stack's ``key_file`` it takes only results and run events with the stack's MAC
+    (``refused()`` counts the others); without it, every message.
+    """
+
+    def __init__(self, context, namespace: str = "", robot: bool = False,
+                 key_file: Path | None = None) -> None:
         prefix = f"{namespace.rstrip('/')}/" if namespace else ""
         self.prefix = prefix
         # A robot's stack: its robot_* topics and messages, a result row per joint.
@@ -164,11 +177,15 @@ class StackClient:
         self.first_step: int | None = None
         self.last_step = 0
         self.client = self.node.create_client(RunTrajectory, f"{prefix}run_trajectory")
+        self.membership = StackMembership(
+            None if key_file is None else read_key_file(key_file), self.node.get_logger(),
+            str(key_file or ""))
         self._follow = [
-            self.node.create_subscription(self.roles[2], f"{prefix}{self.roles[0]}trial_result",
-                                          self.results.append, TRIAL_QOS),
-            self.node.create_subscription(RunEvent, f"{prefix}run_event", self.events.append,
-                                          TRIAL_QOS)]
+            self.membership.subscription(self.node, self.roles[2],
+                                         f"{prefix}{self.roles[0]}trial_result",
+                                         self.results.append, TRIAL_QOS, "trial result"),
+            self.membership.subscription(self.node, RunEvent, f"{prefix}run_event",
+                                         self.events.append, TRIAL_QOS, "run event")]
         self._state_sub = None
         self.watch_states()
 
@@ -224,15 +241,19 @@ class StackClient:
                   check=None) -> RunTrajectory.Response:
         """Call run_trajectory, retried while the controller has no plant state yet.
 
-        In realtime the plant steps before the controller has matched it.
+        In realtime the plant steps before the controller has matched it; after a controller's
+        restart the plant follows its former self until that has been silent a while.
         """
         deadline = time.monotonic() + timeout
         while True:
             future = self.client.call_async(request)
             self.spin_until(future.done, timeout, "the run_trajectory response", check)
             response = future.result()
-            if response.accepted or "no plant state" not in response.message \
-                    or time.monotonic() > deadline:
+            # Transient: the plant takes a new controller's commands once the old one (a
+            # restarted controller's former self) has been silent a while.
+            transient = ("no plant state" in response.message
+                         or "the plant follows another controller" in response.message)
+            if response.accepted or not transient or time.monotonic() > deadline:
                 return response
             self.executor.spin_once(timeout_sec=0.1)
 
@@ -311,7 +332,8 @@ def run_stack(config: ExperimentConfig, log_dir: Path, on_trial=None, namespace=
     rclpy.init(context=context)
     stack = JointStack(config, log_dir, namespace, table_dir, bag, bag_topics=bag_topics,
                        live_view=live_view)
-    client = StackClient(context, namespace or "", robot=config.robot is not None)
+    client = StackClient(context, namespace or "", robot=config.robot is not None,
+                         key_file=stack.key_file)
     try:
         client.wait_ready(check=stack.check_running)
         if stack.recorder is not None:

@@ -39,7 +39,7 @@ def stack_nodes(config: ExperimentConfig, gains_file: Path | str, learning_file:
                 table_dir: Path | None = None, bag: Path | None = None,
                 bag_topics: list[str] | None = None, ilc: bool = True,
                 controller_params: dict | None = None,
-                live_view: bool = False) -> list[NodeSpec]:
+                live_view: bool = False, key_file: Path | None = None) -> list[NodeSpec]:
     """The nodes that run ``config`` (lockstep unless ``config.mode`` is realtime).
 
     The recorder (when ``bag`` is given) comes first so that it sees every message of the run.
@@ -55,20 +55,23 @@ def stack_nodes(config: ExperimentConfig, gains_file: Path | str, learning_file:
         controller_params: Further controller parameters (they win).
         live_view: Whether the stack has the Foxglove bridge (``live_view``, on its default
             port).
+        key_file: The stack's key file, for every node on its streams (``membership``); None:
+            the nodes' default (``$ROS_HOME/pneumatic_joint/stack.key``).
     """
+    member = {} if key_file is None else {"key_file": str(key_file)}
     mode = "realtime" if config.mode == "realtime" else "lockstep"
     # A robot's nodes serve all its joints; the joints (profiles, loads) are its description's.
     prefix, joint = ("robot_", {"robot": config.robot}) if config.robot else (
         "", {"profile": config.profile})
     nodes = []
     if bag is not None:
-        params = {"output": str(bag)}
+        params = {"output": str(bag), **member}
         if bag_topics:
             params["topics"] = "[" + ",".join(bag_topics) + "]"
         nodes.append(NodeSpec("pneumatic_joint_recorder", "recorder", params,
                               OFF_PATH_NICENESS))
     rate_hz = 1.0 / config.dt
-    plant = {"mode": mode, **joint, "rate_hz": rate_hz,
+    plant = {"mode": mode, **joint, "rate_hz": rate_hz, **member,
              "friction": config.friction, "noise": config.noise, "seed": config.seed}
     if config.noise:
         noise = config.noise_levels
@@ -76,7 +79,7 @@ def stack_nodes(config: ExperimentConfig, gains_file: Path | str, learning_file:
                      noise_pressure_std_pa=noise.pressure_std,
                      noise_velocity_std=noise.velocity_std)
     nodes.append(NodeSpec("pneumatic_joint_sim", prefix + "plant", plant))
-    controller = {"mode": mode, **joint, "rate_hz": rate_hz,
+    controller = {"mode": mode, **joint, "rate_hz": rate_hz, **member,
                   "rest_time": config.rest_time, "return_hold": config.return_hold,
                   "gains_file": str(gains_file)}
     if config.watchdog_timeout is not None:
@@ -85,7 +88,7 @@ def stack_nodes(config: ExperimentConfig, gains_file: Path | str, learning_file:
                           {**controller, **(controller_params or {})}))
     if ilc:
         # The ILC's model is of the loop the controller runs.
-        params = {**joint, "rate_hz": rate_hz, "law": config.law,
+        params = {**joint, "rate_hz": rate_hz, "law": config.law, **member,
                   **config.law_params,
                   "gains_file": str(gains_file), "learning_file": str(learning_file)}
         if mode == "lockstep":

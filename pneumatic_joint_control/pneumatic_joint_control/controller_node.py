@@ -7,7 +7,10 @@ transient local), ``/diagnostics`` (the plant's states, the run) and, in realtim
 ``loop_timing`` (LoopTiming). Action ``run_trajectory`` (``run_action``). Services:
 ``run_trajectory`` (RunTrajectory) and ``~/stop`` (std_srvs/Trigger; node-scoped,
 ``controller/stop``, so that it collides with no other software's ``stop``). All names are
-relative: ``-r __ns:=/wrist`` namespaces a whole stack. Parameters: ``controller_parameters``
+relative: ``-r __ns:=/wrist`` namespaces a whole stack. The streams are signed and verified
+with the stack's key (``member_topics``); a result counts the messages refused in its trial
+(``foreign_messages``). A run does not start, and one in progress ends, when the plant follows
+another controller's commands or was reset (a new ``epoch``). Parameters: ``controller_parameters``
 (docs/parameters.md); the gains are parameters, or come from ``gains_file``.
 
 The node implements the controller's step once
@@ -47,6 +50,7 @@ from pneumatic_joint_control.run_action import RunAction
 from pneumatic_joint_control.sequencer import Phase, StepOutput, TrialSequencer
 from pneumatic_joint_control.trajectory import TrajectoryError
 from pneumatic_joint_control.trajectory_request import trajectory_of_request
+from pneumatic_joint_description.bounded_input import shortened
 from pneumatic_joint_description.profile import ProfileError, load_profile
 from pneumatic_joint_msgs.msg import (
     FeedforwardTable,
@@ -60,6 +64,7 @@ from pneumatic_joint_msgs.srv import RunTrajectory
 from pneumatic_joint_runtime.diagnostics import OK, WARN, Diagnostics, Status
 from pneumatic_joint_runtime.lockstep_driver import LockstepControllerDriver
 from pneumatic_joint_runtime.managed_node import ManagedNode
+from pneumatic_joint_runtime.member_topics import StackMembership
 from pneumatic_joint_runtime.node_main import run_node, wait_for_acks
 from pneumatic_joint_runtime.realtime_driver import RealtimeControllerDriver
 from pneumatic_joint_runtime.ros_parameters import declare_parameters
@@ -111,13 +116,19 @@ class ControllerNode(ManagedNode):
         # This controller's id in its commands: the plant follows one source (command_source).
         self.source = secrets.randbits(64)
         self._late_in_trial = 0  # realtime: states of this trial integrated with a late command
+        self._run_epoch = 0  # the plant's epoch when the run started: a reset ends the run
+        # The stream messages carry the stack's MAC (member_topics); those refused until the
+        # last result or the run's start (a result counts those of its trial).
+        self.membership = StackMembership.of_parameters(p, self.get_logger())
+        self._refused_before = 0
 
-        self.command_pub = self.create_publisher(self.COMMAND, self.COMMAND_TOPIC,
-                                                 STREAM_PUBLISHER_QOS)
-        self.sample_pub = self.create_publisher(self.SAMPLE, self.SAMPLE_TOPIC, TRIAL_QOS)
-        self.result_pub = self.create_publisher(self.RESULT, self.RESULT_TOPIC, TRIAL_QOS)
+        publisher = self.membership.publisher
+        self.command_pub = publisher(self, self.COMMAND, self.COMMAND_TOPIC,
+                                     STREAM_PUBLISHER_QOS)
+        self.sample_pub = publisher(self, self.SAMPLE, self.SAMPLE_TOPIC, TRIAL_QOS)
+        self.result_pub = publisher(self, self.RESULT, self.RESULT_TOPIC, TRIAL_QOS)
         # Transient local: an ILC that joins (or matches) late still sees the run start.
-        self.event_pub = self.create_publisher(RunEvent, "run_event", LATCHED_QOS)
+        self.event_pub = publisher(self, RunEvent, "run_event", LATCHED_QOS)
         if self.mode == "lockstep":
             self.driver = LockstepControllerDriver(
                 self, self, self.STATE, self.STATE_TOPIC, self.command_pub, self.dt,
@@ -128,8 +139,8 @@ class ControllerNode(ManagedNode):
                 self, self, self.STATE, self.STATE_TOPIC, self.command_pub, self.dt,
                 lambda: self.get_parameter("watchdog_timeout").value,
                 p["realtime_priority"], p["timing_report_period"])
-        self.create_subscription(self.TABLE, self.TABLE_TOPIC, self._on_table,
-                                 LATCHED_SUBSCRIPTION_QOS)
+        self.membership.subscription(self, self.TABLE, self.TABLE_TOPIC, self._on_table,
+                                     LATCHED_SUBSCRIPTION_QOS, "feedforward table")
         self.create_service(RunTrajectory, "run_trajectory", self._on_run,
                             qos_profile=SERVICE_QOS)
         self.run_action = self._run_action()
@@ -137,6 +148,7 @@ class ControllerNode(ManagedNode):
         diagnostics = Diagnostics(self, self.hardware_id)
         diagnostics.add("plant", self.driver.status)
         diagnostics.add("run", self._run_status)
+        diagnostics.add("membership", self.membership.status)
         self.create_service(Trigger, "~/stop", self._on_stop, qos_profile=SERVICE_QOS)
         # A second plant, controller or ILC on this stack's topics (a node started twice, two
         # stacks in one namespace) would drive or teach the joint twice: looked for in the graph
@@ -230,6 +242,24 @@ class ControllerNode(ManagedNode):
         if result is not None:
             self._publish_result(result)
 
+    def run_problem(self, state: PlantState) -> str | None:
+        """Why the run in progress cannot go on with ``state``, or None.
+
+        A reset of the plant (a new epoch) puts the joint elsewhere mid-trial; a plant that
+        follows another controller's commands is not driven by this run.
+        """
+        if not self.sequencer.phase.running:
+            return None
+        if state.epoch != self._run_epoch:
+            return f"the plant was reset (epoch {self._run_epoch} -> {state.epoch})"
+        return self._follows_other(state)
+
+    def _follows_other(self, state: PlantState) -> str | None:
+        if state.controller not in (0, self.source):
+            return (f"the plant follows another controller {state.controller:016x} (this "
+                    f"one is {self.source:016x}): stop the other one")
+        return None
+
     def idle(self) -> bool:
         return not self.sequencer.phase.running
 
@@ -270,7 +300,7 @@ class ControllerNode(ManagedNode):
             try:
                 traj = self._trajectory_of(request, self.get_parameter("max_duration").value)
             except TrajectoryError as exc:
-                reason = str(exc)
+                reason = shortened(exc)  # a request's text may be echoed in it
         if reason is None:
             with self.driver.lock:
                 reason = self._refusal()
@@ -278,6 +308,8 @@ class ControllerNode(ManagedNode):
                     self.sequencer.start(traj, request.repetitions, request.learning,
                                          self._angles(self.driver.last_state))
                     self._last_abort = None
+                    self._run_epoch = self.driver.last_state.epoch
+                    self._refused_before = self.membership.refused()
                     cycle = self.sequencer.trajectory
                     self._publish_event(RunEvent.STARTED)
                     if started is not None:
@@ -302,7 +334,7 @@ class ControllerNode(ManagedNode):
             return "the controller is not active: activate it first"
         if last is None:
             return "no plant state received yet: is the plant running?"
-        problem = self._state_problem(last)
+        problem = self._state_problem(last) or self._follows_other(last)
         if problem is not None:
             return problem
         if last.timing_mode != self._plant_timing:
@@ -419,6 +451,12 @@ class ControllerNode(ManagedNode):
                                       f"{problem}")
 
     # --- publishing --------------------------------------------------------------------------
+    def _foreign_in_trial(self) -> int:
+        """Messages refused for their MAC since the last result (or the run's start)."""
+        refused = self.membership.refused()
+        foreign, self._refused_before = refused - self._refused_before, refused
+        return foreign
+
     def _publish_event(self, event: str, message: str = "") -> None:
         traj = self.sequencer.trajectory
         msg = RunEvent(source=self.source, event=event, trajectory_id=traj.trajectory_id,
@@ -437,7 +475,8 @@ class ControllerNode(ManagedNode):
             expected_samples=r.expected_samples, complete=r.complete,
             abort_reason=r.abort_reason, e_max=r.e_max, e_rms=r.e_rms,
             table_trial=r.table_trial, table_source=r.table_source,
-            start_angle_error=r.start_angle_error, start_velocity=r.start_velocity)
+            start_angle_error=r.start_angle_error, start_velocity=r.start_velocity,
+            foreign_messages=self._foreign_in_trial())
         result.header.stamp = self.get_clock().now().to_msg()
         self.result_pub.publish(result)
         if self.run_action is not None:

@@ -10,6 +10,7 @@ from functools import cache
 from pneumatic_joint_control.gain_parameters import GAIN_NAMES, gain_parameters
 from pneumatic_joint_control.trial_cycle import DEFAULT_RETURN_HOLD
 from pneumatic_joint_runtime.managed_node import managed_node_parameters
+from pneumatic_joint_runtime.member_topics import membership_parameters
 from pneumatic_joint_runtime.parameter_schema import ParameterSchema, package_schema
 from pneumatic_joint_runtime.realtime_parameters import realtime_parameters
 from pneumatic_joint_runtime.robot_parameters import robot_schema
@@ -20,7 +21,8 @@ def controller_parameters() -> ParameterSchema:
     """The schema of the controller node; ``return_hold``'s default is the trial cycle's."""
     own = package_schema("pneumatic_joint_control", "params/controller_parameters.yaml",
                          {"return_hold": {"default_value": DEFAULT_RETURN_HOLD}})
-    return own.including(managed_node_parameters(), realtime_parameters(), gain_parameters())
+    return own.including(managed_node_parameters(), realtime_parameters(), gain_parameters(),
+                         membership_parameters())
 
 
 #: ``gains_file`` of the robot nodes (they have no gain parameters).

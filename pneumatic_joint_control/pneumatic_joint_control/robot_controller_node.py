@@ -176,7 +176,8 @@ class RobotControllerNode(ControllerNode):
             table_trial=[r.table_trial for r in results],
             table_source=[r.table_source for r in results],
             start_angle_error=[r.start_angle_error for r in results],
-            start_velocity=[r.start_velocity for r in results])
+            start_velocity=[r.start_velocity for r in results],
+            foreign_messages=self._foreign_in_trial())
         result.header.stamp = self.get_clock().now().to_msg()
         self.result_pub.publish(result)
         worst = max(range(len(results)), key=lambda i: results[i].e_max)

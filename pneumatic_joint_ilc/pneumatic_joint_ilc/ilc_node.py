@@ -15,7 +15,9 @@ disturbance hit (its RMS error a multiple of the last learned trial's, ``disturb
 the previous table is published again for trial j+1 and the reason logged. Tables are kept per
 trajectory id, persisted (atomically) with their learning history, and reloaded on start; a
 "started" run event is answered with the table for trial 1 (the persisted one, or zeros), so a
-new run continues where the last stopped.
+new run continues where the last stopped. Only messages with the stack's MAC are learned from
+(``member_topics``); the controller whose runs are followed is the one the plant follows (another
+refuses to run).
 The 1 kHz samples are taken on a thread of their own (``message_loop``), the rest by the
 executor; both under one lock.
 
@@ -48,6 +50,7 @@ from pneumatic_joint_msgs.msg import FeedforwardTable, RunEvent, TrialResult, Tr
 from pneumatic_joint_msgs.srv import ForgetTable
 from pneumatic_joint_runtime.diagnostics import ERROR, OK, WARN, Diagnostics, Status
 from pneumatic_joint_runtime.managed_node import ManagedNode
+from pneumatic_joint_runtime.member_topics import StackMembership
 from pneumatic_joint_runtime.message_loop import MessageLoop
 from pneumatic_joint_runtime.message_source import MessageSource
 from pneumatic_joint_runtime.node_main import run_node
@@ -114,13 +117,19 @@ class IlcNode(ManagedNode):
                                          lambda: self.count_publishers("run_event") > 1,
                                          "controller message", self.get_logger())
         self._candidate: RunEvent | None = None  # another controller's start, not yet taken
-        self.table_pub = self.create_publisher(self.TABLE, self.TABLE_TOPIC, LATCHED_QOS)
+        # The stream messages carry the stack's MAC (member_topics): nothing without it is
+        # learned from.
+        self.membership = StackMembership.of_parameters(p, self.get_logger())
+        self.table_pub = self.membership.publisher(self, self.TABLE, self.TABLE_TOPIC,
+                                                   LATCHED_QOS)
         self.create_service(ForgetTable, "forget_table", self._on_forget, qos_profile=SERVICE_QOS)
         self._store_problem: str | None = None  # the last persistence failure, until a success
         self._last_trial: tuple[int, float, str | None] | None = None  # trial, e_max, not why
         self._not_learned = 0  # trials of this run not learned from
         self._first_e_max: float | None = None  # of the run's first trial learned from
-        Diagnostics(self, self.hardware_id).add("learning", self._learning_status)
+        diagnostics = Diagnostics(self, self.hardware_id)
+        diagnostics.add("learning", self._learning_status)
+        diagnostics.add("membership", self.membership.status)
         self.learner = learner
 
     def _build_learner(self, p: dict, table_dir: Path) -> IterativeLearner:
@@ -146,12 +155,15 @@ class IlcNode(ManagedNode):
     def activate(self) -> None:
         """Follow the runs: subscribe to the run events, the samples and the results."""
         steady_timer(self, 0.1, self._check_pending)
-        self.create_subscription(RunEvent, "run_event", self._on_run_event,
-                                 LATCHED_SUBSCRIPTION_QOS)
+        member = self.membership
+        member.subscription(self, RunEvent, "run_event", self._on_run_event,
+                            LATCHED_SUBSCRIPTION_QOS, "run event")
         # 1 kHz: taken on a thread of its own, not by the executor (see message_loop).
         self.sample_loop = MessageLoop(self, self.SAMPLE, self.SAMPLE_TOPIC, TRIAL_QOS,
-                                       self._on_sample)
-        self.create_subscription(self.RESULT, self.RESULT_TOPIC, self._on_result, TRIAL_QOS)
+                                       self._on_sample,
+                                       receive=member.receiver(self.SAMPLE, "trial sample"))
+        member.subscription(self, self.RESULT, self.RESULT_TOPIC, self._on_result, TRIAL_QOS,
+                            "trial result")
         self.sample_loop.start()
 
     def deactivate(self) -> None:

@@ -13,6 +13,7 @@ from pneumatic_joint_control.gain_parameters import GAIN_NAMES, gain_parameters
 from pneumatic_joint_ilc.law_config import DEFAULT_LAW, LAW_DEFAULTS, UNSET
 from pneumatic_joint_ilc.learner import DEFAULT_DISTURBANCE_LIMIT, DEFAULT_DISTURBANCE_RATIO
 from pneumatic_joint_runtime.managed_node import managed_node_parameters
+from pneumatic_joint_runtime.member_topics import membership_parameters
 from pneumatic_joint_runtime.parameter_schema import ParameterSchema, package_schema
 from pneumatic_joint_runtime.robot_parameters import robot_schema
 
@@ -31,7 +32,8 @@ def ilc_parameters() -> ParameterSchema:
         **{name: {"default_value": value} for name, value in UNSET.items()},
     }
     return package_schema("pneumatic_joint_ilc", "params/ilc_parameters.yaml",
-                          supplied).including(managed_node_parameters(), gain_parameters())
+                          supplied).including(managed_node_parameters(), gain_parameters(),
+                                             membership_parameters())
 
 
 @cache

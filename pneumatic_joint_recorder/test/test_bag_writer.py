@@ -12,6 +12,7 @@ import resource
 from collections import Counter
 from pathlib import Path
 
+import numpy as np
 import pytest
 import yaml
 from ament_index_python.packages import get_package_share_directory
@@ -127,7 +128,8 @@ def test_size_splitting_writes_numbered_files_listed_in_the_metadata(tmp_path):
             msg = store.types[PLANT_STATE](
                 header=header_type(stamp=time_type(sec=i, nanosec=7), frame_id="joint"), step=i,
                 angle=i * 1e-3, velocity=-i * 1e-2, pressure_1=4e5 + i, pressure_2=4e5 - i,
-                command_age=i % 5, timing_mode=1, source=7)
+                command_age=i % 5, timing_mode=1, source=7, epoch=1, controller=9,
+                mac=np.arange(16, dtype=np.uint8))
             topic, type_name = "/plant_state", PLANT_STATE
         data = bytes(store.serialize_cdr(msg, type_name))
         t = T0 + i * 1_000_000

@@ -17,7 +17,8 @@ plant waits.
   answered by one command stamped k; a repeated state gets the same command again; a state
   that goes back by more than one step (a restarted or reset plant) ends the run in progress
   and is served from there on; while the controller is not ready the state is held (at most
-  ``hold_timeout``).
+  ``hold_timeout``). A state that shows the plant reset or following another controller ends
+  the run in progress (``SteppedController.run_problem``).
 """
 
 from __future__ import annotations
@@ -91,7 +92,9 @@ class LockstepPlantDriver(Driver):
         """Publish the current state and answer commands (the node's entities are its own)."""
         steady_timer(self._node, REPEAT_PERIOD, self._watch)
         self._loop = MessageLoop(self._node, self._command_type, self._topic,
-                                 STREAM_SUBSCRIPTION_QOS, self._on_command)
+                                 STREAM_SUBSCRIPTION_QOS, self._on_command,
+                                 receive=self._node.membership.receiver(self._command_type,
+                                                                        "command"))
         with self.lock:
             self._publish()
         self._loop.start()
@@ -197,7 +200,9 @@ class LockstepControllerDriver(Driver):
         """Answer the plant's states (the node's entities are its own)."""
         steady_timer(self._node, WAIT_CHECK_PERIOD, self._check_waits)
         self._loop = MessageLoop(self._node, self._state_type, self._topic,
-                                 STREAM_SUBSCRIPTION_QOS, self._on_state)
+                                 STREAM_SUBSCRIPTION_QOS, self._on_state,
+                                 receive=self._node.membership.receiver(self._state_type,
+                                                                        "plant state"))
         self._loop.start()
 
     def stop(self) -> None:
@@ -247,6 +252,9 @@ class LockstepControllerDriver(Driver):
         with self.lock:
             if not self.plants.accept(msg.source, now):
                 return  # not the plant this controller follows
+            reason = self._controller.run_problem(msg)
+            if reason is not None:
+                self._controller.input_lost(reason)
             self.last_state, self._last_arrival = msg, now
             if self._answered is not None and msg.step == self._answered[0]:
                 self._command_pub.publish(self._answered[1])  # the plant repeated the state

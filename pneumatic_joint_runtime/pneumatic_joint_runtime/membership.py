@@ -7,7 +7,9 @@ plant, feed the controller states, give it a table, teach the ILC a trial or app
 recorded run, even if it copies every field it reads (the ``source`` ids included).
 
 The MAC is the last field of every stream message, ``uint8[16] mac``: over the message's CDR
-bytes it is their last 16 bytes (a fixed array of bytes has neither length nor alignment).
+bytes it is their last 16 bytes (a fixed array of bytes has neither length nor alignment) —
+as sent: Fast DDS pads the payload it delivers to another process to a multiple of 4 bytes
+with zeros, which the receiver allows for.
 It is HMAC-SHA256, truncated to 16 bytes, over the bytes before it, keyed by the message
 type's own key (HMAC of the stack key and the type's name): a message signed as one type does
 not verify as another whose bytes it happens to parse as.
@@ -43,6 +45,8 @@ KEY_BYTES = 32
 MAC_BYTES = 16
 #: The CDR encapsulation header every serialized message starts with.
 CDR_HEADER_BYTES = 4
+#: Zero bytes the middleware may append to a message (its payload padded to 4 bytes).
+MAX_PADDING = 3
 #: The key file of a stack started by hand, under ``$ROS_HOME`` (default ``~/.ros``).
 DEFAULT_KEY_FILE = Path("pneumatic_joint") / "stack.key"
 
@@ -171,7 +175,20 @@ class Signer:
         return content + self.mac(content)
 
     def verify(self, data: bytes) -> bool:
-        """Whether ``data`` (a serialized message as received) carries its valid MAC."""
-        if len(data) < CDR_HEADER_BYTES + MAC_BYTES:
-            return False
-        return hmac.compare_digest(self.mac(data[:-MAC_BYTES]), data[-MAC_BYTES:])
+        """Whether ``data`` (a serialized message as received) carries its valid MAC.
+
+        The MAC ends the message as sent; the middleware may pad what it delivers to a
+        multiple of 4 bytes with up to ``MAX_PADDING`` zero bytes after it, so each such end is
+        tried, the longest padding first (a MAC that ends in a zero byte is rare).
+        """
+        n = len(data)
+        zeros = 0
+        while zeros < MAX_PADDING and n - zeros > 0 and data[n - zeros - 1] == 0:
+            zeros += 1
+        for pad in range(zeros, -1, -1):
+            end = n - pad
+            if end < CDR_HEADER_BYTES + MAC_BYTES:
+                continue
+            if hmac.compare_digest(self.mac(data[:end - MAC_BYTES]), data[end - MAC_BYTES:end]):
+                return True
+        return False

@@ -18,7 +18,8 @@ process may (``make_process_realtime``). Both publish their timing on ``loop_tim
   longer step. No fresh state for ``input_timeout``: the safe command, and the run in
   progress ends; the next state starts afresh (a new plant, or the old one back). The silence
   is counted in the controller's own waking time (``silence_watchdog``), so a pause of the
-  controller's process is not taken for the plant's.
+  controller's process is not taken for the plant's. A state that shows the plant reset or
+  following another controller ends the run in progress (``SteppedController.run_problem``).
 """
 
 from __future__ import annotations
@@ -106,8 +107,10 @@ class RealtimePlantDriver(Driver):
     def start(self) -> None:
         """Run the loop (the node's entities are its own)."""
         self._node.get_logger().info(make_process_realtime(self._priority))
+        self._receive = self._node.membership.receiver(self._command_type, "command")
         self._subscription = loop_subscription(self._node, self._command_type, self._topic,
-                                               STREAM_SUBSCRIPTION_QOS)
+                                               STREAM_SUBSCRIPTION_QOS,
+                                               raw=self._receive is not None)
         self._loop = RealtimeLoop(self._period, self._cycle, self._node.context.ok)
         _TimingReport(self._node, "plant", self._report_period, self._window)
         self._loop.start()
@@ -120,7 +123,7 @@ class RealtimePlantDriver(Driver):
             self._plant.restart(step)
 
     def _cycle(self, now: float, _period: float) -> None:
-        arrived = [m for m in take_all(self._subscription)
+        arrived = [m for m in take_all(self._subscription, self._receive)
                    if self.sources.accept(m.source, now)]
         with self.lock:
             step = self._plant.step
@@ -208,7 +211,9 @@ class RealtimeControllerDriver(Driver):
         # The watchdog looks every period, also when no state comes.
         self._loop = MessageLoop(self._node, self._state_type, self._topic,
                                  STREAM_SUBSCRIPTION_QOS, self._on_state,
-                                 wake_period=self._period, on_wake=self._watch_plant)
+                                 wake_period=self._period, on_wake=self._watch_plant,
+                                 receive=self._node.membership.receiver(self._state_type,
+                                                                        "plant state"))
         _TimingReport(self._node, "controller", self._report_period, self._window)
         self._loop.start()
 
@@ -238,6 +243,9 @@ class RealtimeControllerDriver(Driver):
         with self.lock:  # also over the publishing: it reads the controller's run
             if not self.plants.accept(msg.source, now):
                 return  # not the plant this controller follows
+            reason = self._controller.run_problem(msg)
+            if reason is not None:
+                self._controller.input_lost(reason)
             last = None if self._plant_lost else self.last_state
             if last is not None and msg.step == last.step:
                 return  # a repeated state: answered already

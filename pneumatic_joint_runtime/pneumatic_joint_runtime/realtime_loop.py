@@ -222,17 +222,26 @@ def _never_called(_msg) -> None:
     """The callback of a loop subscription (no executor runs it)."""
 
 
-def loop_subscription(node, msg_type, topic: str, qos):
-    """A subscription of ``node`` that only a loop thread reads (:func:`take_all`)."""
+def loop_subscription(node, msg_type, topic: str, qos, raw: bool = False):
+    """A subscription of ``node`` that only a loop thread reads (:func:`take_all`).
+
+    ``raw``: its messages are taken as their serialized bytes (to be verified first).
+    """
     return node.create_subscription(msg_type, topic, _never_called, qos,
-                                    callback_group=TakenByLoop())
+                                    callback_group=TakenByLoop(), raw=raw)
 
 
-def take_all(subscription) -> list:
-    """Every message queued on ``subscription``, oldest first (empty if none)."""
+def take_all(subscription, receive: Callable[[bytes], object] | None = None) -> list:
+    """Every message queued on ``subscription``, oldest first (empty if none).
+
+    ``receive``: of a raw subscription, what turns the bytes into a message (None: refused,
+    left out; ``member_topics.Receiver``).
+    """
     messages = []
     handle, msg_type, raw = subscription.handle, subscription.msg_type, subscription.raw
     with handle:
         while (taken := handle.take_message(msg_type, raw)) is not None:
             messages.append(taken[0])
-    return messages
+    if receive is None:
+        return messages
+    return [msg for data in messages if (msg := receive(data)) is not None]

@@ -11,7 +11,9 @@ of these protocols and a driver of the mode runs it (ros2_control's split of a c
 
 The messages are duck-typed: a state and a command carry the ``step`` of the state (a command
 answers the state of its step) and a ``header``; the drivers fill in a command's step and
-stamp. Every call is made with the driver's ``lock`` held.
+stamp. Every call is made with the driver's ``lock`` held. The drivers take their 1 kHz
+input through the node's ``membership`` (``member_topics.StackMembership``): only messages
+with the stack's MAC reach the plant or the controller.
 """
 
 from __future__ import annotations
@@ -62,7 +64,13 @@ class SteppedController(Protocol):
         """The command that brings the plant to its safe state (zero flow)."""
 
     def input_lost(self, reason: str) -> None:
-        """The plant fell silent or went back (restarted): end a run in progress."""
+        """The plant fell silent, went back or was reset, or follows another: end a run."""
+
+    def run_problem(self, state) -> str | None:
+        """Why a run in progress cannot go on with ``state``, or None.
+
+        The plant was reset (a new epoch), or it follows another controller.
+        """
 
     def idle(self) -> bool:
         """True when no run is in progress (lockstep then paces simulated time at wall time)."""

@@ -9,6 +9,7 @@ import pytest
 from pneumatic_joint_runtime.membership import (
     KEY_BYTES,
     MAC_BYTES,
+    MAX_PADDING,
     KeyFileError,
     Signer,
     create_key_file,
@@ -54,8 +55,18 @@ def test_a_truncated_or_extended_message_fails(tmp_path):
     signed = signer.sign(MESSAGE)
     for cut in (1, MAC_BYTES, len(signed) - 1, len(signed)):
         assert not signer.verify(signed[:-cut])
-    assert not signer.verify(signed + b"\x00")
+    assert not signer.verify(signed + b"\x01")
     assert not signer.verify(b"")
+
+
+def test_the_middlewares_padding_of_up_to_3_zero_bytes_is_allowed(tmp_path):
+    signer = Signer(create_key_file(tmp_path / "k"), TYPE)
+    for length in range(4, 8):  # every remainder modulo 4
+        signed = signer.sign(b"\x00\x01\x00\x00" + bytes(range(length)) + bytes(MAC_BYTES))
+        for pad in range(MAX_PADDING + 1):
+            assert signer.verify(signed + bytes(pad))
+        assert not signer.verify(signed + bytes(MAX_PADDING + 1))
+        assert not signer.verify(signed + b"\x00\x00\x07")
     with pytest.raises(ValueError, match="too short"):
         signer.sign(bytes(MAC_BYTES))
 

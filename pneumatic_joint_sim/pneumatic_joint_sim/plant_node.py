@@ -5,7 +5,11 @@ Publishes ``plant_state`` (PlantState), ``joint_states`` (sensor_msgs/JointState
 subscribes ``valve_command`` (ValveCommand). All names are relative, so
 ``--ros-args -r __ns:=/wrist`` moves a whole joint stack under its own prefix (``/clock`` is
 global by nature: one lockstep plant per domain owns simulated time). Service ``~/reset``
-(std_srvs/Trigger). Parameters: ``plant_parameters`` (docs/parameters.md).
+(std_srvs/Trigger): the joint back to its initial state, a new ``epoch`` in the states (a
+controller ends the run in progress). Each state names the controller whose commands the
+plant follows (``controller``), so that another controller refuses to run. The streams are
+signed and verified with the stack's key (``member_topics``). Parameters:
+``plant_parameters`` (docs/parameters.md).
 
 The node implements the plant's step once
 (:class:`~pneumatic_joint_runtime.stepped_system.SteppedPlant`: a command in, the next state
@@ -40,6 +44,7 @@ from pneumatic_joint_runtime import lockstep_driver, realtime_driver
 from pneumatic_joint_runtime.diagnostics import Diagnostics
 from pneumatic_joint_runtime.lockstep_driver import LockstepPlantDriver
 from pneumatic_joint_runtime.managed_node import ManagedNode
+from pneumatic_joint_runtime.member_topics import StackMembership
 from pneumatic_joint_runtime.node_main import run_node
 from pneumatic_joint_runtime.realtime_driver import RealtimePlantDriver
 from pneumatic_joint_runtime.ros_parameters import declare_parameters
@@ -80,10 +85,14 @@ class PlantNode(ManagedNode):
         self.decimation = p["joint_state_decimation"]
         # This plant's id in its states: a controller follows one source (message_source).
         self.source = secrets.randbits(64)
-        # Steps (and sim time) keep counting across a reset, so /clock never runs backwards.
+        # Steps (and sim time) keep counting across a reset, so /clock never runs backwards;
+        # the epoch counts the resets, so that a controller sees one.
         self._step_offset = 0
-        self.state_pub = self.create_publisher(self.STATE, self.STATE_TOPIC,
-                                               STREAM_PUBLISHER_QOS)
+        self.epoch = 0
+        # The stream messages carry the stack's MAC (member_topics).
+        self.membership = StackMembership.of_parameters(p, self.get_logger())
+        self.state_pub = self.membership.publisher(self, self.STATE, self.STATE_TOPIC,
+                                                   STREAM_PUBLISHER_QOS)
         self.joint_pub = self.create_publisher(JointState, "joint_states", STREAM_PUBLISHER_QOS)
         if self.mode == "lockstep":
             self.driver = LockstepPlantDriver(
@@ -94,7 +103,9 @@ class PlantNode(ManagedNode):
                 self, self, self.COMMAND, self.COMMAND_TOPIC, self.dt, self._command_timeout,
                 p["command_delay_steps"], p["realtime_priority"], p["timing_report_period"])
         self.create_service(Trigger, "~/reset", self._on_reset, qos_profile=SERVICE_QOS)
-        Diagnostics(self, self.hardware_id).add("stepping", self.driver.status)
+        diagnostics = Diagnostics(self, self.hardware_id)
+        diagnostics.add("stepping", self.driver.status)
+        diagnostics.add("membership", self.membership.status)
         self.get_logger().info(
             f"plant {what} in {self.mode} mode at {p['rate_hz']:.0f} Hz, "
             f"friction {'on' if self.friction else 'off'}, "
@@ -139,7 +150,8 @@ class PlantNode(ManagedNode):
     def publish(self, stamp, command_age: int) -> None:
         angle, velocity, p1, p2 = self.sim.measure()
         k = self.step
-        msg = PlantState(source=self.source, step=k, angle=angle, velocity=velocity,
+        msg = PlantState(source=self.source, step=k, epoch=self.epoch,
+                         controller=self.followed_controller(), angle=angle, velocity=velocity,
                          pressure_1=p1, pressure_2=p2, command_age=command_age,
                          timing_mode=self._timing_mode)
         msg.header.stamp = stamp
@@ -154,7 +166,14 @@ class PlantNode(ManagedNode):
     def restart(self, first_step: int) -> None:
         self.sim.reset()
         self._step_offset = first_step
-        self.get_logger().debug(f"reset: the initial state is step {first_step}")
+        self.epoch += 1  # a controller in a run sees the reset and ends the run
+        self.get_logger().debug(f"reset: the initial state is step {first_step}, epoch "
+                                f"{self.epoch}")
+
+    def followed_controller(self) -> int:
+        """The source of the controller whose commands are followed (0: none yet)."""
+        source = self.driver.sources.source
+        return 0 if source is None else source
 
     def _command_timeout(self) -> float:
         return self.get_parameter("command_timeout").value or DEFAULT_COMMAND_TIMEOUT[self.mode]

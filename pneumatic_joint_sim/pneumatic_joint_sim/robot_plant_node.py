@@ -57,7 +57,8 @@ class RobotPlantNode(PlantNode):
         angle, velocity, p1, p2 = (list(column) for column in zip(*self.sim.measure(),
                                                                    strict=True))
         k = self.step
-        msg = RobotState(source=self.source, step=k, name=self.names, angle=angle,
+        msg = RobotState(source=self.source, step=k, epoch=self.epoch,
+                         controller=self.followed_controller(), name=self.names, angle=angle,
                          velocity=velocity, pressure_1=p1, pressure_2=p2,
                          command_age=command_age, timing_mode=self._timing_mode)
         msg.header.stamp = stamp
