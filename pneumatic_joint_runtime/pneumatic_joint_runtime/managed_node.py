@@ -10,8 +10,10 @@ services, timers, action servers) belong to its state: those of ``activate`` are
 messages and a cleaned-up one offers nothing.
 
 A hook that fails is logged and answered as a failed transition (the node stays in the state
-it was in), never with a dead node. Unless the ``managed`` parameter says to wait for a
-lifecycle manager, ``node_main.run_node`` configures and activates the node itself.
+it was in), never with a dead node. A transition the current state does not have (activate
+while unconfigured, an unknown id) is answered ``success: false`` at once, as by label.
+Unless the ``managed`` parameter says to wait for a lifecycle manager, ``node_main.run_node``
+configures and activates the node itself.
 """
 
 from __future__ import annotations
@@ -19,6 +21,7 @@ from __future__ import annotations
 import traceback
 from functools import cache
 
+from rclpy.impl.implementation_singleton import rclpy_implementation as _rclpy
 from rclpy.lifecycle import Node as LifecycleNode
 from rclpy.lifecycle import State, TransitionCallbackReturn
 
@@ -62,6 +65,21 @@ class ManagedNode(LifecycleNode):
         self.finalized = False
         self.configure_error: str | None = None
         self._owned: dict[str, set] = {"configure": set(), "activate": set()}
+        # rclpy answers an invalid transition by label, but one by id raises in the service
+        # callback, which then sends no answer: the caller would wait for good.
+        change_state = self._service_change_state
+        change_state.callback = self._answering_invalid_transitions(change_state.callback)
+
+    def _answering_invalid_transitions(self, change_state):
+        def answered(request, response):
+            try:
+                return change_state(request, response)
+            except _rclpy.RCLError as exc:
+                self.get_logger().warning(f"transition {request.transition.id} "
+                                          f"refused: {str(exc).splitlines()[0]}")
+                response.success = False
+                return response
+        return answered
 
     # --- the hooks of a subclass --------------------------------------------------------------
     def configure(self) -> None:

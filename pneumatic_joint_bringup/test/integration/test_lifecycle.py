@@ -153,6 +153,27 @@ def test_a_failed_configure_is_answered_and_the_node_stays_up(ros_context, tmp_p
         assert process.stop() == 0, process.output()[-2000:]
 
 
+def test_a_transition_the_state_has_not_is_answered_at_once(ros_context, tmp_path):
+    """By id, as a lifecycle manager asks: activate or clean up an unconfigured node, an id that
+    is no transition, configure an active one. Each is refused; the node goes on."""
+    process = NodeProcess("pneumatic_joint_ilc", "ilc", tmp_path, {"managed": True})
+    client = StackClient(ros_context)
+    try:
+        ilc = Lifecycle(client, "/ilc")
+        for transition in (Transition.TRANSITION_ACTIVATE, Transition.TRANSITION_CLEANUP, 99):
+            assert not ilc.change(transition), transition
+            assert ilc.state() == "unconfigured"
+        assert ilc.change(Transition.TRANSITION_CONFIGURE)
+        assert ilc.change(Transition.TRANSITION_ACTIVATE)
+        for transition in (Transition.TRANSITION_CONFIGURE, Transition.TRANSITION_CLEANUP):
+            assert not ilc.change(transition), transition
+            assert ilc.state() == "active"
+        assert process.running()
+    finally:
+        client.destroy()
+        assert process.stop() == 0, process.output()[-2000:]
+
+
 def test_an_unmanaged_node_that_cannot_configure_exits_with_2(tmp_path):
     process = NodeProcess("pneumatic_joint_ilc", "ilc", tmp_path, {"profile": "no_such_joint"})
     assert process.proc.wait(timeout=60) == 2
