@@ -22,9 +22,14 @@ is written by :class:`~pneumatic_joint_recorder.bag_writer.Rosbag2McapWriter` in
   ``offered_qos_profiles``, the type hash from the installed type description.
 - Times: log time = the DDS receive time (wall clock, ns since the epoch; the time of taking
   the message when the middleware gives none), publish time = the publisher's source
-  timestamp. Wall time by default, also in lockstep: simulated time is in the recorded
-  ``/clock`` and the messages' header stamps, and wall time keeps the bag ordered the way it
-  was received (the report reads such bags). Under ``use_sim_time`` the log time is the node
+  timestamp. The messages go into each file in log-time order, so that a file cut without
+  its summary (a full disk, a killed recorder) is still read by linear readers such as
+  ``rosbags``: a reorder buffer (:mod:`~pneumatic_joint_recorder.log_order`) holds what is
+  taken until no earlier message can come; a message that comes later still is written at the
+  last log time written (counted, and logged when the bag is closed). Wall time by default,
+  also in lockstep: simulated time is in the recorded ``/clock`` and the messages' header
+  stamps, and wall time keeps the bag ordered the way it was received (the report reads such
+  bags). Under ``use_sim_time`` the log time is the node
   clock's (``/clock``) at receipt, as ``ros2 bag record --use-sim-time`` writes it.
 - Stop with SIGINT (or SIGTERM, or SIGHUP: a closed terminal): the node stops spinning, takes
   every message the middleware received before the signal (not those that keep arriving from
@@ -45,9 +50,6 @@ is written by :class:`~pneumatic_joint_recorder.bag_writer.Rosbag2McapWriter` in
   directory exists or cannot be created); 3 the storage refused a write (above).
 - ``/diagnostics``: the recording (messages written, topics recorded; WARN while a publisher of
   another type is on a wanted topic, ERROR once the storage refused a write).
-- The stack's streams (the types with a ``mac``) are recorded only with the stack's MAC
-  (``key_file``; ``member_topics``): another process's messages on them are counted (in the
-  log and ``/diagnostics``), never written.
 - The bag path comes only from the ``output`` parameter, never from a message. Parameters:
   ``recorder_parameters`` (docs/parameters.md).
 """
@@ -61,6 +63,7 @@ import sys
 import threading
 import time
 import traceback
+from collections.abc import Iterable
 from datetime import datetime
 from pathlib import Path
 from typing import NoReturn
@@ -85,17 +88,17 @@ from pneumatic_joint_recorder.bag_writer import (
     qos_profile_dict,
     type_description_hash,
 )
+from pneumatic_joint_recorder.log_order import LogTimeOrder, Pending
 from pneumatic_joint_recorder.recorder_parameters import recorder_parameters
 from pneumatic_joint_recorder.stack_topics import stack_type
 from pneumatic_joint_runtime.diagnostics import ERROR, OK, WARN, Diagnostics, Status
-from pneumatic_joint_runtime.member_topics import StackMembership
-from pneumatic_joint_runtime.message_source import LOG_EVERY
 from pneumatic_joint_runtime.node_main import STOP_SIGNALS, teardown
 from pneumatic_joint_runtime.ros_parameters import declare_parameters
 from pneumatic_joint_runtime.steady_timer import steady_timer
 
 DRAIN_LIMIT_S = 5.0  # at most this long taking already received messages after a stop signal
 STORAGE_FAILED_EXIT_CODE = 3  # the storage refused a write: the bag holds what was on disk
+HELD_LIMIT = 20_000  # messages the reorder buffer holds at most while a queue is not emptied
 
 
 def default_bag_path(now: datetime | None = None) -> Path:
@@ -155,11 +158,6 @@ class RecorderNode(Node):
             max_bag_size_bytes=round(p["max_bag_size_mb"] * 1e6))
         self.bag_path = self.writer.path
         self._recorded: dict[str, object] = {}
-        # The stack's streams are recorded only with the stack's MAC (member_topics): per
-        # topic of a type with one, its signer; the messages refused.
-        self.membership = StackMembership.of_parameters(p, self.get_logger())
-        self._signers: dict[str, object] = {}
-        self.refused = 0
         self._recorded_types: dict[str, str] = {}
         # Per wanted topic, the types of its publishers that are not recorded (last discovery).
         self._foreign: dict[str, list[str]] = {}
@@ -168,6 +166,7 @@ class RecorderNode(Node):
         # `ros2 bag record --use-sim-time` writes it; the stop cut-off stays on wall time.
         self.sim_time = self.get_parameter("use_sim_time").value
         self.cutoff_ns: int | None = None  # wall time of the stop signal: nothing later
+        self.order = LogTimeOrder()  # taken, not yet written
         self.failure: BagStorageError | None = None  # the refused write that ended recording
         try:
             Diagnostics(self, "").add("bag", self._bag_status)
@@ -185,8 +184,7 @@ class RecorderNode(Node):
         storage refused a write.
         """
         values = {"bag": str(self.bag_path), "messages": self.writer.message_count,
-                  "topics_recorded": len(self._recorded), "topics_wanted": len(self.topics),
-                  "refused_messages": self.refused}
+                  "topics_recorded": len(self._recorded), "topics_wanted": len(self.topics)}
         if self.failure is not None:
             return Status(ERROR, f"recording stopped, the bag holds what is on disk: "
                                  f"{self.failure.reason}", values)
@@ -287,8 +285,6 @@ class RecorderNode(Node):
             msg_type, topic, functools.partial(self._on_message, topic), qos, raw=True,
             event_callbacks=matched)
         self._recorded_types[topic] = type_name
-        if self.membership.authenticated and "mac" in msg_type.get_fields_and_field_types():
-            self._signers[topic] = self.membership.signer(msg_type)
         self.get_logger().info(
             f"recording {topic} [{type_name}] ({ReliabilityPolicy(qos.reliability).name.lower()}"
             f", {DurabilityPolicy(qos.durability).name.lower()})")
@@ -320,21 +316,23 @@ class RecorderNode(Node):
         received = info.get("received_timestamp") or time.time_ns()
         if self.cutoff_ns is not None and received > self.cutoff_ns:
             return False  # arrived after the stop signal
-        signer = self._signers.get(topic)
-        if signer is not None and not signer.verify(data):
-            self.refused += 1  # not a member's: never in the bag
-            if self.refused % LOG_EVERY == 1:
-                self.get_logger().warning(f"{topic}: a message without this stack's MAC not "
-                                          f"recorded ({self.refused} so far)")
-            return True
         sent = info.get("source_timestamp") or received
         logged = self.get_clock().now().nanoseconds if self.sim_time else received
-        try:
-            self.writer.write(topic, data, logged, sent)
-        except BagStorageError as failure:
-            self._stop_recording(failure)
-            return False
+        self.order.push(topic, data, logged, sent)
         return True
+
+    def _log_time_now(self) -> int:
+        """Now, on the clock of the log times."""
+        return self.get_clock().now().nanoseconds if self.sim_time else time.time_ns()
+
+    def _write(self, messages: Iterable[Pending]) -> None:
+        """Write ``messages`` (released by the reorder buffer, in log-time order)."""
+        for m in messages:
+            try:
+                self.writer.write(m.topic, m.data, m.log_time, m.publish_time)
+            except BagStorageError as failure:
+                self._stop_recording(failure)
+                return
 
     def _stop_recording(self, failure: BagStorageError) -> None:
         """The storage refused a write: say so once, stop recording, stay up until stopped.
@@ -342,7 +340,9 @@ class RecorderNode(Node):
         The writer has closed the bag; the subscriptions and the discovery are dropped.
         """
         self.failure = failure
-        self.get_logger().error(f"recording stopped: {failure}; the node exits with "
+        held = self.order.clear()
+        self.get_logger().error(f"recording stopped: {failure}; {held} more messages taken "
+                                f"were not written; the node exits with "
                                 f"{STORAGE_FAILED_EXIT_CODE} when it is stopped")
         self._discovery_timer.cancel()
         for subscription in self._recorded.values():
@@ -355,9 +355,14 @@ class RecorderNode(Node):
         The executor runs one callback per turn and rebuilds its wait set of every entity for
         each; at a stack's 1.5 kHz x 8 topics that fell behind (measured: a lockstep stack's
         niced recorder lost runs of states), so the main loop lets the executor wake it for one
-        message and takes the rest here, in a batch.
+        message and takes the rest here, in a batch. When every queue was emptied, what was
+        received before the round began is written (in log-time order); also when more than
+        ``HELD_LIMIT`` messages wait (a recorder that cannot keep up: a message still queued
+        from before the round is then written at a later log time).
         """
+        began = self._log_time_now()
         taken = 0
+        emptied = True
         for topic, sub in list(self._recorded.items()):
             for _ in range(self.queue_depth):
                 result = self._take(topic, sub)
@@ -365,6 +370,10 @@ class RecorderNode(Node):
                     break
                 self._on_message(topic, *result)
                 taken += 1
+            else:
+                emptied = False
+        if emptied or len(self.order) > HELD_LIMIT:
+            self._write(self.order.release(began))
         return taken
 
     def _take(self, topic: str, sub):
@@ -399,9 +408,16 @@ class RecorderNode(Node):
                     taken += 1
                 else:
                     del pending[topic]
+        self._write(self.order.drain())
         return taken
 
     def close(self) -> Path:
+        self._write(self.order.drain())  # what drain() did not write (main() ended early)
+        if self.order.moved:
+            self.get_logger().warning(
+                f"{self.order.moved} messages came after later ones had been written and were "
+                f"written at the last log time (moved by up to "
+                f"{self.order.moved_by_max / 1e6:.3f} ms)")
         try:
             self.writer.close()
         except BagStorageError as failure:  # the last chunk, the summary or metadata.yaml

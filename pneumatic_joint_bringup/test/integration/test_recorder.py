@@ -616,3 +616,58 @@ def test_recorder_on_a_full_storage_keeps_what_is_on_disk(ros_domain, probe, tmp
                 assert [c.msgcount for c in reader.connections] == [n]
                 assert [(c.topic, t, fields(c.topic, reader.deserialize(raw, c.msgtype)))
                         for c, t, raw in reader.messages()] == rows
+
+
+def test_a_bag_cut_by_a_full_storage_is_in_log_time_order(ros_domain, probe, tmp_path):
+    """Two topics published at once into a recorder whose file size limit (1 MiB,
+    ``prlimit``) cuts the bag: the cut file, without summary, holds its messages in log-time
+    order (the recorder takes one queue after the other, and writes in log-time order), so
+    that ``rosbags`` reads it when it has its footer, every message metadata.yaml counts."""
+    tables, samples = 120, 2400
+    with contextlib.ExitStack() as cleanup:
+        bag = tmp_path / "bag"
+        recorder = NodeProcess("pneumatic_joint_recorder", "recorder", tmp_path / "logs",
+                               {"output": str(bag), "discovery_period": 0.2})
+        cleanup.callback(recorder.stop)
+        resource.prlimit(recorder.pid, resource.RLIMIT_FSIZE, (1 << 20, 1 << 20))
+        depth = QoSProfile(depth=samples, reliability=ReliabilityPolicy.RELIABLE)
+        table_pub = probe.node.create_publisher(FeedforwardTable, "feedforward_table", depth)
+        sample_pub = probe.node.create_publisher(TrialSample, "trial_sample", depth)
+        probe.spin_until(lambda: table_pub.get_subscription_count() >= 1
+                         and sample_pub.get_subscription_count() >= 1
+                         and recorder_connected(recorder, ["/feedforward_table",
+                                                           "/trial_sample"]), 30.0,
+                         "the recorder to connect to both publishers")
+        per_table = samples // tables
+        for i in range(tables):
+            table_pub.publish(big_table(i))
+            for k in range(i * per_table, (i + 1) * per_table):
+                sample_pub.publish(sample(k))
+        assert table_pub.wait_for_all_acked(Duration(seconds=30))
+        assert sample_pub.wait_for_all_acked(Duration(seconds=30))
+        probe.spin_until(lambda: "recording stopped" in recorder.output()
+                         or not recorder.running(), 30.0,
+                         "the recorder to say that recording stopped")
+        assert recorder.stop() == STORAGE_FAILED_EXIT_CODE, recorder.output()
+    output = recorder.output()
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    counts = {t["topic_metadata"]["name"]: t["message_count"]
+              for t in meta["topics_with_message_count"]}
+    assert counts["/feedforward_table"] > 0 and counts["/trial_sample"] > 0, counts
+
+    times, topics, truncated = [], [], False
+    with (bag / "bag_0.mcap").open("rb") as f:
+        try:
+            for _, channel, message in NonSeekingReader(f).iter_messages(log_time_order=False):
+                times.append(message.log_time)
+                topics.append(channel.topic)
+        except EndOfFile:
+            truncated = True
+    assert truncated == ("ends with its last complete record" in output), output
+    assert len(times) == meta["message_count"]
+    assert {t: topics.count(t) for t in counts} == counts
+    assert times == sorted(times), "messages out of log-time order in the cut file"
+    if not truncated:  # a footer: rosbags reads the bag
+        with AnyReader([bag], default_typestore=our_typestore()) as reader:
+            read = sorted((c.topic, t) for c, t, _ in reader.messages())
+        assert read == sorted(zip(topics, times, strict=True))
