@@ -22,12 +22,11 @@ import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-import yaml
-
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.generated_block import replace_block
 from pneumatic_joint_bringup.joint_config import share_dir
 from pneumatic_joint_bringup.offline import run_offline
+from pneumatic_joint_description.bounded_input import InputError, read_yaml_file
 
 
 def load_suite(path: Path | None = None) -> tuple[list[dict], dict[str, dict]]:
@@ -42,8 +41,8 @@ def load_suite(path: Path | None = None) -> tuple[list[dict], dict[str, dict]]:
     share = share_dir()
     path = path or share / "config" / "suite.yaml"
     try:
-        data = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as exc:
+        data = read_yaml_file(path)
+    except (OSError, InputError) as exc:
         raise ValueError(f"cannot read the suite {path}: {exc}") from None
     if not isinstance(data, dict) or not isinstance(data.get("cases"), list) \
             or not isinstance(data.get("laws"), dict):

@@ -27,11 +27,10 @@ import math
 from dataclasses import dataclass, fields
 from pathlib import Path
 
-import yaml
-
 from pneumatic_joint_control.position_controller import PositionController
 from pneumatic_joint_control.pressure_controller import ChamberPressureController
 from pneumatic_joint_control.torque_split import TorqueSplit
+from pneumatic_joint_description.bounded_input import InputError, read_yaml_file
 from pneumatic_joint_description.profile import JointProfile
 
 
@@ -109,8 +108,8 @@ def load_gains(path: str | Path, profile_name: str | None = None) -> ControllerG
     """
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text())
-    except (OSError, yaml.YAMLError) as exc:
+        data = read_yaml_file(path)
+    except (OSError, InputError) as exc:
         raise GainsError(f"cannot read gains file {path}: {exc}") from None
     if not isinstance(data, dict):
         raise GainsError(f"{path}: the gains file must be a YAML mapping")

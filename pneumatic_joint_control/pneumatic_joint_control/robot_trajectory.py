@@ -33,15 +33,20 @@ from contextlib import contextmanager
 from dataclasses import dataclass, field
 from pathlib import Path
 
-from pneumatic_joint_control.trajectory import Trajectory, TrajectoryError, validate
+from pneumatic_joint_control.trajectory import (
+    Trajectory,
+    TrajectoryError,
+    check_extent,
+    validate,
+)
 from pneumatic_joint_control.trajectory_file import (
     definition_data,
     load_definition,
     trajectory_from_mapping,
+    trajectory_name,
 )
 from pneumatic_joint_control.trajectory_generators import from_joint_trajectory
 from pneumatic_joint_control.trajectory_request import (
-    checked_definition,
     from_request,
     joint_trajectory_points,
     request_source,
@@ -205,7 +210,7 @@ def robot_trajectory_from_mapping(data, robot: Robot, dt: float,
     if missing:
         raise TrajectoryError(f"joints {missing} of robot '{robot.name}' have no section; every "
                               "joint needs one")
-    name = str(data.get("name", robot.name))
+    name = trajectory_name(data.get("name", robot.name))
     joints = []
     for joint in robot.joints:
         with _of_joint(joint.name):
@@ -262,7 +267,7 @@ def robot_trajectory_of_request(request, robot: Robot, dt: float,
     if source == "joint_trajectory":
         return _of_joint_trajectory(request.joint_trajectory, robot, dt, max_duration)
     if source == "definition":
-        data = definition_data(checked_definition(request.definition))
+        data = definition_data(request.definition)
         if len(robot.joints) == 1 and not (isinstance(data, dict) and "joints" in data):
             joint = robot.joints[0]
             with _of_joint(joint.name):
@@ -287,6 +292,7 @@ def _of_joint_trajectory(jt, robot: Robot, dt: float, max_duration: float) -> Ro
         raise TrajectoryError(f"joint_trajectory names joints {names}; robot '{robot.name}' "
                               f"has {robot.joint_names} (each once, in any order)")
     times, positions, velocities = joint_trajectory_points(jt, names)
+    check_extent(times[-1], dt, max_duration, "joint_trajectory")
     column = {name: j for j, name in enumerate(names)}
     joints = []
     for joint in robot.joints:

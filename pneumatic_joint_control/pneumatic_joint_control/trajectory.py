@@ -28,7 +28,8 @@ MIN_SAMPLES = 10
 #: trial (four references, the recorded error and one ILC table: ~30 MB) whatever the request.
 MAX_SAMPLES = 600_001
 #: Largest number of plateaus, waypoints or points of one trajectory; checked before any work,
-#: so that a request is refused at once instead of tying the controller up.
+#: so that a request is refused at once instead of tying the controller up. The generators
+#: cost O(points + samples): the largest trajectory builds in well under a second.
 MAX_POINTS = 10_000
 #: Speed and acceleration tolerance of the "starts and ends at rest" check, rad/s and rad/s².
 REST_TOLERANCE = 1e-3
@@ -129,6 +130,21 @@ class Trajectory:
         """Reference of sample ``k`` (0 <= k < N) as plain floats."""
         a, v, acc, j = self._lists
         return Reference(a[k], v[k], acc[k], j[k])
+
+
+def check_extent(duration: float, dt: float, max_duration: float, what: str) -> None:
+    """Refuse a trajectory of ``duration`` s at ``dt`` before it is built.
+
+    Raises:
+        TrajectoryError: it would last longer than ``max_duration`` (s) or have more than
+            ``MAX_SAMPLES`` samples; ``what`` names it.
+    """
+    if duration > max_duration + 0.5 * dt:
+        raise TrajectoryError(f"{what} lasts {duration:.6g} s, longer than the allowed "
+                              f"{max_duration:g} s")
+    if round(duration / dt) + 1 > MAX_SAMPLES:
+        raise TrajectoryError(f"{what} of {duration:.6g} s at dt = {dt:g} s has more than the "
+                              f"cap of {MAX_SAMPLES} samples")
 
 
 def validate(traj: Trajectory, profile: JointProfile, max_duration: float) -> None:

@@ -4,7 +4,7 @@ One file format for every preset, taken by the experiment command, the demo and 
 controller node (``RunTrajectory.definition`` carries a file's text); SI units, or degrees
 where a key ends in ``_deg``::
 
-    name: pick_and_place          # optional (default: the file's stem)
+    name: pick_and_place          # optional (default: the file's stem), <= 100 characters
     dt: 0.001                     # optional sample period, s
     preset: waypoints             # waypoints | rest_move | sine
 
@@ -37,20 +37,44 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TypeVar
 
-import yaml
-
 from pneumatic_joint_control.trajectory import MAX_POINTS, Trajectory, TrajectoryError
 from pneumatic_joint_control.trajectory_generators import default_rest_move, rest_move, sine
+from pneumatic_joint_description.bounded_input import (
+    MAX_YAML_BYTES,
+    InputError,
+    load_yaml,
+    read_regular_file,
+    shortened,
+)
 
 T = TypeVar("T")
 
 PRESETS = ("waypoints", "rest_move", "sine")
+#: Longest trajectory name, characters.
+MAX_NAME_LENGTH = 100
 #: Keys each preset takes besides ``name``, ``dt`` and ``preset``.
 _PRESET_KEYS = {
     "waypoints": {"start", "segments"},
     "rest_move": {"move_time", "plateaus"},
     "sine": {"amplitude", "amplitude_deg", "frequency", "cycles", "offset", "offset_deg"},
 }
+
+
+def trajectory_name(value) -> str:
+    """A file's ``name``: a scalar of at most ``MAX_NAME_LENGTH`` characters, as text.
+
+    A name is echoed in service answers, log lines and reports, so it is bounded.
+
+    Raises:
+        TrajectoryError: a mapping or list, or a text that is too long.
+    """
+    if isinstance(value, (dict, list)):
+        raise TrajectoryError(f"'name' must be a text, got a {type(value).__name__}")
+    name = str(value)
+    if len(name) > MAX_NAME_LENGTH:
+        raise TrajectoryError(f"'name' has {len(name)} characters, more than "
+                              f"{MAX_NAME_LENGTH}: {shortened(name, 40)}")
+    return name
 
 
 def _number(value, what: str) -> float:
@@ -113,7 +137,7 @@ def trajectory_from_mapping(data, dt: float | None = None,
     if preset not in PRESETS:
         raise TrajectoryError(f"'preset' must be one of {list(PRESETS)}, got {preset!r}")
     _only(data, {"name", "dt", "preset"} | _PRESET_KEYS[preset], f"preset {preset}")
-    name = str(data.get("name", default_name))
+    name = trajectory_name(data.get("name", default_name))
     if "dt" in data:
         file_dt = _number(data["dt"], "dt")
         if dt is not None and not math.isclose(file_dt, dt, rel_tol=1e-9):
@@ -171,11 +195,15 @@ def rest_move_default(dt: float, name: str) -> Trajectory:
 
 
 def definition_data(text: str):
-    """The contents of a trajectory file's YAML text; a TrajectoryError if it is not YAML."""
+    """The contents of a trajectory file's YAML text (``load_yaml``'s bounds).
+
+    Raises:
+        TrajectoryError: the text is too long, not YAML, or YAML the stack does not read.
+    """
     try:
-        return yaml.safe_load(text)
-    except yaml.YAMLError as exc:
-        raise TrajectoryError(f"the trajectory definition is not valid YAML: {exc}") from None
+        return load_yaml(text, "the trajectory definition")
+    except InputError as exc:
+        raise TrajectoryError(str(exc)) from None
 
 
 def parse_trajectory_text(text: str, dt: float | None = None,
@@ -195,8 +223,8 @@ def load_definition(path: str | Path, parse: Callable[[str, Path], T],
     """``parse(text, path)`` of the file at ``path``; every TrajectoryError names the file."""
     path = Path(path)
     try:
-        text = path.read_text()
-    except OSError as exc:
+        text = read_regular_file(path, MAX_YAML_BYTES).decode()
+    except (OSError, ValueError) as exc:  # ValueError: refused (InputError) or not UTF-8
         raise TrajectoryError(f"cannot read {what} {path}: {exc}") from None
     try:
         return parse(text, path)

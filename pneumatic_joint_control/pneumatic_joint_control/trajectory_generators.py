@@ -135,19 +135,24 @@ def rest_move(plateaus: Sequence[tuple[float, float]], move_time: Sequence[float
     for i, m in enumerate(moves):
         starts.append(t0)
         t0 += m + holds[i + 1]
-    # Move i writes its samples and the plateau after it, up to the next move's start: every
-    # sample once, O(N + moves) however many moves there are.
-    bounds = [*np.searchsorted(t, starts, side="left").tolist(), t.size]
-    for i, m in enumerate(moves):
-        first, end = bounds[i], bounds[i + 1]
-        if first >= end:
-            continue
-        height = angles[i + 1] - angles[i]
-        s, ds, dds, ddds = septic_blend((t[first:end] - starts[i]) / m)
-        angle[first:end] = angles[i] + height * s
-        velocity[first:end] = height / m * ds
-        acceleration[first:end] = height / m**2 * dds
-        jerk[first:end] = height / m**3 * ddds
+    if moves:
+        # Sample k belongs to the last move that starts at or before t_k (with the plateau
+        # after it): one vectorised pass, O(N + moves) however many moves there are.
+        move = np.searchsorted(np.array(starts), t, side="right") - 1
+        k = np.flatnonzero(move >= 0)
+        move = move[k]
+        heights = [b - a for a, b in itertools.pairwise(angles)]
+        per_move = [np.array(values) for values in (
+            starts, moves, angles[:-1], heights,
+            [h / m for h, m in zip(heights, moves, strict=True)],
+            [h / m**2 for h, m in zip(heights, moves, strict=True)],
+            [h / m**3 for h, m in zip(heights, moves, strict=True)])]
+        start, span, base, height, dv, da, dj = (values[move] for values in per_move)
+        s, ds, dds, ddds = septic_blend((t[k] - start) / span)
+        angle[k] = base + height * s
+        velocity[k] = dv * ds
+        acceleration[k] = da * dds
+        jerk[k] = dj * ddds
     return Trajectory(name, dt, angle, velocity, acceleration, jerk)
 
 
@@ -308,16 +313,23 @@ def from_joint_trajectory(times: Sequence[float], positions: Sequence[float],
     samples = round(t[-1] / dt) + 1
     tk = np.arange(samples) * dt
     out = [np.full(samples, p[0]), np.zeros(samples), np.zeros(samples), np.zeros(samples)]
-    segment = np.clip(np.searchsorted(t, tk, side="right") - 1, 0, n - 2)
-    moving = tk >= t[0]
-    for i in np.unique(segment[moving]):
-        mask = moving & (segment == i)
-        span = t[i + 1] - t[i]
-        u = (tk[mask] - t[i]) / span
-        coeffs = _HERMITE.T @ np.array([p[i], v[i] * span, p[i + 1], v[i + 1] * span])
-        poly = np.polynomial.Polynomial(coeffs)
-        for order in range(4):
-            out[order][mask] = poly.deriv(order)(u) / span ** order if order else poly(u)
+    # Each segment's septic and its derivatives' coefficients (np.polynomial's arithmetic),
+    # then every moving sample evaluated at once by Horner's rule: O(points + samples).
+    spans = np.diff(t)
+    coeffs = [np.array([_HERMITE.T @ np.array([p[i], v[i] * span, p[i + 1], v[i + 1] * span])
+                        for i, span in enumerate(spans)])]
+    for _ in range(3):
+        coeffs.append(coeffs[-1][:, 1:] * np.arange(1, coeffs[-1].shape[1]))
+    k = np.flatnonzero(tk >= t[0])
+    segment = np.clip(np.searchsorted(t, tk[k], side="right") - 1, 0, n - 2)
+    u = (tk[k] - t[segment]) / spans[segment]
+    for order, c in enumerate(coeffs):
+        value = c[segment, -1] + u * 0
+        for j in range(2, c.shape[1] + 1):
+            value = c[segment, -j] + value * u
+        if order:
+            value = value / np.array([span ** order for span in spans])[segment]
+        out[order][k] = value
     return Trajectory(name, dt, *out)
 
 

@@ -11,8 +11,10 @@ Presets (``from_request``), ``parameters`` vector:
   ``parameters`` is empty or ``[move_time]`` or ``[move_time, final_hold]`` (s).
 
 The sizes of a request are checked before anything is built, so that a huge request is
-refused at once instead of tying the controller up; every trajectory is then validated
-against the joint (``trajectory.validate``).
+refused at once instead of tying the controller up: at most ``MAX_POINTS`` points, plateaus
+or waypoints, a JointTrajectory's duration (its last ``time_from_start``) at most
+``max_duration``, a definition of at most ``MAX_YAML_BYTES`` (``bounded_input``); every
+trajectory is then validated against the joint (``trajectory.validate``).
 """
 
 from __future__ import annotations
@@ -20,7 +22,13 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 
-from pneumatic_joint_control.trajectory import MAX_POINTS, Trajectory, TrajectoryError, validate
+from pneumatic_joint_control.trajectory import (
+    MAX_POINTS,
+    Trajectory,
+    TrajectoryError,
+    check_extent,
+    validate,
+)
 from pneumatic_joint_control.trajectory_file import parse_trajectory_text
 from pneumatic_joint_control.trajectory_generators import (
     DEFAULT_SINE,
@@ -31,9 +39,6 @@ from pneumatic_joint_control.trajectory_generators import (
     waypoints,
 )
 from pneumatic_joint_description.profile import JointProfile
-
-#: Longest ``RunTrajectory.definition`` text, characters.
-MAX_DEFINITION_BYTES = 1_000_000
 
 
 def _floats(values: Sequence[float], what: str) -> list[float]:
@@ -135,18 +140,6 @@ def request_source(request) -> str:
     return given[0] if given else "preset"
 
 
-def checked_definition(definition: str) -> str:
-    """``definition`` (a trajectory file's text), refused before parsing when too long.
-
-    Raises:
-        TrajectoryError: more than ``MAX_DEFINITION_BYTES`` characters.
-    """
-    if len(definition) > MAX_DEFINITION_BYTES:
-        raise TrajectoryError(f"definition has {len(definition)} characters, more "
-                              f"than {MAX_DEFINITION_BYTES}")
-    return definition
-
-
 def _per_point(joint_names: Sequence[str]) -> str:
     """What each point must carry for ``joint_names``, as an error message says it."""
     n = len(joint_names)
@@ -212,9 +205,10 @@ def trajectory_of_request(request, joint_name: str, profile: JointProfile, dt: f
             raise TrajectoryError(f"joint_trajectory names joints {names}; this controller "
                                   f"drives [{joint_name!r}]")
         times, (positions,), (velocities,) = joint_trajectory_points(jt, [joint_name])
+        check_extent(times[-1], dt, max_duration, "joint_trajectory")
         traj = from_joint_trajectory(times, positions, velocities, dt)
     elif source == "definition":
-        traj = parse_trajectory_text(checked_definition(request.definition), dt)
+        traj = parse_trajectory_text(request.definition, dt)
     else:
         return from_request(request.preset, request.parameters, request.waypoint_times,
                             request.waypoint_angles, profile, dt, max_duration)

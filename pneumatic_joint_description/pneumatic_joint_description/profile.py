@@ -12,7 +12,7 @@ import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-import yaml
+from pneumatic_joint_description.bounded_input import InputError, read_yaml_file
 
 
 class ProfileError(ValueError):
@@ -248,11 +248,11 @@ def read_description(name_or_path: str, directory: Path, what: str,
     if path.suffix not in (".yaml", ".yml"):
         path = directory / f"{name_or_path}.yaml"
     try:
-        return yaml.safe_load(path.read_text()), path
+        return read_yaml_file(path), path
     except FileNotFoundError:
         known = sorted(p.stem for p in directory.glob("*.yaml"))
         raise error(f"no {what} '{name_or_path}' (known: {known})") from None
-    except (OSError, yaml.YAMLError) as exc:
+    except (OSError, InputError) as exc:
         raise error(f"cannot read {what} {path}: {exc}") from None
 
 

@@ -10,8 +10,7 @@ from __future__ import annotations
 
 from pathlib import Path
 
-import yaml
-
+from pneumatic_joint_description.bounded_input import InputError, read_yaml_file
 from pneumatic_joint_ilc.law_config import LAW_DEFAULTS, PARAMETER_NAMES
 
 
@@ -34,8 +33,8 @@ def joint_law_defaults(profile_name: str, law: str, path: str | Path | None) -> 
         return {}
     path = Path(path)
     try:
-        data = yaml.safe_load(path.read_text()) or {}
-    except (OSError, yaml.YAMLError) as exc:
+        data = read_yaml_file(path) or {}
+    except (OSError, InputError) as exc:
         raise TuningError(f"cannot read the learning tuning file {path}: {exc}") from None
     profiles = data.get("profiles", {}) if isinstance(data, dict) else None
     if not isinstance(profiles, dict):

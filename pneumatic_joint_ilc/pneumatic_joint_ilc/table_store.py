@@ -14,22 +14,35 @@ NaN in the history (e.g. a bound that was not computed) is written as ``null``.
 
 The store derives file names from the trajectory id, which must be lower-case hex of 1 to 64
 digits; anything else (a path, a message string) is refused before it can reach the file
-system. Saving is atomic: the file is written under a temporary name in the same directory,
-fsynced and renamed over the old one, so a crash leaves either the old or the new table.
+system; an id of 64 digits makes a file name of 69 bytes (78 for the temporary file), well
+within a file system's 255. Saving is atomic: the file is written under a temporary name in
+the same directory, fsynced and renamed over the old one, so a crash leaves either the old or
+the new table.
+
+Only regular files directly in the store's directory are read or written, and the directory
+itself must be a real directory, not a symbolic link (a robot's joint directories are inside
+the table directory, created by the store): every file is opened relative to the directory's
+descriptor without following a link, a read never blocks (a FIFO under a table's name is
+refused at once) and is bounded (``MAX_TABLE_BYTES``). What is refused is a ``TableProblem``
+of ``load_all``, or a ``TableStoreError`` of a save, never a crash.
 """
 
 from __future__ import annotations
 
 import contextlib
+import errno
 import json
 import math
 import os
 import re
-import tempfile
+import secrets
 from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
+
+from pneumatic_joint_control.trajectory import MAX_SAMPLES
+from pneumatic_joint_description.bounded_input import read_regular_file, shortened
 
 FORMAT = "pneumatic_joint_ilc.table"
 VERSION = 1
@@ -37,6 +50,9 @@ _ID = re.compile(r"[0-9a-f]{1,64}")
 _SUFFIX = ".json"
 _TEMP_SUFFIX = ".tmp"
 _HISTORY_KEYS = ("trial", "e_max", "e_rms", "convergence_bound")
+#: Largest table file read, bytes: a table of ``MAX_SAMPLES`` values written by repr (at most
+#: 25 bytes each) and a history of some 100,000 trials.
+MAX_TABLE_BYTES = 25 * MAX_SAMPLES + 10_000_000
 
 
 class TableStoreError(Exception):
@@ -47,7 +63,7 @@ def check_trajectory_id(trajectory_id: str) -> str:
     """Return ``trajectory_id`` if it is 1-64 lower-case hex digits, else raise ValueError."""
     if not (isinstance(trajectory_id, str) and _ID.fullmatch(trajectory_id)):
         raise ValueError(f"trajectory id must be 1-64 lower-case hex digits, "
-                         f"got {trajectory_id!r}")
+                         f"got {shortened(repr(trajectory_id), 80)}")
     return trajectory_id
 
 
@@ -166,7 +182,8 @@ class TableStore:
     failed save (``TableStoreError``) leaves them untouched.
 
     Args:
-        directory: Table directory; created on the first save.
+        directory: Table directory; created on the first save. It must be a real directory,
+            not a symbolic link (the module docstring).
     """
 
     def __init__(self, directory: str | os.PathLike) -> None:
@@ -176,6 +193,39 @@ class TableStore:
         """File of a trajectory's table (the id is validated)."""
         return self.directory / (check_trajectory_id(trajectory_id) + _SUFFIX)
 
+    def _open_directory(self, create: bool) -> int | None:
+        """A descriptor of the store's directory (the caller closes it).
+
+        Args:
+            create: Create the directory (and its parents) if there is none.
+
+        Returns:
+            The descriptor, or None: there is no directory (``create`` False).
+
+        Raises:
+            TableStoreError: the directory is a symbolic link or no directory, or cannot be
+                created or opened.
+        """
+        try:
+            if create:
+                self.directory.parent.mkdir(parents=True, exist_ok=True)
+                with contextlib.suppress(FileExistsError):
+                    os.mkdir(self.directory)  # never through a link: mkdir does not follow one
+            return os.open(self.directory, os.O_RDONLY | os.O_DIRECTORY | os.O_NOFOLLOW
+                           | os.O_CLOEXEC)
+        except FileNotFoundError as exc:
+            if create:
+                raise TableStoreError(f"cannot create the table directory {self.directory}: "
+                                      f"{exc}") from exc
+            return None
+        except OSError as exc:
+            if exc.errno in (errno.ELOOP, errno.ENOTDIR):
+                raise TableStoreError(
+                    f"{self.directory} is a symbolic link or no directory: tables are read and "
+                    "written only in a real directory") from None
+            raise TableStoreError(f"cannot open the table directory {self.directory}: "
+                                  f"{exc}") from exc
+
     def save(self, record: TableRecord) -> Path:
         """Write ``record`` atomically, replacing the trajectory's previous table.
 
@@ -183,24 +233,34 @@ class TableStore:
             The file written.
 
         Raises:
-            TableStoreError: The directory or file cannot be written; nothing was replaced.
+            TableStoreError: The directory or file cannot be written, or the directory is a
+                symbolic link; nothing was replaced.
         """
         if not isinstance(record, TableRecord):
             raise TypeError(f"save takes a TableRecord, got {type(record).__name__}")
         target = self.path_of(record.trajectory_id)
         content = record.to_json().encode()
+        try:
+            directory = self._open_directory(create=True)
+        except TableStoreError as exc:
+            raise TableStoreError(f"cannot save the table of trajectory {record.trajectory_id}: "
+                                  f"{exc}") from None
         temp = None
         try:
-            self.directory.mkdir(parents=True, exist_ok=True)
-            fd, temp = tempfile.mkstemp(dir=self.directory, prefix=f".{record.trajectory_id}.",
-                                        suffix=_TEMP_SUFFIX)
+            temp = f".{record.trajectory_id}.{secrets.token_hex(4)}{_TEMP_SUFFIX}"
+            fd = os.open(temp, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW
+                         | os.O_CLOEXEC, 0o600, dir_fd=directory)
             with os.fdopen(fd, "wb") as f:
                 f.write(content)
                 f.flush()
                 os.fsync(f.fileno())
-            os.replace(temp, target)
+            os.replace(temp, target.name, src_dir_fd=directory, dst_dir_fd=directory)
             temp = None
-            self._sync_directory()
+            # Flush the directory so that the rename itself survives a power loss. Best
+            # effort: some file systems refuse to fsync a directory, and the new table is in
+            # place already.
+            with contextlib.suppress(OSError):
+                os.fsync(directory)
         except OSError as exc:
             raise TableStoreError(f"cannot save the table of trajectory {record.trajectory_id} "
                                   f"in {self.directory}: {exc}") from exc
@@ -209,28 +269,18 @@ class TableStore:
                 # The save already failed; a temp file that cannot be removed is reported
                 # (not loaded) by load_all.
                 with contextlib.suppress(OSError):
-                    os.unlink(temp)
+                    os.unlink(temp, dir_fd=directory)
+            os.close(directory)
         return target
-
-    def _sync_directory(self) -> None:
-        """Flush the directory with fsync so that the rename itself survives a power loss.
-
-        Best effort: the new table is already in place, and some file systems refuse to
-        fsync a directory; that must not turn a completed save into an error.
-        """
-        with contextlib.suppress(OSError):
-            fd = os.open(self.directory, os.O_RDONLY)
-            try:
-                os.fsync(fd)
-            finally:
-                os.close(fd)
 
     def load_all(self) -> tuple[dict[str, TableRecord], list[TableProblem]]:
         """Load every table in the directory.
 
-        A file that cannot be read or parsed, or whose content names another trajectory than
-        its file name, is reported in the problem list and left on disk; the others load.
-        Leftover temporary files of an interrupted save are reported too. Other files are
+        A file that cannot be read or parsed, is no regular file (a symbolic link, a FIFO, a
+        device), is larger than ``MAX_TABLE_BYTES``, or whose content names another trajectory
+        than its file name, is reported in the problem list and left on disk; the others load.
+        Leftover temporary files of an interrupted save are reported too, and so is a
+        directory that is a symbolic link (nothing is read through it). Other files are
         ignored. A missing directory means no tables.
 
         Returns:
@@ -241,32 +291,42 @@ class TableStore:
         """
         tables: dict[str, TableRecord] = {}
         problems: list[TableProblem] = []
-        if not self.directory.exists():
+        try:
+            directory = self._open_directory(create=False)
+        except TableStoreError as exc:
+            return tables, [TableProblem(self.directory, f"not loaded: {exc}")]
+        if directory is None:
             return tables, problems
         try:
-            entries = sorted(self.directory.iterdir())
-        except OSError as exc:
-            raise TableStoreError(f"cannot list the table directory {self.directory}: "
-                                  f"{exc}") from exc
-        for path in entries:
-            name = path.name
-            if name.startswith(".") and name.endswith(_TEMP_SUFFIX):
-                problems.append(TableProblem(path, "leftover temporary file of an "
-                                             "interrupted save (ignored)"))
-                continue
-            stem = name[:-len(_SUFFIX)] if name.endswith(_SUFFIX) else None
-            if stem is None or not _ID.fullmatch(stem):
-                continue
             try:
-                record = TableRecord.from_json(path.read_text(encoding="utf-8"))
-            except (OSError, UnicodeDecodeError, ValueError, TypeError) as exc:
-                problems.append(TableProblem(path, f"cannot load: {exc}"))
-                continue
-            if record.trajectory_id != stem:
-                problems.append(TableProblem(path, f"holds the table of trajectory "
-                                             f"{record.trajectory_id}, not {stem}"))
-                continue
-            tables[stem] = record
+                names = sorted(os.listdir(directory))
+            except OSError as exc:
+                raise TableStoreError(f"cannot list the table directory {self.directory}: "
+                                      f"{exc}") from exc
+            for name in names:
+                path = self.directory / name
+                if name.startswith(".") and name.endswith(_TEMP_SUFFIX):
+                    problems.append(TableProblem(path, "leftover temporary file of an "
+                                                 "interrupted save (ignored)"))
+                    continue
+                stem = name[:-len(_SUFFIX)] if name.endswith(_SUFFIX) else None
+                if stem is None or not _ID.fullmatch(stem):
+                    continue
+                try:
+                    text = read_regular_file(name, MAX_TABLE_BYTES, follow_symlinks=False,
+                                             dir_fd=directory).decode("utf-8")
+                    record = TableRecord.from_json(text)
+                except (OSError, ValueError, TypeError) as exc:
+                    # ValueError: also a refused file (InputError) and one that is not UTF-8.
+                    problems.append(TableProblem(path, f"cannot load: {exc}"))
+                    continue
+                if record.trajectory_id != stem:
+                    problems.append(TableProblem(path, f"holds the table of trajectory "
+                                                 f"{record.trajectory_id}, not {stem}"))
+                    continue
+                tables[stem] = record
+        finally:
+            os.close(directory)
         return tables, problems
 
     def forget(self, trajectory_id: str) -> bool:
@@ -277,13 +337,19 @@ class TableStore:
 
         Raises:
             ValueError: The id is not 1-64 lower-case hex digits.
-            TableStoreError: The file exists but cannot be deleted.
+            TableStoreError: The file exists but cannot be deleted, or the directory is a
+                symbolic link.
         """
         path = self.path_of(trajectory_id)
+        directory = self._open_directory(create=False)
+        if directory is None:
+            return False
         try:
-            path.unlink()
+            os.unlink(path.name, dir_fd=directory)
         except FileNotFoundError:
             return False
         except OSError as exc:
             raise TableStoreError(f"cannot delete {path}: {exc}") from exc
+        finally:
+            os.close(directory)
         return True

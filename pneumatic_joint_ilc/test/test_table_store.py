@@ -8,7 +8,12 @@ import numpy as np
 import pytest
 
 from pneumatic_joint_ilc import table_store
-from pneumatic_joint_ilc.table_store import TableRecord, TableStore, TableStoreError
+from pneumatic_joint_ilc.table_store import (
+    TableRecord,
+    TableStore,
+    TableStoreError,
+    check_trajectory_id,
+)
 
 ID = "3fa2b4c5d6e7f809"
 
@@ -59,8 +64,9 @@ def test_a_crash_between_write_and_rename_leaves_the_old_table(tmp_path, monkeyp
     old = _record(trial=2)
     store.save(old)
 
-    def failing_replace(src, dst):
-        assert os.path.getsize(src) > 0  # the new content was written and synced first
+    def failing_replace(src, dst, *, src_dir_fd=None, dst_dir_fd=None):
+        # The new content was written and synced first.
+        assert os.stat(src, dir_fd=src_dir_fd).st_size > 0
         raise crash
 
     monkeypatch.setattr(table_store.os, "replace", failing_replace)
@@ -169,3 +175,72 @@ def test_invalid_records_are_refused(field, value):
     kwargs[field] = value
     with pytest.raises(ValueError):
         TableRecord(**kwargs)
+
+
+OTHER = "0123456789abcdef"
+
+
+@pytest.mark.timeout(60)  # a FIFO opened for reading blocks until a writer comes: never here
+def test_a_fifo_under_a_table_name_is_refused_at_once_and_the_others_load(tmp_path):
+    store = TableStore(tmp_path)
+    store.save(_record())
+    os.mkfifo(tmp_path / f"{OTHER}.json")
+    tables, problems = store.load_all()
+    _same(tables[ID], _record())
+    assert [(p.path.name, "a FIFO" in p.reason) for p in problems] == [(f"{OTHER}.json", True)]
+
+
+def test_a_symbolic_link_under_a_table_name_is_not_followed(tmp_path):
+    outside = tmp_path / "outside"
+    outside.mkdir()
+    TableStore(outside).save(_record(trajectory_id=OTHER))  # a valid table, but elsewhere
+    tables_dir = tmp_path / "tables"
+    store = TableStore(tables_dir)
+    store.save(_record())
+    (tables_dir / f"{OTHER}.json").symlink_to(outside / f"{OTHER}.json")
+    (tables_dir / "0000.json").symlink_to("/dev/zero")
+    tables, problems = store.load_all()
+    assert list(tables) == [ID]
+    assert sorted((p.path.name, "symbolic link" in p.reason) for p in problems) == \
+        [("0000.json", True), (f"{OTHER}.json", True)]
+
+
+def test_a_table_file_over_the_size_bound_is_refused_before_it_is_read(tmp_path, monkeypatch):
+    store = TableStore(tmp_path)
+    store.save(_record(trajectory_id=OTHER, n=10))
+    store.save(_record(n=7000))
+    size = (tmp_path / f"{ID}.json").stat().st_size
+    monkeypatch.setattr(table_store, "MAX_TABLE_BYTES", size - 1)
+    tables, problems = store.load_all()
+    assert list(tables) == [OTHER]
+    assert [p.path.name for p in problems] == [f"{ID}.json"]
+    assert f"{size} bytes, more than {size - 1}" in problems[0].reason
+
+
+def test_a_store_directory_that_is_a_symbolic_link_is_neither_read_nor_written(tmp_path):
+    # A robot joint's directory (table_dir/<joint>) pointing out of the table directory.
+    outside = tmp_path / "outside"
+    TableStore(outside).save(_record(trial=2))
+    before = (outside / f"{ID}.json").read_bytes()
+    (tmp_path / "tables").mkdir()
+    (tmp_path / "tables" / "elbow").symlink_to(outside)
+    store = TableStore(tmp_path / "tables" / "elbow")
+    tables, problems = store.load_all()
+    assert tables == {}
+    assert [(p.path, "symbolic link" in p.reason) for p in problems] == [(store.directory, True)]
+    with pytest.raises(TableStoreError, match="symbolic link"):
+        store.save(_record(trial=3, scale=2.0))
+    with pytest.raises(TableStoreError, match="symbolic link"):
+        store.forget(ID)
+    assert sorted(p.name for p in outside.iterdir()) == [f"{ID}.json"]
+    assert (outside / f"{ID}.json").read_bytes() == before
+
+
+def test_the_longest_id_makes_file_names_within_the_file_system_limit(tmp_path):
+    store = TableStore(tmp_path)
+    longest = "f" * 64
+    store.save(_record(trajectory_id=longest))
+    assert list(store.load_all()[0]) == [longest]
+    assert os.pathconf(tmp_path, "PC_NAME_MAX") >= len(f".{longest}.01234567.tmp")
+    with pytest.raises(ValueError, match=r"1-64 lower-case hex digits, got 'fff.*\(\d+ characters"):
+        check_trajectory_id("f" * 100_000)

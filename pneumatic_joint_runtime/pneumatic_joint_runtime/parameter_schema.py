@@ -34,8 +34,7 @@ from collections.abc import Iterable, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 
-import yaml
-
+from pneumatic_joint_description.bounded_input import InputError, read_yaml_file
 from pneumatic_joint_runtime.package_files import package_directory
 
 
@@ -205,8 +204,8 @@ def load_schema(path: Path, supplied: Mapping[str, Mapping] | None = None,
     """
     source = source or str(path)
     try:
-        data = yaml.safe_load(Path(path).read_text())
-    except (OSError, yaml.YAMLError) as exc:
+        data = read_yaml_file(path)
+    except (OSError, InputError) as exc:
         raise SchemaError(f"cannot read the parameter schema {path}: {exc}") from None
     if not isinstance(data, dict) or len(data) != 1:
         raise SchemaError(f"{source}: a schema has one top-level key, the node's name")
