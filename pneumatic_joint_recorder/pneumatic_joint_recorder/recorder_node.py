@@ -50,6 +50,9 @@ is written by :class:`~pneumatic_joint_recorder.bag_writer.Rosbag2McapWriter` in
   directory exists or cannot be created); 3 the storage refused a write (above).
 - ``/diagnostics``: the recording (messages written, topics recorded; WARN while a publisher of
   another type is on a wanted topic, ERROR once the storage refused a write).
+- The stack's streams (the types with a ``mac``) are recorded only with the stack's MAC
+  (``key_file``; ``member_topics``): another process's messages on them are counted (in the
+  log and ``/diagnostics``), never written.
 - The bag path comes only from the ``output`` parameter, never from a message. Parameters:
   ``recorder_parameters`` (docs/parameters.md).
 """
@@ -92,6 +95,8 @@ from pneumatic_joint_recorder.log_order import LogTimeOrder, Pending
 from pneumatic_joint_recorder.recorder_parameters import recorder_parameters
 from pneumatic_joint_recorder.stack_topics import stack_type
 from pneumatic_joint_runtime.diagnostics import ERROR, OK, WARN, Diagnostics, Status
+from pneumatic_joint_runtime.member_topics import StackMembership
+from pneumatic_joint_runtime.message_source import LOG_EVERY
 from pneumatic_joint_runtime.node_main import STOP_SIGNALS, teardown
 from pneumatic_joint_runtime.ros_parameters import declare_parameters
 from pneumatic_joint_runtime.steady_timer import steady_timer
@@ -158,6 +163,11 @@ class RecorderNode(Node):
             max_bag_size_bytes=round(p["max_bag_size_mb"] * 1e6))
         self.bag_path = self.writer.path
         self._recorded: dict[str, object] = {}
+        # The stack's streams are recorded only with the stack's MAC (member_topics): per
+        # topic of a type with one, its signer; the messages refused.
+        self.membership = StackMembership.of_parameters(p, self.get_logger())
+        self._signers: dict[str, object] = {}
+        self.refused = 0
         self._recorded_types: dict[str, str] = {}
         # Per wanted topic, the types of its publishers that are not recorded (last discovery).
         self._foreign: dict[str, list[str]] = {}
@@ -184,7 +194,8 @@ class RecorderNode(Node):
         storage refused a write.
         """
         values = {"bag": str(self.bag_path), "messages": self.writer.message_count,
-                  "topics_recorded": len(self._recorded), "topics_wanted": len(self.topics)}
+                  "topics_recorded": len(self._recorded), "topics_wanted": len(self.topics),
+                  "refused_messages": self.refused}
         if self.failure is not None:
             return Status(ERROR, f"recording stopped, the bag holds what is on disk: "
                                  f"{self.failure.reason}", values)
@@ -285,6 +296,8 @@ class RecorderNode(Node):
             msg_type, topic, functools.partial(self._on_message, topic), qos, raw=True,
             event_callbacks=matched)
         self._recorded_types[topic] = type_name
+        if self.membership.authenticated and "mac" in msg_type.get_fields_and_field_types():
+            self._signers[topic] = self.membership.signer(msg_type)
         self.get_logger().info(
             f"recording {topic} [{type_name}] ({ReliabilityPolicy(qos.reliability).name.lower()}"
             f", {DurabilityPolicy(qos.durability).name.lower()})")
@@ -316,6 +329,13 @@ class RecorderNode(Node):
         received = info.get("received_timestamp") or time.time_ns()
         if self.cutoff_ns is not None and received > self.cutoff_ns:
             return False  # arrived after the stop signal
+        signer = self._signers.get(topic)
+        if signer is not None and not signer.verify(data):
+            self.refused += 1  # not a member's: never in the bag
+            if self.refused % LOG_EVERY == 1:
+                self.get_logger().warning(f"{topic}: a message without this stack's MAC not "
+                                          f"recorded ({self.refused} so far)")
+            return True
         sent = info.get("source_timestamp") or received
         logged = self.get_clock().now().nanoseconds if self.sim_time else received
         self.order.push(topic, data, logged, sent)
