@@ -98,7 +98,7 @@ from pneumatic_joint_runtime.diagnostics import ERROR, OK, WARN, Diagnostics, St
 from pneumatic_joint_runtime.member_topics import StackMembership
 from pneumatic_joint_runtime.message_source import LOG_EVERY
 from pneumatic_joint_runtime.node_main import STOP_SIGNALS, teardown
-from pneumatic_joint_runtime.ros_parameters import declare_parameters
+from pneumatic_joint_runtime.ros_parameters import declare_parameters, misspelt_overrides
 from pneumatic_joint_runtime.steady_timer import steady_timer
 
 DRAIN_LIMIT_S = 5.0  # at most this long taking already received messages after a stop signal
@@ -150,6 +150,8 @@ class RecorderNode(Node):
     def __init__(self) -> None:
         super().__init__("recorder")
         p = declare_parameters(self, recorder_parameters())
+        for warning in misspelt_overrides(self):
+            self.get_logger().warning(warning)
         # Each wanted topic's full name and the stack's type of it (None: not a stack topic).
         self.expected: dict[str, str | None] = {}
         for name in p["topics"]:

@@ -26,6 +26,7 @@ from rclpy.lifecycle import Node as LifecycleNode
 from rclpy.lifecycle import State, TransitionCallbackReturn
 
 from pneumatic_joint_runtime.parameter_schema import ParameterSchema, package_schema
+from pneumatic_joint_runtime.ros_parameters import misspelt_overrides
 
 #: The parameter that makes a node wait for a lifecycle manager.
 MANAGED = "managed"
@@ -104,6 +105,9 @@ class ManagedNode(LifecycleNode):
             self.get_logger().error(f"configure failed: {exc}")
             return TransitionCallbackReturn.FAILURE
         self.configured = result == TransitionCallbackReturn.SUCCESS
+        if self.configured:  # every parameter is declared now, the gains' too
+            for warning in misspelt_overrides(self):
+                self.get_logger().warning(warning)
         return result
 
     def on_activate(self, state: State) -> TransitionCallbackReturn:

@@ -5,11 +5,13 @@ Each parameter gets a full ParameterDescriptor: its description, read-only flag,
 additional constraints. rclpy enforces type, range and read-only flag on every set (``ros2
 param set``) and answers a violation with the reason; the rest of the validation (a strict
 lower limit, allowed values) is checked in a set-parameters callback here, with a reason of
-the same kind.
+the same kind. A value given at start-up under a name the node does not declare but that is
+close to one it does (``kpp`` for ``kp``) is warned about, naming the parameter meant.
 """
 
 from __future__ import annotations
 
+import difflib
 import math
 from collections.abc import Callable, Mapping
 
@@ -92,3 +94,27 @@ def declare_parameters(node: Node, schema: ParameterSchema,
         values[definition.name] = param.value
     declared = True
     return values
+
+
+#: How alike a name given at start-up and a declared one must be to call the first a misspelling
+#: (difflib's ratio: 0.8 takes ``kpp`` for ``kp`` and ``rest_tme`` for ``rest_time``; no two
+#: parameters of the stack's nodes are that alike).
+MISSPELLING_RATIO = 0.8
+
+
+def misspelt_overrides(node: Node) -> list[str]:
+    """Warnings for misspelt parameter names given at start-up (a parameter file, ``-p``).
+
+    A misspelling names no parameter of ``node`` but is close to one that it declares. A name
+    close to none of the node's may be another node's (a parameter file's ``/**:`` section goes
+    to every node), so it is not warned about.
+    """
+    declared = list(node._parameters)  # rclpy has no public view of either
+    warnings = []
+    for name in sorted(set(node._parameter_overrides) - set(declared)):
+        meant = difflib.get_close_matches(name, declared, n=1, cutoff=MISSPELLING_RATIO)
+        if meant:
+            warnings.append(f"parameter '{name}' given at start-up is not a parameter of this "
+                            f"node and is ignored: did you mean '{meant[0]}'?")
+    return warnings
+

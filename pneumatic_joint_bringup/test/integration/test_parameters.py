@@ -158,3 +158,21 @@ def test_a_lockstep_controller_runs_on_sim_time_unless_told_otherwise(launch, pr
     assert read(probe, client, ["use_sim_time"]) == {"use_sim_time": expected}
     warned = "use_sim_time:=false as given" in controller.output()
     assert warned == (given is False), controller.output()[-2000:]
+
+
+def test_a_misspelt_parameter_in_a_parameter_file_is_warned_about(launch, probe, tmp_path):
+    """``kpp`` and ``rest_tme`` name no parameter: the controller says which ones were meant.
+    The plant's ``seed`` in the same ``/**`` section is another node's: nothing is said."""
+    params = tmp_path / "typos.yaml"
+    params.write_text("/**:\n  ros__parameters:\n    kpp: 20.0\n    rest_tme: 1.0\n"
+                      "    seed: 3\n    mode: lockstep\n")
+    controller = launch("pneumatic_joint_control", "controller", params_file=params)
+    client = parameter_client(probe, "/controller")
+    # Configured (its parameter services answer the gains, declared at configure).
+    probe.spin_until(lambda: "did you mean 'rest_time'" in controller.output(), 30,
+                     "the warning about rest_tme")
+    assert read(probe, client, ["kp"])["kp"] != 20.0
+    output = controller.output()
+    assert "'kpp' given at start-up is not a parameter of this node" in output
+    assert "did you mean 'kp'" in output
+    assert "'seed'" not in output
