@@ -9,9 +9,11 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from pneumatic_joint_control import trajectory_request
 from pneumatic_joint_control.trajectory import MAX_POINTS, TrajectoryError, validate
 from pneumatic_joint_control.trajectory_file import load_trajectory_file, parse_trajectory_text
 from pneumatic_joint_control.trajectory_generators import (
+    _HERMITE,
     DEFAULT_REST_MOVE,
     from_joint_trajectory,
     rest_move,
@@ -163,3 +165,56 @@ def test_huge_requests_are_refused_before_anything_is_built():
         from_request("rest_move", [0.1] * (2 * MAX_POINTS + 3), [], [], PROFILE, DT, 600.0)
     with pytest.raises(TrajectoryError, match="at most"):
         rest_move([(0.0, 0.0)] * (MAX_POINTS + 1), 0.1, DT)
+
+
+def test_a_joint_trajectory_longer_than_allowed_is_refused_before_it_is_built(monkeypatch):
+    """10^4 points over 600 s (a request that took half a minute of the controller before it
+    was refused by its duration) are refused by their last time_from_start."""
+    def never(*args, **kwargs):
+        raise AssertionError("built before its duration was checked")
+
+    points = [_point(600.0 * i / (MAX_POINTS - 1), 0.0) for i in range(MAX_POINTS)]
+    monkeypatch.setattr(trajectory_request, "from_joint_trajectory", never)
+    with pytest.raises(TrajectoryError, match="joint_trajectory lasts 600 s, longer than the "
+                                              "allowed 60 s"):
+        trajectory_of_request(_request(points), "joint", PROFILE, DT, 60.0)
+
+
+def test_the_largest_joint_trajectory_builds_and_its_samples_are_np_polynomial_s():
+    """MAX_POINTS points over the longest duration build (O(points + samples)); every sample
+    is what np.polynomial evaluates for its segment, bit for bit, so trajectory ids (which key
+    the learned tables) are those of a per-segment evaluation."""
+    times = np.linspace(0.0, 599.0, MAX_POINTS) + 0.5
+    positions = 0.3 * np.sin(times)
+    traj = from_joint_trajectory(list(times), list(positions), None, DT)
+    assert traj.samples == 599_501
+    small = from_joint_trajectory([0.2, 0.9, 1.4, 2.5], [0.0, 0.4, -0.2, 0.1], None, DT)
+    t, p = np.array([0.2, 0.9, 1.4, 2.5]), np.array([0.0, 0.4, -0.2, 0.1])
+    slopes = np.diff(p) / np.diff(t)
+    v = np.zeros(4)
+    v[1:-1] = np.where(slopes[:-1] * slopes[1:] > 0, 0.5 * (slopes[:-1] + slopes[1:]), 0.0)
+    for k in (199, 200, 555, 900, 901, 1399, 2000, 2500):
+        i = min(max(int(np.searchsorted(t, k * DT, side="right")) - 1, 0), 2)
+        if k * DT < t[0]:
+            assert (small.angle[k], small.velocity[k]) == (p[0], 0.0)
+            continue
+        span = t[i + 1] - t[i]
+        poly = np.polynomial.Polynomial(
+            _HERMITE.T @ np.array([p[i], v[i] * span, p[i + 1], v[i + 1] * span]))
+        u = (k * DT - t[i]) / span
+        for order, key in enumerate(("angle", "velocity", "acceleration", "jerk")):
+            expected = poly.deriv(order)(u) / span ** order if order else poly(u)
+            assert getattr(small, key)[k] == expected, (k, key)
+
+
+@pytest.mark.parametrize("length", [100, 101])
+def test_a_trajectory_name_is_bounded(length):
+    text = f"name: {'n' * length}\npreset: sine\namplitude: 0.2\nfrequency: 1\ncycles: 2\n"
+    if length <= 100:
+        assert parse_trajectory_text(text).name == "n" * length
+    else:
+        with pytest.raises(TrajectoryError, match=f"'name' has {length} characters, more than "
+                                                  "100"):
+            parse_trajectory_text(text)
+    with pytest.raises(TrajectoryError, match="'name' must be a text, got a list"):
+        parse_trajectory_text(text.replace("n" * length, "[a, b]"))

@@ -21,6 +21,7 @@ import re
 from dataclasses import dataclass
 from pathlib import Path
 
+from pneumatic_joint_description.bounded_input import shortened
 from pneumatic_joint_description.profile import (
     JointProfile,
     ProfileError,
@@ -36,6 +37,10 @@ GRAVITY = 9.80665
 MAX_LOAD_SHARE = 0.5
 #: A joint name: what sensor_msgs/JointState and trajectory_msgs carry (a ROS name token).
 JOINT_NAME = re.compile(r"[A-Za-z][A-Za-z0-9_]*")
+#: Longest joint name, characters (ASCII: bytes). A joint's learned tables persist in a
+#: directory named by it (``table_dir/<joint>``), and a file system's names have at most 255
+#: bytes; a longer name would learn but never save.
+MAX_JOINT_NAME = 255
 
 
 class RobotError(ProfileError):
@@ -130,7 +135,12 @@ def _joint(entry, where: str) -> RobotJoint:
                          "optional 'load'")
     name = entry["name"]
     if not isinstance(name, str) or not JOINT_NAME.fullmatch(name):
-        raise RobotError(f"{where}: joint name {name!r} is not a name (letters, digits, _)")
+        raise RobotError(f"{where}: joint name {shortened(repr(name), 80)} is not a name "
+                         "(letters, digits, _)")
+    if len(name) > MAX_JOINT_NAME:
+        raise RobotError(f"{where}: joint name {shortened(name, 40)} has {len(name)} "
+                         f"characters, more than {MAX_JOINT_NAME}: its table directory could "
+                         "not be created")
     try:
         profile = load_profile(str(entry["profile"]))
     except ProfileError as exc:

@@ -1,6 +1,7 @@
 """Robot descriptions: the shipped cobot6, the one-joint robot, and what a bad file gets."""
 
 import math
+import os
 
 import pytest
 import yaml
@@ -8,6 +9,7 @@ import yaml
 from pneumatic_joint_description.profile import default_profile, load_profile
 from pneumatic_joint_description.robot import (
     GRAVITY,
+    MAX_JOINT_NAME,
     MAX_LOAD_SHARE,
     GravityLoad,
     RobotError,
@@ -72,3 +74,16 @@ def test_a_robot_file_is_read_by_path_and_an_unknown_name_lists_the_known(tmp_pa
     assert load_robot(str(path)).joint_names == ["j1", "j2"]
     with pytest.raises(RobotError, match="cobot6"):
         load_robot("no_such_robot")
+
+
+def test_a_joint_name_longer_than_a_file_name_is_refused_at_load(tmp_path):
+    longest, over = "j" * MAX_JOINT_NAME, "j" * (MAX_JOINT_NAME + 1)
+    assert os.pathconf(tmp_path, "PC_NAME_MAX") >= MAX_JOINT_NAME  # it names a directory
+    assert robot_from_dict({"name": "r", "joints": [joint(longest)]}).joint_names == [longest]
+    path = tmp_path / "arm.yaml"
+    path.write_text(yaml.safe_dump({"name": "arm", "joints": [joint("a"), joint("j" * 300)]}))
+    with pytest.raises(RobotError, match=f"joint 2: joint name j{{40}}... \\(300 characters\\) "
+                                         f"has 300 characters, more than {MAX_JOINT_NAME}"):
+        load_robot(str(path))
+    with pytest.raises(RobotError, match="more than"):
+        robot_from_dict({"name": "r", "joints": [joint(over)]})

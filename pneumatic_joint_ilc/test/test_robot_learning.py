@@ -4,8 +4,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from pneumatic_joint_description.robot import MAX_JOINT_NAME
 from pneumatic_joint_ilc.learner import IterativeLearner
-from pneumatic_joint_ilc.robot_learning import RobotAssembler, RobotLearner
+from pneumatic_joint_ilc.robot_learning import RobotAssembler, RobotLearner, joint_table_dir
 from pneumatic_joint_ilc.table_store import TableStore
 
 
@@ -47,3 +48,37 @@ def test_the_joints_tables_persist_apart_under_one_trajectory_id(tmp_path):
                           for name in ("a", "b")])
     assert np.allclose(again.first_table(tid, 3), [[0.2] * 3, [-0.4] * 3])
     assert again.forget(tid) and not again.forget(tid)
+
+
+def _robot_learner(table_dir, names):
+    return RobotLearner([IterativeLearner(Doubling(), 0.5, 1e-3,
+                                          TableStore(joint_table_dir(table_dir, names, name)))
+                         for name in names])
+
+
+def test_a_joint_directory_linked_out_of_the_table_directory_is_a_problem_not_a_path(tmp_path):
+    names, tid = ["a", "b"], "0123456789abcdef"
+    first = _robot_learner(tmp_path / "tables", names)
+    for learner, error in zip(first.joints, (0.1, -0.2), strict=True):
+        learner.learn(tid, 1, np.zeros(3), np.full(3, error), np.zeros(3), abs(error), error)
+    outside = tmp_path / "outside"
+    (tmp_path / "tables" / "b").rename(outside)
+    (tmp_path / "tables" / "b").symlink_to(outside)
+    before = (outside / f"{tid}.json").read_bytes()
+    again = _robot_learner(tmp_path / "tables", names)
+    assert np.allclose(again.joints[0].first_table(tid, 3), 0.2)  # joint a's table loads
+    assert [("symbolic link" in str(problem)) for problem in again.problems] == [True]
+    _, failure = again.joints[1].learn(tid, 1, np.zeros(3), np.full(3, 0.5), np.zeros(3), 0.5,
+                                       0.5)
+    assert "symbolic link" in str(failure)
+    assert (outside / f"{tid}.json").read_bytes() == before  # nothing written through the link
+    assert np.allclose(again.joints[1].first_table(tid, 3), 1.0)  # learned, kept in memory
+
+
+def test_the_longest_joint_name_s_tables_save(tmp_path):
+    names, tid = ["a", "j" * MAX_JOINT_NAME], "0123456789abcdef"
+    robot = _robot_learner(tmp_path, names)
+    for learner in robot.joints:
+        _, failure = learner.learn(tid, 1, np.zeros(3), np.full(3, 0.1), np.zeros(3), 0.1, 0.1)
+        assert failure is None
+    assert np.allclose(_robot_learner(tmp_path, names).first_table(tid, 3), 0.2)
