@@ -3,7 +3,7 @@
 - Fig. 7a: reference φ_d and angle φ in degrees over the trial time in s, first and last
   trial, with a zoom on the instant of the first trial's largest error;
 - Fig. 7b: tracking error e = φ_d − φ in degrees over time, trials 1, 5 and 20 (those in the
-  run; the last trial is added when only one of them is there);
+  run) and always the first and the last trial;
 - Fig. 7c: e_max and e_rms in degrees per trial, logarithmic ordinate.
 """
 
@@ -86,13 +86,9 @@ def tracking_trials(data: TrialData) -> list[Trial]:
 
 
 def error_trials(data: TrialData, wanted: Sequence[int] = ERROR_TRIALS) -> list[Trial]:
-    """Fig. 7b's trials: those of ``wanted`` with samples; the last one added when only one."""
+    """Fig. 7b's trials: those of ``wanted`` with samples, and the first and the last."""
     have = data.with_series()
-    chosen = [t for t in have if t.trial in wanted]
-    if len(chosen) < 2 and have and have[-1] not in chosen:
-        chosen.append(have[-1])
-    if not chosen and have:
-        chosen = [have[0]]
+    chosen = [t for i, t in enumerate(have) if t.trial in wanted or i in (0, len(have) - 1)]
     return sorted(chosen, key=lambda t: t.trial)
 
 
@@ -124,8 +120,8 @@ def _add_tracking_zoom(ax, trials: list[Trial], dt: float) -> None:
     """An inset around the first trial's largest error, where the curves separate.
 
     The zoom box is a few e_max high around the reference at that instant and as long as the
-    reference stays in it (at most a tenth of the trial); the inset goes into the corner of the
-    axes with the fewest data points.
+    reference stays in it (at most a tenth of the trial); the inset goes where no data is (see
+    :func:`_free_place`).
     """
     from matplotlib.ticker import MaxNLocator
 
@@ -156,27 +152,11 @@ def _add_tracking_zoom(ax, trials: list[Trial], dt: float) -> None:
     lo, hi = t_peak - half_x, t_peak + half_x
 
     ax.autoscale_view()
+    curves = [(t.series.time(dt), np.degrees(t.series.angle)) for t in trials]
+    curves.append((time_ref, ref))
+    place = _free_place(ax, curves, (lo, center - half_y, hi, center + half_y))
     (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
-    points = [((t.series.time(dt) - x0) / (x1 - x0),
-               (np.degrees(t.series.angle) - y0) / (y1 - y0)) for t in trials]
-    points.append(((time_ref - x0) / (x1 - x0), (ref - y0) / (y1 - y0)))
-    box = ((lo - x0) / (x1 - x0), (center - half_y - y0) / (y1 - y0),
-           (hi - x0) / (x1 - x0), (center + half_y - y0) / (y1 - y0))
-    width, height = 0.36, 0.38
-    corners = [(0.62, 0.05), (0.62, 0.53), (0.03, 0.05), (0.03, 0.53)]  # room for its title
-
-    def crowding(corner) -> float:
-        cx, cy = corner
-        margin = 0.03
-        count = sum(int(np.count_nonzero((px > cx - margin) & (px < cx + width + margin)
-                                         & (py > cy - margin) & (py < cy + height + margin)))
-                    for px, py in points)
-        overlaps_box = not (box[2] < cx or box[0] > cx + width or box[3] < cy
-                            or box[1] > cy + height)
-        return count + (1e9 if overlaps_box else 0)
-
-    cx, cy = min(corners, key=crowding)
-    inset = ax.inset_axes([cx, cy, width, height])
+    inset = ax.inset_axes(place)
     inset.plot(time_ref, ref, **_REFERENCE_STYLE)
     for n, t in enumerate(trials):
         inset.plot(t.series.time(dt), np.degrees(t.series.angle),
@@ -192,6 +172,49 @@ def _add_tracking_zoom(ax, trials: list[Trial], dt: float) -> None:
     ax.indicate_inset_zoom(inset, edgecolor="0.35")
     ax.set_xlim(x0, x1)
     ax.set_ylim(y0, y1)
+
+
+#: The inset's largest and smallest size, in axes fractions (width, height).
+INSET_SIZE, INSET_MIN_SIZE = (0.36, 0.38), (0.24, 0.26)
+
+
+def _free_place(ax, curves, zoom_box) -> list[float]:
+    """Where in ``ax`` an inset covers none of ``curves`` nor the ``zoom_box`` (data units).
+
+    Returns [x, y, width, height] in axes fractions: the largest inset (down to
+    ``INSET_MIN_SIZE``) at the first free place on a grid over the axes, room left above it
+    for its title. Where no place is free, the ordinate is extended upwards by a free band that
+    takes the inset.
+    """
+    (x0, x1), (y0, y1) = ax.get_xlim(), ax.get_ylim()
+    # At most ~2,000 points a curve: a thousandth of the axes apart, closer than the margin.
+    points = [((t[::stride] - x0) / (x1 - x0), (y[::stride] - y0) / (y1 - y0))
+              for t, y in curves for stride in [max(1, t.size // 2000)]]
+    bx0, by0, bx1, by1 = zoom_box
+    box = ((bx0 - x0) / (x1 - x0), (by0 - y0) / (y1 - y0),
+           (bx1 - x0) / (x1 - x0), (by1 - y0) / (y1 - y0))
+    margin, title = 0.02, 0.07
+
+    def free(x: float, y: float, w: float, h: float) -> bool:
+        if not (box[2] < x - margin or box[0] > x + w + margin or box[3] < y - margin
+                or box[1] > y + h + title):
+            return False
+        return not any(np.any((px > x - margin) & (px < x + w + margin)
+                              & (py > y - margin) & (py < y + h + title))
+                       for px, py in points)
+
+    w, h = INSET_SIZE
+    while w >= INSET_MIN_SIZE[0] - 1e-9:
+        for y in np.arange(0.03, 1.0 - h - title + 1e-9, 0.03):
+            for x in np.arange(0.03, 1.0 - w - 0.02 + 1e-9, 0.03):
+                if free(x, y, w, h):
+                    return [float(x), float(y), w, h]
+        w, h = 0.85 * w, 0.85 * h
+    # No room: a band above the data, as high as the inset and its title, takes it.
+    w, h = INSET_SIZE
+    share = h + title + 2 * margin  # of the new ordinate's span
+    ax.set_ylim(y0, y1 + (y1 - y0) * share / (1.0 - share))
+    return [1.0 - w - 0.02, 1.0 - h - title, w, h]
 
 
 def figure_error(data: TrialData, wanted: Sequence[int] = ERROR_TRIALS):
