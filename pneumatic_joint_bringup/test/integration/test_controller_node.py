@@ -6,9 +6,13 @@ import math
 import time
 
 import pytest
+from builtin_interfaces.msg import Duration
+from std_srvs.srv import Trigger
+from trajectory_msgs.msg import JointTrajectory, JointTrajectoryPoint
 
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.stack import JointStack, StackClient
+from pneumatic_joint_description.bounded_input import MAX_ECHO
 from pneumatic_joint_msgs.srv import RunTrajectory
 
 pytestmark = pytest.mark.integration
@@ -180,3 +184,36 @@ def test_a_second_controller_in_the_namespace_is_reported_loudly(launch, probe):
     assert response.accepted and "WARNING: more than one node of a role" in response.message
     assert message in response.message
     assert first.running() and second.running()
+
+
+def test_bombs_and_huge_requests_are_refused_at_once_and_stop_is_answered(stack):
+    """A 428-byte document of nested aliases (it froze or killed the controller, then echoed a
+    580 MB name), a definition of one huge unknown preset name and a JointTrajectory of 10^4
+    points over 600 s are refused with the reason before any work; stop is answered and a
+    run then runs."""
+    client = stack()
+    bomb = "a0: &a0 [lol]\n" + "".join(
+        f"a{i}: &a{i} [{','.join([f'*a{i - 1}'] * 9)}]\n" for i in range(1, 10))
+    points = [JointTrajectoryPoint(positions=[0.0], time_from_start=Duration(
+        sec=ns // 1_000_000_000, nanosec=ns % 1_000_000_000))
+        for ns in (600_000_000_000 * i // 9_999 for i in range(10_000))]
+    cases = [
+        (RunTrajectory.Request(definition=bomb, repetitions=1), "aliases and anchors"),
+        (RunTrajectory.Request(definition="preset: " + "x" * 200_000, repetitions=1),
+         "'preset' must be one of"),
+        (RunTrajectory.Request(joint_trajectory=JointTrajectory(points=points), repetitions=1),
+         "longer than the allowed"),
+    ]
+    for bad, keyword in cases:
+        future = client.client.call_async(bad)
+        client.spin_until(future.done, 30.0, "response")
+        response = future.result()
+        assert not response.accepted and keyword in response.message, response.message[:300]
+        assert len(response.message) <= MAX_ECHO + 30  # the echoed text is cut
+    stop = client.node.create_client(Trigger, "controller/stop")
+    assert stop.wait_for_service(timeout_sec=10.0)
+    future = stop.call_async(Trigger.Request())
+    client.spin_until(future.done, 30.0, "the stop answer")
+    assert future.result().success
+    _, trials = client.run(request("sine", [0.2, 0.5, 1.0]), timeout=180)
+    assert trials and trials[0]["complete"]

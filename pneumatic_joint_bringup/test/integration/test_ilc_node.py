@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import math
+import os
 from pathlib import Path
 
 import numpy as np
@@ -13,6 +14,7 @@ from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.offline import run_offline
 from pneumatic_joint_bringup.processes import NodeProcess
 from pneumatic_joint_bringup.stack import run_stack
+from pneumatic_joint_ilc.table_store import TableRecord, TableStore
 from pneumatic_joint_msgs.srv import ForgetTable
 
 pytestmark = pytest.mark.integration
@@ -123,3 +125,23 @@ def test_nonconvergent_gain_is_refused_at_start(ros_domain, tmp_path):
                       params={"gain": 200.0, "table_dir": str(tmp_path)})
     assert ilc.proc.wait(30) == 2
     assert "convergence check" in ilc.output()
+
+
+def test_a_fifo_and_a_device_link_in_table_dir_are_problems_and_the_ilc_serves(launch, probe,
+                                                                               tmp_path):
+    """A FIFO under a table's name hung the ILC at start (SIGINT ignored) and a link to
+    /dev/zero was read until memory ran out; both are reported as table-store problems, the
+    valid table loads, and SIGINT ends the node (the launch fixture's exit code 0)."""
+    tables, tid = tmp_path / "tables", "0123456789abcdef"
+    TableStore(tables).save(TableRecord(trajectory_id=tid, trial=2, sample_period=1e-3,
+                                        delay=30, law="p", torque=[0.0, 0.1, 0.0]))
+    os.mkfifo(tables / "00aa.json")
+    (tables / "00bb.json").symlink_to("/dev/zero")
+    ilc = launch("pneumatic_joint_ilc", "ilc", params={"table_dir": str(tables)})
+    probe.spin_until(lambda: "00aa.json" in ilc.output() and "00bb.json" in ilc.output(), 60,
+                     "the table store's problems in the ILC's log")
+    log = ilc.output()
+    assert "(a FIFO)" in log and "symbolic link" in log, log[-2000:]
+    client = probe.node.create_client(ForgetTable, "forget_table")
+    forgot = probe.call(client, ForgetTable.Request(trajectory_id=tid), timeout=30)
+    assert forgot.success and "forgot" in forgot.message  # the valid table had loaded
