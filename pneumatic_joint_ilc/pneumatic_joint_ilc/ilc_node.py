@@ -40,6 +40,7 @@ import numpy as np
 from pneumatic_joint_control.gain_parameters import GAIN_NAMES, node_gains
 from pneumatic_joint_control.joint_controller import GainsError
 from pneumatic_joint_control.trajectory import MAX_SAMPLES
+from pneumatic_joint_description.bounded_input import shortened
 from pneumatic_joint_description.profile import ProfileError, load_profile
 from pneumatic_joint_ilc.convergence import ConvergenceError
 from pneumatic_joint_ilc.ilc_parameters import LAW_PARAMETERS, ilc_parameters
@@ -271,7 +272,7 @@ class IlcNode(ManagedNode):
     def _run_problem(self, msg: RunEvent) -> str | None:
         """Why a "started" event cannot be a run of this stack's controller, or None."""
         if not TRAJECTORY_ID.fullmatch(msg.trajectory_id):
-            return f"trajectory id {msg.trajectory_id!r} is not 16 hex digits"
+            return f"trajectory id {shortened(repr(msg.trajectory_id), 80)} is not 16 hex digits"
         if not 1 <= msg.samples <= MAX_SAMPLES:
             return f"{msg.samples} samples per trial, outside 1..{MAX_SAMPLES}"
         if not 1 <= msg.tracked_samples <= msg.samples:
@@ -286,8 +287,9 @@ class IlcNode(ManagedNode):
         if run is None:
             return "no run was seen to start"
         if (msg.trajectory_id, msg.expected_samples) != (run.trajectory_id, run.samples):
-            return (f"it is for trajectory {msg.trajectory_id!r} of {msg.expected_samples} "
-                    f"samples, the run is {run.trajectory_id!r} of {run.samples}")
+            return (f"it is for trajectory {shortened(repr(msg.trajectory_id), 80)} of "
+                    f"{msg.expected_samples} samples, the run is {run.trajectory_id!r} of "
+                    f"{run.samples}")
         if not 1 <= msg.trial <= run.repetitions:
             return f"trial {msg.trial} is outside the run's 1..{run.repetitions}"
         if not all(map(math.isfinite, (*np.atleast_1d(msg.e_max), *np.atleast_1d(msg.e_rms)))):
