@@ -9,6 +9,7 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
+from pneumatic_joint_control import robot_trajectory
 from pneumatic_joint_control.robot_trajectory import (
     RobotTrajectory,
     load_robot_trajectory_file,
@@ -244,3 +245,20 @@ def test_unreadable_or_bad_robot_files_name_the_file(tmp_path):
     bad.write_text("joints: {}\n")
     with pytest.raises(TrajectoryError, match=r"bad\.yaml.*no section"):
         load_robot_trajectory_file(bad, COBOT, DT, 60.0)
+
+
+def test_a_robot_joint_trajectory_longer_than_allowed_is_refused_before_it_is_built(
+        monkeypatch):
+    def never(*args, **kwargs):
+        raise AssertionError("built before its duration was checked")
+
+    monkeypatch.setattr(robot_trajectory, "from_joint_trajectory", never)
+    points = [_point(600.0 * i / 9_999, [0.0] * len(COBOT.joints)) for i in range(10_000)]
+    with pytest.raises(TrajectoryError, match="joint_trajectory lasts 600 s, longer than the "
+                                              "allowed 60 s"):
+        robot_trajectory_of_request(_request(points, COBOT.joint_names), COBOT, DT, 60.0)
+
+
+def test_a_robot_trajectory_name_is_bounded():
+    with pytest.raises(TrajectoryError, match="'name' has 101 characters, more than 100"):
+        robot_trajectory_from_mapping({"name": "n" * 101, **_cobot_file()}, COBOT, DT, 60.0)
