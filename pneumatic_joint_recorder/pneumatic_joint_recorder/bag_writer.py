@@ -77,6 +77,8 @@ MAX_DEFINITION_DEPTH = 50  # ROSBAG2_CPP_LOCAL_MESSAGE_DEFINITION_SOURCE_MAX_REC
 # Bytes kept on disk for metadata.yaml while the bag is open (a bag of the stack's nine topics
 # and a hundred split files needs about a third of it).
 METADATA_RESERVE = 64 * 1024
+METADATA_FILE = "metadata.yaml"
+METADATA_TMP = "metadata.yaml.tmp"  # holds the reserve while the bag is open
 # What the bag file hands the OS at a time (the size of Python's own file buffer).
 WRITE_BUFFER_SIZE = io.DEFAULT_BUFFER_SIZE
 
@@ -320,7 +322,9 @@ def serialize_qos_profiles(profiles: Iterable[Mapping]) -> str:
 
 # --- the writer --------------------------------------------------------------------------------
 @dataclass
-class _Topic:
+class BagTopic:
+    """A topic of a bag: its channel and the messages of it on disk."""
+
     name: str
     type_name: str
     offered_qos_profiles: list[dict]
@@ -330,7 +334,9 @@ class _Topic:
 
 
 @dataclass
-class _File:
+class BagFile:
+    """A file of a bag: its path relative to the bag and its messages' count and log times."""
+
     path: str
     message_count: int = 0
     start: int | None = None
@@ -347,6 +353,57 @@ class _File:
                                   NO_MESSAGE_START if self.start is None else self.start},
                 "duration": {"nanoseconds": 0 if self.start is None else self.end - self.start},
                 "message_count": self.message_count}
+
+
+def bag_metadata(topics: Iterable[BagTopic], files: list[BagFile],
+                 custom_data: Mapping[str, str] | None, ros_distro: str) -> dict:
+    """The content of a bag's metadata.yaml (rosbag2 Jazzy, version 9)."""
+    topics = list(topics)
+    starts = [f.start for f in files if f.start is not None]
+    ends = [f.end for f in files if f.end is not None]
+    start = min(starts) if starts else NO_MESSAGE_START
+    duration = max(ends) - start if starts else 0
+    return {"rosbag2_bagfile_information": {
+        "version": METADATA_VERSION,
+        "storage_identifier": STORAGE_IDENTIFIER,
+        "duration": {"nanoseconds": duration},
+        "starting_time": {"nanoseconds_since_epoch": start},
+        "message_count": sum(t.message_count for t in topics),
+        "topics_with_message_count": [{
+            "topic_metadata": {
+                "name": t.name,
+                "type": t.type_name,
+                "serialization_format": SERIALIZATION_FORMAT,
+                "offered_qos_profiles": [dict(p) for p in t.offered_qos_profiles],
+                "type_description_hash": t.type_description_hash,
+            },
+            "message_count": t.message_count,
+        } for t in topics],
+        "compression_format": "",
+        "compression_mode": "",
+        "relative_file_paths": [f.path for f in files],
+        "files": [f.info() for f in files],
+        "custom_data": dict(custom_data) if custom_data else None,
+        "ros_distro": ros_distro,
+    }}
+
+
+def write_metadata_yaml(bag_dir: Path, metadata: Mapping) -> Path:
+    """Write ``bag_dir``/metadata.yaml; returns its path.
+
+    Over ``metadata.yaml.tmp`` (the writer's reserve: no new room needed while the text fits
+    in it), synced, then renamed.
+    """
+    bag_dir = Path(bag_dir)
+    temporary, path = bag_dir / METADATA_TMP, bag_dir / METADATA_FILE
+    text = dump_yaml(metadata).encode("utf-8")
+    with os.fdopen(os.open(temporary, os.O_WRONLY | os.O_CREAT, 0o666), "wb") as f:
+        f.write(text)
+        f.truncate()
+        f.flush()
+        os.fsync(f.fileno())
+    temporary.replace(path)
+    return path
 
 
 class _RecordFile:
@@ -430,9 +487,9 @@ class _OpenFile:
     schema_ids: dict[str, int] = field(default_factory=dict)
     accepted: int = 0  # messages handed to the mcap Writer for this file
     # Messages in the open chunk, in the Writer's memory: (topic, log time).
-    unplaced: list[tuple[_Topic, int]] = field(default_factory=list)
+    unplaced: list[tuple[BagTopic, int]] = field(default_factory=list)
     # Messages in the stream not yet known to be on disk: (end of their record(s), topic, time).
-    placed: deque[tuple[int, _Topic, int]] = field(default_factory=deque)
+    placed: deque[tuple[int, BagTopic, int]] = field(default_factory=deque)
     finished: bool = False  # the Writer has written the summary and the footer
 
 
@@ -480,12 +537,12 @@ class Rosbag2McapWriter:
         self.path.mkdir(parents=True)
         self.name = self.path.name
         self._lock = threading.RLock()
-        self._topics: dict[str, _Topic] = {}
-        self._files: list[_File] = []
+        self._topics: dict[str, BagTopic] = {}
+        self._files: list[BagFile] = []
         self._open: _OpenFile | None = None
         self._closed = False
         self._accepted = 0  # messages write() has taken
-        self._metadata_tmp.write_bytes(b"\n" * METADATA_RESERVE)
+        (self.path / METADATA_TMP).write_bytes(b"\n" * METADATA_RESERVE)
         self._open_next_file()
 
     # -- public API -----------------------------------------------------------------------------
@@ -503,11 +560,7 @@ class Rosbag2McapWriter:
 
     @property
     def metadata_path(self) -> Path:
-        return self.path / "metadata.yaml"
-
-    @property
-    def _metadata_tmp(self) -> Path:
-        return self.path / "metadata.yaml.tmp"
+        return self.path / METADATA_FILE
 
     def has_topic(self, name: str) -> bool:
         return name in self._topics
@@ -531,7 +584,7 @@ class Rosbag2McapWriter:
             _split_type(type_name)
             if type_description_hash is None:
                 type_description_hash = _installed_type_hash(type_name)
-            topic = _Topic(name=name, type_name=type_name,
+            topic = BagTopic(name=name, type_name=type_name,
                            offered_qos_profiles=[dict(p) for p in offered_qos_profiles],
                            type_description_hash=type_description_hash or "",
                            definition=definition or message_definition(type_name))
@@ -579,34 +632,8 @@ class Rosbag2McapWriter:
     def metadata(self) -> dict:
         """The content of metadata.yaml (as of now)."""
         with self._lock:
-            starts = [f.start for f in self._files if f.start is not None]
-            ends = [f.end for f in self._files if f.end is not None]
-            start = min(starts) if starts else NO_MESSAGE_START
-            duration = max(ends) - start if starts else 0
-            topics = [{
-                "topic_metadata": {
-                    "name": t.name,
-                    "type": t.type_name,
-                    "serialization_format": SERIALIZATION_FORMAT,
-                    "offered_qos_profiles": [dict(p) for p in t.offered_qos_profiles],
-                    "type_description_hash": t.type_description_hash,
-                },
-                "message_count": t.message_count,
-            } for t in self._topics.values()]
-            return {"rosbag2_bagfile_information": {
-                "version": METADATA_VERSION,
-                "storage_identifier": STORAGE_IDENTIFIER,
-                "duration": {"nanoseconds": duration},
-                "starting_time": {"nanoseconds_since_epoch": start},
-                "message_count": self.message_count,
-                "topics_with_message_count": topics,
-                "compression_format": "",
-                "compression_mode": "",
-                "relative_file_paths": self.relative_file_paths,
-                "files": [f.info() for f in self._files],
-                "custom_data": dict(self.custom_data) if self.custom_data else None,
-                "ros_distro": self.ros_distro,
-            }}
+            return bag_metadata(self._topics.values(), self._files, self.custom_data,
+                                self.ros_distro)
 
     def __enter__(self) -> Rosbag2McapWriter:
         return self
@@ -660,7 +687,7 @@ class Rosbag2McapWriter:
             if not self._files:  # the bag's first file: an error at the start
                 raise
             self._fail(exc, self.path / relative)
-        self._files.append(_File(path=relative))
+        self._files.append(BagFile(path=relative))
         writer = Writer(stream, **self._options)
         self._open = _OpenFile(stream=stream, writer=writer)
         self._mcap(writer.start, profile=PROFILE, library=LIBRARY)
@@ -672,7 +699,7 @@ class Rosbag2McapWriter:
         # rosbag2_storage_mcap update_metadata(): a "rosbag2" metadata record with ROS_DISTRO.
         self._mcap(self._open.writer.add_metadata, "rosbag2", {"ROS_DISTRO": self.ros_distro})
 
-    def _register(self, topic: _Topic) -> None:
+    def _register(self, topic: BagTopic) -> None:
         current = self._open
         schema_id = current.schema_ids.get(topic.type_name)
         if schema_id is None:
@@ -731,15 +758,7 @@ class Rosbag2McapWriter:
                               metadata_error) from error
 
     def _write_metadata_yaml(self) -> None:
-        # Over the reserve in metadata.yaml.tmp (no new room needed while the text fits in it),
-        # then renamed.
-        text = dump_yaml(self.metadata()).encode("utf-8")
-        with os.fdopen(os.open(self._metadata_tmp, os.O_WRONLY | os.O_CREAT, 0o666), "wb") as f:
-            f.write(text)
-            f.truncate()
-            f.flush()
-            os.fsync(f.fileno())
-        self._metadata_tmp.replace(self.metadata_path)
+        write_metadata_yaml(self.path, self.metadata())
 
 
 def _end_after_failure(current: _OpenFile) -> str:

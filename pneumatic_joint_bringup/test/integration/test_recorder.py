@@ -1,10 +1,11 @@
 """The recorder executable records a lockstep run; two independent readers read the bag back.
 
 The plant (lockstep) and the recorder run as separate processes; the test process acts as the
-controller and publishes the learning topics itself with known values, counting everything it
-sends and receives. After SIGINT the bag is read with ``rosbags`` (AnyReader, which also checks
-every schema against its RIHS01 hash, plus our own typestore built from the installed .msg files)
-and with ``mcap`` + ``mcap_ros2``'s decoder.
+controller and publishes the learning topics itself with known values (signed with the key
+file it gives the nodes: a member of their stack), counting everything it sends and receives.
+After SIGINT the bag is read with ``rosbags`` (AnyReader, which also checks every schema
+against its RIHS01 hash, plus our own typestore built from the installed .msg files) and with
+``mcap`` + ``mcap_ros2``'s decoder.
 
 Counting the plant's topics: until a controller answers, a lockstep plant repeats its step-0
 state every 50 ms, and the test's and the recorder's subscriptions match the plant at slightly
@@ -21,10 +22,14 @@ import contextlib
 import errno
 import math
 import resource
+import signal
+import subprocess
+import sys
 import time
 from functools import reduce
 from pathlib import Path
 
+import numpy as np
 import pytest
 import rclpy
 import yaml
@@ -44,8 +49,10 @@ from sensor_msgs.msg import JointState
 from small_filesystem import mounted_tmpfs
 from std_msgs.msg import String
 
+from pneumatic_joint_bringup.domain import own_domain
+from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.processes import NodeProcess
-from pneumatic_joint_bringup.stack import recorder_connected
+from pneumatic_joint_bringup.stack import JointStack, StackClient, recorder_connected
 from pneumatic_joint_msgs.msg import (
     FeedforwardTable,
     LoopTiming,
@@ -54,7 +61,11 @@ from pneumatic_joint_msgs.msg import (
     TrialSample,
     ValveCommand,
 )
+from pneumatic_joint_msgs.srv import RunTrajectory
+from pneumatic_joint_recorder.bag_writer import DEFAULT_CHUNK_SIZE
 from pneumatic_joint_recorder.recorder_node import STORAGE_FAILED_EXIT_CODE
+from pneumatic_joint_runtime.member_topics import StackMembership
+from pneumatic_joint_runtime.membership import new_key_file, read_key_file
 from ros_harness import new_context
 
 pytestmark = pytest.mark.integration
@@ -95,6 +106,15 @@ TYPES = {
 
 
 # --- helpers -----------------------------------------------------------------------------------
+@pytest.fixture
+def member(probe, tmp_path) -> StackMembership:
+    """The test as a member of the stack it starts: a key file of its own, given to the nodes
+    (``key_file``), and the signed publishers the test sends the stack's messages with (the
+    recorder records on the stack's streams only messages with the stack's MAC)."""
+    key_file = new_key_file(tmp_path)
+    return StackMembership(read_key_file(key_file), probe.node.get_logger(), str(key_file))
+
+
 def fields(topic: str, msg) -> tuple:
     """The compared fields of a message from rclpy, mcap_ros2 or rosbags, as plain values."""
     values = []
@@ -182,13 +202,13 @@ def timing(i: int) -> LoopTiming:
 class LockstepController:
     """Answers each new PlantState with a known command once ``driving``; records everything."""
 
-    def __init__(self, probe) -> None:
+    def __init__(self, probe, member: StackMembership) -> None:
         node = probe.node
         self.received: dict[str, list[tuple]] = {t: [] for t in PLANT_TOPICS}
         self.sent: list[tuple] = []
         self.driving = False
         self.answered = -1
-        self.pub = node.create_publisher(ValveCommand, "valve_command", RELIABLE)
+        self.pub = member.publisher(node, ValveCommand, "valve_command", RELIABLE)
         self.subs = [
             node.create_subscription(PlantState, "plant_state", self._on_state, RELIABLE),
             node.create_subscription(JointState, "joint_states", self._keep("/joint_states"),
@@ -235,21 +255,24 @@ def read_with_mcap(bag: Path, files: list[str]):
 
 
 # --- the test ----------------------------------------------------------------------------------
-def test_recorded_lockstep_run_reads_back_with_rosbags_and_mcap(launch, probe, tmp_path):
+def test_recorded_lockstep_run_reads_back_with_rosbags_and_mcap(launch, probe, member,
+                                                               tmp_path):
     node = probe.node
     bag = tmp_path / "run_bag"
     wall_start = time.time_ns()
 
     # Published before the recorder exists: transient local must still bring it into the bag.
-    table_pub = node.create_publisher(FeedforwardTable, "feedforward_table", LATCHED)
+    table_pub = member.publisher(node, FeedforwardTable, "feedforward_table", LATCHED)
     tables = [table(1)]
     table_pub.publish(tables[0])
 
     # The recorder first: it finds the plant's topics when they appear (and is stopped first).
     recorder = launch("pneumatic_joint_recorder", "recorder",
-                      params={"output": str(bag), "discovery_period": 0.2})
-    plant = launch("pneumatic_joint_sim", "plant", params={"mode": "lockstep"})
-    controller = LockstepController(probe)
+                      params={"output": str(bag), "discovery_period": 0.2,
+                              "key_file": member.key_file})
+    plant = launch("pneumatic_joint_sim", "plant",
+                   params={"mode": "lockstep", "key_file": member.key_file})
+    controller = LockstepController(probe, member)
     startup = ("/plant_state", "/joint_states", "/clock", "/valve_command", "/feedforward_table")
     probe.spin_until(
         lambda: all(recorder_subscribed(probe, t) for t in startup)
@@ -266,8 +289,8 @@ def test_recorded_lockstep_run_reads_back_with_rosbags_and_mcap(launch, probe, t
     spin_for(probe, 0.5)  # what the plant published last is in flight to both subscribers
 
     # Topics that appear while the recorder runs are picked up by its periodic discovery.
-    sample_pub = node.create_publisher(TrialSample, "trial_sample", RELIABLE)
-    result_pub = node.create_publisher(TrialResult, "trial_result", RELIABLE)
+    sample_pub = member.publisher(node, TrialSample, "trial_sample", RELIABLE)
+    result_pub = member.publisher(node, TrialResult, "trial_result", RELIABLE)
     timing_pub = node.create_publisher(LoopTiming, "loop_timing", RELIABLE)
     late = {"/trial_sample": sample_pub, "/trial_result": result_pub, "/loop_timing": timing_pub}
     probe.spin_until(lambda: all(recorder_subscribed(probe, t) and pub.get_subscription_count()
@@ -388,12 +411,13 @@ def test_recorded_lockstep_run_reads_back_with_rosbags_and_mcap(launch, probe, t
     assert recorded["/feedforward_table"][0] == fields("/feedforward_table", table(1))
 
 
-def test_recorder_follows_its_namespace(launch, probe, tmp_path):
+def test_recorder_follows_its_namespace(launch, probe, member, tmp_path):
     bag = tmp_path / "wrist_bag"
     recorder = launch("pneumatic_joint_recorder", "recorder", namespace="/wrist",
-                      params={"output": str(bag), "discovery_period": 0.2})
-    ours = probe.node.create_publisher(TrialSample, "/wrist/trial_sample", RELIABLE)
-    other = probe.node.create_publisher(TrialSample, "/trial_sample", RELIABLE)
+                      params={"output": str(bag), "discovery_period": 0.2,
+                              "key_file": member.key_file})
+    ours = member.publisher(probe.node, TrialSample, "/wrist/trial_sample", RELIABLE)
+    other = member.publisher(probe.node, TrialSample, "/trial_sample", RELIABLE)
     probe.spin_until(lambda: recorder_subscribed(probe, "/wrist/trial_sample")
                      and ours.get_subscription_count() >= 1, 30.0, "the recorder to subscribe")
     for k in range(5):
@@ -421,7 +445,7 @@ def other_participant(ros_domain):
 
 
 def test_a_stack_topic_is_recorded_with_the_stacks_type_only(launch, probe, other_participant,
-                                                             tmp_path):
+                                                             member, tmp_path):
     """A ``std_msgs/String`` publisher on plant_state before the plant: the recorder warns (log
     and /diagnostics WARN) and does not subscribe to it; once the plant runs, the bag holds its
     PlantStates and no String."""
@@ -437,7 +461,8 @@ def test_a_stack_topic_is_recorded_with_the_stacks_type_only(launch, probe, othe
         return True
 
     recorder = launch("pneumatic_joint_recorder", "recorder",
-                      params={"output": str(bag), "discovery_period": 0.2})
+                      params={"output": str(bag), "discovery_period": 0.2,
+                              "key_file": member.key_file})
     warning = ("/plant_state: a publisher of std_msgs/msg/String, not of the stack's "
                "pneumatic_joint_msgs/msg/PlantState: not recorded")
     probe.spin_until(lambda: string_published() and warning in recorder.output()
@@ -445,7 +470,8 @@ def test_a_stack_topic_is_recorded_with_the_stacks_type_only(launch, probe, othe
                      "the recorder's warning about the String publisher")
     assert not recorder_subscribed(probe, "/plant_state")
 
-    plant = launch("pneumatic_joint_sim", "plant", params={"mode": "lockstep"})
+    plant = launch("pneumatic_joint_sim", "plant",
+                   params={"mode": "lockstep", "key_file": member.key_file})
     states: list[PlantState] = []
     probe.node.create_subscription(PlantState, "plant_state", states.append, RELIABLE)
     probe.spin_until(lambda: string_published()
@@ -468,7 +494,7 @@ def test_a_stack_topic_is_recorded_with_the_stacks_type_only(launch, probe, othe
     assert steps and set(steps) == {0}  # the lockstep plant's first state, repeated
 
 
-def test_under_use_sim_time_the_log_times_are_clock_times(launch, probe, tmp_path):
+def test_under_use_sim_time_the_log_times_are_clock_times(launch, probe, member, tmp_path):
     """With use_sim_time the recorder logs each message at the /clock time of its receipt,
     as ``ros2 bag record --use-sim-time`` does (here: the clock of a probe, far from now).
 
@@ -480,7 +506,8 @@ def test_under_use_sim_time_the_log_times_are_clock_times(launch, probe, tmp_pat
     bag = tmp_path / "sim_time_bag"
     recorder = launch("pneumatic_joint_recorder", "recorder",
                       params={"output": str(bag), "discovery_period": 0.2,
-                              "use_sim_time": True, "topics": "[trial_sample]"})
+                              "use_sim_time": True, "topics": "[trial_sample]",
+                              "key_file": member.key_file})
     recorder_time: list[int] = []
 
     def on_diagnostics(msg: DiagnosticArray) -> None:
@@ -492,7 +519,7 @@ def test_under_use_sim_time_the_log_times_are_clock_times(launch, probe, tmp_pat
     # /diagnostics): it is found by the periodic one.
     probe.spin_until(lambda: bool(recorder_time), 30.0, "the recorder's /diagnostics")
     clock = probe.node.create_publisher(Clock, "/clock", 10)
-    samples = probe.node.create_publisher(TrialSample, "trial_sample", RELIABLE)
+    samples = member.publisher(probe.node, TrialSample, "trial_sample", RELIABLE)
     probe.spin_until(lambda: recorder_subscribed(probe, "/trial_sample")
                      and samples.get_subscription_count() >= 1
                      and clock.get_subscription_count() >= 1, 30.0, "the recorder to subscribe")
@@ -543,7 +570,8 @@ def read_linearly(path: Path) -> tuple[list[tuple], bool]:
 
 
 @pytest.mark.parametrize("storage", ["tmpfs", "fsize"])
-def test_recorder_on_a_full_storage_keeps_what_is_on_disk(ros_domain, probe, tmp_path, storage):
+def test_recorder_on_a_full_storage_keeps_what_is_on_disk(ros_domain, probe, member, tmp_path,
+                                                          storage):
     """The recorder writes its bag to a storage that fills up while the test publishes 6.4 MB
     of tables; the storage is
 
@@ -567,12 +595,13 @@ def test_recorder_on_a_full_storage_keeps_what_is_on_disk(ros_domain, probe, tmp
             directory, refused = tmp_path, errno.EFBIG
         bag = directory / "bag"
         recorder = NodeProcess("pneumatic_joint_recorder", "recorder", tmp_path / "logs",
-                               {"output": str(bag), "discovery_period": 0.2})
+                               {"output": str(bag), "discovery_period": 0.2,
+                                "key_file": member.key_file})
         cleanup.callback(recorder.stop)  # before the tmpfs is unmounted
         if storage == "fsize":
             resource.prlimit(recorder.pid, resource.RLIMIT_FSIZE, (1 << 20, 1 << 20))
-        pub = probe.node.create_publisher(
-            FeedforwardTable, "feedforward_table",
+        pub = member.publisher(
+            probe.node, FeedforwardTable, "feedforward_table",
             QoSProfile(depth=count, reliability=ReliabilityPolicy.RELIABLE))
         probe.spin_until(lambda: pub.get_subscription_count() >= 1
                          and recorder_connected(recorder, ["/feedforward_table"]), 30.0,
@@ -618,7 +647,7 @@ def test_recorder_on_a_full_storage_keeps_what_is_on_disk(ros_domain, probe, tmp
                         for c, t, raw in reader.messages()] == rows
 
 
-def test_a_bag_cut_by_a_full_storage_is_in_log_time_order(ros_domain, probe, tmp_path):
+def test_a_bag_cut_by_a_full_storage_is_in_log_time_order(ros_domain, probe, member, tmp_path):
     """Two topics published at once into a recorder whose file size limit (1 MiB,
     ``prlimit``) cuts the bag: the cut file, without summary, holds its messages in log-time
     order (the recorder takes one queue after the other, and writes in log-time order), so
@@ -627,12 +656,13 @@ def test_a_bag_cut_by_a_full_storage_is_in_log_time_order(ros_domain, probe, tmp
     with contextlib.ExitStack() as cleanup:
         bag = tmp_path / "bag"
         recorder = NodeProcess("pneumatic_joint_recorder", "recorder", tmp_path / "logs",
-                               {"output": str(bag), "discovery_period": 0.2})
+                               {"output": str(bag), "discovery_period": 0.2,
+                                "key_file": member.key_file})
         cleanup.callback(recorder.stop)
         resource.prlimit(recorder.pid, resource.RLIMIT_FSIZE, (1 << 20, 1 << 20))
         depth = QoSProfile(depth=samples, reliability=ReliabilityPolicy.RELIABLE)
-        table_pub = probe.node.create_publisher(FeedforwardTable, "feedforward_table", depth)
-        sample_pub = probe.node.create_publisher(TrialSample, "trial_sample", depth)
+        table_pub = member.publisher(probe.node, FeedforwardTable, "feedforward_table", depth)
+        sample_pub = member.publisher(probe.node, TrialSample, "trial_sample", depth)
         probe.spin_until(lambda: table_pub.get_subscription_count() >= 1
                          and sample_pub.get_subscription_count() >= 1
                          and recorder_connected(recorder, ["/feedforward_table",
@@ -671,3 +701,65 @@ def test_a_bag_cut_by_a_full_storage_is_in_log_time_order(ros_domain, probe, tmp
         with AnyReader([bag], default_typestore=our_typestore()) as reader:
             read = sorted((c.topic, t) for c, t, _ in reader.messages())
         assert read == sorted(zip(topics, times, strict=True))
+
+
+def test_a_killed_recorders_bag_is_read_after_reindex(tmp_path):
+    """The recorder of a lockstep stack is SIGKILLed in the middle of a run, a chunk after its
+    first is on disk: no metadata.yaml, no MCAP summary, and no reader opens the bag. After
+    ``python -m pneumatic_joint_recorder.reindex BAG`` rosbags and mcap's indexed reader read
+    every message a linear read finds in the cut file, a gap-free prefix of the run, and
+    metadata.yaml counts them. (A domain of its own: the killed recorder's endpoints linger in
+    discovery.)"""
+    bag = tmp_path / "bag"
+    with own_domain() as domain:
+        context = new_context(domain)
+        stack = JointStack(ExperimentConfig(mode="lockstep", law="feedback", rest_time=0.1),
+                           tmp_path / "logs", table_dir=tmp_path / "tables", bag=bag)
+        client = StackClient(context)
+        try:
+            client.wait_ready(check=stack.check_running)
+            client.spin_until(lambda: recorder_connected(stack.recorder, stack.record_topics),
+                              30, "the recorder to connect", stack.check_running)
+            response = client.start_run(RunTrajectory.Request(
+                preset="rest_move", parameters=[0.25, 0.05, 0.0, 0.15, 0.3, 0.1, 0.0],
+                repetitions=50, learning=True))  # ended by the stack's stop
+            assert response.accepted, response.message
+            cut = bag / "bag_0.mcap"
+            client.spin_until(lambda: cut.stat().st_size > 2 * DEFAULT_CHUNK_SIZE, 120,
+                              "two chunks on disk", stack.check_running)
+            assert stack.recorder.stop(signal.SIGKILL) == -signal.SIGKILL
+            stack.processes.remove(stack.recorder)
+        finally:
+            client.destroy()
+            codes = stack.stop()
+            rclpy.shutdown(context=context)
+    assert all(code == 0 for code in codes.values()), codes
+    assert sorted(p.name for p in bag.iterdir()) == ["bag_0.mcap", "metadata.yaml.tmp"]
+
+    linear = []
+    with cut.open("rb") as f, contextlib.suppress(EndOfFile):
+        for _, channel, message in NonSeekingReader(f).iter_messages(log_time_order=False):
+            linear.append((channel.topic, message.log_time, message.data))
+    reindexed = subprocess.run([sys.executable, "-m", "pneumatic_joint_recorder.reindex",
+                                str(bag)], capture_output=True, text=True, timeout=120)
+    assert reindexed.returncode == 0, reindexed.stderr
+    assert f"{bag}: {len(linear)} messages in 1 file(s)" in reindexed.stdout
+
+    meta = yaml.safe_load((bag / "metadata.yaml").read_text())["rosbag2_bagfile_information"]
+    store = our_typestore()
+    with AnyReader([bag], default_typestore=store) as reader:
+        by_rosbags = [(c.topic, t, bytes(raw)) for c, t, raw in reader.messages()]
+        steps = [reader.deserialize(raw, c.msgtype).step for c, _, raw in reader.messages()
+                 if c.topic == "/plant_state"]
+    with cut.open("rb") as f:
+        mcap = make_reader(f)
+        summary = mcap.get_summary()
+        by_mcap = [(ch.topic, m.log_time, m.data)
+                   for _, ch, m in mcap.iter_messages(log_time_order=False)]
+    assert by_mcap == linear and sorted(by_rosbags) == sorted(linear)
+    assert summary.statistics.message_count == meta["message_count"] == len(linear)
+    counts = {t["topic_metadata"]["name"]: t["message_count"]
+              for t in meta["topics_with_message_count"]}
+    assert counts == {topic: sum(r[0] == topic for r in linear) for topic in counts}
+    assert counts["/plant_state"] > 0 and counts["/trial_sample"] > 0, counts
+    assert set(np.diff(steps)) <= {0, 1}, "a gap in the plant's steps"  # repeated: +0
