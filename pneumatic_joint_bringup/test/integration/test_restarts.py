@@ -809,7 +809,8 @@ def test_recorders_stopped_and_killed_mid_run(own_domain_context, tmp_path):
         for name, preset in (("killed", "none"), ("fastwrite", "fastwrite")):
             stack.processes.append(NodeProcess(
                 "pneumatic_joint_recorder", "recorder", tmp_path / "logs",
-                {"output": str(bags[name]), "storage_preset": preset},
+                {"output": str(bags[name]), "storage_preset": preset,
+                 "key_file": str(stack.key_file)},
                 remaps={"__node": f"recorder_{name}"}, niceness=5))
         client.wait_ready(check=stack.check_running)
         recorders = [p for p in stack.processes if p.name == "recorder"]
