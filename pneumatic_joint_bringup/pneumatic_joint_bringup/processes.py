@@ -22,6 +22,7 @@ from pathlib import Path
 from ament_index_python.packages import get_package_prefix
 
 _PR_SET_PDEATHSIG = 1
+_CLONE_NEWNET = 0x40000000
 _LIBC = ctypes.CDLL(None, use_errno=True)
 
 
@@ -32,6 +33,11 @@ def dies_with_parent(niceness: int = 0) -> Callable[[], None]:
     thread that lives as long as they do (the main thread). A parent that ended before the child
     could ask ends the child at once. ``niceness`` is added to the child's nice value.
     """
+    return _child_setup(niceness, None)
+
+
+def _child_setup(niceness: int, netns: str | None) -> Callable[[], None]:
+    """:func:`dies_with_parent`, and the child enters the network namespace ``netns``."""
     parent = os.getpid()
 
     def preexec() -> None:
@@ -40,6 +46,11 @@ def dies_with_parent(niceness: int = 0) -> Callable[[], None]:
             os._exit(1)
         if niceness:
             os.nice(niceness)
+        if netns is not None:
+            fd = os.open(f"/run/netns/{netns}", os.O_RDONLY)
+            if _LIBC.setns(fd, _CLONE_NEWNET) != 0:
+                os._exit(126)
+            os.close(fd)
     return preexec
 
 
@@ -69,13 +80,18 @@ def ros_args(params: dict | None = None, namespace: str | None = None,
 
 
 class NodeProcess:
-    """One node executable in its own process, its output captured to a log file."""
+    """One node executable in its own process, its output captured to a log file.
+
+    ``env`` adds to (or replaces in) this process' environment; ``netns`` runs the node in that
+    network namespace (``ip netns``), as on another host.
+    """
 
     def __init__(self, package: str, name: str, log_dir: Path, params: dict | None = None,
                  namespace: str | None = None, remaps: dict | None = None,
-                 niceness: int = 0, params_file: Path | None = None) -> None:
+                 niceness: int = 0, params_file: Path | None = None,
+                 env: dict | None = None, netns: str | None = None) -> None:
         self.package, self.name = package, name
-        self._spec = (log_dir, params, namespace, remaps, niceness, params_file)
+        self._spec = (log_dir, params, namespace, remaps, niceness, params_file, env, netns)
         tag = f"{namespace.strip('/').replace('/', '_')}_" if namespace else ""
         log_dir.mkdir(parents=True, exist_ok=True)
         self.log_path = log_dir / f"{tag}{name}_{time.monotonic_ns()}.log"
@@ -86,9 +102,10 @@ class NodeProcess:
         # own session: a Ctrl-C in the terminal reaches only the parent, which then stops
         # every node once, in order.
         self.proc = subprocess.Popen(cmd, stdout=self._log, stderr=subprocess.STDOUT,
-                                     stdin=subprocess.DEVNULL, env=os.environ.copy(),
+                                     stdin=subprocess.DEVNULL,
+                                     env=os.environ.copy() | (env or {}),
                                      start_new_session=True,
-                                     preexec_fn=dies_with_parent(niceness))
+                                     preexec_fn=_child_setup(niceness, netns))
 
     @property
     def pid(self) -> int:
