@@ -8,7 +8,7 @@ complete record (a truncated tail, the chunk the recorder held in memory, is los
 without summary is written again, the same records in the same order, with chunks, indexes,
 statistics and summary (chunked, uncompressed: rosbag2_storage_mcap's default), through a
 temporary file renamed over it. Then ``metadata.yaml`` is written in the format the writer
-writes (:func:`~pneumatic_joint_recorder.bag_writer.bag_metadata`), counting what the files
+writes (:func:`~pneumatic_joint_recorder.bag_metadata.bag_metadata`), counting what the files
 hold; ``custom_data`` is not in the files and is left out.
 
 Exit codes: 0 done; 2 ``BAG`` is no bag directory, has no MCAP file, or a file could not be
@@ -31,6 +31,12 @@ from mcap.records import Channel, Footer, Header, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import Writer
 
+from pneumatic_joint_recorder.bag_metadata import (
+    BagFile,
+    BagTopic,
+    bag_metadata,
+    write_metadata_yaml,
+)
 from pneumatic_joint_recorder.bag_writer import (
     DEFAULT_CHUNK_SIZE,
     DEFAULT_ROS_DISTRO,
@@ -38,12 +44,8 @@ from pneumatic_joint_recorder.bag_writer import (
     LIBRARY,
     PROFILE,
     STORAGE_PRESETS,
-    BagFile,
-    BagTopic,
-    MessageDefinition,
-    bag_metadata,
-    write_metadata_yaml,
 )
+from pneumatic_joint_recorder.message_definitions import MessageDefinition
 
 ROSBAG2_RECORD = "rosbag2"  # the metadata record that names the ROS distribution
 _FILE_INDEX = re.compile(r"_(\d+)\.mcap$")
