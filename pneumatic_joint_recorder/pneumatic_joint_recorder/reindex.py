@@ -26,7 +26,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 
 import yaml
-from mcap.exceptions import EndOfFile, McapError
+from mcap.exceptions import McapError
 from mcap.records import Channel, Footer, Header, Message, Metadata, Schema
 from mcap.stream_reader import StreamReader
 from mcap.writer import Writer
@@ -62,24 +62,10 @@ class McapContent:
     header: Header | None = None
     records: list = field(default_factory=list)  # Schema, Channel, Message, Metadata
     summary: bool = False  # the file ends with a footer that points to a summary
-    truncated: bool = False  # the read ended in a partial record or at the end of the data
 
     @property
     def messages(self) -> list[Message]:
         return [r for r in self.records if isinstance(r, Message)]
-
-
-class _WholeReads:
-    """A file whose short read raises EndOfFile: a record cut off is not parsed as shorter."""
-
-    def __init__(self, file) -> None:
-        self._file = file
-
-    def read(self, size: int = -1) -> bytes:
-        data = self._file.read(size)
-        if size > 0 and len(data) < size:
-            raise EndOfFile(f"{len(data)} of {size} bytes")
-        return data
 
 
 def read_mcap(path: Path) -> McapContent:
@@ -87,7 +73,7 @@ def read_mcap(path: Path) -> McapContent:
     content = McapContent()
     with path.open("rb") as f:
         try:
-            for record in StreamReader(_WholeReads(f)).records:
+            for record in StreamReader(f).records:
                 if isinstance(record, Header):
                     content.header = record
                 elif isinstance(record, Schema | Channel | Message | Metadata):
@@ -96,8 +82,9 @@ def read_mcap(path: Path) -> McapContent:
                     content.summary = record.summary_start != 0
                     return content
         except (McapError, struct.error, ValueError):
-            pass  # a partial record, or the data ended without footer: what came before stays
-    content.truncated = True
+            # The data ended without footer, in a partial record or after one: the reader
+            # yields no record it could not read whole (EndOfFile), what came before stays.
+            pass
     return content
 
 
@@ -171,8 +158,12 @@ def _topics_and_files(bag: Path, contents: dict[Path, McapContent]):
     return list(topics.values()), files, ros_distro or DEFAULT_ROS_DISTRO
 
 
-def reindex(bag: Path | str) -> dict:
-    """Reindex the bag directory ``bag``; returns the metadata written (metadata.yaml)."""
+def reindex(bag: Path | str) -> tuple[dict, list[str]]:
+    """Reindex the bag directory ``bag``.
+
+    Returns the metadata written (metadata.yaml) and the files written again (those without
+    summary).
+    """
     bag = Path(bag)
     if not bag.is_dir():
         raise ReindexError(f"{bag} is not a bag directory")
@@ -181,15 +172,15 @@ def reindex(bag: Path | str) -> dict:
         raise ReindexError(f"{bag} holds no .mcap file")
     try:
         contents = {path: read_mcap(path) for path in paths}
-        for path, content in contents.items():
-            if not content.summary:
-                rewrite_with_summary(path, content)
+        rewritten = [path for path, content in contents.items() if not content.summary]
+        for path in rewritten:
+            rewrite_with_summary(path, contents[path])
         topics, files, ros_distro = _topics_and_files(bag, contents)
         metadata = bag_metadata(topics, files, None, ros_distro)
         write_metadata_yaml(bag, metadata)
     except OSError as exc:
         raise ReindexError(f"{bag}: {exc}") from exc
-    return metadata
+    return metadata, [path.name for path in rewritten]
 
 
 def main(argv: list[str] | None = None) -> int:
@@ -200,10 +191,12 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("bag", type=Path, help="the bag directory")
     args = parser.parse_args(argv)
     try:
-        metadata = reindex(args.bag)
+        metadata, rewritten = reindex(args.bag)
     except ReindexError as exc:
         print(f"reindex: {exc}", file=sys.stderr)
         return 2
+    for name in rewritten:
+        print(f"{name}: no summary, written again with its index and summary")
     info = metadata["rosbag2_bagfile_information"]
     print(f"{args.bag}: {info['message_count']} messages in "
           f"{len(info['relative_file_paths'])} file(s), metadata.yaml written")

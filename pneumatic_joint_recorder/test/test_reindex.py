@@ -42,7 +42,7 @@ def killed_copy(writer: Rosbag2McapWriter, to: Path, cut: int) -> Path:
 
 
 @pytest.mark.parametrize("cut", [0, 1, 77, 3000])
-def test_a_killed_recorders_bag_is_read_again_after_reindex(tmp_path, cut):
+def test_a_killed_recorders_bag_is_read_again_after_reindex(tmp_path, capsys, cut):
     messages = text_messages(3000)
     writer = Rosbag2McapWriter(tmp_path / "open", chunk_size=16 * 1024,
                                max_bag_size_bytes=200_000)
@@ -52,6 +52,8 @@ def test_a_killed_recorders_bag_is_read_again_after_reindex(tmp_path, cut):
         AnyReader([bag], default_typestore=typestore()).open()
 
     assert reindex.main([str(bag)]) == 0
+    assert f"{writer.relative_file_paths[-1]}: no summary, written again" \
+        in capsys.readouterr().out
     rows = read_back(bag)
     written = [(topic, t, data) for topic, t, data in messages]
     assert rows == written[:len(rows)]  # a prefix: the complete chunks on disk
@@ -76,9 +78,9 @@ def test_reindex_writes_the_metadata_the_writer_writes(tmp_path):
     files = {p.name: p.read_bytes() for p in bag.glob("*.mcap")}
     assert len(files) > 1
     (bag / "metadata.yaml").unlink()
-    reindex.reindex(bag)
+    assert reindex.reindex(bag)[1] == []  # complete files: kept
     assert (bag / "metadata.yaml").read_text() == written
-    assert {p.name: p.read_bytes() for p in bag.glob("*.mcap")} == files  # complete: kept
+    assert {p.name: p.read_bytes() for p in bag.glob("*.mcap")} == files
 
 
 def test_what_is_no_bag_is_refused(tmp_path, capsys):
