@@ -14,6 +14,7 @@ from bench import (
     robot_memory,
     robot_realtime,
     scale,
+    two_hosts,
 )
 from bench.benchmark import Benchmark
 
@@ -29,4 +30,5 @@ BENCHMARKS: dict[str, Benchmark] = {
     "robot_realtime": robot_realtime.BENCHMARK,
     "robot_memory": robot_memory.BENCHMARK,
     "robot_learning": robot_learning.BENCHMARK,
+    "two_hosts": two_hosts.BENCHMARK,
 }
