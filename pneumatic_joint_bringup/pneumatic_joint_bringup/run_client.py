@@ -10,9 +10,12 @@
 
 Waits for the controller's ``run_trajectory`` service (and, with learning, for the ILC), calls
 it, prints one line per ``trial_result`` of the run and returns when its ``run_event`` says it
-ended. ``--stop`` calls the controller's ``controller/stop`` service instead. Exit status: 0 the run
-finished (or the stop was done), 1 it was stopped or aborted (the reason is printed), 2 the
-request was refused or the stack did not answer in time.
+ended; it takes only the stack's own results and events, those with the MAC of its key file
+(``--key-file``, by default the nodes' ``$ROS_HOME/pneumatic_joint/stack.key``, created if no
+node did yet). ``--stop`` calls the controller's ``controller/stop`` service instead. Exit
+status: 0 the run finished (or the stop was done), 1 it was stopped or aborted (the reason is
+printed), 2 the request was refused, the key file refused or the stack did not answer in
+time.
 """
 
 from __future__ import annotations
@@ -28,6 +31,7 @@ from pneumatic_joint_bringup.experiment import print_robot_trial
 from pneumatic_joint_bringup.stack import StackClient
 from pneumatic_joint_msgs.msg import RunEvent
 from pneumatic_joint_msgs.srv import RunTrajectory
+from pneumatic_joint_runtime.membership import default_key_file, load_or_create_key
 
 #: Longest wait for the stack to come up, s.
 READY_TIMEOUT = 30.0
@@ -46,6 +50,9 @@ def parse_args(argv=None) -> argparse.Namespace:
     parser.add_argument("--no-learning", action="store_true")
     parser.add_argument("--timeout", type=float, default=3600.0,
                         help="longest wall time of the run, s")
+    parser.add_argument("--key-file", type=Path, default=None,
+                        help="the stack's key file (default: the nodes' default, "
+                        "$ROS_HOME/pneumatic_joint/stack.key)")
     return parser.parse_args(argv)
 
 
@@ -97,9 +104,15 @@ def follow(client: StackClient, args: argparse.Namespace) -> int:
 
 def main(argv=None) -> int:
     args = parse_args(argv)
+    key_file = args.key_file or default_key_file()
+    try:
+        load_or_create_key(key_file)
+    except (OSError, ValueError) as exc:  # a key file refused, with the reason
+        print(f"run_client: {exc}", file=sys.stderr)
+        return 2
     context = rclpy.Context()
     rclpy.init(context=context)
-    client = StackClient(context, args.namespace, robot=args.robot)
+    client = StackClient(context, args.namespace, robot=args.robot, key_file=key_file)
     try:
         return stop(client) if args.stop else follow(client, args)
     except (OSError, TimeoutError) as exc:

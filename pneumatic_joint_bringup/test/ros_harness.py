@@ -23,16 +23,24 @@ from rclpy.node import Node
 from pneumatic_joint_bringup.processes import NodeProcess, executable  # noqa: F401 (re-export)
 from pneumatic_joint_bringup.stack import JointStack, StackClient
 from pneumatic_joint_msgs.msg import RunEvent
+from pneumatic_joint_runtime.member_topics import StackMembership
+from pneumatic_joint_runtime.membership import read_key_file
 
 ROOT = Path(__file__).resolve().parents[2]
 INSTALL = ROOT / "install"
 
 
 class TestNode:
-    """An rclpy node living in the test process, spun on demand by :meth:`spin_until`."""
+    """An rclpy node living in the test process, spun on demand by :meth:`spin_until`.
 
-    def __init__(self, context, name: str = "test_probe") -> None:
+    With ``key_file`` (that of the nodes the test starts) it can publish as a member of
+    their stack (:meth:`member_publisher`).
+    """
+
+    def __init__(self, context, name: str = "test_probe", key_file: Path | None = None) -> None:
         self.node = Node(name, context=context)
+        self.membership = StackMembership(
+            None if key_file is None else read_key_file(key_file), self.node.get_logger())
         self.executor = SingleThreadedExecutor(context=context)
         self.executor.add_node(self.node)
 
@@ -44,6 +52,10 @@ class TestNode:
             if time.monotonic() > deadline:
                 raise AssertionError(f"timed out after {timeout} s waiting for {what}")
             self.executor.spin_once(timeout_sec=0.01)
+
+    def member_publisher(self, msg_type, topic: str, qos):
+        """A publisher whose messages carry the stack's MAC: the probe plays a member."""
+        return self.membership.publisher(self.node, msg_type, topic, qos)
 
     def call(self, client, request, timeout: float = 10.0):
         """Call a service once it is discovered and return the response."""
@@ -106,7 +118,7 @@ def run_with_probe(client: StackClient, stack: JointStack, request, tables: list
     client.spin_until(lambda: any(t.trajectory_id == tid and t.trial == 1 for t in tables),
                       30, "the ILC's table for trial 1")
     if probe is not None:
-        probe.start(tid, response.samples)
+        probe.start(tid, response.samples, source)
 
     def ended() -> bool:
         return any(e.event != RunEvent.STARTED and e.trajectory_id == tid

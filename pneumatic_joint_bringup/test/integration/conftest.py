@@ -8,6 +8,7 @@ import pytest
 import rclpy
 
 from pneumatic_joint_bringup.domain import own_domain
+from pneumatic_joint_runtime.membership import new_key_file
 from ros_harness import INSTALL, NodeProcess, TestNode, new_context
 
 pytestmark = pytest.mark.integration
@@ -32,19 +33,29 @@ def ros_context(ros_domain):
     rclpy.shutdown(context=context)
 
 
+@pytest.fixture(scope="session")
+def member_key(tmp_path_factory):
+    """The key file of the nodes ``launch`` starts, and of a ``probe`` that plays a member."""
+    return new_key_file(tmp_path_factory.mktemp("stack_key"))
+
+
 @pytest.fixture
-def probe(ros_context):
-    node = TestNode(ros_context)
+def probe(ros_context, member_key):
+    node = TestNode(ros_context, key_file=member_key)
     yield node
     node.destroy()
 
 
 @pytest.fixture
-def launch(ros_domain, tmp_path):
-    """Start node executables; at teardown every one still running is stopped with SIGINT."""
+def launch(ros_domain, tmp_path, member_key):
+    """Start node executables; at teardown every one still running is stopped with SIGINT.
+
+    Every node gets ``member_key`` as its ``key_file`` unless the test gives one.
+    """
     started: list[NodeProcess] = []
 
     def start(package: str, name: str, **kwargs) -> NodeProcess:
+        kwargs["params"] = {"key_file": str(member_key), **(kwargs.get("params") or {})}
         process = NodeProcess(package, name, tmp_path, **kwargs)
         started.append(process)
         return process

@@ -133,7 +133,7 @@ def test_a_failed_sensor_state_gets_a_reason_not_a_crash(launch, probe):
     from pneumatic_joint_msgs.msg import PlantState
 
     controller = launch("pneumatic_joint_control", "controller", params={"mode": "lockstep"})
-    pub = probe.node.create_publisher(PlantState, "plant_state",
+    pub = probe.member_publisher(PlantState, "plant_state",
                                       QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE))
     probe.spin_until(lambda: pub.get_subscription_count() > 0, 30, "the controller's state sub")
     client = probe.node.create_client(RunTrajectory, "run_trajectory")
@@ -167,8 +167,9 @@ def test_a_mode_mismatch_is_refused_with_the_reason(launch, probe):
 
 
 def test_a_second_controller_in_the_namespace_is_reported_loudly(launch, probe):
-    """Two controllers in one namespace would both answer the plant: each says so in its log,
-    and a run started on one carries the warning in its answer."""
+    """Two controllers in one namespace would both answer the plant: each says so in its log.
+    A call of run_trajectory reaches both: the one the plant follows runs, its answer with the
+    warning, and the other refuses (the client keeps the first answer)."""
     launch("pneumatic_joint_sim", "plant", params={"mode": "lockstep"})
     first = launch("pneumatic_joint_control", "controller", params={"mode": "lockstep"})
     second = launch("pneumatic_joint_control", "controller", params={"mode": "lockstep"},
@@ -181,8 +182,16 @@ def test_a_second_controller_in_the_namespace_is_reported_loudly(launch, probe):
         response = probe.call(client, request())
         if "no plant state" not in response.message:
             break
-    assert response.accepted and "WARNING: more than one node of a role" in response.message
-    assert message in response.message
+    refusal = "rejected: the plant follows another controller"
+    if response.accepted:
+        assert "WARNING: more than one node of a role" in response.message
+        assert message in response.message
+    else:
+        assert "the plant follows another controller" in response.message
+    probe.spin_until(lambda: (refusal in first.output()) != (refusal in second.output()), 30,
+                     "the refusal of the controller the plant does not follow")
+    runner = second if refusal in first.output() else first
+    probe.spin_until(lambda: "]: running '" in runner.output(), 30, "the run on the other one")
     assert first.running() and second.running()
 
 

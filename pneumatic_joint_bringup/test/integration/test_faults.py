@@ -79,14 +79,16 @@ def test_plant_killed_mid_trial_aborts_it_and_a_new_plant_works(realtime_stack, 
 def test_bad_tables_and_parameters_are_refused_and_the_controller_keeps_running(
         ros_context, tmp_path):
     stack = JointStack(ExperimentConfig(mode="lockstep"), tmp_path / "logs", ilc=False)
-    client = StackClient(ros_context)
+    client = StackClient(ros_context, key_file=stack.key_file)
     try:
         client.wait_ready(ilc=False, check=stack.check_running)
         request = RunTrajectory.Request(preset="sine", parameters=[0.2, 0.5, 1.0],
                                         repetitions=2, learning=True)
         response = client.start_run(request)
         tid, n = response.trajectory_id, response.samples
-        pub = client.node.create_publisher(FeedforwardTable, "feedforward_table", LATCHED_QOS)
+        # A member's tables (the MAC right), wrong in what the controller checks.
+        pub = client.membership.publisher(client.node, FeedforwardTable, "feedforward_table",
+                                          LATCHED_QOS)
         bad = [FeedforwardTable(trajectory_id="0123456789abcdef", trial=1, torque=[0.0] * n),
                FeedforwardTable(trajectory_id=tid, trial=1, torque=[0.0] * (n - 1)),
                FeedforwardTable(trajectory_id=tid, trial=1,
@@ -133,11 +135,13 @@ def test_lost_trial_samples_are_detected_and_do_not_corrupt_learning(ros_context
     stack = JointStack(ExperimentConfig(mode="lockstep", law="feedback"), tmp_path / "logs",
                        table_dir=tables, ilc=False)
     ilc = NodeProcess("pneumatic_joint_ilc", "ilc", tmp_path / "logs",
-                      {"law": "feedback", "table_dir": str(tables)},
+                      {"law": "feedback", "table_dir": str(tables),
+                       "key_file": str(stack.key_file)},
                       remaps={"trial_sample": "trial_sample_lossy"})
     stack.processes.append(ilc)
-    client = StackClient(ros_context)
-    relay = client.node.create_publisher(TrialSample, "trial_sample_lossy", 10000)
+    client = StackClient(ros_context, key_file=stack.key_file)
+    # The injector is a member: what it passes on carries the stack's MAC.
+    relay = client.membership.publisher(client.node, TrialSample, "trial_sample_lossy", 10000)
     dropped = [0]
 
     def inject(msg: TrialSample) -> None:
@@ -179,8 +183,9 @@ def test_forged_runs_and_results_do_not_crash_or_teach_the_ilc(launch, probe, tm
 
     tables = tmp_path / "tables"
     ilc = launch("pneumatic_joint_ilc", "ilc", params={"table_dir": str(tables)})
-    events = probe.node.create_publisher(RunEvent, "run_event", LATCHED_QOS)
-    results = probe.node.create_publisher(TrialResult, "trial_result", TRIAL_QOS)
+    # A member's messages (the MAC right), wrong in what the ILC checks.
+    events = probe.member_publisher(RunEvent, "run_event", LATCHED_QOS)
+    results = probe.member_publisher(TrialResult, "trial_result", TRIAL_QOS)
     seen: list[FeedforwardTable] = []
     probe.node.create_subscription(FeedforwardTable, "feedforward_table", seen.append,
                                    LATCHED_QOS)
@@ -229,12 +234,12 @@ def lockstep_run_results(ros_context, tmp_path, spoof: bool) -> tuple[list, str]
     answers every plant state too, with huge flows and a source of its own. Returns the
     trials' (e_max, e_rms) and the plant's log."""
     stack = JointStack(ExperimentConfig(mode="lockstep"), tmp_path / "logs", ilc=False)
-    client = StackClient(ros_context)
+    client = StackClient(ros_context, key_file=stack.key_file)
     try:
         client.wait_ready(ilc=False, check=stack.check_running)
-        if spoof:
-            publisher = client.node.create_publisher(ValveCommand, "valve_command",
-                                                     STREAM_PUBLISHER_QOS)
+        if spoof:  # a member (the stack's key) with a source of its own: a second controller
+            publisher = client.membership.publisher(client.node, ValveCommand, "valve_command",
+                                                    STREAM_PUBLISHER_QOS)
 
             def answer(state: PlantState) -> None:
                 publisher.publish(ValveCommand(step=state.step, source=1, mass_flow_1=1e30,

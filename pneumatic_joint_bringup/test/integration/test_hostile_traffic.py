@@ -1,22 +1,24 @@
 """A learning run under hostile traffic: random malformed and forged messages of every type.
 
-A probe on the stack's domain publishes, while a lockstep learning run goes on, a random
-message of a random type of the stack every few ms: plant states, valve commands, trial
-samples, results, run events and tables, each with a random sender id and values from the
-plausible to the absurd (NaN, inf, 1e30, 2³²−1 sizes, steps going back, the run's own
-trajectory id with the wrong sizes or trial numbers). The run's per-trial errors must equal
-those of the same run without the probe to the last digit (lockstep), the table store must
-hold the run's table only, and every node must stay up and stop with 0.
+A probe on the stack's domain (without the stack's key) publishes, while a lockstep learning
+run goes on, a random message of a random type of the stack every few ms: plant states, valve
+commands, trial samples, results, run events and tables, each with a random sender id or the
+one it read (the plant's, the controller's), values from the plausible to the absurd (NaN,
+inf, 1e30, 2³²−1 sizes, steps going back, the run's own trajectory id with the wrong sizes or
+trial numbers), tables of the run's exact id, trial and length within the drive's torque, and
+commands for the plant's current step with the controller's own source. A second controller of
+the stack (a member, with the key) starts beside the first: the plant does not follow it. The run's
+per-trial errors must equal those of the same run without any of them to the last digit
+(lockstep), the table store must hold the run's table only, with the clean run's values, and
+every node must stay up and stop with 0.
 
-The probe starts once the ILC follows the run (it answered the run's start with a table): a
-receiver follows the first sender it hears of a stream (``message_source``), so a forger
-heard before the stack's own nodes would be followed.
-A table forged to the run's exact id, trial and length within the drive's torque is not in the
-mix: tables are checked against the run, not by their sender (docs/security.md).
+The probe starts once the ILC follows the run (it answered the run's start with a table), as
+a forger heard first would have been followed before the stack had its key.
 """
 
 from __future__ import annotations
 
+import json
 import random
 
 import pytest
@@ -50,7 +52,10 @@ class HostileProbe:
         self.sent = 0
         self.trajectory_id = "0" * 16
         self.samples = 1
+        self.controller = 0  # the run's controller's source, copied
+        self.state: PlantState | None = None  # the plant's latest state, copied
         node = client.node
+        node.create_subscription(PlantState, "plant_state", self._on_state, 10)
         self.publishers = {
             PlantState: node.create_publisher(PlantState, "plant_state", STREAM_PUBLISHER_QOS),
             ValveCommand: node.create_publisher(ValveCommand, "valve_command",
@@ -63,9 +68,14 @@ class HostileProbe:
         }
         self._timer = None
         self._node = node
+        self.on_start = lambda: None  # what else starts with the probe
 
-    def start(self, trajectory_id: str, samples: int) -> None:
-        self.trajectory_id, self.samples = trajectory_id, samples
+    def _on_state(self, msg: PlantState) -> None:
+        self.state = msg
+
+    def start(self, trajectory_id: str, samples: int, controller: int) -> None:
+        self.trajectory_id, self.samples, self.controller = trajectory_id, samples, controller
+        self.on_start()
         self._timer = self._node.create_timer(PROBE_PERIOD, self.publish_one)
 
     def stop(self) -> None:
@@ -87,7 +97,8 @@ class HostileProbe:
                                 "../../etc/passwd", "", "Z" * 16])
 
     def _source(self) -> int:
-        return self.rng.getrandbits(64)
+        copied = [s for s in (self.controller, self.state and self.state.source) if s]
+        return self.rng.choice([self.rng.getrandbits(64), *copied])
 
     # --- the messages -----------------------------------------------------------------------
     def publish_one(self) -> None:
@@ -106,6 +117,10 @@ class HostileProbe:
                           timing_mode=self.rng.randrange(256))
 
     def _valve_command(self) -> ValveCommand:
+        if self.state is not None and self.rng.random() < 0.5:  # the step due, as the controller
+            return ValveCommand(source=self.controller, step=self.state.step,
+                                mass_flow_1=self.rng.uniform(-0.01, 0.01),
+                                mass_flow_2=self.rng.uniform(-0.01, 0.01))
         return ValveCommand(source=self._source(), step=self.rng.randrange(2**40),
                             mass_flow_1=self._float(), mass_flow_2=self._float())
 
@@ -134,22 +149,25 @@ class HostileProbe:
 
     def _feedforward_table(self) -> FeedforwardTable:
         length = self.rng.choice([0, 1, self.samples - 1, self.samples, self.samples + 1])
-        # The run's length only with an absurd value in it: a well-formed table of the run's
-        # id, trial and length is not a forgery these checks can tell (see the module doc).
         torque = [self.rng.uniform(-1.0, 1.0) for _ in range(length)]
-        if length == self.samples and length:
+        if length == self.samples and length and self.rng.random() < 0.5:
             torque[self.rng.randrange(length)] = self.rng.choice([float("nan"), 1e6, -1e30])
+        # Otherwise of the run's length within the torque limit: only the MAC tells it.
         return FeedforwardTable(trajectory_id=self._id(), trial=self.rng.randrange(0, 25),
                                 sample_period=1e-3, delay=self.rng.randrange(100),
                                 law="forged", convergence_bound=self._float(), torque=torque)
 
 
 def learning_run(ros_context, tmp_path, trials: int, hostile: bool) -> dict:
-    """A lockstep learning run of ``trials`` trials, with the probe or without."""
+    """A lockstep learning run of ``trials`` trials, with the probe and a second controller
+    or without."""
     stack = JointStack(ExperimentConfig(mode="lockstep"), tmp_path / "logs",
                        table_dir=tmp_path / "tables")
-    client = StackClient(ros_context)
+    client = StackClient(ros_context, key_file=stack.key_file)
     probe = HostileProbe(client, seed=trials) if hostile else None
+    if hostile:  # with the probe, a second controller: a member, as the stack's first
+        controller = next(p for p in stack.processes if p.name == "controller")
+        probe.on_start = lambda: stack.processes.append(controller.respawn())
     tables: list[FeedforwardTable] = []
     client.node.create_subscription(FeedforwardTable, "feedforward_table", tables.append,
                                     LATCHED_QOS)
@@ -163,11 +181,17 @@ def learning_run(ros_context, tmp_path, trials: int, hostile: bool) -> dict:
         codes = stack.stop()
     assert all(code == 0 for code in codes.values()), codes
     ours = [r for r in client.results if r.trajectory_id == tid and r.source == source]
+    tables = tmp_path / "tables"
+    logs: dict[str, str] = {}
+    for process in stack.processes:  # the second controller's after the first's
+        logs[process.name] = logs.get(process.name, "") + process.output()
     return {"figures": [(r.trial, r.complete, r.e_max, r.e_rms, r.table_source) for r in ours],
-            "tables": sorted(p.name for p in (tmp_path / "tables").iterdir()),
+            "tables": sorted(p.name for p in tables.iterdir()),
+            "learned": json.loads((tables / f"{tid}.json").read_text())["torque"],
+            "results": [r for r in client.results if r.trajectory_id == tid],
             "trajectory_id": tid,
             "sent": probe.sent if probe is not None else 0,
-            "logs": {p.name: p.output() for p in stack.processes}}
+            "logs": logs}
 
 
 def check_hostile_run(ros_context, tmp_path, trials: int) -> None:
@@ -177,10 +201,16 @@ def check_hostile_run(ros_context, tmp_path, trials: int) -> None:
     assert hostile["figures"] == clean["figures"]  # to the last bit
     assert hostile["sent"] > 100 * trials
     assert hostile["tables"] == clean["tables"] == [f"{clean['trajectory_id']}.json"]
+    assert hostile["learned"] == clean["learned"]  # nothing of the forgers is stored
+    # Every result the stack's client took is the run's controller's: no forged one, no
+    # second controller's.
+    assert len(hostile["results"]) == trials
     logs = hostile["logs"]
-    assert "ignored a command of source" in logs["plant"]
-    assert "ignored a plant state of source" in logs["controller"]
-    assert "ignored a controller message of source" in logs["ilc"]
+    assert "ignored a command without a valid MAC" in logs["plant"]
+    assert "ignored a plant state without a valid MAC" in logs["controller"]
+    assert "ignored a feedforward table without a valid MAC" in logs["controller"]
+    assert "ignored a trial sample without a valid MAC" in logs["ilc"]
+    assert "ignored a command of source" in logs["plant"]  # the second controller's
 
 
 def test_a_short_learning_run_is_untouched_by_hostile_traffic(ros_context, tmp_path):

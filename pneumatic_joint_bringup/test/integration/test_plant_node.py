@@ -23,7 +23,7 @@ def drive_lockstep(probe, steps: int, namespace: str = "") -> list[tuple]:
     """Act as the controller: answer each PlantState with command_sequence(step)."""
     states: list[tuple] = []
     prefix = f"{namespace}/" if namespace else ""
-    pub = probe.node.create_publisher(ValveCommand, f"{prefix}valve_command", QOS)
+    pub = probe.member_publisher(ValveCommand, f"{prefix}valve_command", QOS)
 
     def on_state(msg: PlantState) -> None:
         if states and msg.step < states[-1][0]:
@@ -119,7 +119,7 @@ def test_realtime_plant_integrates_each_step_with_the_answer_to_its_state(launch
     launch("pneumatic_joint_sim", "plant",
            params={"mode": "realtime", "command_delay_steps": 1, "timing_report_period": 0.2,
                    "command_timeout": 5.0})
-    pub = probe.node.create_publisher(ValveCommand, "valve_command", QOS)
+    pub = probe.member_publisher(ValveCommand, "valve_command", QOS)
     reports: list[LoopTiming] = []
     probe.node.create_subscription(LoopTiming, "loop_timing", reports.append, QOS)
     skipped: list[int] = []

@@ -2,9 +2,10 @@
 
 As ``test_hostile_traffic`` for a robot's stack: a probe publishes a random robot message
 (state, valve command, trial sample, result, table, run event) every few ms, with random
-sender ids, arrays of the wrong sizes and absurd values; tables (checked against the run, not
-by sender) of the run's own id with the wrong joints, sizes or values. The run's per-joint
-figures must equal a clean run's to the last bit and every node must stop with 0.
+sender ids, arrays of the wrong sizes and absurd values; tables of the run's own id with the
+wrong joints, sizes or values. None has the stack's MAC: every one is refused unread. The
+run's per-joint figures must equal a clean run's to the last bit and every node must stop
+with 0.
 """
 
 from __future__ import annotations
@@ -50,7 +51,7 @@ class RobotProbe:
                                            LATCHED_QOS)}
         self._node, self._timer = node, None
 
-    def start(self, trajectory_id: str, samples: int) -> None:
+    def start(self, trajectory_id: str, samples: int, _controller: int) -> None:
         self.trajectory_id, self.samples = trajectory_id, samples
         self._timer = self._node.create_timer(PROBE_PERIOD, self.publish_one)
 
@@ -139,6 +140,6 @@ def test_a_robots_learning_run_is_untouched_by_hostile_traffic(ros_context, tmp_
     assert hostile["figures"] == clean["figures"]  # to the last bit
     assert hostile["sent"] > 300
     logs = hostile["logs"]
-    assert "ignored a command of source" in logs["robot_plant"]
-    assert "ignored a plant state of source" in logs["robot_controller"]
-    assert "robot feedforward table for trial" in logs["robot_controller"]
+    assert "ignored a command without a valid MAC" in logs["robot_plant"]
+    assert "ignored a plant state without a valid MAC" in logs["robot_controller"]
+    assert "ignored a feedforward table without a valid MAC" in logs["robot_controller"]
