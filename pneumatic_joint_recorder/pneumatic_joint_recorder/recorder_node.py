@@ -343,10 +343,6 @@ class RecorderNode(Node):
         self.order.push(topic, data, logged, sent)
         return True
 
-    def _log_time_now(self) -> int:
-        """Now, on the clock of the log times."""
-        return self.get_clock().now().nanoseconds if self.sim_time else time.time_ns()
-
     def _write(self, messages: Iterable[Pending]) -> None:
         """Write ``messages`` (released by the reorder buffer, in log-time order)."""
         for m in messages:
@@ -380,9 +376,12 @@ class RecorderNode(Node):
         message and takes the rest here, in a batch. When every queue was emptied, what was
         received before the round began is written (in log-time order); also when more than
         ``HELD_LIMIT`` messages wait (a recorder that cannot keep up: a message still queued
-        from before the round is then written at a later log time).
+        from before the round is then written at a later log time). Under ``use_sim_time``
+        the log time is the clock's at the take, the same for a whole round (only the
+        executor moves the clock) and never less than before: every message is written at
+        once (a clock that stands still would hold them all).
         """
-        began = self._log_time_now()
+        began = time.time_ns()
         taken = 0
         emptied = True
         for topic, sub in list(self._recorded.items()):
@@ -394,7 +393,9 @@ class RecorderNode(Node):
                 taken += 1
             else:
                 emptied = False
-        if emptied or len(self.order) > HELD_LIMIT:
+        if self.sim_time:  # logged at the node clock's time, which no take moves: in order
+            self._write(self.order.drain())
+        elif emptied or len(self.order) > HELD_LIMIT:
             self._write(self.order.release(began))
         return taken
 
