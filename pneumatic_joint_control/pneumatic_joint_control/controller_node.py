@@ -173,7 +173,8 @@ class ControllerNode(ManagedNode):
 
     def _run_action(self) -> RunAction | None:
         """The ``run_trajectory`` action server (its feedback is a TrialResult)."""
-        return RunAction(self, self._start_run, self._stop_run)
+        return RunAction(self, lambda request: self._run_refusal(request)[0], self._start_run,
+                         self._stop_run)
 
     def activate(self) -> None:
         self.driver.start()
@@ -188,11 +189,11 @@ class ControllerNode(ManagedNode):
         with self.driver.lock:
             running = self.sequencer.phase.running
             result = self.sequencer.stop("the controller was deactivated")
+            if result is not None:  # the cut trial first, as the stop service has it
+                self._publish_result(result)
             if running:
                 self._publish_event(RunEvent.STOPPED, "the controller was deactivated")
                 self.get_logger().info("deactivated in a run: run stopped, valves closed")
-            if result is not None:
-                self._publish_result(result)
             self.command_pub.publish(self.driver.safe_command())
         wait_for_acks(self.command_pub, self.event_pub, self.result_pub)
 
@@ -282,6 +283,19 @@ class ControllerNode(ManagedNode):
             response.samples = self.sequencer.trajectory.samples
         return response
 
+    def _run_refusal(self, request: RunTrajectory.Request) -> tuple[str | None, object]:
+        """Why ``request`` cannot run now and None, or None and its trajectory."""
+        reason = self._check_request(request)
+        if reason is None:  # cheap first: a flood of calls during a run builds nothing
+            with self.driver.lock:
+                reason = self._refusal()
+        if reason is not None:
+            return reason, None
+        try:
+            return None, self._trajectory_of(request, self.get_parameter("max_duration").value)
+        except TrajectoryError as exc:
+            return shortened(exc), None  # a request's text may be echoed in it
+
     def _start_run(self, request: RunTrajectory.Request, started=None) -> tuple[str | None, str]:
         """Start a run of ``request`` (the service's and the action's path).
 
@@ -291,16 +305,7 @@ class ControllerNode(ManagedNode):
         Returns:
             (None, what runs) or (the reason it does not start, "").
         """
-        reason = self._check_request(request)
-        if reason is None:  # cheap first: a flood of calls during a run builds nothing
-            with self.driver.lock:
-                reason = self._refusal()
-        traj = None
-        if reason is None:
-            try:
-                traj = self._trajectory_of(request, self.get_parameter("max_duration").value)
-            except TrajectoryError as exc:
-                reason = shortened(exc)  # a request's text may be echoed in it
+        reason, traj = self._run_refusal(request)
         if reason is None:
             with self.driver.lock:
                 reason = self._refusal()

@@ -1,11 +1,20 @@
 """The ``run_trajectory`` action: a run as a goal, each trial's result as feedback.
 
-Beside the ``run_trajectory`` service (which answers at once): the goal is the service's
-request; the goal is accepted, then the run starts as the service would start it (a refused
-start aborts the goal with the reason); each trial's ``TrialResult`` is published as feedback
-while it ends; the run's end ends the goal with every trial's result: succeeded when it
-finished, aborted when it was stopped or aborted (the reason in ``message``), canceled when
-the client canceled it, which stops the run as ``controller/stop`` does.
+Beside the ``run_trajectory`` service (which answers at once), with control_msgs'
+FollowJointTrajectory semantics where they fit a run of trials:
+
+- A goal is checked in the goal callback: a request the service would refuse (no trajectory
+  named, an invalid one, repetitions out of range, the controller inactive or without a plant),
+  invalid tolerances, a ``joint_trajectory.header.stamp`` that is not zero (a run starts when it
+  is accepted: OLD_HEADER_TIMESTAMP) or a run in progress (a second goal does not preempt: a
+  learning run cut by another would teach nothing) is REJECTED, the reason in the log.
+- An accepted goal's run starts as the service would start it; each trial's ``TrialResult`` is
+  published as feedback; the run's end ends the goal with every trial's result, a trial cut
+  short included: SUCCEEDED (``error_code`` SUCCESSFUL) when it finished within the goal
+  tolerance, ABORTED with GOAL_TOLERANCE_VIOLATED when its last trial did not, with
+  PATH_TOLERANCE_VIOLATED when a trial exceeded the path tolerance (the run stops after that
+  trial), with RUN_ENDED_EARLY when it was stopped or aborted (the reason in ``message``),
+  CANCELED when the client canceled it, which stops the run as ``controller/stop`` does.
 
 The execute callback is a coroutine that awaits the run's end, so the node's single-threaded
 executor keeps serving tables, services and timers meanwhile; the run's end and its trials
@@ -15,6 +24,7 @@ come from the controller's driver thread (:meth:`RunAction.trial_ended`,
 
 from __future__ import annotations
 
+import math
 import threading
 from collections.abc import Callable
 
@@ -28,6 +38,28 @@ from pneumatic_joint_runtime.topic_qos import SERVICE_QOS
 
 #: The goal's fields that are the service's request fields.
 REQUEST_FIELDS = tuple(RunTrajectoryService.Request.get_fields_and_field_types())
+Result = RunTrajectory.Result
+
+
+def request_of(goal: RunTrajectory.Goal) -> RunTrajectoryService.Request:
+    """The service request a goal makes (its tolerances aside)."""
+    return RunTrajectoryService.Request(**{name: getattr(goal, name) for name in REQUEST_FIELDS})
+
+
+def tolerance_problem(goal: RunTrajectory.Goal, joints: int) -> str | None:
+    """Why the goal's tolerances are invalid for ``joints`` joints, or None."""
+    for name in ("path_tolerance", "goal_tolerance"):
+        values = list(getattr(goal, name))
+        if len(values) not in (0, 1, joints):
+            return f"{name} has {len(values)} values: give none, one, or one per joint ({joints})"
+        if not all(math.isfinite(v) and v >= 0.0 for v in values):
+            return f"{name} must be finite and >= 0 rad, got {values}"
+    return None
+
+
+def over(e_max: float, tolerance) -> bool:
+    """Whether a trial's ``e_max`` exceeds ``tolerance`` (empty: no tolerance), rad."""
+    return len(tolerance) > 0 and e_max > tolerance[0]
 
 
 class _Goal:
@@ -35,8 +67,9 @@ class _Goal:
 
     def __init__(self, goal_handle, trajectory_id: str, samples: int, executor) -> None:
         self.handle = goal_handle
-        self.result = RunTrajectory.Result(trajectory_id=trajectory_id, samples=samples)
+        self.result = Result(trajectory_id=trajectory_id, samples=samples)
         self.ended = Future(executor=executor)
+        self.path_violation: str | None = None
 
 
 class RunAction:
@@ -44,6 +77,8 @@ class RunAction:
 
     Args:
         node: The controller node.
+        check: ``check(request)`` is why a service request cannot run now, or None (cheap: the
+            goal callback calls it).
         start: ``start(request, started)`` starts a run of a service request and returns
             (None, what runs), or (the reason it cannot start, ""); once started, before any
             trial of it can end, it calls ``started(trajectory_id, samples)``. Called on the
@@ -51,16 +86,29 @@ class RunAction:
         stop: Stops the run in progress with a reason (the stop service's path).
     """
 
-    def __init__(self, node, start: Callable, stop: Callable[[str], None]) -> None:
-        self._node, self._start, self._stop = node, start, stop
+    def __init__(self, node, check: Callable, start: Callable,
+                 stop: Callable[[str], None]) -> None:
+        self._node, self._check, self._start, self._stop = node, check, start, stop
         self._lock = threading.Lock()  # the driver thread ends trials and runs
         self._goal: _Goal | None = None
         self._server = ActionServer(node, RunTrajectory, "run_trajectory", self._execute,
-                                    goal_callback=lambda _goal: GoalResponse.ACCEPT,
+                                    goal_callback=self._on_goal,
                                     cancel_callback=self._on_cancel,
                                     goal_service_qos_profile=SERVICE_QOS,
                                     result_service_qos_profile=SERVICE_QOS,
                                     cancel_service_qos_profile=SERVICE_QOS)
+
+    def _on_goal(self, goal: RunTrajectory.Goal) -> GoalResponse:
+        stamp = goal.joint_trajectory.header.stamp
+        if stamp.sec or stamp.nanosec:
+            reason = ("OLD_HEADER_TIMESTAMP: joint_trajectory.header.stamp must be zero (a run "
+                      "starts when its goal is accepted)")
+        else:
+            reason = tolerance_problem(goal, 1) or self._check(request_of(goal))
+        if reason is None:
+            return GoalResponse.ACCEPT
+        self._node.get_logger().warning(f"run_trajectory goal rejected: {reason}")
+        return GoalResponse.REJECT
 
     def trial_ended(self, result: TrialResult) -> None:
         """A trial's result (any thread): feedback of the goal whose run it is."""
@@ -71,7 +119,16 @@ class RunAction:
             goal.result.trials.append(result)
             feedback = RunTrajectory.Feedback(trial=result,
                                               trials_done=len(goal.result.trials))
+            violated = (goal.path_violation is None
+                        and over(result.e_max, goal.handle.request.path_tolerance))
+            if violated:
+                goal.path_violation = (f"trial {result.trial}: e_max {result.e_max:.6g} rad over "
+                                       f"the path tolerance "
+                                       f"{goal.handle.request.path_tolerance[0]:.6g} rad")
         goal.handle.publish_feedback(feedback)
+        if violated:  # on the executor: the driver thread holds the driver's lock here
+            reason = f"path tolerance violated: {goal.path_violation}"
+            self._node.executor.create_task(lambda: self._stop(reason))
 
     def run_ended(self, event: RunEvent) -> None:
         """The run's end event (any thread): the goal's end."""
@@ -84,8 +141,6 @@ class RunAction:
         goal.ended.set_result(event.event)
 
     async def _execute(self, goal_handle):
-        request = RunTrajectoryService.Request(
-            **{name: getattr(goal_handle.request, name) for name in REQUEST_FIELDS})
         goals: list[_Goal] = []
 
         def started(trajectory_id: str, samples: int) -> None:
@@ -93,19 +148,31 @@ class RunAction:
             with self._lock:
                 self._goal = goals[0]
 
-        reason, _ = self._start(request, started)
-        if reason is not None:
+        reason, _ = self._start(request_of(goal_handle.request), started)
+        if reason is not None:  # the state changed since the goal was accepted
             goal_handle.abort()
-            return RunTrajectory.Result(message=reason)
+            return Result(error_code=Result.INVALID_GOAL, error_string=reason, message=reason)
         goal = goals[0]
         await goal.ended
+        result = goal.result
+        last = result.trials[-1] if result.trials else None
+        if goal.path_violation is not None:
+            result.error_code = Result.PATH_TOLERANCE_VIOLATED
+            result.error_string = goal.path_violation
+        elif result.end != RunEvent.FINISHED:
+            result.error_code, result.error_string = Result.RUN_ENDED_EARLY, result.message
+        elif last is not None and over(last.e_max, goal_handle.request.goal_tolerance):
+            result.error_code = Result.GOAL_TOLERANCE_VIOLATED
+            result.error_string = (f"the last trial's e_max {last.e_max:.6g} rad is over the "
+                                   f"goal tolerance {goal_handle.request.goal_tolerance[0]:.6g} "
+                                   "rad")
         if goal_handle.is_cancel_requested:
             goal_handle.canceled()
-        elif goal.result.end == RunEvent.FINISHED:
+        elif result.error_code == Result.SUCCESSFUL:
             goal_handle.succeed()
         else:
             goal_handle.abort()
-        return goal.result
+        return result
 
     def _on_cancel(self, goal_handle) -> CancelResponse:
         with self._lock:

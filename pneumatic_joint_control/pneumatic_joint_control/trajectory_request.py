@@ -123,11 +123,12 @@ def request_source(request) -> str:
     """Which trajectory source a ``RunTrajectory`` request gives, by its field's name.
 
     ``"joint_trajectory"`` (with points), ``"definition"`` (non-empty) or ``"preset"`` (its
-    name, ``parameters`` or ``waypoint_times``); a request that gives none asks for the default
-    preset.
+    name, ``parameters`` or ``waypoint_times``). A request must say what to run: an empty one
+    does not stand for a default.
 
     Raises:
-        TrajectoryError: more than one is given.
+        TrajectoryError: none or more than one is given, or a joint_trajectory names joints but
+            has no points.
     """
     given = [name for name, present in (
         ("joint_trajectory", bool(request.joint_trajectory.points)),
@@ -137,7 +138,12 @@ def request_source(request) -> str:
     if len(given) > 1:
         raise TrajectoryError(f"give one of joint_trajectory, definition or preset, got "
                               f"{' and '.join(given)}")
-    return given[0] if given else "preset"
+    if request.joint_trajectory.joint_names and not request.joint_trajectory.points:
+        raise TrajectoryError("joint_trajectory names joints but has no points")
+    if not given:
+        raise TrajectoryError("the request names no trajectory: give a preset (rest_move, "
+                              "sine, waypoints), a definition or a joint_trajectory with points")
+    return given[0]
 
 
 def _per_point(joint_names: Sequence[str]) -> str:

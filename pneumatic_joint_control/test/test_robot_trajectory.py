@@ -66,7 +66,7 @@ def _same(traj, other):
 
 
 @pytest.mark.parametrize("request_", [
-    _request(),
+    _request(preset="rest_move"),
     _request(preset="rest_move", parameters=[0.6, 0.3, 0.0, 0.5, 0.4, 0.3, 0.0]),
     _request(preset="sine", parameters=[0.3, 1.0, 2.0]),
     _request(definition=(SUITE / "open_waypoints.yaml").read_text()),
@@ -80,6 +80,17 @@ def test_a_one_joint_robot_is_todays_single_joint(request_):
     _same(robot.joint("joint"), single)
     assert robot.trajectory_id == single.trajectory_id
     assert robot.samples == single.samples and robot.dt == DT
+
+
+@pytest.mark.parametrize(("request_", "reason"), [
+    (_request(), "names no trajectory"),
+    (_request(names=["joint"]), "names joints but has no points")])
+def test_a_request_must_say_what_to_run(request_, reason):
+    """No default behind an empty request (an empty action goal ran the default move)."""
+    with pytest.raises(TrajectoryError, match=reason):
+        trajectory_of_request(request_, "joint", PROFILE, DT, 60.0)
+    with pytest.raises(TrajectoryError, match=reason):
+        robot_trajectory_of_request(request_, ONE, DT, 60.0)
 
 
 def test_a_one_joint_robot_takes_a_robot_file_too():

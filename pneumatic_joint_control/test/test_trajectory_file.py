@@ -141,7 +141,7 @@ def test_request_takes_one_trajectory_source():
     by_text = trajectory_of_request(_request(definition=text), "joint", PROFILE, DT, 60.0)
     assert by_text.trajectory_id == load_trajectory_file(SUITE / "open_waypoints.yaml",
                                                          DT).trajectory_id
-    preset = trajectory_of_request(_request(), "joint", PROFILE, DT, 60.0)
+    preset = trajectory_of_request(_request(preset="rest_move"), "joint", PROFILE, DT, 60.0)
     assert preset.trajectory_id == DEFAULT_REST_MOVE.trajectory_id
     with pytest.raises(TrajectoryError, match="one of"):
         trajectory_of_request(_request(points, definition=text), "joint", PROFILE, DT, 60.0)

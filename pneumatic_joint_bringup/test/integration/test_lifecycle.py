@@ -12,12 +12,15 @@ from __future__ import annotations
 import time
 
 import pytest
+from action_msgs.msg import GoalStatus
 from lifecycle_msgs.msg import Transition
 from lifecycle_msgs.srv import ChangeState, GetState
+from rclpy.action import ActionClient
 from rclpy.qos import QoSProfile, ReliabilityPolicy
 
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.stack import JointStack, StackClient
+from pneumatic_joint_msgs.action import RunTrajectory as RunTrajectoryAction
 from pneumatic_joint_msgs.msg import RunEvent, TrialSample, ValveCommand
 from pneumatic_joint_msgs.srv import RunTrajectory
 from pneumatic_joint_runtime.topic_qos import STREAM_SUBSCRIPTION_QOS
@@ -136,6 +139,36 @@ def test_a_managed_controller_follows_its_lifecycle(managed_controller):
     assert controller.change(Transition.TRANSITION_INACTIVE_SHUTDOWN)
     client.spin_until(lambda: not process.running(), 30, "the controller's exit")
     assert process.proc.returncode == 0, process.output()[-2000:]
+
+
+def test_a_goal_of_a_deactivated_controller_ends_with_its_cut_trial(managed_controller):
+    """As a cancel does: the result holds every trial, the one cut short included."""
+    stack, client = managed_controller
+    controller = Lifecycle(client, "/controller")
+    assert controller.change(Transition.TRANSITION_CONFIGURE)
+    assert controller.change(Transition.TRANSITION_ACTIVATE)
+    client.wait_ready(ilc=False, check=stack.check_running)
+    action = ActionClient(client.node, RunTrajectoryAction, "run_trajectory")
+    assert action.wait_for_server(timeout_sec=30)
+    samples: list[TrialSample] = []
+    client.node.create_subscription(TrialSample, "trial_sample", samples.append, LATEST)
+    goal = RunTrajectoryAction.Goal(preset="sine", parameters=[0.3, 1.0, 1.0], repetitions=3)
+    sent = action.send_goal_async(goal)
+    client.spin_until(sent.done, 30, "the goal's acceptance")
+    assert sent.result().accepted
+    client.spin_until(lambda: any(s.trial == 2 and s.k >= 200 for s in samples), 120,
+                      "trial 2 under way")
+    assert controller.change(Transition.TRANSITION_DEACTIVATE)
+    done = sent.result().get_result_async()
+    client.spin_until(done.done, 30, "the goal's result")
+    result = done.result().result
+    assert done.result().status == GoalStatus.STATUS_ABORTED
+    assert result.error_code == RunTrajectoryAction.Result.RUN_ENDED_EARLY
+    assert result.end == RunEvent.STOPPED and "deactivated" in result.message
+    assert [t.trial for t in result.trials] == [1, 2]
+    assert result.trials[0].complete and not result.trials[1].complete
+    assert "deactivated" in result.trials[1].abort_reason
+    action.destroy()
 
 
 def test_a_failed_configure_is_answered_and_the_node_stays_up(ros_context, tmp_path):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import pytest
 from action_msgs.msg import GoalStatus
 from rclpy.action import ActionClient
+from trajectory_msgs.msg import JointTrajectoryPoint
 
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.stack import JointStack, StackClient
@@ -57,6 +58,7 @@ def test_a_goal_runs_its_trials_with_feedback_and_their_results(action_stack):
     assert done.result().status == GoalStatus.STATUS_SUCCEEDED
     result = done.result().result
     assert result.end == RunEvent.FINISHED and result.samples > 0
+    assert result.error_code == RunTrajectory.Result.SUCCESSFUL
     assert [t.trial for t in result.trials] == [1, 2, 3]
     assert all(t.complete for t in result.trials)
     # The feedback and the result are the trials the controller published on trial_result.
@@ -86,13 +88,66 @@ def test_canceling_a_goal_stops_its_run(action_stack):
                       "the stopped event")
 
 
-def test_a_goal_that_cannot_start_is_aborted_with_the_reason(action_stack):
+def rejected(client: StackClient, action: ActionClient, request: RunTrajectory.Goal) -> bool:
+    sent = action.send_goal_async(request)
+    client.spin_until(sent.done, 30, "the goal's answer")
+    return not sent.result().accepted
+
+
+def invalid_goals() -> dict[str, RunTrajectory.Goal]:
+    stamped = goal(1)
+    stamped.preset, stamped.parameters = "", []
+    stamped.joint_trajectory.points = [JointTrajectoryPoint(positions=[0.0]),
+                                       JointTrajectoryPoint(positions=[0.2])]
+    stamped.joint_trajectory.points[1].time_from_start.sec = 1
+    stamped.joint_trajectory.header.stamp.sec = 1
+    names_only = RunTrajectory.Goal(repetitions=1)
+    names_only.joint_trajectory.joint_names = ["joint"]
+    tolerances = goal(1)
+    tolerances.goal_tolerance = [0.1, 0.2]
+    negative = goal(1)
+    negative.path_tolerance = [-1.0]
+    return {"empty": RunTrajectory.Goal(repetitions=1), "names without points": names_only,
+            "repetitions 0": goal(0), "stamped": stamped, "two tolerances": tolerances,
+            "negative tolerance": negative}
+
+
+def test_an_invalid_goal_is_rejected_and_nothing_runs(action_stack):
     client, action = action_stack
-    handle = send(client, action, goal(0), [])
-    done = handle.get_result_async()
-    client.spin_until(done.done, 30, "the goal's result")
+    for name, request in invalid_goals().items():
+        assert rejected(client, action, request), name
+    assert not client.events  # nothing ran: no run event, no default move
+
+
+def test_tolerances_end_the_goal_as_followjointtrajectory_does(action_stack):
+    client, action = action_stack
+    codes = RunTrajectory.Result
+    # The last trial over the goal tolerance: aborted, every trial in the result.
+    strict = goal(2, learning=False)
+    strict.goal_tolerance = [1e-6]
+    done = send(client, action, strict, []).get_result_async()
+    client.spin_until(done.done, 120, "the goal's result")
     assert done.result().status == GoalStatus.STATUS_ABORTED
-    assert "repetitions must be at least 1" in done.result().result.message
+    result = done.result().result
+    assert result.error_code == codes.GOAL_TOLERANCE_VIOLATED and len(result.trials) == 2
+    assert result.end == RunEvent.FINISHED and "goal tolerance" in result.error_string
+    # A trial over the path tolerance stops the run after it.
+    path = goal(5, learning=False)
+    path.path_tolerance = [1e-6]
+    done = send(client, action, path, []).get_result_async()
+    client.spin_until(done.done, 120, "the goal's result")
+    assert done.result().status == GoalStatus.STATUS_ABORTED
+    result = done.result().result
+    assert result.error_code == codes.PATH_TOLERANCE_VIOLATED
+    assert result.trials[0].trial == 1 and len(result.trials) <= 2  # trial 2 cut at once
+    assert result.end == RunEvent.STOPPED and "path tolerance" in result.message
+    # Within generous tolerances: succeeded.
+    loose = goal(1, learning=False)
+    loose.path_tolerance = loose.goal_tolerance = [1.0]
+    done = send(client, action, loose, []).get_result_async()
+    client.spin_until(done.done, 120, "the goal's result")
+    assert done.result().status == GoalStatus.STATUS_SUCCEEDED
+    assert done.result().result.error_code == codes.SUCCESSFUL
 
 
 def test_a_flood_of_calls_and_goals_during_a_run_gets_every_answer(action_stack):
@@ -113,11 +168,7 @@ def test_a_flood_of_calls_and_goals_during_a_run_gets_every_answer(action_stack)
     client.spin_until(lambda: all(f.done() for f in calls + goals), 180,
                       "an answer to every call and goal")
     assert all(not f.result().accepted and "in progress" in f.result().message for f in calls)
-    handles = [f.result() for f in goals]
-    results = [h.get_result_async() for h in handles if h.accepted]
-    client.spin_until(lambda: all(r.done() for r in results), 60, "every goal's result")
-    assert all(r.result().status == GoalStatus.STATUS_ABORTED
-               and "in progress" in r.result().result.message for r in results)
+    assert not any(f.result().accepted for f in goals)  # a goal does not preempt a run
     # The run in progress was not disturbed by any of it.
     assert running.status == GoalStatus.STATUS_EXECUTING
     canceled = running.cancel_goal_async()
