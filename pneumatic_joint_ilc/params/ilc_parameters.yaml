@@ -11,6 +11,12 @@ ilc:
     default_value: default_joint
     description: Joint profile (for the closed-loop model and the torque limit).
     read_only: true
+  joint_name:
+    type: string
+    default_value: joint
+    description: Name of the joint (the hardware_id of the ILC's /diagnostics, as the plant's
+      and the controller's).
+    read_only: true
   learning_file:
     type: string
     default_value: ""

@@ -136,7 +136,7 @@ class IlcNode(ManagedNode):
     def _build_learner(self, p: dict, table_dir: Path) -> IterativeLearner:
         """The learner of the node's joint, its tables loaded from ``table_dir``."""
         self.profile = load_profile(p["profile"])
-        self.hardware_id = self.profile.name
+        self.hardware_id = p["joint_name"]
         self.gains = node_gains(self, self.schema, p["gains_file"], self.profile.name)
         law, bound, note = self._build_law(
             {name: self.get_parameter(name).value for name in LAW_PARAMETERS})

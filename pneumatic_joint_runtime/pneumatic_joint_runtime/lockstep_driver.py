@@ -87,6 +87,7 @@ class LockstepPlantDriver(Driver):
                                      "command", node.get_logger())
         self._last_published: tuple[int, float] | None = None  # (step, wall time)
         self._reported = (0, 0)  # missed and foreign commands at the last status
+        self.clock_shared = False  # another node publishes this plant's /clock
 
     def start(self) -> None:
         """Publish the current state and answer commands (the node's entities are its own)."""
@@ -113,6 +114,21 @@ class LockstepPlantDriver(Driver):
         self._plant.publish(stamp, 0)
         self._last_published = (k, time.monotonic())
 
+    def _watch_clock(self) -> None:
+        """Warn once while another node publishes this plant's ``/clock``.
+
+        Two lockstep stacks on one domain without their own ``/clock`` mix their simulated
+        times: every node of either jumps back and forth between them.
+        """
+        topic = self._clock_pub.topic_name
+        shared = self._node.count_publishers(topic) > 1
+        if shared and not self.clock_shared:
+            self._node.get_logger().warning(
+                f"another node publishes {topic}: each lockstep stack on a domain needs a "
+                f"clock of its own: remap it on every node of the stack (-r /clock:=/<stack "
+                f"namespace>/clock)")
+        self.clock_shared = shared
+
     def _on_command(self, msg) -> None:
         """(Loop thread.) The answer to the state last published: the next step."""
         with self.lock:
@@ -125,6 +141,7 @@ class LockstepPlantDriver(Driver):
 
     def _watch(self) -> None:
         """Repeat a state nobody answered (discovery, lost start); time out a silent controller."""
+        self._watch_clock()
         connected = self._state_publisher.get_subscription_count() > 0
         with self.lock:
             if self._last_published is None:

@@ -60,6 +60,19 @@ LATE_SHARE_WARN = 0.01
 OWN_PAUSE_PERIODS = 5
 
 
+def refuse_sim_time(node) -> None:
+    """Refuse ``use_sim_time`` for a realtime node: its loop runs on the wall clock.
+
+    Under sim time its stamps would be zero (nothing publishes ``/clock`` in realtime).
+
+    Raises:
+        ValueError: ``use_sim_time`` is true (a configuration error).
+    """
+    if node.get_parameter("use_sim_time").value:
+        raise ValueError("use_sim_time is for lockstep mode: a realtime node runs on the wall "
+                         "clock (its stamps would be zero); start it without use_sim_time")
+
+
 class _TimingReport:
     """The ``loop_timing`` publisher and the timer that publishes a window's statistics."""
 
@@ -95,6 +108,7 @@ class RealtimePlantDriver(Driver):
                  input_timeout: Callable[[], float], delay_steps: int, priority: int,
                  report_period: float) -> None:
         super().__init__()  # the loop thread and the executor share the plant
+        refuse_sim_time(node)
         self.commands = AnswerBuffer(delay_steps)
         self.sources = MessageSource(input_timeout, lambda: node.count_publishers(topic) > 1,
                                      "command", node.get_logger())
@@ -151,6 +165,10 @@ class RealtimePlantDriver(Driver):
         self._reported = counts
         values = dict(zip(("step", "late_commands", "missed_commands", "foreign_commands",
                            "cycles", "late_cycles"), counts, strict=True), mode="realtime")
+        if new["missed"] and new["late_cycles"]:  # this process was paused or starved
+            return Status(WARN, f"{new['missed']} steps with the safe input since the last "
+                                f"report, after {new['late_cycles']} late cycles of the "
+                                "plant's own loop (this process paused?)", values)
         if new["missed"]:
             return Status(ERROR, f"{new['missed']} steps with the safe input since the last "
                                  "report: no command (controller gone?)", values)
@@ -192,6 +210,7 @@ class RealtimeControllerDriver(Driver):
                  command_publisher, period: float, input_timeout: Callable[[], float],
                  priority: int, report_period: float) -> None:
         super().__init__()  # the loop thread and the executor share the controller
+        refuse_sim_time(node)
         self.last_state = None
         self._node, self._controller, self._period = node, controller, period
         self._state_type, self._topic = state_type, topic

@@ -161,6 +161,7 @@ class PlantNode(ManagedNode):
             js = JointState(name=[self.joint_name], position=[angle], velocity=[velocity],
                             effort=[self.profile.v_spec * (p1 - p2)])
             js.header.stamp = stamp
+            js.header.frame_id = self.joint_name
             self.joint_pub.publish(js)
 
     def restart(self, first_step: int) -> None:

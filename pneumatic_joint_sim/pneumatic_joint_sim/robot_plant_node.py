@@ -69,6 +69,7 @@ class RobotPlantNode(PlantNode):
                             effort=[v * (a - b) for v, a, b in zip(self._v_spec, p1, p2,
                                                                     strict=True)])
             js.header.stamp = stamp
+            js.header.frame_id = self.robot.name
             self.joint_pub.publish(js)
 
 

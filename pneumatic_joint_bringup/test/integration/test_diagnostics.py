@@ -45,9 +45,9 @@ def test_every_node_reports_its_state(ros_context, tmp_path):
                           "a status of every node after the run")
         for name in names:
             assert watch.latest[name].level == DiagnosticStatus.OK, watch.latest[name]
+            # The joint's name on every node of it (the recorder's status is about no joint).
             assert watch.latest[name].hardware_id == ("" if name == "recorder: bag"
-                                                      else "default_joint" if name == "ilc: "
-                                                      "learning" else "joint")
+                                                      else "joint")
         assert "learned from trial 2" in watch.latest["ilc: learning"].message
         assert watch.values("ilc: learning")["converging"] == "True"  # trial 2 beat trial 1
         assert int(watch.values("plant: stepping")["step"]) > 1000

@@ -9,6 +9,7 @@ from rclpy.qos import QoSProfile, ReliabilityPolicy
 from std_srvs.srv import Trigger
 
 from pneumatic_joint_msgs.msg import LoopTiming, PlantState, ValveCommand
+from ros_harness import NodeProcess
 
 QOS = QoSProfile(depth=10, reliability=ReliabilityPolicy.RELIABLE)
 pytestmark = pytest.mark.integration
@@ -78,6 +79,34 @@ def test_joint_states_name_the_joint_as_configured(launch, probe):
     drive_lockstep(probe, 50)
     probe.spin_until(lambda: bool(seen), 10, "a joint state")
     assert seen[-1].name == ["elbow"] and len(seen[-1].position) == 1
+    assert seen[-1].header.frame_id == "elbow"
+
+
+def test_a_second_lockstep_plant_on_one_clock_is_warned_about_naming_the_remap(launch, probe):
+    """Two lockstep stacks on a domain without a /clock each would mix their times."""
+    first = launch("pneumatic_joint_sim", "plant", params={"mode": "lockstep"})
+    second = launch("pneumatic_joint_sim", "plant", params={"mode": "lockstep"},
+                    namespace="/wrist")
+    probe.spin_until(lambda: all("another node publishes /clock" in p.output()
+                                 for p in (first, second)), 30, "both plants' warnings")
+    assert "-r /clock:=" in first.output()
+    # A stack with its own clock is not warned about.
+    third = launch("pneumatic_joint_sim", "plant", params={"mode": "lockstep"},
+                   namespace="/hand", remaps={"/clock": "/hand/clock"})
+    probe.spin_until(lambda: "mode at" in third.output(), 30, "the third plant configured")
+    drive_lockstep(probe, 5)
+    assert "another node publishes" not in third.output()
+
+
+@pytest.mark.parametrize("package, executable", [("pneumatic_joint_sim", "plant"),
+                                                  ("pneumatic_joint_control", "controller")])
+def test_a_realtime_node_under_use_sim_time_is_refused(ros_domain, tmp_path, package,
+                                                       executable):
+    """Its stamps would all be zero: nothing publishes /clock in realtime."""
+    node = NodeProcess(package, executable, tmp_path,
+                       {"mode": "realtime", "use_sim_time": True})
+    assert node.proc.wait(timeout=60) == 2
+    assert "use_sim_time is for lockstep mode" in node.output()
 
 
 def test_reset_service_returns_the_joint_to_its_initial_state(launch, probe):
