@@ -119,35 +119,36 @@ def test_an_invalid_goal_is_rejected_and_nothing_runs(action_stack):
     assert not client.events  # nothing ran: no run event, no default move
 
 
+def final(client: StackClient, action: ActionClient, request: RunTrajectory.Goal):
+    """The status and the result of ``request``, run to its end."""
+    done = send(client, action, request, []).get_result_async()
+    client.spin_until(done.done, 120, "the goal's result")
+    return done.result().status, done.result().result
+
+
 def test_tolerances_end_the_goal_as_followjointtrajectory_does(action_stack):
     client, action = action_stack
     codes = RunTrajectory.Result
     # The last trial over the goal tolerance: aborted, every trial in the result.
     strict = goal(2, learning=False)
     strict.goal_tolerance = [1e-6]
-    done = send(client, action, strict, []).get_result_async()
-    client.spin_until(done.done, 120, "the goal's result")
-    assert done.result().status == GoalStatus.STATUS_ABORTED
-    result = done.result().result
+    status, result = final(client, action, strict)
+    assert status == GoalStatus.STATUS_ABORTED
     assert result.error_code == codes.GOAL_TOLERANCE_VIOLATED and len(result.trials) == 2
     assert result.end == RunEvent.FINISHED and "goal tolerance" in result.error_string
     # A trial over the path tolerance stops the run after it.
     path = goal(5, learning=False)
     path.path_tolerance = [1e-6]
-    done = send(client, action, path, []).get_result_async()
-    client.spin_until(done.done, 120, "the goal's result")
-    assert done.result().status == GoalStatus.STATUS_ABORTED
-    result = done.result().result
+    status, result = final(client, action, path)
+    assert status == GoalStatus.STATUS_ABORTED
     assert result.error_code == codes.PATH_TOLERANCE_VIOLATED
     assert result.trials[0].trial == 1 and len(result.trials) <= 2  # trial 2 cut at once
     assert result.end == RunEvent.STOPPED and "path tolerance" in result.message
     # Within generous tolerances: succeeded.
     loose = goal(1, learning=False)
     loose.path_tolerance = loose.goal_tolerance = [1.0]
-    done = send(client, action, loose, []).get_result_async()
-    client.spin_until(done.done, 120, "the goal's result")
-    assert done.result().status == GoalStatus.STATUS_SUCCEEDED
-    assert done.result().result.error_code == codes.SUCCESSFUL
+    status, result = final(client, action, loose)
+    assert status == GoalStatus.STATUS_SUCCEEDED and result.error_code == codes.SUCCESSFUL
 
 
 def test_a_flood_of_calls_and_goals_during_a_run_gets_every_answer(action_stack):
