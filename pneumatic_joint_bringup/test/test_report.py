@@ -265,6 +265,28 @@ def test_runs_in_one_bag_are_separated(tmp_path):
     assert [(t.trial, t.series.samples) for t in again.trials] == [(1, N), (2, N), (3, N)]
 
 
+def test_a_second_controllers_messages_are_left_out_of_the_run(tmp_path):
+    """A run the bag saw start holds the messages of the controller that started it (the
+    source of its start event): a second controller's results, samples and events of the
+    same trajectory, interleaved, are counted and left out."""
+    builder = BagBuilder(tmp_path / "two")
+    builder.event("traj-a")  # the run's controller: source 0
+    for j in (1, 2):
+        builder.put("trial_result", TrialResult(
+            source=7, trial=j, trajectory_id="traj-a", learning=True, samples=N,
+            expected_samples=N, complete=True, e_max=9.0, e_rms=9.0))
+        builder.put("trial_sample", TrialSample(source=7, trial=j, k=0, trajectory_id="traj-a",
+                                                error=9.0))
+        builder.trial(trial_spec(j))
+    builder.put("run_event", RunEvent(source=7, event="aborted", trajectory_id="traj-a"))
+    builder.close()
+    data = load_trials_from_bag(tmp_path / "two")
+    expected = [trial_spec(j) for j in (1, 2)]
+    assert [(t.trial, t.e_max, t.series.samples) for t in data.trials] == [
+        (s["trial"], s["e_max"], N) for s in expected]
+    assert any("5 messages of another controller" in note for note in data.notes), data.notes
+
+
 def test_sample_period_sources(tmp_path):
     specs = [trial_spec(1)]
     bare = load_trials_from_bag(write_bag(tmp_path / "bare", specs, event=False))

@@ -30,6 +30,10 @@ class BagRun:
     convergence_bound: float | None = None
     law: str = ""
     events: list[tuple[str, str]] = field(default_factory=list)  # (event, message)
+    # The run's controller, from its "started" event (None: the bag has none of the run);
+    # the messages of another controller that were left out.
+    source: int | None = None
+    foreign: int = 0
 
     @property
     def empty(self) -> bool:
@@ -47,7 +51,9 @@ class RunSplitter:
     next trial's first sample), a second result for a trial, or a sample of a finished trial
     that starts over (k below the last k seen for it). Without run_event, a run that repeats
     the previous one's trajectory from trial 1 after its trial 1 or 2 is told apart by the
-    latter two rules.
+    latter two rules. A run that the bag saw start holds the messages of the controller that
+    started it only (its ``source``): another controller's samples, results and events, of a
+    second controller on the stack's topics, are counted and left out.
     """
 
     def __init__(self) -> None:
@@ -71,14 +77,24 @@ class RunSplitter:
         run.max_trial = max(run.max_trial, trial)
         return run
 
+    def _other(self, msg) -> bool:
+        """Whether ``msg`` is another controller's than the current run's (counted)."""
+        run = self.current
+        if run.source is None or msg.source == run.source:
+            return False
+        run.foreign += 1
+        return True
+
     def event(self, msg) -> None:
         if msg.event == RunEvent.STARTED:
             self._new_run()
             run = self.current
-            run.trajectory_id = msg.trajectory_id
+            run.trajectory_id, run.source = msg.trajectory_id, int(msg.source)
             if msg.sample_period > 0:
                 run.sample_period = float(msg.sample_period)
                 run.sample_period_source = "run_event"
+        elif self._other(msg):
+            return
         self.current.events.append((msg.event, msg.message))
 
     def table(self, msg) -> None:
@@ -90,6 +106,8 @@ class RunSplitter:
             run.law = msg.law
 
     def sample(self, msg) -> None:
+        if self._other(msg):
+            return
         trial, k = int(msg.trial), int(msg.k)
         run = self.current
         if trial in run.results and k < run.last_k.get(trial, -1):
@@ -103,6 +121,8 @@ class RunSplitter:
         run.last_k[trial] = k
 
     def result(self, msg) -> None:
+        if self._other(msg):
+            return
         trial = int(msg.trial)
         if trial in self.current.results:
             self._new_run()
@@ -116,6 +136,9 @@ def trials_of(run: BagRun, notes: list[str]) -> list[Trial]:
     Closes the run's trials (their assemblers): call it once per run.
     """
     trials = []
+    if run.foreign:
+        notes.append(f"{run.foreign} messages of another controller than the run's "
+                     f"({run.source:016x}) left out")
     for number in run.trial_numbers():
         r = run.results.get(number)
         assembler = run.assemblers.get(number)
