@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import dataclasses
+from types import SimpleNamespace
 
 import pytest
 
 from pneumatic_joint_bringup.demo import main as demo_main
-from pneumatic_joint_bringup.experiment import aborted_note, key_value, parse_args
-from pneumatic_joint_bringup.experiment_config import ExperimentConfig
+from pneumatic_joint_bringup.experiment import aborted_note, foreign_note, key_value, parse_args
+from pneumatic_joint_bringup.experiment_config import ExperimentConfig, trial_entry
 from pneumatic_joint_bringup.joint_config import joint_gains
 from pneumatic_joint_bringup.stack import write_gains
 from pneumatic_joint_control.joint_controller import ControllerGains, load_gains
@@ -135,3 +136,19 @@ def test_the_messages_constants_are_the_cores_strings():
         constants = (interface.PRESET_REST_MOVE, interface.PRESET_SINE,
                      interface.PRESET_WAYPOINTS)
         assert constants == presets
+
+
+def test_trials_that_saw_foreign_traffic_are_named_in_the_note():
+    """A result's foreign_messages (messages without the stack's MAC its controller ignored)
+    reach the trial's row only when there were some; the note names those trials."""
+    def result(trial: int, foreign: int):
+        return SimpleNamespace(trial=trial, e_max=0.01, e_rms=0.005, complete=True,
+                               start_angle_error=0.0, start_velocity=0.0,
+                               table_source="matched", foreign_messages=foreign)
+
+    rows = [trial_entry(result(1, 0), 0.0), trial_entry(result(2, 17), 0.0)]
+    assert "foreign_messages" not in rows[0] and rows[1]["foreign_messages"] == 17
+    note = foreign_note(rows)
+    assert note is not None and "trial 2 (17)" in note and "trial 1" not in note
+    assert foreign_note(rows[:1]) is None
+    assert foreign_note([[rows[1], rows[0]]]) is not None  # a robot's: the rows per trial
