@@ -70,14 +70,15 @@ class JointStack:
     """Start the nodes of one joint for ``config``; :meth:`stop` ends them with SIGINT.
 
     Its nodes are the members of its runs: they share one key file (``key_file``, by default
-    a new one in ``log_dir``) and take no stream message without its MAC.
+    a new one in ``log_dir``) and take no stream message without its MAC (``authenticate``
+    false: none is sent or checked, for benchmarks).
     """
 
     def __init__(self, config: ExperimentConfig, log_dir: Path, namespace: str | None = None,
                  table_dir: Path | None = None, bag: Path | None = None,
                  ilc: bool = True, bag_topics: list[str] | None = None,
                  controller_params: dict | None = None, live_view: bool = False,
-                 key_file: Path | None = None) -> None:
+                 key_file: Path | None = None, authenticate: bool = True) -> None:
         # /clock is global by nature; a namespaced lockstep stack keeps its time to itself.
         remaps = {"/clock": f"{namespace.rstrip('/')}/clock"} if namespace else None
         self.processes: list[NodeProcess] = []
@@ -90,7 +91,8 @@ class JointStack:
                                   if bag_topics is None or t in bag_topics]
         self.key_file = Path(key_file) if key_file is not None else new_key_file(log_dir)
         nodes = stack_nodes(config, write_gains(config, log_dir), learning_file(), table_dir,
-                            bag, bag_topics, ilc, controller_params, live_view, self.key_file)
+                            bag, bag_topics, ilc, controller_params, live_view, self.key_file,
+                            authenticate)
         try:
             for node in nodes:
                 self.processes.append(NodeProcess(node.package, node.executable, log_dir,

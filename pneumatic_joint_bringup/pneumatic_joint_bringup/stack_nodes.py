@@ -39,7 +39,8 @@ def stack_nodes(config: ExperimentConfig, gains_file: Path | str, learning_file:
                 table_dir: Path | None = None, bag: Path | None = None,
                 bag_topics: list[str] | None = None, ilc: bool = True,
                 controller_params: dict | None = None,
-                live_view: bool = False, key_file: Path | None = None) -> list[NodeSpec]:
+                live_view: bool = False, key_file: Path | None = None,
+                authenticate: bool = True) -> list[NodeSpec]:
     """The nodes that run ``config`` (lockstep unless ``config.mode`` is realtime).
 
     The recorder (when ``bag`` is given) comes first so that it sees every message of the run.
@@ -57,8 +58,11 @@ def stack_nodes(config: ExperimentConfig, gains_file: Path | str, learning_file:
             port).
         key_file: The stack's key file, for every node on its streams (``membership``); None:
             the nodes' default (``$ROS_HOME/pneumatic_joint/stack.key``).
+        authenticate: False: no MAC is sent or checked (benchmarks, trusted single-user
+            setups).
     """
-    member = {} if key_file is None else {"key_file": str(key_file)}
+    member = ({} if key_file is None else {"key_file": str(key_file)}) | (
+        {} if authenticate else {"authenticate": False})
     mode = "realtime" if config.mode == "realtime" else "lockstep"
     # A robot's nodes serve all its joints; the joints (profiles, loads) are its description's.
     prefix, joint = ("robot_", {"robot": config.robot}) if config.robot else (
