@@ -42,6 +42,8 @@ FIELD_KINDS: dict[str, tuple[dict, Callable]] = {
                  lambda values: [finite_or_none(v) for v in values]),
     "string[]": ({"type": "array", "items": {"type": "string"}},
                  lambda values: [str(v) for v in values]),
+    "bytes": ({"type": "array", "items": {"type": "integer"}},
+              lambda values: [int(v) for v in values]),
     "header": ({"type": "object", "properties": {"stamp": _STAMP_SCHEMA,
                                                  "frame_id": {"type": "string"}}},
                header_dict),
@@ -78,20 +80,22 @@ JOINT_STATE = MessageFormat("sensor_msgs/msg/JointState", {
 TRIAL_SAMPLE = MessageFormat("pneumatic_joint_msgs/msg/TrialSample", {
     "header": "header", "source": "integer", "trial": "integer", "k": "integer",
     "trajectory_id": "string", "reference": "number", "angle": "number", "error": "number",
-    "feedforward_torque": "number", "feedback_torque": "number"})
+    "feedforward_torque": "number", "feedback_torque": "number", "mac": "bytes"})
 TRIAL_RESULT = MessageFormat("pneumatic_joint_msgs/msg/TrialResult", {
     "header": "header", "source": "integer", "trial": "integer", "trajectory_id": "string",
     "learning": "boolean", "samples": "integer",
     "expected_samples": "integer", "complete": "boolean", "abort_reason": "string",
     "e_max": "number", "e_rms": "number", "table_trial": "integer", "table_source": "string",
-    "start_angle_error": "number", "start_velocity": "number"})
+    "start_angle_error": "number", "start_velocity": "number", "foreign_messages": "integer",
+    "mac": "bytes"})
 RUN_EVENT = MessageFormat("pneumatic_joint_msgs/msg/RunEvent", {
     "header": "header", "source": "integer", "event": "string", "trajectory_id": "string",
     "repetitions": "integer", "samples": "integer", "tracked_samples": "integer",
-    "sample_period": "number", "learning": "boolean", "message": "string"})
+    "sample_period": "number", "learning": "boolean", "message": "string", "mac": "bytes"})
 FEEDFORWARD_TABLE = MessageFormat("pneumatic_joint_msgs/msg/FeedforwardTable", {
     "header": "header", "trajectory_id": "string", "trial": "integer", "sample_period": "number",
-    "delay": "integer", "law": "string", "convergence_bound": "number", "torque": "number[]"})
+    "delay": "integer", "law": "string", "convergence_bound": "number", "torque": "number[]",
+    "mac": "bytes"})
 
 #: The topics the live view serves (relative to the stack's namespace) and their formats.
 LIVE_TOPICS: dict[str, MessageFormat] = {

@@ -85,14 +85,15 @@ def test_a_trial_result_becomes_a_dict_of_its_fields():
                       learning=True, samples=6800,
                       expected_samples=6801, complete=False, abort_reason="watchdog",
                       e_max=0.0125, e_rms=0.004, table_trial=3, table_source="matched",
-                      start_angle_error=-1e-4, start_velocity=2e-3)
+                      start_angle_error=-1e-4, start_velocity=2e-3, foreign_messages=4,
+                      mac=list(range(16)))
     data = TRIAL_RESULT.to_dict(msg)
     assert data == {"header": {"stamp": {"sec": 7, "nanosec": 5}, "frame_id": "joint"},
                     "source": 2**64 - 1, "trial": 3, "trajectory_id": "0123456789abcdef",
                     "learning": True, "samples": 6800, "expected_samples": 6801, "complete": False,
                     "abort_reason": "watchdog", "e_max": 0.0125, "e_rms": 0.004,
                     "table_trial": 3, "table_source": "matched", "start_angle_error": -1e-4,
-                    "start_velocity": 2e-3}
+                    "start_velocity": 2e-3, "foreign_messages": 4, "mac": list(range(16))}
     assert conforms(data, TRIAL_RESULT.schema())
 
 
