@@ -23,6 +23,7 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "srv/RunTrajectory.srv"
   "srv/ForgetTable.srv"
   "action/RunTrajectory.action"
+  "action/RobotRunTrajectory.action"
   DEPENDENCIES std_msgs trajectory_msgs action_msgs
 )
 

@@ -8,7 +8,8 @@ The controller node (``controller_node``) for a robot: a thin adapter around
 ``run_event`` (RunEvent, the robot trajectory's id), ``/diagnostics``. Service
 ``run_trajectory`` (RunTrajectory: a robot trajectory file's text as ``definition``, a
 JointTrajectory with the robot's joint names, or a preset that every joint runs for its own
-profile) and ``~/stop``; no action (its feedback is a single joint's TrialResult).
+profile), the action ``run_trajectory`` (RobotRunTrajectory: the controller's action with
+every joint's trial results) and ``~/stop``.
 Parameters: the controller's (``controller_parameters``) with ``robot`` for the per-joint
 ones; each joint's gains are those of ``gains_file`` for its profile (or the built-in ones).
 """
@@ -26,8 +27,10 @@ from pneumatic_joint_control.gain_parameters import profile_gains
 from pneumatic_joint_control.joint_controller import JointController, Measurement
 from pneumatic_joint_control.robot_sequencer import RobotSequencer
 from pneumatic_joint_control.robot_trajectory import robot_trajectory_of_request
+from pneumatic_joint_control.run_action import RunAction
 from pneumatic_joint_control.sequencer import Phase, TrialSequencer
 from pneumatic_joint_description.robot import load_robot
+from pneumatic_joint_msgs.action import RobotRunTrajectory
 from pneumatic_joint_msgs.msg import (
     RobotFeedforwardTable,
     RobotState,
@@ -63,8 +66,9 @@ class RobotControllerNode(ControllerNode):
         self._zeros = [0.0] * len(robot.joints)
         return f"'{robot.name}' ({len(robot.joints)} joints: {', '.join(self.names)})"
 
-    def _run_action(self) -> None:
-        return None
+    def _run_action(self) -> RunAction:
+        return RunAction(self, lambda request: self._run_refusal(request)[0], self._start_run,
+                         self._stop_run, RobotRunTrajectory, len(self.names))
 
     def _trajectory_of(self, request, max_duration: float):
         return robot_trajectory_of_request(request, self.robot, self.dt, max_duration)
@@ -180,6 +184,8 @@ class RobotControllerNode(ControllerNode):
             foreign_messages=self._foreign_in_trial())
         result.header.stamp = self.get_clock().now().to_msg()
         self.result_pub.publish(result)
+        if self.run_action is not None:
+            self.run_action.trial_ended(result)
         worst = max(range(len(results)), key=lambda i: results[i].e_max)
         self.get_logger().info(
             f"trial {r0.trial}: e_max {math.degrees(results[worst].e_max):.4f} deg at its "

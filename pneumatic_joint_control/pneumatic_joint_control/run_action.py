@@ -16,6 +16,9 @@ FollowJointTrajectory semantics where they fit a run of trials:
   trial), with RUN_ENDED_EARLY when it was stopped or aborted (the reason in ``message``),
   CANCELED when the client canceled it, which stops the run as ``controller/stop`` does.
 
+The robot controller serves the same with ``RobotRunTrajectory`` (its trials'
+``RobotTrialResult``; a tolerance of one value for every joint or one per joint).
+
 The execute callback is a coroutine that awaits the run's end, so the node's single-threaded
 executor keeps serving tables, services and timers meanwhile; the run's end and its trials
 come from the controller's driver thread (:meth:`RunAction.trial_ended`,
@@ -26,27 +29,28 @@ from __future__ import annotations
 
 import math
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 
+import numpy as np
 from rclpy.action import ActionServer, CancelResponse, GoalResponse
 from rclpy.task import Future
 
 from pneumatic_joint_msgs.action import RunTrajectory
-from pneumatic_joint_msgs.msg import RunEvent, TrialResult
+from pneumatic_joint_msgs.msg import RunEvent
 from pneumatic_joint_msgs.srv import RunTrajectory as RunTrajectoryService
 from pneumatic_joint_runtime.topic_qos import SERVICE_QOS
 
 #: The goal's fields that are the service's request fields.
 REQUEST_FIELDS = tuple(RunTrajectoryService.Request.get_fields_and_field_types())
-Result = RunTrajectory.Result
+Result = RunTrajectory.Result  # its error codes are RobotRunTrajectory's too
 
 
-def request_of(goal: RunTrajectory.Goal) -> RunTrajectoryService.Request:
+def request_of(goal) -> RunTrajectoryService.Request:
     """The service request a goal makes (its tolerances aside)."""
     return RunTrajectoryService.Request(**{name: getattr(goal, name) for name in REQUEST_FIELDS})
 
 
-def tolerance_problem(goal: RunTrajectory.Goal, joints: int) -> str | None:
+def tolerance_problem(goal, joints: int) -> str | None:
     """Why the goal's tolerances are invalid for ``joints`` joints, or None."""
     for name in ("path_tolerance", "goal_tolerance"):
         values = list(getattr(goal, name))
@@ -57,17 +61,28 @@ def tolerance_problem(goal: RunTrajectory.Goal, joints: int) -> str | None:
     return None
 
 
-def over(e_max: float, tolerance) -> bool:
-    """Whether a trial's ``e_max`` exceeds ``tolerance`` (empty: no tolerance), rad."""
-    return len(tolerance) > 0 and e_max > tolerance[0]
+def over(e_max: float | Sequence[float], tolerance: Sequence[float]) -> str | None:
+    """How a trial's ``e_max`` (a joint's, or every joint's) exceeds ``tolerance``, or None.
+
+    ``tolerance``: none (empty), one value for every joint or one per joint, rad.
+    """
+    if len(tolerance) == 0:
+        return None
+    e_max = np.atleast_1d(np.asarray(e_max, dtype=float))
+    bound = np.broadcast_to(np.asarray(tolerance, dtype=float), e_max.shape)
+    worst = int(np.argmax(e_max - bound))
+    if e_max[worst] <= bound[worst]:
+        return None
+    joint = f"joint {worst} " if e_max.size > 1 else ""
+    return f"{joint}e_max {e_max[worst]:.6g} rad over {bound[worst]:.6g} rad"
 
 
 class _Goal:
     """The run of one goal: its trials so far and its end."""
 
-    def __init__(self, goal_handle, trajectory_id: str, samples: int, executor) -> None:
+    def __init__(self, goal_handle, result, executor) -> None:
         self.handle = goal_handle
-        self.result = Result(trajectory_id=trajectory_id, samples=samples)
+        self.result = result
         self.ended = Future(executor=executor)
         self.path_violation: str | None = None
 
@@ -84,47 +99,48 @@ class RunAction:
             trial of it can end, it calls ``started(trajectory_id, samples)``. Called on the
             executor.
         stop: Stops the run in progress with a reason (the stop service's path).
+        action: The action type: ``RunTrajectory`` or ``RobotRunTrajectory``.
+        joints: How many joints the controller runs (a tolerance has none, one or as many).
     """
 
-    def __init__(self, node, check: Callable, start: Callable,
-                 stop: Callable[[str], None]) -> None:
+    def __init__(self, node, check: Callable, start: Callable, stop: Callable[[str], None],
+                 action=RunTrajectory, joints: int = 1) -> None:
         self._node, self._check, self._start, self._stop = node, check, start, stop
+        self._action, self._joints = action, joints
         self._lock = threading.Lock()  # the driver thread ends trials and runs
         self._goal: _Goal | None = None
-        self._server = ActionServer(node, RunTrajectory, "run_trajectory", self._execute,
+        self._server = ActionServer(node, action, "run_trajectory", self._execute,
                                     goal_callback=self._on_goal,
                                     cancel_callback=self._on_cancel,
                                     goal_service_qos_profile=SERVICE_QOS,
                                     result_service_qos_profile=SERVICE_QOS,
                                     cancel_service_qos_profile=SERVICE_QOS)
 
-    def _on_goal(self, goal: RunTrajectory.Goal) -> GoalResponse:
+    def _on_goal(self, goal) -> GoalResponse:
         stamp = goal.joint_trajectory.header.stamp
         if stamp.sec or stamp.nanosec:
             reason = ("OLD_HEADER_TIMESTAMP: joint_trajectory.header.stamp must be zero (a run "
                       "starts when its goal is accepted)")
         else:
-            reason = tolerance_problem(goal, 1) or self._check(request_of(goal))
+            reason = tolerance_problem(goal, self._joints) or self._check(request_of(goal))
         if reason is None:
             return GoalResponse.ACCEPT
         self._node.get_logger().warning(f"run_trajectory goal rejected: {reason}")
         return GoalResponse.REJECT
 
-    def trial_ended(self, result: TrialResult) -> None:
+    def trial_ended(self, result) -> None:
         """A trial's result (any thread): feedback of the goal whose run it is."""
         with self._lock:
             goal = self._goal
             if goal is None or result.trajectory_id != goal.result.trajectory_id:
                 return
             goal.result.trials.append(result)
-            feedback = RunTrajectory.Feedback(trial=result,
-                                              trials_done=len(goal.result.trials))
-            violated = (goal.path_violation is None
-                        and over(result.e_max, goal.handle.request.path_tolerance))
+            feedback = self._action.Feedback(trial=result,
+                                             trials_done=len(goal.result.trials))
+            excess = over(result.e_max, goal.handle.request.path_tolerance)
+            violated = goal.path_violation is None and excess is not None
             if violated:
-                goal.path_violation = (f"trial {result.trial}: e_max {result.e_max:.6g} rad over "
-                                       f"the path tolerance "
-                                       f"{goal.handle.request.path_tolerance[0]:.6g} rad")
+                goal.path_violation = f"trial {result.trial}: {excess} (the path tolerance)"
         goal.handle.publish_feedback(feedback)
         if violated:  # on the executor: the driver thread holds the driver's lock here
             reason = f"path tolerance violated: {goal.path_violation}"
@@ -144,14 +160,16 @@ class RunAction:
         goals: list[_Goal] = []
 
         def started(trajectory_id: str, samples: int) -> None:
-            goals.append(_Goal(goal_handle, trajectory_id, samples, self._node.executor))
+            result = self._action.Result(trajectory_id=trajectory_id, samples=samples)
+            goals.append(_Goal(goal_handle, result, self._node.executor))
             with self._lock:
                 self._goal = goals[0]
 
         reason, _ = self._start(request_of(goal_handle.request), started)
         if reason is not None:  # the state changed since the goal was accepted
             goal_handle.abort()
-            return Result(error_code=Result.INVALID_GOAL, error_string=reason, message=reason)
+            return self._action.Result(error_code=Result.INVALID_GOAL, error_string=reason,
+                                       message=reason)
         goal = goals[0]
         await goal.ended
         result = goal.result
@@ -163,9 +181,9 @@ class RunAction:
             result.error_code, result.error_string = Result.RUN_ENDED_EARLY, result.message
         elif last is not None and over(last.e_max, goal_handle.request.goal_tolerance):
             result.error_code = Result.GOAL_TOLERANCE_VIOLATED
-            result.error_string = (f"the last trial's e_max {last.e_max:.6g} rad is over the "
-                                   f"goal tolerance {goal_handle.request.goal_tolerance[0]:.6g} "
-                                   "rad")
+            result.error_string = (f"the last trial: "
+                                   f"{over(last.e_max, goal_handle.request.goal_tolerance)} "
+                                   "(the goal tolerance)")
         if goal_handle.is_cancel_requested:
             goal_handle.canceled()
         elif result.error_code == Result.SUCCESSFUL:

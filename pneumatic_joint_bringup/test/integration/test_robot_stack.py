@@ -8,6 +8,8 @@ import signal
 from pathlib import Path
 
 import pytest
+from action_msgs.msg import GoalStatus
+from rclpy.action import ActionClient
 
 from pneumatic_joint_bringup.experiment_config import (
     ExperimentConfig,
@@ -18,6 +20,7 @@ from pneumatic_joint_bringup.report import cli as report_cli
 from pneumatic_joint_bringup.report.bag_reader import load_trials_from_bag
 from pneumatic_joint_bringup.stack import JointStack, StackClient, run_request, run_stack
 from pneumatic_joint_description.robot import load_robot
+from pneumatic_joint_msgs.action import RobotRunTrajectory
 from pneumatic_joint_msgs.msg import RobotTrialSample, RunEvent
 from pneumatic_joint_runtime.topic_qos import TRIAL_QOS
 
@@ -134,3 +137,42 @@ def test_a_robot_plant_gone_in_realtime_trips_the_watchdog_and_nothing_is_learne
     ilc = next(p for p in stack.processes if p.name == "robot_ilc").output()
     assert "trial 1 not learned from" in ilc
     assert not any(tables.rglob("*.json"))
+
+
+def test_the_robot_controller_runs_goals_with_per_joint_tolerances(ros_context, tmp_path):
+    """The run_trajectory action of a robot: every joint's results as feedback and result, a
+    tolerance per joint judged on each, a tolerance of the wrong size rejected."""
+    robot_file = tmp_path / "two.yaml"
+    robot_file.write_text("name: two\njoints:\n  - {name: a, profile: default_joint}\n"
+                          "  - {name: b, profile: default_joint}\n")
+    stack = JointStack(ExperimentConfig(mode="lockstep", robot=str(robot_file), rest_time=0.3),
+                       tmp_path / "logs", ilc=False)
+    client = StackClient(ros_context, robot=True, key_file=stack.key_file)
+    action = ActionClient(client.node, RobotRunTrajectory, "run_trajectory")
+    try:
+        client.wait_ready(ilc=False, check=stack.check_running)
+        assert action.wait_for_server(timeout_sec=30)
+
+        def goal(goal_tolerance):
+            return RobotRunTrajectory.Goal(preset="rest_move", repetitions=2,
+                                           parameters=[0.4, 0.3, 0.0, 0.4, 0.4],
+                                           goal_tolerance=goal_tolerance)
+
+        sent = action.send_goal_async(goal([0.1, 0.2, 0.3]))  # three values for two joints
+        client.spin_until(sent.done, 30, "the goal's answer")
+        assert not sent.result().accepted
+        sent = action.send_goal_async(goal([1.0, 1e-9]))  # joint b's bound cannot be met
+        client.spin_until(sent.done, 30, "the goal's answer")
+        done = sent.result().get_result_async()
+        client.spin_until(done.done, 120, "the goal's result", stack.check_running)
+        assert done.result().status == GoalStatus.STATUS_ABORTED
+        result = done.result().result
+        assert result.error_code == RobotRunTrajectory.Result.GOAL_TOLERANCE_VIOLATED
+        assert "joint 1" in result.error_string
+        assert [list(t.name) for t in result.trials] == [["a", "b"], ["a", "b"]]
+        published = [r for r in client.results if r.trajectory_id == result.trajectory_id]
+        assert [list(r.e_max) for r in published] == [list(t.e_max) for t in result.trials]
+    finally:
+        action.destroy()
+        client.destroy()
+        assert all(code == 0 for code in stack.stop().values())
