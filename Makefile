@@ -12,7 +12,7 @@ demo: setup
 	@$(ENV) python -m pneumatic_joint_bringup.demo $(ARGS)
 
 test: setup
-	@$(ENV) ruff check . && python -m pytest $(ARGS)
+	@$(ENV) ruff check . && tools/run_tests.sh $(ARGS)
 
 lint: setup
 	@$(ENV) ruff check .

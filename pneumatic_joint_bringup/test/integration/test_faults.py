@@ -126,7 +126,8 @@ def test_bad_tables_and_parameters_are_refused_and_the_controller_keeps_running(
 # by more than the ILC's RESULT_GRACE, which was counted from the result, so the ILC gave
 # up on a complete trial ("N of M samples received") and trial 3 ran on "previous". The
 # grace now counts from the trial's latest sample.
-@pytest.mark.parametrize("drop_every", [100, 10])  # 1 % and 10 % of the samples lost
+# 10 % and (in make soak) 1 % of the samples lost.
+@pytest.mark.parametrize("drop_every", [pytest.param(100, marks=pytest.mark.soak), 10])
 def test_lost_trial_samples_are_detected_and_do_not_corrupt_learning(ros_context, tmp_path,
                                                                      drop_every):
     """A fault injector between controller and ILC drops samples of trial 1 only: trial 1

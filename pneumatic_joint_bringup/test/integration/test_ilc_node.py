@@ -78,7 +78,10 @@ def test_lockstep_learning_equals_offline_and_persists(ros_domain, tmp_path, way
     assert len(stored["history"]) == 4
 
 
-@pytest.mark.parametrize("name", ["open_waypoints", "small_moves"])
+# small_moves (stiction at every plateau) in make soak: the default run keeps the suite's
+# hardest case for the trial protocol, a trajectory that ends elsewhere than it starts.
+@pytest.mark.parametrize("name", ["open_waypoints",
+                                  pytest.param("small_moves", marks=pytest.mark.soak)])
 def test_lockstep_equals_offline_on_suite_trajectories(ros_domain, tmp_path, name):
     """The shipped defaults (law, loop, trial protocol) on two suite trajectories, one that
     ends elsewhere than it starts (its trial cycle carries the learned return): the lockstep

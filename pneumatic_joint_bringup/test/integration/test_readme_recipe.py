@@ -12,8 +12,10 @@ import re
 import subprocess
 from pathlib import Path
 
+import pytest
 from rosbags.highlevel import AnyReader
 
+pytestmark = pytest.mark.integration
 ROOT = Path(__file__).resolve().parents[3]
 BEGIN, END = "<!-- by-hand recipe", "<!-- end of by-hand recipe -->"
 TRIALS = 2
