@@ -196,7 +196,8 @@ def test_published_messages_arrive_with_their_content(bridge, probe):
                               "learning": True, "samples": 6801, "expected_samples": 6801,
                               "complete": True, "abort_reason": "", "e_max": 0.01 / i,
                               "e_rms": 0.004 / i, "table_trial": i, "table_source": "matched",
-                              "start_angle_error": 1e-5, "start_velocity": -2e-4}
+                              "start_angle_error": 1e-5, "start_velocity": -2e-4,
+                              "foreign_messages": 0, "mac": [0] * 16}
 
         def run_event(i: int) -> None:
             publishers["run_event"].publish(RunEvent(
@@ -211,7 +212,8 @@ def test_published_messages_arrive_with_their_content(bridge, probe):
                              "source": 0, "event": "started",
                              "trajectory_id": "0123456789abcdef",
                              "repetitions": i, "samples": 6801, "tracked_samples": 6801,
-                             "sample_period": 0.001, "learning": True, "message": f"run {i}"}
+                             "sample_period": 0.001, "learning": True, "message": f"run {i}",
+                             "mac": [0] * 16}
 
         def table(i: int) -> None:
             publishers["feedforward_table"].publish(FeedforwardTable(
@@ -225,7 +227,8 @@ def test_published_messages_arrive_with_their_content(bridge, probe):
                                         "frame_id": "joint"},
                              "trajectory_id": "0123456789abcdef", "trial": i,
                              "sample_period": 0.001, "delay": 12, "law": "feedback",
-                             "convergence_bound": 0.5, "torque": [0.0, 0.5 * i, -0.25]}
+                             "convergence_bound": 0.5, "torque": [0.0, 0.5 * i, -0.25],
+                             "mac": [0] * 16}
 
 
 def sample(trial: int, k: int) -> TrialSample:
@@ -266,7 +269,7 @@ def test_trial_samples_are_decimated_by_their_index(bridge, probe):
     for r in received:
         assert r["k"] % DECIMATION == 0, keys
         expected = sample(r["trial"], r["k"])
-        fields = [f for f in LIVE_TOPICS["trial_sample"].fields if f != "header"]
+        fields = [f for f in LIVE_TOPICS["trial_sample"].fields if f not in ("header", "mac")]
         assert {f: r[f] for f in fields} == {f: getattr(expected, f) for f in fields}
         assert r["header"] == {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""}
     for j in later:
