@@ -15,8 +15,10 @@ export RMW_IMPLEMENTATION=rmw_fastrtps_cpp
 # scripts and tests.
 export FASTRTPS_DEFAULT_PROFILES_FILE="$_root/pneumatic_joint_bringup/config/fastdds_loopback.xml"
 export ROS_AUTOMATIC_DISCOVERY_RANGE=SUBNET
-# Node logs and matplotlib's cache go into the checkout, not the home directory.
+# Node logs, the key file of a stack started by hand ($ROS_HOME/pneumatic_joint/stack.key) and
+# matplotlib's cache go into the checkout, not the home directory.
 export ROS_LOG_DIR="$_root/log/ros"
+export ROS_HOME="$_root/log/ros_home"
 export MPLCONFIGDIR="$_root/.venv/mplconfig"
 export PYTHONDONTWRITEBYTECODE=1
 unset _root
