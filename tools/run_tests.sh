@@ -9,6 +9,7 @@
 set -uo pipefail
 python -m pytest -m "not integration and not soak" -n "${PYTEST_WORKERS:-2}" "$@"
 free=$?
+if [ "$free" -eq 2 ]; then exit 2; fi  # interrupted (Ctrl-C) or a usage error
 python -m pytest -m "integration and not soak" "$@"
 integration=$?
 for code in "$free" "$integration"; do

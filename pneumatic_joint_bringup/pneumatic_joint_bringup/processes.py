@@ -24,6 +24,8 @@ from ament_index_python.packages import get_package_prefix
 _PR_SET_PDEATHSIG = 1
 _CLONE_NEWNET = 0x40000000
 _LIBC = ctypes.CDLL(None, use_errno=True)
+# Looked up now: after a fork only async-signal-safe work belongs in the child (no dlsym).
+_PRCTL, _SETNS = _LIBC.prctl, _LIBC.setns
 
 
 def dies_with_parent(niceness: int = 0) -> Callable[[], None]:
@@ -36,21 +38,18 @@ def dies_with_parent(niceness: int = 0) -> Callable[[], None]:
     return _child_setup(niceness, None)
 
 
-def _child_setup(niceness: int, netns: str | None) -> Callable[[], None]:
-    """:func:`dies_with_parent`, and the child enters the network namespace ``netns``."""
+def _child_setup(niceness: int, netns_fd: int | None) -> Callable[[], None]:
+    """:func:`dies_with_parent`, and the child enters the network namespace of ``netns_fd``."""
     parent = os.getpid()
 
     def preexec() -> None:
-        _LIBC.prctl(_PR_SET_PDEATHSIG, signal.SIGTERM)
+        _PRCTL(_PR_SET_PDEATHSIG, signal.SIGTERM)
         if os.getppid() != parent:
             os._exit(1)
         if niceness:
             os.nice(niceness)
-        if netns is not None:
-            fd = os.open(f"/run/netns/{netns}", os.O_RDONLY)
-            if _LIBC.setns(fd, _CLONE_NEWNET) != 0:
-                os._exit(126)
-            os.close(fd)
+        if netns_fd is not None and _SETNS(netns_fd, _CLONE_NEWNET) != 0:
+            raise OSError(ctypes.get_errno(), "setns failed")  # Popen raises it in the parent
     return preexec
 
 
@@ -101,11 +100,20 @@ class NodeProcess:
         # The child inherits this environment: the wheels' bootstrap set LD_LIBRARY_PATH. Its
         # own session: a Ctrl-C in the terminal reaches only the parent, which then stops
         # every node once, in order.
-        self.proc = subprocess.Popen(cmd, stdout=self._log, stderr=subprocess.STDOUT,
-                                     stdin=subprocess.DEVNULL,
-                                     env=os.environ.copy() | (env or {}),
-                                     start_new_session=True,
-                                     preexec_fn=_child_setup(niceness, netns))
+        # A missing namespace is an error here, with its name, not in the child.
+        netns_fd = None if netns is None else os.open(f"/run/netns/{netns}", os.O_RDONLY)
+        try:
+            self.proc = subprocess.Popen(cmd, stdout=self._log, stderr=subprocess.STDOUT,
+                                         stdin=subprocess.DEVNULL,
+                                         env=os.environ.copy() | (env or {}),
+                                         start_new_session=True,
+                                         preexec_fn=_child_setup(niceness, netns_fd))
+        except BaseException:
+            self._log.close()
+            raise
+        finally:
+            if netns_fd is not None:
+                os.close(netns_fd)
 
     @property
     def pid(self) -> int:

@@ -187,6 +187,7 @@ class ControllerNode(ManagedNode):
         """
         self.driver.stop()
         with self.driver.lock:
+            self.command_pub.publish(self.driver.safe_command())  # first: nothing delays it
             running = self.sequencer.phase.running
             result = self.sequencer.stop("the controller was deactivated")
             if result is not None:  # the cut trial first, as the stop service has it
@@ -194,7 +195,6 @@ class ControllerNode(ManagedNode):
             if running:
                 self._publish_event(RunEvent.STOPPED, "the controller was deactivated")
                 self.get_logger().info("deactivated in a run: run stopped, valves closed")
-            self.command_pub.publish(self.driver.safe_command())
         wait_for_acks(self.command_pub, self.event_pub, self.result_pub)
 
     def cleanup(self) -> None:
@@ -232,16 +232,16 @@ class ControllerNode(ManagedNode):
         return ValveCommand(source=self.source)  # zero flow: valves closed
 
     def input_lost(self, reason: str) -> None:
-        """End a run in progress with ``reason``: the run event, the cut trial's result, the log."""
+        """End a run in progress with ``reason``: the cut trial's result, the run event, the log."""
         if not self.sequencer.phase.running:
             return
         result = self.sequencer.abort(reason)
         self._last_abort = reason
+        if result is not None:  # before the event: a goal's result holds its cut trial
+            self._publish_result(result)
         self._publish_event(RunEvent.ABORTED, reason)
         where = f"trial {self.sequencer.trial}" if result else "approach or rest"
         self.get_logger().error(f"run aborted in its {where}: {reason}")
-        if result is not None:
-            self._publish_result(result)
 
     def run_problem(self, state: PlantState) -> str | None:
         """Why the run in progress cannot go on with ``state``, or None.

@@ -92,8 +92,9 @@ class RunAction:
 
     Args:
         node: The controller node.
-        check: ``check(request)`` is why a service request cannot run now, or None (cheap: the
-            goal callback calls it).
+        check: ``check(request)`` is why a service request cannot run now, or None. The goal
+            callback calls it: it builds the trajectory to judge it (bounded, see
+            trajectory_request), and the run builds it again when it starts.
         start: ``start(request, started)`` starts a run of a service request and returns
             (None, what runs), or (the reason it cannot start, ""); once started, before any
             trial of it can end, it calls ``started(trajectory_id, samples)``. Called on the
@@ -137,14 +138,25 @@ class RunAction:
             goal.result.trials.append(result)
             feedback = self._action.Feedback(trial=result,
                                              trials_done=len(goal.result.trials))
-            excess = over(result.e_max, goal.handle.request.path_tolerance)
+            # A trial cut short ends the run anyway: only a complete one is judged.
+            excess = over(result.e_max, goal.handle.request.path_tolerance) \
+                if result.complete else None
             violated = goal.path_violation is None and excess is not None
             if violated:
                 goal.path_violation = f"trial {result.trial}: {excess} (the path tolerance)"
         goal.handle.publish_feedback(feedback)
-        if violated:  # on the executor: the driver thread holds the driver's lock here
-            reason = f"path tolerance violated: {goal.path_violation}"
-            self._node.executor.create_task(lambda: self._stop(reason))
+        executor = self._node.executor
+        if violated and executor is not None:  # None: the node is shutting down anyway
+            # On the executor: the driver thread holds the driver's lock here.
+            executor.create_task(self._stop_goal, goal,
+                                 f"path tolerance violated: {goal.path_violation}")
+
+    def _stop_goal(self, goal: _Goal, reason: str) -> None:
+        """Stop ``goal``'s run with ``reason``, if it is still the one running."""
+        with self._lock:
+            current = self._goal is goal
+        if current:
+            self._stop(reason)
 
     def run_ended(self, event: RunEvent) -> None:
         """The run's end event (any thread): the goal's end."""
@@ -157,6 +169,11 @@ class RunAction:
         goal.ended.set_result(event.event)
 
     async def _execute(self, goal_handle):
+        if goal_handle.is_cancel_requested:  # canceled before it started: nothing runs
+            goal_handle.canceled()
+            return self._action.Result(error_code=Result.RUN_ENDED_EARLY,
+                                       error_string="canceled before it started",
+                                       message="canceled before it started")
         goals: list[_Goal] = []
 
         def started(trajectory_id: str, samples: int) -> None:

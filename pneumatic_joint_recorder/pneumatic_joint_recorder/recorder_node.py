@@ -471,7 +471,10 @@ def main(args=None) -> NoReturn:
         executor = SingleThreadedExecutor()
         executor.add_node(node)
         while not stop.is_set() and rclpy.ok():
-            executor.spin_once(timeout_sec=0.1)
+            try:
+                executor.spin_once(timeout_sec=0.1)
+            except RuntimeError as exc:  # one message rclpy failed to take: not the recording
+                node.get_logger().warning(f"a message could not be taken and is lost: {exc}")
             node.take_queued()
         if stopped_at:
             node.cutoff_ns = stopped_at[0]
@@ -489,16 +492,22 @@ def main(args=None) -> NoReturn:
         traceback.print_exc()
         code = 1
     finally:
-        if node is not None:
-            path = node.close()
-            count = node.writer.message_count
-            if node.failure is None:
-                node.get_logger().info(f"bag {path} ({count} messages)")
-            else:
-                node.get_logger().error(f"bag {path} ({count} messages, incomplete: "
-                                        f"{node.failure.reason})")
-                code = STORAGE_FAILED_EXIT_CODE
-        teardown(node, code)  # the bag is closed: end the process within a bounded time
+        try:
+            if node is not None:
+                path = node.close()
+                count = node.writer.message_count
+                if node.failure is None:
+                    node.get_logger().info(f"bag {path} ({count} messages)")
+                else:
+                    node.get_logger().error(f"bag {path} ({count} messages, incomplete: "
+                                            f"{node.failure.reason})")
+                    code = STORAGE_FAILED_EXIT_CODE
+        except BaseException:
+            traceback.print_exc()
+            code = code or 1
+        # The bag is closed (its close is file I/O, not bounded here: a deadline would cut
+        # it): end the process within a bounded time.
+        teardown(node, code)
 
 
 if __name__ == "__main__":

@@ -69,8 +69,12 @@ def run_node(node_class: type[ManagedNode], name: str, args=None) -> NoReturn:
     node = None
     code = 0
     try:
-        node = node_class()
-        if not node.get_parameter(MANAGED).value:
+        try:
+            node = node_class()
+        except node_class.CONFIG_ERRORS as exc:  # a parameter given at start-up
+            print(f"{name}: {exc}", file=sys.stderr)
+            code = 2
+        if node is not None and not node.get_parameter(MANAGED).value:
             if node.trigger_configure() != TransitionCallbackReturn.SUCCESS:
                 print(f"{name}: {node.configure_error or 'configure failed (see the log)'}",
                       file=sys.stderr)
@@ -79,17 +83,19 @@ def run_node(node_class: type[ManagedNode], name: str, args=None) -> NoReturn:
                 node.trigger_activate()
         if code == 0:
             spin(node, stop)
-        stop_deadline.start(STOP_TIMEOUT)
-        if not node.finalized:
-            node.trigger_shutdown()
-    except node_class.CONFIG_ERRORS as exc:  # a parameter given at start-up
-        print(f"{name}: {exc}", file=sys.stderr)
-        code = 2
     except BaseException:
         traceback.print_exc()
         code = 1
     finally:
-        # Reached on every way out, a failure included: the process never outlives this.
+        # Reached on every way out, a failure included: the node's shutdown (its data made
+        # safe), then the bounded teardown; the process never outlives this.
+        stop_deadline.start(STOP_TIMEOUT)
+        try:
+            if node is not None and not node.finalized:
+                node.trigger_shutdown()
+        except BaseException:
+            traceback.print_exc()
+            code = code or 1
         stop_deadline.cancel()
         teardown(node, code)
 
@@ -100,10 +106,14 @@ def teardown(node, code: int) -> NoReturn:
     Within ``TEARDOWN_TIMEOUT``; the node's data must be safe already.
     """
     ExitDeadline(code).start(TEARDOWN_TIMEOUT)
-    if node is not None:
-        node.destroy_node()
-    rclpy.try_shutdown()
-    end_process(code)
+    try:
+        if node is not None:
+            node.destroy_node()
+        rclpy.try_shutdown()
+    except BaseException:
+        traceback.print_exc()
+    finally:
+        end_process(code)
 
 
 def spin(node: ManagedNode, stop: threading.Event) -> None:

@@ -165,10 +165,11 @@ class RealtimePlantDriver(Driver):
         self._reported = counts
         values = dict(zip(("step", "late_commands", "missed_commands", "foreign_commands",
                            "cycles", "late_cycles"), counts, strict=True), mode="realtime")
-        if new["missed"] and new["late_cycles"]:  # this process was paused or starved
-            return Status(WARN, f"{new['missed']} steps with the safe input since the last "
-                                f"report, after {new['late_cycles']} late cycles of the "
-                                "plant's own loop (this process paused?)", values)
+        if new["missed"] and new["late_cycles"]:  # this process may have been paused
+            return Status(ERROR, f"{new['missed']} steps with the safe input since the last "
+                                 f"report, with {new['late_cycles']} late cycles of the plant's "
+                                 "own loop: this process paused, or the controller gone",
+                          values)
         if new["missed"]:
             return Status(ERROR, f"{new['missed']} steps with the safe input since the last "
                                  "report: no command (controller gone?)", values)

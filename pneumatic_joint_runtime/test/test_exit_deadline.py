@@ -23,9 +23,9 @@ CANCELLED_CHILD = textwrap.dedent("""
     import ctypes
     from pneumatic_joint_runtime.exit_deadline import ExitDeadline
     deadline = ExitDeadline(7)
-    deadline.start(0.2)
+    deadline.start(2.0)
     deadline.cancel()
-    ctypes.PyDLL(None).usleep(600_000)
+    ctypes.PyDLL(None).sleep(3)
     print("alive")
 """)
 

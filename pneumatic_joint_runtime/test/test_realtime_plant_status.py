@@ -1,4 +1,4 @@
-"""The realtime plant's diagnostics tell a pause of the plant itself from a gone controller."""
+"""The realtime plant's diagnostics name a pause of the plant itself beside a gone controller."""
 
 from __future__ import annotations
 
@@ -43,11 +43,11 @@ def window(plant: RealtimePlantDriver, steps: int, missed: int, late_cycles: int
     return plant.status()
 
 
-def test_steps_without_command_after_the_plants_own_late_cycles_are_a_pause_warning():
+def test_steps_without_command_with_the_plants_own_late_cycles_name_a_pause_too():
     plant = driver()
     assert window(plant, 1000, 0, 0).level == DiagnosticStatus.OK
-    paused = window(plant, 1000, 40, 3)  # the plant's loop was late: its own pause
-    assert paused.level == DiagnosticStatus.WARN and "paused" in paused.message
+    paused = window(plant, 1000, 40, 3)  # the plant's loop was late: maybe its own pause
+    assert paused.level == DiagnosticStatus.ERROR and "this process paused" in paused.message
     gone = window(plant, 1000, 40, 0)  # on time, and still no command
     assert gone.level == DiagnosticStatus.ERROR and "controller gone" in gone.message
 

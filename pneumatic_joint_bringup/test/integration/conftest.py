@@ -11,7 +11,15 @@ from pneumatic_joint_bringup.domain import own_domain
 from pneumatic_joint_runtime.membership import new_key_file
 from ros_harness import INSTALL, NodeProcess, TestNode, new_context
 
-pytestmark = pytest.mark.integration
+HERE = os.path.dirname(__file__)
+
+
+def pytest_collection_modifyitems(items):
+    """Every test of this folder is an integration test (pytestmark in a conftest would not
+    mark them): make test runs them apart from the ROS-free tests."""
+    for item in items:
+        if str(item.fspath).startswith(HERE):
+            item.add_marker(pytest.mark.integration)
 
 
 @pytest.fixture(scope="session")

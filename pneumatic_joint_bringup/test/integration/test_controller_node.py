@@ -168,8 +168,8 @@ def test_a_mode_mismatch_is_refused_with_the_reason(launch, probe):
 
 def test_a_second_controller_in_the_namespace_is_reported_loudly(launch, probe):
     """Two controllers in one namespace would both answer the plant: each says so in its log.
-    A call of run_trajectory reaches both: the one the plant follows runs, its answer with the
-    warning, and the other refuses (the client keeps the first answer)."""
+    A call of run_trajectory may reach both: the one the plant follows runs, its answer with
+    the warning, and the other refuses (the client keeps the first answer); never both run."""
     launch("pneumatic_joint_sim", "plant", params={"mode": "lockstep"})
     first = launch("pneumatic_joint_control", "controller", params={"mode": "lockstep"})
     second = launch("pneumatic_joint_control", "controller", params={"mode": "lockstep"},
@@ -188,10 +188,24 @@ def test_a_second_controller_in_the_namespace_is_reported_loudly(launch, probe):
         assert message in response.message
     else:
         assert "the plant follows another controller" in response.message
-    probe.spin_until(lambda: (refusal in first.output()) != (refusal in second.output()), 30,
-                     "the refusal of the controller the plant does not follow")
-    runner = second if refusal in first.output() else first
-    probe.spin_until(lambda: "]: running '" in runner.output(), 30, "the run on the other one")
+
+    def ran(controller) -> bool:
+        return "]: running '" in controller.output()
+
+    def answered() -> bool:  # a run, or the refusal of the controller the plant does not follow
+        return any(ran(c) or refusal in c.output() for c in (first, second))
+
+    # Which server a call reaches is the middleware's: one or both.
+    for _ in range(50):
+        if answered():
+            break
+        probe.call(client, request())
+    probe.spin_until(answered, 30, "a run or the refusal")
+    assert not (ran(first) and ran(second))  # never both
+    for controller in (first, second):
+        if not ran(controller):  # whenever a call reached it, it refused with the reason
+            assert all(refusal in line for line in controller.output().splitlines()
+                       if "run_trajectory rejected" in line), controller.output()[-2000:]
     assert first.running() and second.running()
 
 
