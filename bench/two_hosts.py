@@ -14,6 +14,7 @@ from __future__ import annotations
 import contextlib
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -81,12 +82,30 @@ def unavailable() -> str | None:
     return None
 
 
+def _remove_orphans() -> None:
+    """Delete the namespaces of a run that was killed (its process is gone) before its end."""
+    listed = subprocess.run(["ip", "netns", "list"], capture_output=True, text=True).stdout
+    for name in (line.split()[0] for line in listed.splitlines() if line.strip()):
+        match = re.fullmatch(r"pj(\d+)[ab]", name)
+        if match and not any(Path(f"/proc/{pid}").exists() for pid in _pids_with_tag(
+                int(match.group(1)))):
+            with contextlib.suppress(subprocess.CalledProcessError):
+                _ip("netns", "del", name)
+
+
+def _pids_with_tag(tag: int) -> list[int]:
+    """The live processes whose pid gives ``tag`` (the pid modulo 100000)."""
+    return [int(entry.name) for entry in Path("/proc").iterdir()
+            if entry.name.isdigit() and int(entry.name) % 100000 == tag]
+
+
 @contextlib.contextmanager
 def two_hosts() -> Iterator[tuple[Host, Host]]:
     """Two namespaces joined by a veth pair, up, with multicast routed over the pair."""
     reason = unavailable()
     if reason is not None:
         raise NamespacesUnavailableError(reason)
+    _remove_orphans()
     tag = f"pj{os.getpid() % 100000}"
     hosts = tuple(Host(f"{tag}{side}", f"{tag}{side}", address)
                   for side, address in zip("ab", ADDRESSES, strict=True))
