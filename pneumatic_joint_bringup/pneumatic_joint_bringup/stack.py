@@ -231,7 +231,6 @@ class StackClient:
                     and (not ilc or all(subscribed_by(node, f"{prefix}{topic}",
                                                       f"{self.roles[0]}ilc")
                                         for topic in ("run_event",
-                                                      f"{self.roles[0]}trial_sample",
                                                       f"{self.roles[0]}trial_result"))))
 
         self.watch_states()

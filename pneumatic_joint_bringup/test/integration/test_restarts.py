@@ -48,7 +48,12 @@ from std_srvs.srv import Trigger
 from pneumatic_joint_bringup.domain import own_domain
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.processes import NodeProcess
-from pneumatic_joint_bringup.stack import JointStack, StackClient, recorder_connected
+from pneumatic_joint_bringup.stack import (
+    JointStack,
+    StackClient,
+    recorder_connected,
+    subscribed_by,
+)
 from pneumatic_joint_control.trajectory_request import from_request
 from pneumatic_joint_description.profile import load_profile
 from pneumatic_joint_ilc.table_store import TableRecord, TableStore
@@ -498,6 +503,9 @@ def run_phases(ros_context, tmp_path, restart, **stack_parameters) -> list[dict]
     phases = []
     try:
         client.wait_ready(check=stack.check_running)
+        # The first phase's trial 1 must teach the ILC: its samples' subscription too.
+        client.spin_until(lambda: subscribed_by(client.node, "/trial_sample", "ilc"), 30,
+                          "the ILC's sample subscription", stack.check_running)
         for sig, parameters in PHASES:
             phases.append(restart(client, stack, tables, seen, sig, parameters))
     finally:
