@@ -18,6 +18,7 @@ stack's client has the key and takes only the stack's own results and events.
 
 from __future__ import annotations
 
+import contextlib
 import json
 import math
 import time
@@ -291,14 +292,26 @@ def test_a_second_controller_refuses_to_run_while_the_plant_follows_the_first(st
                                        lambda msg: followed.append(msg.controller), 10)
         stack.client.spin_until(lambda: followed and followed[-1] != 0, 30, "a plant state")
         node.destroy_subscription(sub)
-        # Both offer run_trajectory: one call reaches both, the one the plant follows runs.
+        # Both offer run_trajectory; a call reaches one of them or both (the middleware's
+        # choice): the one the plant follows runs, the other refuses. Call until it runs.
         first_event = len(stack.client.events)
-        future = stack.client.client.call_async(learning_request())
-        stack.client.spin_until(future.done, 30, "the answer of run_trajectory")
-        stack.client.spin_until(
-            lambda: "the plant follows another controller" in second.output()
-            or "the plant follows another controller" in first.output(), 30,
-            "the refusal of the controller the plant does not follow")
+
+        def started() -> bool:
+            return any(e.trajectory_id == tid and e.event == RunEvent.STARTED
+                       for e in stack.client.events[first_event:])
+
+        for _ in range(20):
+            future = stack.client.client.call_async(learning_request())
+            stack.client.spin_until(future.done, 30, "the answer of run_trajectory")
+            answer = future.result()
+            if answer.accepted or started():
+                break
+            assert "the plant follows another controller" in answer.message, answer.message
+            with contextlib.suppress(TimeoutError):  # the other may have taken the call too
+                stack.client.spin_until(started, 5, "the run's start")
+            if started():
+                break
+        assert started(), "no call reached the controller the plant follows"
 
         def ended() -> bool:
             return any(e.trajectory_id == tid and e.event != RunEvent.STARTED
