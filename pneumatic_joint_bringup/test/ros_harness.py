@@ -100,6 +100,24 @@ def signal_name(code: int) -> str:
     return signal.Signals(-code).name if code < 0 else str(code)
 
 
+def run_ended(client: StackClient, tid: str, repetitions: int, source: int | None = None,
+              first_event: int = 0, first_result: int = 0) -> bool:
+    """Whether run ``tid`` (of controller ``source``, any if None) has ended for ``client``.
+
+    A finished run has ended once its end event and all its ``repetitions`` results are in:
+    the two travel on different topics and arrive in either order. A stopped or aborted run
+    has ended with its end event. Only events and results from ``first_event`` and
+    ``first_result`` on count.
+    """
+    def ours(message) -> bool:
+        return message.trajectory_id == tid and (source is None or message.source == source)
+
+    ends = {e.event for e in client.events[first_event:] if ours(e)}
+    results = sum(ours(r) for r in client.results[first_result:])
+    return (RunEvent.FINISHED in ends and results >= repetitions) \
+        or bool(ends & {RunEvent.STOPPED, RunEvent.ABORTED})
+
+
 def run_with_probe(client: StackClient, stack: JointStack, request, tables: list,
                    probe) -> tuple[str, int]:
     """Run ``request`` to its end, ``probe`` (or None) started once the ILC follows the run.
@@ -120,11 +138,8 @@ def run_with_probe(client: StackClient, stack: JointStack, request, tables: list
     if probe is not None:
         probe.start(tid, response.samples, source)
 
-    def ended() -> bool:
-        return any(e.event != RunEvent.STARTED and e.trajectory_id == tid
-                   and e.source == source for e in client.events)
-
-    client.spin_until(ended, 120 + 20 * request.repetitions,
+    client.spin_until(lambda: run_ended(client, tid, request.repetitions, source),
+                      120 + 20 * request.repetitions,
                       f"the end of {request.repetitions} trials", check=stack.check_running)
     if probe is not None:
         probe.stop()

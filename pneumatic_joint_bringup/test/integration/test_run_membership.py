@@ -40,6 +40,7 @@ from pneumatic_joint_msgs.msg import (
 )
 from pneumatic_joint_msgs.srv import ForgetTable, RunTrajectory
 from pneumatic_joint_runtime.topic_qos import LATCHED_QOS, STREAM_PUBLISHER_QOS, TRIAL_QOS
+from ros_harness import run_ended
 
 pytestmark = pytest.mark.integration
 #: A short rest-move (hold, to 0.4 rad, hold, back, hold): trials of about 1.7 s.
@@ -107,8 +108,8 @@ class Stack:
                 seen += 1
                 if on_result is not None and result.trajectory_id == tid:
                     on_result(result)
-            return any(e.trajectory_id == tid and e.event != RunEvent.STARTED
-                       for e in self.client.events[first_event:])
+            return run_ended(self.client, tid, request.repetitions, first_event=first_event,
+                             first_result=first_result)
 
         self.client.spin_until(ended, 120 + 20 * request.repetitions, "the run's end",
                                self.stack.check_running)
@@ -294,7 +295,7 @@ def test_a_second_controller_refuses_to_run_while_the_plant_follows_the_first(st
         node.destroy_subscription(sub)
         # Both offer run_trajectory; a call reaches one of them or both (the middleware's
         # choice): the one the plant follows runs, the other refuses. Call until it runs.
-        first_event = len(stack.client.events)
+        first_event, first_result = len(stack.client.events), len(stack.client.results)
 
         def started() -> bool:
             return any(e.trajectory_id == tid and e.event == RunEvent.STARTED
@@ -313,11 +314,10 @@ def test_a_second_controller_refuses_to_run_while_the_plant_follows_the_first(st
                 break
         assert started(), "no call reached the controller the plant follows"
 
-        def ended() -> bool:
-            return any(e.trajectory_id == tid and e.event != RunEvent.STARTED
-                       for e in stack.client.events[first_event:])
-
-        stack.client.spin_until(ended, 120, "the run's end", stack.stack.check_running)
+        stack.client.spin_until(
+            lambda: run_ended(stack.client, tid, TRIALS, first_event=first_event,
+                              first_result=first_result),
+            120, "the run's end", stack.stack.check_running)
     finally:
         assert second.stop() == 0, second.output()[-3000:]
     events = [e for e in stack.client.events[first_event:] if e.trajectory_id == tid]
