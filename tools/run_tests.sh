@@ -1,23 +1,41 @@
 #!/usr/bin/env bash
 # The tests of the README's test command (make test), in three parts; arguments go to all:
 # 1. the ROS-free tests (each package's cores, the repository checks) on two workers
-#    (pytest-xdist): they are independent processes' work;
+#    (pytest-xdist), at the lowest CPU priority and beside part 2: they take the CPU the
+#    integration tests leave while those wait for discovery, timers and answers, and give it
+#    back at once when those need it. Their output is printed when both parts are done;
 # 2. the integration tests on two workers, a test file to a worker (its module fixtures,
 #    such as a shared stack, stay in one process): each worker's session reserves a ROS
 #    domain and a key file of its own, and these tests wait for events, so they only take
-#    longer when the other worker's nodes take CPU;
-# 3. the integration tests marked serial, one after another: their figures come from
+#    longer when other processes take CPU;
+# 3. the integration tests marked serial, one after another, alone: their figures come from
 #    realtime loops, which need the machine's cores.
 # Exits non-zero if a part failed; a part that selects no test (exit 5) is no failure while
 # another ran tests.
 set -uo pipefail
 workers="${PYTEST_WORKERS:-2}"
+ros_free_log="$(mktemp)"
+# setpriv --pdeathsig: the ROS-free run ends if this script dies, however it dies.
+setpriv --pdeathsig TERM nice -n 19 \
+  python -m pytest -m "not integration and not soak" -n "$workers" "$@" >"$ros_free_log" 2>&1 &
+ros_free=$!
+# A background job of a script ignores SIGINT (Ctrl-C): it is stopped with SIGTERM.
+stop_ros_free() {
+  kill -TERM "$ros_free" 2>/dev/null
+  wait "$ros_free" 2>/dev/null
+  rm -f "$ros_free_log"
+}
+trap 'stop_ros_free; exit 130' INT TERM
 codes=()
-python -m pytest -m "not integration and not soak" -n "$workers" "$@"
-codes+=($?)
-if [ "${codes[0]}" -eq 2 ]; then exit 2; fi  # interrupted (Ctrl-C) or a usage error
 python -m pytest -m "integration and not serial and not soak" -n "$workers" --dist loadfile "$@"
 codes+=($?)
+if [ "${codes[0]}" -eq 2 ]; then stop_ros_free; exit 2; fi  # interrupted, or a usage error
+wait "$ros_free"
+codes+=($?)
+trap - INT TERM
+echo "---- the ROS-free tests (run beside the integration tests) ----"
+cat "$ros_free_log"
+rm -f "$ros_free_log"
 if [ "${codes[1]}" -eq 2 ]; then exit 2; fi
 python -m pytest -m "integration and serial and not soak" "$@"
 codes+=($?)
