@@ -73,6 +73,9 @@ CONTROLLER_SILENCE = 5.0
 # of them, not from the result: under load the samples (another topic, or through a relay)
 # can lag the result by seconds, and they are complete all the same.
 RESULT_GRACE = 1.0
+#: s wall: the trial samples are taken in batches of what queued in this time (a table is
+#: then published at most this much later; TRIAL_QOS's queue holds far more).
+SAMPLE_BATCH_PERIOD = 0.01
 #: A trajectory id: the first 16 hex digits of a SHA-256 (``Trajectory.trajectory_id``).
 TRAJECTORY_ID = re.compile(r"[0-9a-f]{16}")
 
@@ -159,10 +162,12 @@ class IlcNode(ManagedNode):
         member = self.membership
         member.subscription(self, RunEvent, "run_event", self._on_run_event,
                             LATCHED_SUBSCRIPTION_QOS, "run event")
-        # 1 kHz: taken on a thread of its own, not by the executor (see message_loop).
+        # 1 kHz: taken on a thread of its own, not by the executor (see message_loop), in
+        # batches: the samples are learned from after the trial, not answered one by one.
         self.sample_loop = MessageLoop(self, self.SAMPLE, self.SAMPLE_TOPIC, TRIAL_QOS,
                                        self._on_sample,
-                                       receive=member.receiver(self.SAMPLE, "trial sample"))
+                                       receive=member.receiver(self.SAMPLE, "trial sample"),
+                                       batch_period=SAMPLE_BATCH_PERIOD)
         member.subscription(self, self.RESULT, self.RESULT_TOPIC, self._on_result, TRIAL_QOS,
                             "trial result")
         self.sample_loop.start()

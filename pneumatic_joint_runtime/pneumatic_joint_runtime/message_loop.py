@@ -41,14 +41,26 @@ class MessageLoop(LoopThread):
 
     ``receive``, if given, sees each message first; one it returns None for is refused, not
     handled (``member_topics.Receiver``: the MAC).
+
+    ``batch_period`` > 0: after handling what a wake-up brought, the loop pauses that long
+    (s) before it waits again, so that a stream is taken in batches of what queued meanwhile
+    instead of one wake-up per message. For a receiver that need not answer each message at
+    once (the ILC's trial samples): it saves the wake-up's cost per message (the thread's
+    wake, the wait set) at the price of that much latency. The subscription's queue must
+    hold a period's messages.
     """
 
     def __init__(self, node, msg_type, topic: str, qos, handle: Callable[[object], None],
                  wake_period: float = WAKE_PERIOD,
                  on_wake: Callable[[], None] | None = None,
-                 receive: Callable[[object], object] | None = None) -> None:
+                 receive: Callable[[object], object] | None = None,
+                 batch_period: float = 0.0) -> None:
         if not 0 < wake_period <= WAKE_PERIOD:
             raise ValueError(f"wake_period must be in (0, {WAKE_PERIOD}] s, got {wake_period!r}")
+        if not 0 <= batch_period <= WAKE_PERIOD:
+            raise ValueError(f"batch_period must be in [0, {WAKE_PERIOD}] s, got "
+                             f"{batch_period!r}")
+        self._batch_period = batch_period
         self._node = node
         self._handle = handle
         self._wake_ns = round(wake_period * 1e9)
@@ -91,6 +103,8 @@ class MessageLoop(LoopThread):
                     return
             if self._on_wake is not None and not self._call(self._on_wake):
                 return
+            if messages and self._batch_period:
+                self._stop.wait(self._batch_period)
 
     def _call(self, function: Callable, *args) -> bool:
         """Run one callback; an exception is logged (the loop goes on). False: shutting down."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 import threading
 import time
 
@@ -76,12 +77,54 @@ def test_on_wake_runs_without_messages_as_a_watchdog(ros_context):
     assert not loop._thread.is_alive()
 
 
-def test_a_wake_period_out_of_range_is_refused(ros_context):
+def test_a_batching_loop_takes_what_queued_during_its_pause_in_one_wake(ros_context):
+    """batch_period: after the first message the loop pauses 0.1 s; the 20 messages sent
+    meanwhile, 1 ms apart (the publisher sleeps, so the loop's thread could take each at
+    once), are handled, in order, after at most three wake-ups instead of one each."""
+    sender = Node("batch_sender", context=ros_context)
+    receiver = Node("batch_receiver", context=ros_context)
+    handled, wakes = [], []
+    loop = MessageLoop(receiver, UInt64, "loop_batch", TRIAL_QOS,
+                       lambda msg: handled.append(msg.data), on_wake=lambda: wakes.append(
+                           len(handled)), batch_period=WAKE_PERIOD)
+    try:
+        loop.start()
+        pub = sender.create_publisher(UInt64, "loop_batch", STREAM_PUBLISHER_QOS)
+        deadline = time.monotonic() + 30.0
+        while pub.get_subscription_count() < 1:
+            assert time.monotonic() < deadline, "the loop's subscription was not matched"
+            time.sleep(0.05)
+        pub.publish(UInt64(data=0))
+        while not handled:
+            assert time.monotonic() < deadline, "the first message was not handled"
+            time.sleep(0.001)
+        first_wakes = len(wakes)
+        for i in range(1, 21):
+            pub.publish(UInt64(data=i))
+            time.sleep(0.001)
+        while len(handled) < 21:
+            assert time.monotonic() < deadline, f"handled {len(handled)} of 21"
+            time.sleep(0.01)
+    finally:
+        loop.stop()
+        sender.destroy_node()
+        receiver.destroy_node()
+    assert handled == list(range(21))
+    # The wake-ups that brought messages of the 20 (each raised the count handled).
+    counts = wakes[first_wakes - 1:]
+    assert sum(b > a for a, b in itertools.pairwise(counts)) <= 3, counts
+
+
+def test_a_wake_or_batch_period_out_of_range_is_refused(ros_context):
     node = Node("loop_bad_wake", context=ros_context)
     try:
         for bad in (0.0, -1.0, 1.0):
             with pytest.raises(ValueError, match="wake_period"):
                 MessageLoop(node, UInt64, "loop_bad", TRIAL_QOS, lambda _msg: None,
                             wake_period=bad)
+        for bad in (-0.01, 1.0):
+            with pytest.raises(ValueError, match="batch_period"):
+                MessageLoop(node, UInt64, "loop_bad", TRIAL_QOS, lambda _msg: None,
+                            batch_period=bad)
     finally:
         node.destroy_node()
