@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The tests of the README's test command (make test), in three parts; arguments go to all:
 # 1. the ROS-free tests (each package's cores, the repository checks) on two workers
-#    (pytest-xdist), at the lowest CPU priority and beside part 2: they take the CPU the
-#    integration tests leave while those wait for discovery, timers and answers, and give it
-#    back at once when those need it. Their output is printed when both parts are done;
+#    (pytest-xdist), at nice 10 and beside part 2: they take the CPU the integration tests
+#    leave while those wait for discovery, timers and answers, and take a tenth of it when
+#    both want it (nice 10 against 0; not 19, which other low-priority work on the machine
+#    would starve). Their output is printed when both parts are done;
 # 2. the integration tests on two workers, a test file to a worker (its module fixtures,
 #    such as a shared stack, stay in one process): each worker's session reserves a ROS
 #    domain and a key file of its own, and these tests wait for events, so they only take
@@ -16,7 +17,7 @@ set -uo pipefail
 workers="${PYTEST_WORKERS:-2}"
 ros_free_log="$(mktemp)"
 # setpriv --pdeathsig: the ROS-free run ends if this script dies, however it dies.
-setpriv --pdeathsig TERM nice -n 19 \
+setpriv --pdeathsig TERM nice -n 10 \
   python -m pytest -m "not integration and not soak" -n "$workers" "$@" >"$ros_free_log" 2>&1 &
 ros_free=$!
 # A background job of a script ignores SIGINT (Ctrl-C): it is stopped with SIGTERM.
