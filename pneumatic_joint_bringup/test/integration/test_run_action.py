@@ -61,8 +61,13 @@ def test_a_goal_runs_its_trials_with_feedback_and_their_results(action_stack):
     assert result.error_code == RunTrajectory.Result.SUCCESSFUL
     assert [t.trial for t in result.trials] == [1, 2, 3]
     assert all(t.complete for t in result.trials)
-    # The feedback and the result are the trials the controller published on trial_result.
-    published = [r for r in client.results if r.trajectory_id == result.trajectory_id]
+    # The feedback and the result are the trials the controller published on trial_result
+    # (another topic than the action's: its last result may come after the goal's end).
+    def published_results() -> list:
+        return [r for r in client.results if r.trajectory_id == result.trajectory_id]
+
+    client.spin_until(lambda: len(published_results()) >= 3, 30, "the three published results")
+    published = published_results()
     assert [(r.trial, r.e_max, r.e_rms) for r in published] \
         == [(t.trial, t.e_max, t.e_rms) for t in result.trials]
     client.spin_until(lambda: len(feedback) == 3, 10, "three feedbacks")
