@@ -14,6 +14,7 @@ setup(
         ("share/" + package_name + "/joints", glob("joints/*.yaml")),
         ("share/" + package_name + "/robots", glob("robots/*.yaml")),
         ("share/" + package_name + "/plants", glob("plants/*.yaml")),
+        ("share/" + package_name + "/params", glob("params/*.yaml")),
     ],
     install_requires=["setuptools"],
     tests_require=["pytest"],

@@ -14,11 +14,11 @@
   <exec_depend>rosgraph_msgs</exec_depend>
   <exec_depend>builtin_interfaces</exec_depend>
   <exec_depend>ament_index_python</exec_depend>
-  <exec_depend>pneumatic_joint_msgs</exec_depend>
   <exec_depend>pneumatic_joint_description</exec_depend>
   <exec_depend>python3-numpy</exec_depend>
   <exec_depend>python3-yaml</exec_depend>
   <test_depend>python3-pytest</test_depend>
+  <test_depend>pneumatic_joint_msgs</test_depend>
 
   <export>
     <build_type>ament_python</build_type>

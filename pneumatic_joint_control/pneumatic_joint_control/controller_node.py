@@ -38,6 +38,7 @@ from __future__ import annotations
 import math
 import secrets
 import sys
+import time
 
 import numpy as np
 import rclpy
@@ -54,6 +55,7 @@ from pneumatic_joint_description.bounded_input import shortened
 from pneumatic_joint_description.profile import ProfileError, load_profile
 from pneumatic_joint_msgs.msg import (
     FeedforwardTable,
+    LoopTiming,
     PlantState,
     RunEvent,
     TrialResult,
@@ -61,7 +63,7 @@ from pneumatic_joint_msgs.msg import (
     ValveCommand,
 )
 from pneumatic_joint_msgs.srv import RunTrajectory
-from pneumatic_joint_runtime.diagnostics import OK, WARN, Diagnostics, Status
+from pneumatic_joint_runtime.diagnostics import ERROR, OK, WARN, Diagnostics, Status
 from pneumatic_joint_runtime.lockstep_driver import LockstepControllerDriver
 from pneumatic_joint_runtime.managed_node import ManagedNode
 from pneumatic_joint_runtime.member_topics import StackMembership
@@ -137,12 +139,12 @@ class ControllerNode(ManagedNode):
             self.driver = LockstepControllerDriver(
                 self, self, self.STATE, self.STATE_TOPIC, self.command_pub, self.dt,
                 lambda: self.get_parameter("plant_timeout").value,
-                lambda: self.get_parameter("table_wait_timeout").value)
+                lambda: self.get_parameter("table_wait_timeout").value, plant_status)
         else:
             self.driver = RealtimeControllerDriver(
                 self, self, self.STATE, self.STATE_TOPIC, self.command_pub, self.dt,
                 lambda: self.get_parameter("watchdog_timeout").value,
-                p["realtime_priority"], p["timing_report_period"])
+                p["realtime_priority"], p["timing_report_period"], LoopTiming, plant_status)
         self.membership.subscription(self, self.TABLE, self.TABLE_TOPIC, self._on_table,
                                      LATCHED_SUBSCRIPTION_QOS, "feedforward table")
         self.create_service(RunTrajectory, "run_trajectory", self._on_run,
@@ -501,6 +503,21 @@ class ControllerNode(ManagedNode):
             + (f", {r.caught_up} samples played late (caught up)" if r.caught_up else "")
             + (f", {self._late_in_trial} states integrated with a late command"
                if self._late_in_trial else ""))
+
+
+def plant_status(last_state, last_arrival: float | None, timeout: float, idle: bool) -> Status:
+    """The controller's view of the plant: its last state, and how long ago it came.
+
+    WARN before the first state and for a silence longer than ``timeout`` s between runs;
+    ERROR for such a silence in a run.
+    """
+    if last_state is None:
+        return Status(WARN, "no plant state received yet")
+    silent = time.monotonic() - last_arrival
+    values = {"last_step": last_state.step, "silent_s": silent}
+    if silent > timeout:
+        return Status(WARN if idle else ERROR, f"no plant state for {silent:.1f} s", values)
+    return Status(OK, f"plant at step {last_state.step}", values)
 
 
 def _measurement(msg: PlantState) -> Measurement:

@@ -9,11 +9,11 @@ from functools import cache
 
 from pneumatic_joint_control.gain_parameters import GAIN_NAMES, gain_parameters
 from pneumatic_joint_control.trial_cycle import DEFAULT_RETURN_HOLD
+from pneumatic_joint_description.robot_node_parameters import PER_JOINT, ROBOT_NODE_SCHEMA
 from pneumatic_joint_runtime.managed_node import managed_node_parameters
 from pneumatic_joint_runtime.member_topics import membership_parameters
 from pneumatic_joint_runtime.parameter_schema import ParameterSchema, package_schema
 from pneumatic_joint_runtime.realtime_parameters import realtime_parameters
-from pneumatic_joint_runtime.robot_parameters import robot_schema
 
 
 @cache
@@ -38,5 +38,6 @@ def robot_controller_parameters() -> ParameterSchema:
 
     No gain parameters: every joint's gains are ``gains_file``'s for its profile.
     """
-    return robot_schema(controller_parameters(), "robot_controller", GAIN_NAMES,
-                        {"gains_file": ROBOT_GAINS_FILE})
+    return controller_parameters().serving_many(
+        "robot_controller", package_schema(*ROBOT_NODE_SCHEMA), (*PER_JOINT, *GAIN_NAMES),
+        {"gains_file": ROBOT_GAINS_FILE})

@@ -10,12 +10,12 @@ from functools import cache
 
 from pneumatic_joint_control.controller_parameters import ROBOT_GAINS_FILE
 from pneumatic_joint_control.gain_parameters import GAIN_NAMES, gain_parameters
+from pneumatic_joint_description.robot_node_parameters import PER_JOINT, ROBOT_NODE_SCHEMA
 from pneumatic_joint_ilc.law_config import DEFAULT_LAW, LAW_DEFAULTS, UNSET
 from pneumatic_joint_ilc.learner import DEFAULT_DISTURBANCE_LIMIT, DEFAULT_DISTURBANCE_RATIO
 from pneumatic_joint_runtime.managed_node import managed_node_parameters
 from pneumatic_joint_runtime.member_topics import membership_parameters
 from pneumatic_joint_runtime.parameter_schema import ParameterSchema, package_schema
-from pneumatic_joint_runtime.robot_parameters import robot_schema
 
 #: The parameters of the learning law (settable at run time: the law is rebuilt).
 LAW_PARAMETERS = ("law", *UNSET)
@@ -42,5 +42,6 @@ def robot_ilc_parameters() -> ParameterSchema:
 
     No gain parameters: every joint's gains are ``gains_file``'s for its profile.
     """
-    return robot_schema(ilc_parameters(), "robot_ilc", GAIN_NAMES,
-                        {"gains_file": ROBOT_GAINS_FILE})
+    return ilc_parameters().serving_many(
+        "robot_ilc", package_schema(*ROBOT_NODE_SCHEMA), (*PER_JOINT, *GAIN_NAMES),
+        {"gains_file": ROBOT_GAINS_FILE})

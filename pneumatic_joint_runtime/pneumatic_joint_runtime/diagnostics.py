@@ -14,7 +14,6 @@ the exception, never a dead timer.
 
 from __future__ import annotations
 
-import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
 
@@ -79,17 +78,3 @@ class Diagnostics:
 def _text(value) -> str:
     return f"{value:.6g}" if isinstance(value, float) else str(value)
 
-
-def plant_status(last_state, last_arrival: float | None, timeout: float, idle: bool) -> Status:
-    """A controller's view of the plant: its last state, and how long ago it came.
-
-    WARN before the first state and for a silence longer than ``timeout`` s between runs;
-    ERROR for such a silence in a run.
-    """
-    if last_state is None:
-        return Status(WARN, "no plant state received yet")
-    silent = time.monotonic() - last_arrival
-    values = {"last_step": last_state.step, "silent_s": silent}
-    if silent > timeout:
-        return Status(WARN if idle else ERROR, f"no plant state for {silent:.1f} s", values)
-    return Status(OK, f"plant at step {last_state.step}", values)

@@ -30,7 +30,7 @@ from collections.abc import Callable
 from builtin_interfaces.msg import Time
 from rosgraph_msgs.msg import Clock
 
-from pneumatic_joint_runtime.diagnostics import OK, WARN, Status, plant_status
+from pneumatic_joint_runtime.diagnostics import OK, WARN, Status
 from pneumatic_joint_runtime.message_loop import MessageLoop
 from pneumatic_joint_runtime.message_source import MessageSource
 from pneumatic_joint_runtime.steady_timer import steady_timer
@@ -194,17 +194,21 @@ class LockstepControllerDriver(Driver):
             plant gone).
         hold_timeout: The current longest hold of a state while the controller is not ready,
             s wall.
+        input_status: The diagnostics of the states: (the last state or None, its arrival
+            in monotonic time or None, the input timeout, whether the controller is idle).
     """
 
     def __init__(self, node, controller: SteppedController, state_type, topic: str,
                  command_publisher, period: float, input_timeout: Callable[[], float],
-                 hold_timeout: Callable[[], float]) -> None:
+                 hold_timeout: Callable[[], float],
+                 input_status: Callable[[object, float | None, float, bool], Status]) -> None:
         super().__init__()  # the loop thread and the executor share the controller
         self.last_state = None
         self._node, self._controller, self._period = node, controller, period
         self._state_type, self._topic = state_type, topic
         self._command_pub = command_publisher
         self._input_timeout, self._hold_timeout = input_timeout, hold_timeout
+        self._input_status = input_status
         self._last_arrival: float | None = None  # wall time the last state came
         self._answered: tuple[int, object] | None = None  # the last step answered, its command
         self._pending = None  # a state held until the controller is ready
@@ -260,8 +264,8 @@ class LockstepControllerDriver(Driver):
     def status(self) -> Status:
         """The diagnostics of the plant's states: ERROR when the plant is gone in a run."""
         with self.lock:
-            return plant_status(self.last_state, self._last_arrival, self._input_timeout(),
-                                self._controller.idle())
+            return self._input_status(self.last_state, self._last_arrival,
+                                      self._input_timeout(), self._controller.idle())
 
     def _on_state(self, msg) -> None:
         """(Loop thread.) Answer a state of the plant."""

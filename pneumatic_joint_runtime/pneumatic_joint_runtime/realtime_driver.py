@@ -4,7 +4,8 @@ Like the cycle of a synchronous fieldbus: the plant's loop (``realtime_loop``, a
 deadlines) takes the commands that arrived, integrates one step and publishes the state; the
 controller answers each state as it arrives, on a thread of its own (``message_loop``). Both
 take their 1 kHz input themselves, not through the executor, and run under SCHED_FIFO when the
-process may (``make_process_realtime``). Both publish their timing on ``loop_timing``.
+process may (``make_process_realtime``). Both publish their timing on ``loop_timing``, as the
+message type their node passes (``loop_timing_message``).
 
 - :class:`RealtimePlantDriver` runs a :class:`~pneumatic_joint_runtime.stepped_system.SteppedPlant`:
   step n -> n+1 is integrated with the command that answers the state of step
@@ -27,9 +28,8 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
-from pneumatic_joint_msgs.msg import LoopTiming
 from pneumatic_joint_runtime.answer_buffer import AnswerBuffer
-from pneumatic_joint_runtime.diagnostics import ERROR, OK, WARN, Status, plant_status
+from pneumatic_joint_runtime.diagnostics import ERROR, OK, WARN, Status
 from pneumatic_joint_runtime.message_loop import MessageLoop
 from pneumatic_joint_runtime.message_source import MessageSource
 from pneumatic_joint_runtime.realtime_loop import (
@@ -77,15 +77,15 @@ def refuse_sim_time(node) -> None:
 class _TimingReport:
     """The ``loop_timing`` publisher and the timer that publishes a window's statistics."""
 
-    def __init__(self, node, loop: str, report_period: float,
+    def __init__(self, node, timing_type, loop: str, report_period: float,
                  window: Callable[[], tuple[object, dict]]) -> None:
-        self._node, self._loop, self._window = node, loop, window
-        self._pub = node.create_publisher(LoopTiming, "loop_timing", 10)
+        self._node, self._type, self._loop, self._window = node, timing_type, loop, window
+        self._pub = node.create_publisher(timing_type, "loop_timing", 10)
         steady_timer(node, report_period, self._publish)
 
     def _publish(self) -> None:
         stats, counts = self._window()
-        self._pub.publish(loop_timing_message(self._loop, stats,
+        self._pub.publish(loop_timing_message(self._type, self._loop, stats,
                                               self._node.get_clock().now().to_msg(), **counts))
 
 
@@ -103,11 +103,12 @@ class RealtimePlantDriver(Driver):
         delay_steps: Steps between a state and the integration that uses its answer (>= 1).
         priority: SCHED_FIFO priority of the process's threads (0: normal scheduling).
         report_period: Period of the ``loop_timing`` report, s.
+        timing_type: The message type of the ``loop_timing`` report (``loop_timing_message``).
     """
 
     def __init__(self, node, plant: SteppedPlant, command_type, topic: str, period: float,
                  input_timeout: Callable[[], float], delay_steps: int, priority: int,
-                 report_period: float) -> None:
+                 report_period: float, timing_type) -> None:
         super().__init__()  # the loop thread and the executor share the plant
         refuse_sim_time(node)
         self.commands = AnswerBuffer(delay_steps)
@@ -117,6 +118,7 @@ class RealtimePlantDriver(Driver):
         self._command_type, self._topic = command_type, topic
         self._input_timeout = input_timeout
         self._priority, self._report_period = priority, report_period
+        self._timing_type = timing_type
         self._reported = (0,) * 6  # the counts of the last status
 
     def start(self) -> None:
@@ -126,7 +128,8 @@ class RealtimePlantDriver(Driver):
         self._subscription = loop_subscription(self._node, self._command_type, self._topic,
                                                STREAM_SUBSCRIPTION_QOS)
         self._loop = RealtimeLoop(self._period, self._cycle, self._node.context.ok)
-        _TimingReport(self._node, "plant", self._report_period, self._window)
+        _TimingReport(self._node, self._timing_type, "plant", self._report_period,
+                      self._window)
         self._loop.start()
 
     def restart(self) -> None:
@@ -204,11 +207,15 @@ class RealtimeControllerDriver(Driver):
         input_timeout: The current longest silence of the plant, s.
         priority: SCHED_FIFO priority of the process's threads (0: normal scheduling).
         report_period: Period of the ``loop_timing`` report, s.
+        timing_type: The message type of the ``loop_timing`` report (``loop_timing_message``).
+        input_status: The diagnostics of the states: (the last state or None, its arrival
+            in monotonic time or None, the input timeout, whether the controller is idle).
     """
 
     def __init__(self, node, controller: SteppedController, state_type, topic: str,
                  command_publisher, period: float, input_timeout: Callable[[], float],
-                 priority: int, report_period: float) -> None:
+                 priority: int, report_period: float, timing_type,
+                 input_status: Callable[[object, float | None, float, bool], Status]) -> None:
         super().__init__()  # the loop thread and the executor share the controller
         refuse_sim_time(node)
         self.last_state = None
@@ -217,6 +224,7 @@ class RealtimeControllerDriver(Driver):
         self._command_pub = command_publisher
         self._input_timeout = input_timeout
         self._priority, self._report_period = priority, report_period
+        self._timing_type, self._input_status = timing_type, input_status
         self._arrivals = PeriodRecorder(period)
         self._last_arrival: float | None = None  # wall time the last state came
         self._plant_lost = False  # the watchdog fired since the last state
@@ -233,7 +241,8 @@ class RealtimeControllerDriver(Driver):
                                  wake_period=self._period, on_wake=self._watch_plant,
                                  receive=self._node.membership.receiver(self._state_type,
                                                                         "plant state"))
-        _TimingReport(self._node, "controller", self._report_period, self._window)
+        _TimingReport(self._node, self._timing_type, "controller", self._report_period,
+                      self._window)
         self._loop.start()
 
     def release(self) -> None:
@@ -249,8 +258,8 @@ class RealtimeControllerDriver(Driver):
             if self._plant_lost:
                 return Status(ERROR, "watchdog: the plant is silent, zero flow commanded",
                               {"last_step": self.last_state.step})
-            status = plant_status(self.last_state, self._last_arrival, self._input_timeout(),
-                                  self._controller.idle())
+            status = self._input_status(self.last_state, self._last_arrival,
+                                        self._input_timeout(), self._controller.idle())
             arrivals = self._arrivals
         status.values.update(state_arrivals=arrivals.cycles,
                              late_arrivals=arrivals.late_cycles)

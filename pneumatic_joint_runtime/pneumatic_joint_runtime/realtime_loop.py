@@ -22,13 +22,11 @@ import os
 import threading
 import time
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 
 import numpy as np
 from builtin_interfaces.msg import Time
 from rclpy.callback_groups import CallbackGroup
-
-from pneumatic_joint_msgs.msg import LoopTiming
 
 LATE_FACTOR = 1.5  # a period longer than 1.5 x the target counts as a late cycle
 MAX_PRIORITY = 99  # the highest SCHED_FIFO priority of Linux
@@ -123,12 +121,13 @@ class PeriodRecorder:
         )
 
 
-def loop_timing_message(loop: str, stats: LoopStats, stamp, **counts) -> LoopTiming:
-    """The ``loop_timing`` report of one window (``counts``: the plant's command counters)."""
-    msg = LoopTiming(loop=loop, target_period=stats.target_period, cycles=stats.cycles,
-                     late_cycles=stats.late_cycles, period_mean=stats.period_mean,
-                     period_p50=stats.period_p50, period_p99=stats.period_p99,
-                     period_max=stats.period_max, jitter_std=stats.jitter_std, **counts)
+def loop_timing_message(timing_type, loop: str, stats: LoopStats, stamp, **counts):
+    """The ``loop_timing`` report of one window, a ``timing_type`` message.
+
+    ``timing_type`` is the node's timing message: a header, ``loop`` (which loop), the fields
+    of LoopStats and those of ``counts`` (the plant's command counters).
+    """
+    msg = timing_type(loop=loop, **asdict(stats), **counts)
     msg.header.stamp = stamp
     return msg
 

@@ -29,7 +29,7 @@ class FakeNode:
 
 def driver() -> RealtimePlantDriver:
     plant = RealtimePlantDriver(FakeNode(), SimpleNamespace(step=0), object, "valve_command",
-                                1e-3, lambda: 0.05, 1, 0, 1.0)
+                                1e-3, lambda: 0.05, 1, 0, 1.0, object)
     plant._loop = SimpleNamespace(recorder=SimpleNamespace(cycles=0, late_cycles=0))
     return plant
 
@@ -55,4 +55,4 @@ def test_steps_without_command_with_the_plants_own_late_cycles_name_a_pause_too(
 def test_a_realtime_driver_refuses_sim_time():
     with pytest.raises(ValueError, match="use_sim_time is for lockstep"):
         RealtimePlantDriver(FakeNode(use_sim_time=True), SimpleNamespace(step=0), object,
-                            "valve_command", 1e-3, lambda: 0.05, 1, 0, 1.0)
+                            "valve_command", 1e-3, lambda: 0.05, 1, 0, 1.0, object)

@@ -40,7 +40,7 @@ from std_srvs.srv import Trigger
 
 from pneumatic_joint_description.profile import ProfileError, load_profile
 from pneumatic_joint_description.robot import single_joint_robot
-from pneumatic_joint_msgs.msg import PlantState, ValveCommand
+from pneumatic_joint_msgs.msg import LoopTiming, PlantState, ValveCommand
 from pneumatic_joint_runtime import lockstep_driver, realtime_driver
 from pneumatic_joint_runtime.diagnostics import Diagnostics
 from pneumatic_joint_runtime.lockstep_driver import LockstepPlantDriver
@@ -105,7 +105,8 @@ class PlantNode(ManagedNode):
         else:
             self.driver = RealtimePlantDriver(
                 self, self, self.COMMAND, self.COMMAND_TOPIC, self.dt, self._command_timeout,
-                p["command_delay_steps"], p["realtime_priority"], p["timing_report_period"])
+                p["command_delay_steps"], p["realtime_priority"], p["timing_report_period"],
+                LoopTiming)
         self.create_service(Trigger, "~/reset", self._on_reset, qos_profile=SERVICE_QOS)
         diagnostics = Diagnostics(self, self.hardware_id)
         diagnostics.add("stepping", self.driver.status)

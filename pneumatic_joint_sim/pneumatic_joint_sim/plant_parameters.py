@@ -8,11 +8,11 @@ from __future__ import annotations
 
 from functools import cache
 
+from pneumatic_joint_description.robot_node_parameters import PER_JOINT, ROBOT_NODE_SCHEMA
 from pneumatic_joint_runtime.managed_node import managed_node_parameters
 from pneumatic_joint_runtime.member_topics import membership_parameters
 from pneumatic_joint_runtime.parameter_schema import ParameterSchema, package_schema
 from pneumatic_joint_runtime.realtime_parameters import realtime_parameters
-from pneumatic_joint_runtime.robot_parameters import robot_schema
 
 
 @cache
@@ -25,4 +25,5 @@ def plant_parameters() -> ParameterSchema:
 @cache
 def robot_plant_parameters() -> ParameterSchema:
     """The schema of the robot plant node: the plant's, ``robot`` for the per-joint ones."""
-    return robot_schema(plant_parameters(), "robot_plant")
+    return plant_parameters().serving_many("robot_plant", package_schema(*ROBOT_NODE_SCHEMA),
+                                           PER_JOINT)
