@@ -69,12 +69,12 @@ class LiveViewNode(ManagedNode):
 
     def __init__(self) -> None:
         super().__init__("live_view")
-        self.p = declare_parameters(self, live_view_parameters())
-        self.decimation = self.p["trial_sample_decimation"]
+        self.param_listener = declare_parameters(self, live_view_parameters())
+        self.decimation = self.param_listener.params.trial_sample_decimation
         self.server = None
 
     def configure(self) -> None:
-        port = self.p["port"]
+        port = self.param_listener.params.port
         # This node's channels go to this node's server only. The context is kept: once it is
         # gone, the server advertises no channel to a client (foxglove-sdk 0.30).
         self.sinks = foxglove.Context()

@@ -3,10 +3,12 @@ once (the cores' constants reach the nodes' schemas), the gains map to parameter
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import pytest
 
+from pneumatic_joint_bringup import parameter_docs
 from pneumatic_joint_bringup.experiment_config import MAX_DURATION, NOISE_ON, ExperimentConfig
 from pneumatic_joint_bringup.joint_config import config_file, joint_gains
 from pneumatic_joint_control.controller_parameters import controller_parameters
@@ -26,6 +28,7 @@ from pneumatic_joint_recorder.bag_writer import DEFAULT_STORAGE_PRESET, STORAGE_
 from pneumatic_joint_recorder.recorder_parameters import recorder_parameters
 from pneumatic_joint_runtime.package_files import package_directory, resolve_path
 from pneumatic_joint_runtime.realtime_parameters import realtime_parameters
+from pneumatic_joint_runtime.typed_parameters import PYTHON_TYPES, parameters_type
 from pneumatic_joint_sim.plant_parameters import plant_parameters
 
 NODE_SCHEMAS = [plant_parameters, controller_parameters, ilc_parameters, recorder_parameters]
@@ -35,6 +38,15 @@ def test_every_node_schema_loads_and_names_its_files(schema):
     loaded = schema()
     assert loaded.parameters and all(s.endswith(".yaml") for s in loaded.sources)
     assert all(p.description for p in loaded.parameters)
+
+
+@pytest.mark.parametrize("schema", [schema for _, schema in parameter_docs.NODES],
+                         ids=lambda s: s.__name__)
+def test_every_node_reads_a_typed_object_of_exactly_its_schemas_parameters(schema):
+    loaded = schema()
+    fields = dataclasses.fields(parameters_type(loaded))
+    assert [(f.name, f.type, f.default) for f in fields] == [
+        (p.name, PYTHON_TYPES[p.type], p.default) for p in loaded.parameters]
 
 
 def test_check_gives_the_reason_of_an_invalid_value():

@@ -95,8 +95,8 @@ class ControllerNode(ManagedNode):
     def __init__(self, name: str = "controller", schema=None) -> None:
         super().__init__(name)
         self.schema = controller_parameters() if schema is None else schema
-        self.p = declare_parameters(self, self.schema.without(GAIN_NAMES))
-        self.mode = self.p["mode"]
+        self.param_listener = declare_parameters(self, self.schema.without(GAIN_NAMES))
+        self.mode = self.param_listener.params.mode
         # In lockstep the plant owns time and publishes /clock: the node runs on it, unless
         # use_sim_time was given explicitly (rclpy has no public way to ask), which is honoured.
         if self.mode == "lockstep":
@@ -111,8 +111,8 @@ class ControllerNode(ManagedNode):
 
     # --- lifecycle ---------------------------------------------------------------------------
     def configure(self) -> None:
-        p = self.p
-        self.dt = 1.0 / p["rate_hz"]
+        p = self.param_listener.params
+        self.dt = 1.0 / p.rate_hz
         what = self._build_sequencer(p)
         self._outputs: StepOutput | None = None  # of the last update, published after it
         # This controller's id in its commands: the plant follows one source (command_source).
@@ -144,7 +144,7 @@ class ControllerNode(ManagedNode):
             self.driver = RealtimeControllerDriver(
                 self, self, self.STATE, self.STATE_TOPIC, self.command_pub, self.dt,
                 lambda: self.get_parameter("watchdog_timeout").value,
-                p["realtime_priority"], p["timing_report_period"], LoopTiming, plant_status)
+                p.realtime_priority, p.timing_report_period, LoopTiming, plant_status)
         self.membership.subscription(self, self.TABLE, self.TABLE_TOPIC, self._on_table,
                                      LATCHED_SUBSCRIPTION_QOS, "feedforward table")
         self.create_service(RunTrajectory, "run_trajectory", self._on_run,
@@ -162,18 +162,18 @@ class ControllerNode(ManagedNode):
         self._duplicates_seen: str | None = None
         steady_timer(self, DUPLICATE_CHECK_PERIOD, self._warn_of_duplicates)
         self.get_logger().info(f"controller for {what} in {self.mode} mode at "
-                               f"{p['rate_hz']:.0f} Hz")
+                               f"{p.rate_hz:.0f} Hz")
 
-    def _build_sequencer(self, p: dict) -> str:
+    def _build_sequencer(self, p) -> str:
         """Build ``sequencer`` and ``hardware_id``; say what is controlled, with the gains."""
-        self.profile = load_profile(p["profile"])
-        gains = node_gains(self, self.schema, p["gains_file"], self.profile.name)
-        self.joint_name = self.hardware_id = p["joint_name"]
+        self.profile = load_profile(p.profile)
+        gains = node_gains(self, self.schema, p.gains_file, self.profile.name)
+        self.joint_name = self.hardware_id = p.joint_name
         # Lockstep never passes a sample (one step per state): only realtime catches up.
         self.sequencer = TrialSequencer(
-            JointController(self.profile, gains, self.dt), self.dt, rest_time=p["rest_time"],
-            catch_up_limit=p["catch_up_limit"] if self.mode == "realtime" else 0,
-            return_hold=p["return_hold"])
+            JointController(self.profile, gains, self.dt), self.dt, rest_time=p.rest_time,
+            catch_up_limit=p.catch_up_limit if self.mode == "realtime" else 0,
+            return_hold=p.return_hold)
         return (f"'{self.profile.name}' (kp {gains.kp}, ki {gains.ki}, kd {gains.kd}, k_p "
                 f"{gains.pressure_gain} 1/s)")
 

@@ -52,16 +52,16 @@ class RobotControllerNode(ControllerNode):
     def __init__(self) -> None:
         super().__init__("robot_controller", robot_controller_parameters())
 
-    def _build_sequencer(self, p: dict) -> str:
-        self.robot = robot = load_robot(p["robot"])
+    def _build_sequencer(self, p) -> str:
+        self.robot = robot = load_robot(p.robot)
         self.hardware_id, self.names = robot.name, robot.joint_names
-        catch_up = p["catch_up_limit"] if self.mode == "realtime" else 0
+        catch_up = p.catch_up_limit if self.mode == "realtime" else 0
         self.sequencer = RobotSequencer([
             TrialSequencer(JointController(joint.profile,
-                                           profile_gains(p["gains_file"], joint.profile.name),
+                                           profile_gains(p.gains_file, joint.profile.name),
                                            self.dt),
-                           self.dt, rest_time=p["rest_time"], catch_up_limit=catch_up,
-                           return_hold=p["return_hold"])
+                           self.dt, rest_time=p.rest_time, catch_up_limit=catch_up,
+                           return_hold=p.return_hold)
             for joint in robot.joints])
         self._zeros = [0.0] * len(robot.joints)
         return f"'{robot.name}' ({len(robot.joints)} joints: {', '.join(self.names)})"

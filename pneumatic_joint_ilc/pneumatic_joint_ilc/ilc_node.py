@@ -91,17 +91,17 @@ class IlcNode(ManagedNode):
     def __init__(self, name: str = "ilc", schema=None) -> None:
         super().__init__(name)
         self.schema = ilc_parameters() if schema is None else schema
-        self.p = declare_parameters(self, self.schema.without(GAIN_NAMES),
-                                    on_set=self._on_set_law_parameters)
+        self.param_listener = declare_parameters(self, self.schema.without(GAIN_NAMES),
+                                                 on_set=self._on_set_law_parameters)
         self.learner: Learner | None = None  # configured
 
     # --- lifecycle ---------------------------------------------------------------------------
     def configure(self) -> None:
         """Load the profile, the gains and the tables; refuse a non-convergent law."""
-        p = self.p
-        self.learning_file = resolve_path(p["learning_file"]) if p["learning_file"] else None
-        self.dt = 1.0 / p["rate_hz"]
-        learner = self._build_learner(p, Path(p["table_dir"] or default_table_dir()))
+        p = self.param_listener.params
+        self.learning_file = resolve_path(p.learning_file) if p.learning_file else None
+        self.dt = 1.0 / p.rate_hz
+        learner = self._build_learner(p, Path(p.table_dir or default_table_dir()))
         for problem in learner.problems:
             self.get_logger().error(f"table store: {problem}")
         # The sample loop's thread and the executor (events, results, timer, services,
@@ -133,18 +133,18 @@ class IlcNode(ManagedNode):
         diagnostics.add("membership", self.membership.status)
         self.learner = learner
 
-    def _build_learner(self, p: dict, table_dir: Path) -> Learner:
+    def _build_learner(self, p, table_dir: Path) -> Learner:
         """The learner of the node's joint, its tables loaded from ``table_dir``."""
-        self.profile = load_profile(p["profile"])
-        self.hardware_id = p["joint_name"]
-        self.gains = node_gains(self, self.schema, p["gains_file"], self.profile.name)
+        self.profile = load_profile(p.profile)
+        self.hardware_id = p.joint_name
+        self.gains = node_gains(self, self.schema, p.gains_file, self.profile.name)
         law, bound, note = self._build_law(
             {name: self.get_parameter(name).value for name in LAW_PARAMETERS})
         if note is not None:
             self.get_logger().warning(note)
         learner = Learner([IterativeLearner(
             law, bound, self.dt, TableStore(table_dir),
-            disturbance_ratio=p["disturbance_ratio"], disturbance_limit=p["disturbance_limit"])])
+            disturbance_ratio=p.disturbance_ratio, disturbance_limit=p.disturbance_limit)])
         self.get_logger().info(
             f"ilc: law {law.name}, delay {law.delay}, convergence bound {bound:.6f}, "
             f"{len(learner.tables)} table(s) from {table_dir}")

@@ -38,18 +38,18 @@ class RobotIlcNode(IlcNode):
     def __init__(self) -> None:
         super().__init__("robot_ilc", robot_ilc_parameters())
 
-    def _build_learner(self, p: dict, table_dir: Path) -> Learner:
-        self.robot = load_robot(p["robot"])
+    def _build_learner(self, p, table_dir: Path) -> Learner:
+        self.robot = load_robot(p.robot)
         self.hardware_id, self.names = self.robot.name, self.robot.joint_names
-        self.joint_gains = [profile_gains(p["gains_file"], joint.profile.name)
+        self.joint_gains = [profile_gains(p.gains_file, joint.profile.name)
                             for joint in self.robot.joints]
         laws = self._build_laws({name: self.get_parameter(name).value
                                  for name in LAW_PARAMETERS})
         learner = Learner([
             IterativeLearner(law, bound, self.dt,
                              TableStore(joint_table_dir(table_dir, self.names, joint.name)),
-                             disturbance_ratio=p["disturbance_ratio"],
-                             disturbance_limit=p["disturbance_limit"])
+                             disturbance_ratio=p.disturbance_ratio,
+                             disturbance_limit=p.disturbance_limit)
             for joint, (law, bound) in zip(self.robot.joints, laws, strict=True)])
         self.get_logger().info(
             f"robot ilc for '{self.robot.name}' ({len(self.names)} joints): law "

@@ -149,20 +149,20 @@ def message_class(type_name: str):
 class RecorderNode(Node):
     def __init__(self) -> None:
         super().__init__("recorder")
-        p = declare_parameters(self, recorder_parameters())
+        p = declare_parameters(self, recorder_parameters()).params
         for warning in misspelt_overrides(self):
             self.get_logger().warning(warning)
         # Each wanted topic's full name and the stack's type of it (None: not a stack topic).
         self.expected: dict[str, str | None] = {}
-        for name in p["topics"]:
+        for name in p.topics:
             resolved = self.resolve_topic_name(name)
             self.expected.setdefault(resolved, stack_type(name, resolved))
         self.topics = list(self.expected)
-        self.queue_depth = p["queue_depth"]
-        output = Path(p["output"]) if p["output"] else default_bag_path()
+        self.queue_depth = p.queue_depth
+        output = Path(p.output) if p.output else default_bag_path()
         self.writer = Rosbag2McapWriter(
-            output.expanduser().absolute(), storage_preset=p["storage_preset"],
-            max_bag_size_bytes=round(p["max_bag_size_mb"] * 1e6))
+            output.expanduser().absolute(), storage_preset=p.storage_preset,
+            max_bag_size_bytes=round(p.max_bag_size_mb * 1e6))
         self.bag_path = self.writer.path
         self._recorded: dict[str, object] = {}
         # The stack's streams are recorded only with the stack's MAC (member_topics): per
@@ -182,7 +182,7 @@ class RecorderNode(Node):
         self.failure: BagStorageError | None = None  # the refused write that ended recording
         try:
             Diagnostics(self, "").add("bag", self._bag_status)
-            self._discovery_timer = steady_timer(self, p["discovery_period"], self.discover)
+            self._discovery_timer = steady_timer(self, p.discovery_period, self.discover)
             self.get_logger().info(f"recording {', '.join(self.topics)} into {self.bag_path}")
             self.discover()
         except BaseException:

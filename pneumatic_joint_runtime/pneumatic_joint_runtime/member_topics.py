@@ -95,17 +95,17 @@ class StackMembership:
         self._reported = 0
 
     @classmethod
-    def of_parameters(cls, p: dict, logger) -> StackMembership:
+    def of_parameters(cls, p, logger) -> StackMembership:
         """The membership the ``membership`` parameters in ``p`` give.
 
         Raises:
             membership.KeyFileError: The key file cannot be used (a configuration error).
         """
-        if not p["authenticate"]:
+        if not p.authenticate:
             logger.warning("authenticate is false: stream messages are neither signed nor "
                            "verified; any process on the domain is taken as a member")
             return cls(None, logger)
-        path = p["key_file"] or str(default_key_file())
+        path = p.key_file or str(default_key_file())
         key = load_or_create_key(path)
         logger.info(f"stream messages signed and verified with the key of {path}")
         return cls(key, logger, path)

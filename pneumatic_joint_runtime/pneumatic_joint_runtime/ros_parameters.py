@@ -7,6 +7,10 @@ param set``) and answers a violation with the reason; the rest of the validation
 lower limit, allowed values) is checked in a set-parameters callback here, with a reason of
 the same kind. A value given at start-up under a name the node does not declare but that is
 close to one it does (``kpp`` for ``kp``) is warned about, naming the parameter meant.
+
+The node reads its parameters as one typed object (``typed_parameters``), which a
+:class:`ParameterListener` keeps current: every accepted set replaces it by a copy with the
+new values.
 """
 
 from __future__ import annotations
@@ -14,6 +18,7 @@ from __future__ import annotations
 import difflib
 import math
 from collections.abc import Callable, Mapping
+from dataclasses import replace
 
 from rcl_interfaces.msg import (
     FloatingPointRange,
@@ -25,6 +30,7 @@ from rcl_interfaces.msg import (
 from rclpy.node import Node
 
 from pneumatic_joint_runtime.parameter_schema import ParameterDefinition, ParameterSchema
+from pneumatic_joint_runtime.typed_parameters import typed_parameters, typed_values
 
 _TYPES = {"bool": ParameterType.PARAMETER_BOOL, "int": ParameterType.PARAMETER_INTEGER,
           "double": ParameterType.PARAMETER_DOUBLE, "string": ParameterType.PARAMETER_STRING,
@@ -46,10 +52,27 @@ def descriptor(definition: ParameterDefinition) -> ParameterDescriptor:
     return desc
 
 
+class ParameterListener:
+    """The typed object of a node's declared parameters, kept current.
+
+    As generate_parameter_library's ``ParamListener``: ``params`` is the object
+    (``typed_parameters``: ``params.mode``) of the values declared, and after every accepted
+    set a copy with the new values (``dataclasses.replace``, checked as the first one was).
+    """
+
+    def __init__(self, schema: ParameterSchema, values: Mapping[str, object]) -> None:
+        self.schema = schema
+        self.params = typed_parameters(schema, values)
+
+    def update(self, changes: Mapping[str, object]) -> None:
+        """Take the set values ``changes`` (by name) of parameters of the schema."""
+        self.params = replace(self.params, **typed_values(self.schema, changes))
+
+
 def declare_parameters(node: Node, schema: ParameterSchema,
                        replacements: Mapping[str, object] | None = None,
-                       on_set: Callable[[dict], str | None] | None = None) -> dict:
-    """Declare the parameters of ``schema`` on ``node`` and return their values, by name.
+                       on_set: Callable[[dict], str | None] | None = None) -> ParameterListener:
+    """Declare the parameters of ``schema`` on ``node``; their typed object's listener.
 
     Args:
         node: The node.
@@ -93,7 +116,10 @@ def declare_parameters(node: Node, schema: ParameterSchema,
             raise ValueError(f"parameter {definition.name}: {exc}") from None
         values[definition.name] = param.value
     declared = True
-    return values
+    listener = ParameterListener(schema, values)
+    node.add_post_set_parameters_callback(lambda params: listener.update(
+        {p.name: p.value for p in params if p.name in schema}))
+    return listener
 
 
 #: How alike a name given at start-up and a declared one must be to call the first a misspelling

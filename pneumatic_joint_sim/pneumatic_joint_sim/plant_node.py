@@ -67,23 +67,24 @@ class PlantNode(ManagedNode):
 
     def __init__(self, name: str = "plant", schema=None) -> None:
         super().__init__(name)
-        self.p = declare_parameters(self, plant_parameters() if schema is None else schema)
-        self.mode = self.p["mode"]
+        self.param_listener = declare_parameters(
+            self, plant_parameters() if schema is None else schema)
+        self.mode = self.param_listener.params.mode
         self._timing_mode = (PlantState.TIMING_LOCKSTEP if self.mode == "lockstep"
                              else PlantState.TIMING_REALTIME)
         self.driver = None
 
     # --- lifecycle ---------------------------------------------------------------------------
     def configure(self) -> None:
-        p = self.p
+        p = self.param_listener.params
         noise = NoiseLevels()
-        if p["noise"]:
-            noise = NoiseLevels(angle_std=math.radians(p["noise_angle_std_deg"]),
-                                velocity_std=p["noise_velocity_std"],
-                                pressure_std=p["noise_pressure_std_pa"])
-        self.dt = 1.0 / p["rate_hz"]
+        if p.noise:
+            noise = NoiseLevels(angle_std=math.radians(p.noise_angle_std_deg),
+                                velocity_std=p.noise_velocity_std,
+                                pressure_std=p.noise_pressure_std_pa)
+        self.dt = 1.0 / p.rate_hz
         what = self._build_simulator(p, noise)
-        self.decimation = p["joint_state_decimation"]
+        self.decimation = p.joint_state_decimation
         # This plant's id in its states: a controller follows one source (message_source).
         self.source = secrets.randbits(64)
         # Steps (and sim time) keep counting across a reset, so /clock never runs backwards;
@@ -101,37 +102,37 @@ class PlantNode(ManagedNode):
         if self.mode == "lockstep":
             self.driver = LockstepPlantDriver(
                 self, self, self.COMMAND, self.COMMAND_TOPIC, self.state_pub, self.dt,
-                self._command_timeout, p["clock_decimation"])
+                self._command_timeout, p.clock_decimation)
         else:
             self.driver = RealtimePlantDriver(
                 self, self, self.COMMAND, self.COMMAND_TOPIC, self.dt, self._command_timeout,
-                p["command_delay_steps"], p["realtime_priority"], p["timing_report_period"],
+                p.command_delay_steps, p.realtime_priority, p.timing_report_period,
                 LoopTiming)
         self.create_service(Trigger, "~/reset", self._on_reset, qos_profile=SERVICE_QOS)
         diagnostics = Diagnostics(self, self.hardware_id)
         diagnostics.add("stepping", self.driver.status)
         diagnostics.add("membership", self.membership.status)
         self.get_logger().info(
-            f"plant {what} in {self.mode} mode at {p['rate_hz']:.0f} Hz, "
+            f"plant {what} in {self.mode} mode at {p.rate_hz:.0f} Hz, "
             f"friction {'on' if self.friction else 'off'}, "
-            f"noise {'on' if p['noise'] else 'off'}")
+            f"noise {'on' if p.noise else 'off'}")
 
-    def _build_simulator(self, p: dict, noise: NoiseLevels) -> str:
+    def _build_simulator(self, p, noise: NoiseLevels) -> str:
         """Build ``sim`` (``step_index``, ``advance``, ``reset``); say what it simulates.
 
         Sets ``friction`` too: whether the simulated joint has friction.
         """
-        profile = load_profile(p["profile"])
-        if not p["friction"]:
+        profile = load_profile(p.profile)
+        if not p.friction:
             profile = profile.without_friction()
         # The plant the offline path steps too: here, a description of one joint.
         self.sim = Plant(
             single_joint_robot(profile), dt=self.dt, noise=noise,
-            seed=p["seed"], initial_angles=[math.radians(p["initial_angle_deg"])],
-            initial_pressures=[(p["initial_pressure_1_pa"] or None,
-                                p["initial_pressure_2_pa"] or None)])
+            seed=p.seed, initial_angles=[math.radians(p.initial_angle_deg)],
+            initial_pressures=[(p.initial_pressure_1_pa or None,
+                                p.initial_pressure_2_pa or None)])
         self.profile, self.friction = profile, profile.friction.enabled
-        self.joint_name = self.hardware_id = p["joint_name"]
+        self.joint_name = self.hardware_id = p.joint_name
         return f"'{profile.name}'"
 
     def activate(self) -> None:

@@ -31,10 +31,10 @@ class RobotPlantNode(PlantNode):
     def __init__(self) -> None:
         super().__init__("robot_plant", robot_plant_parameters())
 
-    def _build_simulator(self, p: dict, noise: NoiseLevels) -> str:
-        robot = load_robot(p["robot"])
-        self.sim = Plant(robot, dt=self.dt, noise=noise, seed=p["seed"],
-                              friction=p["friction"])
+    def _build_simulator(self, p, noise: NoiseLevels) -> str:
+        robot = load_robot(p.robot)
+        self.sim = Plant(robot, dt=self.dt, noise=noise, seed=p.seed,
+                              friction=p.friction)
         self.robot, self.hardware_id = robot, robot.name
         self.friction = any(joint.profile.friction.enabled for joint in self.sim.joints)
         self.names = robot.joint_names
