@@ -91,7 +91,9 @@ TRIAL_RESULT = MessageFormat("pneumatic_joint_msgs/msg/TrialResult", {
 RUN_EVENT = MessageFormat("pneumatic_joint_msgs/msg/RunEvent", {
     "header": "header", "source": "integer", "event": "string", "trajectory_id": "string",
     "repetitions": "integer", "samples": "integer", "tracked_samples": "integer",
-    "sample_period": "number", "learning": "boolean", "message": "string", "mac": "bytes"})
+    "sample_period": "number", "learning": "boolean", "message": "string", "kp": "number[]",
+    "ki": "number[]", "kd": "number[]", "pressure_gain": "number[]", "torque_limit": "number[]",
+    "pressure_margin": "number[]", "integral_deadband": "number[]", "mac": "bytes"})
 FEEDFORWARD_TABLE = MessageFormat("pneumatic_joint_msgs/msg/FeedforwardTable", {
     "header": "header", "trajectory_id": "string", "trial": "integer", "sample_period": "number",
     "delay": "integer", "law": "string", "convergence_bound": "number", "torque": "number[]",

@@ -329,15 +329,17 @@ def resident_sizes(stack: JointStack, client: StackClient, request: RunTrajector
 def run_stack(config: ExperimentConfig, log_dir: Path, on_trial=None, namespace=None,
               table_dir: Path | None = None, bag: Path | None = None,
               bag_topics: list[str] | None = None, timeout: float = 3600.0,
-              live_view: bool = False) -> tuple[str, list[dict]]:
+              live_view: bool = False,
+              controller_params: dict | None = None) -> tuple[str, list[dict]]:
     """Start a stack, run ``config`` through the service, stop the stack; (id, trials).
 
-    With ``live_view`` the stack has the Foxglove bridge.
+    With ``live_view`` the stack has the Foxglove bridge; ``controller_params`` are further
+    controller parameters (they win).
     """
     context = rclpy.Context()
     rclpy.init(context=context)
     stack = JointStack(config, log_dir, namespace, table_dir, bag, bag_topics=bag_topics,
-                       live_view=live_view)
+                       controller_params=controller_params, live_view=live_view)
     client = StackClient(context, namespace or "", robot=config.robot is not None,
                          key_file=stack.key_file)
     try:

@@ -37,6 +37,8 @@ from pneumatic_joint_bringup.report.figures import (
 from pneumatic_joint_bringup.report.json_reader import load_trials_from_json
 from pneumatic_joint_bringup.report.markdown import _number, markdown_table, write_report
 from pneumatic_joint_bringup.report.trials import DEFAULT_SAMPLE_PERIOD, Trial, convergence_summary
+from pneumatic_joint_control.gain_values import gain_values
+from pneumatic_joint_control.joint_controller import ControllerGains
 from pneumatic_joint_ilc.law_config import DEFAULT_LAW
 from pneumatic_joint_msgs.msg import FeedforwardTable, RunEvent, TrialResult, TrialSample
 from pneumatic_joint_recorder.bag_writer import Rosbag2McapWriter, qos_profile_dict
@@ -51,6 +53,9 @@ TYPES = {"trial_sample": "pneumatic_joint_msgs/msg/TrialSample",
          "run_event": "pneumatic_joint_msgs/msg/RunEvent",
          "feedforward_table": "pneumatic_joint_msgs/msg/FeedforwardTable"}
 SRC = Path(__file__).resolve().parents[2] / "pneumatic_joint_bringup"
+#: The gains of a run event, as a controller of one joint fills them (rosbags cannot read a
+#: float64[] without values: it pads it as if it had some).
+GAINS = {name: [value] for name, value in gain_values(ControllerGains()).items()}
 #: The columns of report.md's table of trials, as its readers expect them.
 TABLE_HEADER = ("trial", "e_max_deg", "e_rms_deg", "start_error_deg", "complete", "table")
 
@@ -98,7 +103,7 @@ class BagBuilder:
     def event(self, trajectory_id: str, sample_period: float = DT) -> None:
         self.put("run_event", RunEvent(event="started", trajectory_id=trajectory_id,
                                        repetitions=TRIALS, samples=N,
-                                       sample_period=sample_period, learning=True))
+                                       sample_period=sample_period, learning=True, **GAINS))
 
     def table(self, trajectory_id: str, trial: int, sample_period: float = DT) -> None:
         self.put("feedforward_table", FeedforwardTable(
@@ -278,7 +283,8 @@ def test_a_second_controllers_messages_are_left_out_of_the_run(tmp_path):
         builder.put("trial_sample", TrialSample(source=7, trial=j, k=0, trajectory_id="traj-a",
                                                 error=9.0))
         builder.trial(trial_spec(j))
-    builder.put("run_event", RunEvent(source=7, event="aborted", trajectory_id="traj-a"))
+    builder.put("run_event", RunEvent(source=7, event="aborted", trajectory_id="traj-a",
+                                      **GAINS))
     builder.close()
     data = load_trials_from_bag(tmp_path / "two")
     expected = [trial_spec(j) for j in (1, 2)]

@@ -1,7 +1,8 @@
 # The controller gains as parameters, in generate_parameter_library's schema
 # (pneumatic_joint_runtime.parameter_schema): a group that the controller and the ILC (its
-# model of the loop) both declare, so that either a gains file or these parameters describe the
-# loop to both. The gains' defaults are the built-in gains, ControllerGains of
+# model of the loop until a run's start event carries the gains the controller runs with) both
+# declare, so that either a gains file or these parameters describe the loop to both. The
+# gains' defaults are the built-in gains, ControllerGains of
 # pneumatic_joint_control.joint_controller: pneumatic_joint_control.gain_parameters supplies
 # them.
 controller_gains:

@@ -45,7 +45,8 @@ import rclpy
 from std_srvs.srv import Trigger
 
 from pneumatic_joint_control.controller_parameters import controller_parameters
-from pneumatic_joint_control.gain_parameters import GAIN_NAMES, node_gains
+from pneumatic_joint_control.gain_parameters import node_gains
+from pneumatic_joint_control.gain_values import GAIN_NAMES, gain_values
 from pneumatic_joint_control.joint_controller import GainsError, JointController, Measurement
 from pneumatic_joint_control.run_action import RunAction
 from pneumatic_joint_control.sequencer import Phase, StepOutput, TrialSequencer
@@ -165,9 +166,13 @@ class ControllerNode(ManagedNode):
                                f"{p.rate_hz:.0f} Hz")
 
     def _build_sequencer(self, p) -> str:
-        """Build ``sequencer`` and ``hardware_id``; say what is controlled, with the gains."""
+        """Build ``sequencer`` and ``hardware_id``; say what is controlled, with the gains.
+
+        Sets ``joint_gains`` too: the gains every joint runs with (the run events carry them).
+        """
         self.profile = load_profile(p.profile)
         gains = node_gains(self, self.schema, p.gains_file, self.profile.name)
+        self.joint_gains = [gains]
         self.joint_name = self.hardware_id = p.joint_name
         # Lockstep never passes a sample (one step per state): only realtime catches up.
         self.sequencer = TrialSequencer(
@@ -476,6 +481,9 @@ class ControllerNode(ManagedNode):
                        repetitions=self.sequencer.repetitions, samples=traj.samples,
                        tracked_samples=traj.tracked, sample_period=self.dt,
                        learning=self.sequencer.learning, message=message)
+        values = [gain_values(gains) for gains in self.joint_gains]
+        for name in GAIN_NAMES:
+            setattr(msg, name, [joint[name] for joint in values])
         msg.header.stamp = self.get_clock().now().to_msg()
         self.event_pub.publish(msg)
         if event != RunEvent.STARTED and self.run_action is not None:

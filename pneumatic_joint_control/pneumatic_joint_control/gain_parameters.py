@@ -1,18 +1,19 @@
 """The controller gains as ROS parameters, shared by the controller and the ILC.
 
 Both nodes declare the group ``controller_gains`` (``params/gains_parameters.yaml``): the
-controller runs its loop with these gains, the ILC models that loop with them. Their defaults
-are the built-in gains (``ControllerGains``), supplied here. ``torque_limit`` None (automatic)
-is 0.0 as a parameter. When ``gains_file`` is set, its gains for the node's joint profile
-replace the gain parameters' values (:func:`file_gain_values`).
+controller runs its loop with these gains; the ILC models that loop with them until a run's
+start event carries the gains the controller runs with (``pneumatic_joint_ilc.run_loop``).
+Their defaults are the built-in gains (``ControllerGains``), supplied here, as values
+(``gain_values``: ``torque_limit`` None, automatic, is 0.0). When ``gains_file`` is set, its
+gains for the node's joint profile replace the gain parameters' values
+(:func:`file_gain_values`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
-from dataclasses import fields
 from functools import cache
 
+from pneumatic_joint_control.gain_values import GAIN_NAMES, gain_values, gains_of
 from pneumatic_joint_control.joint_controller import ControllerGains, GainsError, load_gains
 from pneumatic_joint_runtime.package_files import resolve_path
 from pneumatic_joint_runtime.parameter_schema import ParameterSchema, package_schema
@@ -20,30 +21,6 @@ from pneumatic_joint_runtime.ros_parameters import declare_parameters
 
 #: The parameter that names a gains file.
 GAINS_FILE = "gains_file"
-#: The gain parameters: the fields of ControllerGains.
-GAIN_NAMES = tuple(f.name for f in fields(ControllerGains))
-#: The value of the ``torque_limit`` parameter that stands for None (automatic).
-AUTOMATIC_TORQUE_LIMIT = 0.0
-
-
-def gain_values(gains: ControllerGains) -> dict[str, float]:
-    """``gains`` as the values of the gain parameters, by name."""
-    values = {name: getattr(gains, name) for name in GAIN_NAMES}
-    if values["torque_limit"] is None:
-        values["torque_limit"] = AUTOMATIC_TORQUE_LIMIT
-    return {name: float(value) for name, value in values.items()}
-
-
-def gains_of(values: Mapping[str, float]) -> ControllerGains:
-    """The gains that the gain parameters' ``values`` (by name) describe.
-
-    Raises:
-        GainsError: an invalid value (a non-finite gain).
-    """
-    gains = {name: values[name] for name in GAIN_NAMES}
-    if gains["torque_limit"] == AUTOMATIC_TORQUE_LIMIT:
-        gains["torque_limit"] = None
-    return ControllerGains(**gains)
 
 
 def file_gain_values(gains_file: str, profile_name: str) -> dict[str, float] | None:

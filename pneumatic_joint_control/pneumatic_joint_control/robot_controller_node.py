@@ -56,13 +56,13 @@ class RobotControllerNode(ControllerNode):
         self.robot = robot = load_robot(p.robot)
         self.hardware_id, self.names = robot.name, robot.joint_names
         catch_up = p.catch_up_limit if self.mode == "realtime" else 0
+        self.joint_gains = [profile_gains(p.gains_file, joint.profile.name)
+                            for joint in robot.joints]
         self.sequencer = RobotSequencer([
-            TrialSequencer(JointController(joint.profile,
-                                           profile_gains(p.gains_file, joint.profile.name),
-                                           self.dt),
+            TrialSequencer(JointController(joint.profile, gains, self.dt),
                            self.dt, rest_time=p.rest_time, catch_up_limit=catch_up,
                            return_hold=p.return_hold)
-            for joint in robot.joints])
+            for joint, gains in zip(robot.joints, self.joint_gains, strict=True)])
         self._zeros = [0.0] * len(robot.joints)
         return f"'{robot.name}' ({len(robot.joints)} joints: {', '.join(self.names)})"
 

@@ -4,8 +4,15 @@ Subscribes ``run_event`` (RunEvent), ``trial_sample`` (TrialSample) and ``trial_
 (TrialResult); publishes ``feedforward_table`` (FeedforwardTable, reliable + transient local)
 and ``/diagnostics`` (the learning, the table store).
 Service ``forget_table`` (ForgetTable) drops one trajectory's table and history. Parameters:
-``ilc_parameters`` (docs/parameters.md): the controller's gains (the loop it learns with) and
-the law's, which may change at run time (the law is rebuilt, or the change refused).
+``ilc_parameters`` (docs/parameters.md): the controller's gains (the loop it models until a
+run says which it is) and the law's, which may change at run time (the law is rebuilt, or the
+change refused).
+
+The loop a run is learned with is the controller's: its "started" event carries the gains it
+runs with (``run_loop``). Gains other than the modelled ones rebuild the laws on their loop
+(warned about); a run whose gains cannot be read, or on whose loop the law does not converge,
+is not learned from (every trial answered with a zero table, the reason logged; the tables
+learned so far are kept).
 
 Per trial j of a run with learning on: the samples are assembled by k (gaps, duplicates and
 out-of-order samples are detected); a complete trial gives the table of trial j+1,
@@ -46,6 +53,7 @@ from pneumatic_joint_ilc.convergence import ConvergenceError
 from pneumatic_joint_ilc.ilc_parameters import LAW_PARAMETERS, ilc_parameters
 from pneumatic_joint_ilc.learner import IterativeLearner, build_learning
 from pneumatic_joint_ilc.learning import Assembler, Learner
+from pneumatic_joint_ilc.run_loop import differing_gains, run_gains
 from pneumatic_joint_ilc.table_store import TableStore, TableStoreError
 from pneumatic_joint_msgs.msg import FeedforwardTable, RunEvent, TrialResult, TrialSample
 from pneumatic_joint_msgs.srv import ForgetTable
@@ -128,20 +136,23 @@ class IlcNode(ManagedNode):
         self._last_trial: tuple[int, float, str | None] | None = None  # trial, e_max, not why
         self._not_learned = 0  # trials of this run not learned from
         self._first_e_max: float | None = None  # of the run's first trial learned from
+        self._refusal: str | None = None  # why the run in progress is not learned from
         diagnostics = Diagnostics(self, self.hardware_id)
         diagnostics.add("learning", self._learning_status)
         diagnostics.add("membership", self.membership.status)
         self.learner = learner
 
     def _build_learner(self, p, table_dir: Path) -> Learner:
-        """The learner of the node's joint, its tables loaded from ``table_dir``."""
+        """The learner of the node's joint, its tables loaded from ``table_dir``.
+
+        Sets ``profiles`` and ``loop_gains`` too: every joint's profile and the gains of the
+        loop its law models (the declared ones, until a run's start event carries others).
+        """
         self.profile = load_profile(p.profile)
         self.hardware_id = p.joint_name
-        self.gains = node_gains(self, self.schema, p.gains_file, self.profile.name)
-        law, bound, note = self._build_law(
-            {name: self.get_parameter(name).value for name in LAW_PARAMETERS})
-        if note is not None:
-            self.get_logger().warning(note)
+        self.profiles = [self.profile]
+        self.loop_gains = [node_gains(self, self.schema, p.gains_file, self.profile.name)]
+        (law, bound), = self._build_laws(self._law_values())
         learner = Learner([IterativeLearner(
             law, bound, self.dt, TableStore(table_dir),
             disturbance_ratio=p.disturbance_ratio, disturbance_limit=p.disturbance_limit)])
@@ -178,10 +189,10 @@ class IlcNode(ManagedNode):
         self.learner = None
 
     # --- the law -----------------------------------------------------------------------------
-    def _build_law(self, values: dict):
-        params = {k: v for k, v in values.items() if k in LAW_PARAMETERS and k != "law"}
-        return build_learning(self.profile, self.gains, self.dt, values["law"], params,
-                              self.learning_file)
+    def _law_values(self) -> dict:
+        """The law parameters' values, by name."""
+        params = self.param_listener.params
+        return {name: getattr(params, name) for name in LAW_PARAMETERS}
 
     def _on_set_law_parameters(self, changes: dict) -> str | None:
         """Rebuild the law with the changed law parameters of a valid set at run time.
@@ -194,26 +205,57 @@ class IlcNode(ManagedNode):
         changed = {name: value for name, value in changes.items() if name in LAW_PARAMETERS}
         if not changed or self.learner is None:
             return None
-        values = {name: self.get_parameter(name).value for name in LAW_PARAMETERS}
-        values.update(changed)
         try:
-            laws = self._build_laws(values)
+            laws = self._build_laws({**self._law_values(), **changed})
         except (ConvergenceError, ValueError) as exc:
             return str(exc)
         with self._lock:
-            for learner, (law, bound) in zip(self.learner.joints, laws, strict=True):
-                learner.set_law(law, bound)
+            self.learner.set_laws(laws)
         law = laws[0][0]
         self.get_logger().info(f"law now {law.name}, delay {law.delay}, bound "
                                f"{max(bound for _, bound in laws):.6f}")
         return None
 
-    def _build_laws(self, values: dict) -> list[tuple]:
-        """Every joint's (law, bound) for the law parameters ``values``; notes are logged."""
-        law, bound, note = self._build_law(values)
-        if note is not None:
-            self.get_logger().warning(note)
-        return [(law, bound)]
+    def _build_laws(self, values: dict, gains=None) -> list[tuple]:
+        """Every joint's (law, bound) for the law parameters ``values``; notes are logged.
+
+        Each joint's law models the loop of its ``gains`` (default: ``loop_gains``).
+        """
+        params = {k: v for k, v in values.items() if k in LAW_PARAMETERS and k != "law"}
+        laws = []
+        for i, (profile, joint_gains) in enumerate(zip(
+                self.profiles, self.loop_gains if gains is None else gains, strict=True)):
+            law, bound, note = build_learning(profile, joint_gains, self.dt, values["law"],
+                                              params, self.learning_file)
+            if note is not None:
+                self.get_logger().warning(f"{self._joint_label(i)}{note}")
+            laws.append((law, bound))
+        return laws
+
+    def _take_run_loop(self, msg: RunEvent) -> str | None:
+        """Model the loop of the gains a run's start ``msg`` carries; why not, or None.
+
+        Other gains than the modelled ones rebuild every joint's law on their loop; when that
+        fails (the law does not converge there) the model stays as it was (lock held).
+        """
+        try:
+            gains = run_gains(msg, len(self.learner.joints))
+        except GainsError as exc:
+            return f"its gains cannot be used: {exc}"
+        differing = differing_gains(gains, self.loop_gains)
+        if not differing:
+            return None
+        try:
+            laws = self._build_laws(self._law_values(), gains)
+        except (ConvergenceError, ValueError) as exc:
+            return f"the law cannot learn on the loop of its gains: {exc}"
+        self.learner.set_laws(laws)
+        self.loop_gains = gains
+        self.get_logger().warning(
+            f"the run's gains differ from the modelled ones in {', '.join(differing)}: the "
+            "loop model takes the controller's (convergence bound "
+            f"{max(bound for _, bound in laws):.6f})")
+        return None
 
     # --- runs and trials ---------------------------------------------------------------------
     def _on_run_event(self, msg: RunEvent) -> None:
@@ -244,8 +286,14 @@ class IlcNode(ManagedNode):
         self._pending_result = None
         if not msg.learning:
             return
-        self.learner.new_run(msg.trajectory_id)
         self._last_trial, self._not_learned, self._first_e_max = None, 0, None
+        self._refusal = self._take_run_loop(msg)
+        if self._refusal is not None:
+            self.get_logger().error(f"run of {msg.trajectory_id} not learned from: "
+                                    f"{self._refusal}")
+            self._publish(msg.trajectory_id, 1, self._zero_tables(msg.samples))
+            return
+        self.learner.new_run(msg.trajectory_id)
         record = self.learner.tables.get(msg.trajectory_id)
         if record is not None:
             self.get_logger().info(f"continuing the learned table of {msg.trajectory_id} "
@@ -343,11 +391,23 @@ class IlcNode(ManagedNode):
                 # before the samples that were queued meanwhile.
                 self._grace_over = True
 
+    def _zero_tables(self, samples: int) -> list[np.ndarray]:
+        """Every joint's zero table: a run not learned from runs without feedforward."""
+        return list(np.zeros((len(self.learner.joints), samples)))
+
     def _finish(self, msg: TrialResult) -> None:
         self._pending_result = None
         records = self.assembler.finish(msg.trial, msg.trajectory_id, msg.expected_samples,
                                         msg.complete, msg.abort_reason)
         self.assembler = self._new_assembler()
+        if self._refusal is not None:  # answered, learned from nothing
+            self._last_trial = (msg.trial, float(np.max(np.atleast_1d(msg.e_max))),
+                                self._refusal)
+            self._not_learned += 1
+            self.get_logger().warning(f"trial {msg.trial} not learned from: {self._refusal}")
+            self._publish(msg.trajectory_id, msg.trial + 1,
+                          self._zero_tables(msg.expected_samples))
+            return
         # The figures of the samples this node received count, not the ones the result says.
         decision = self.learner.decide(
             msg.trajectory_id, msg.trial, records,

@@ -16,6 +16,7 @@ from pathlib import Path
 
 import numpy as np
 
+from pneumatic_joint_ilc.laws import LearningLaw
 from pneumatic_joint_ilc.learner import IterativeLearner
 from pneumatic_joint_ilc.trial_record import TrialAssembler, TrialRecord
 
@@ -139,6 +140,11 @@ class Learner:
         """Every joint's table for trial 1, shape ``(joints, samples)``."""
         return np.stack([learner.first_table(trajectory_id, samples)
                          for learner in self.joints])
+
+    def set_laws(self, laws: Sequence[tuple[LearningLaw, float]]) -> None:
+        """Learn with ``laws`` from now on: every joint's (law, bound), in joint order."""
+        for learner, (law, bound) in zip(self.joints, laws, strict=True):
+            learner.set_law(law, bound)
 
     def new_run(self, trajectory_id: str) -> None:
         for learner in self.joints:

@@ -22,8 +22,8 @@ import numpy as np
 from pneumatic_joint_control.gain_parameters import profile_gains
 from pneumatic_joint_description.robot import load_robot
 from pneumatic_joint_ilc.ilc_node import IlcNode
-from pneumatic_joint_ilc.ilc_parameters import LAW_PARAMETERS, robot_ilc_parameters
-from pneumatic_joint_ilc.learner import IterativeLearner, build_learning
+from pneumatic_joint_ilc.ilc_parameters import robot_ilc_parameters
+from pneumatic_joint_ilc.learner import IterativeLearner
 from pneumatic_joint_ilc.learning import Learner, joint_table_dir
 from pneumatic_joint_ilc.table_store import TableStore
 from pneumatic_joint_msgs.msg import RobotFeedforwardTable, RobotTrialResult, RobotTrialSample
@@ -41,10 +41,10 @@ class RobotIlcNode(IlcNode):
     def _build_learner(self, p, table_dir: Path) -> Learner:
         self.robot = load_robot(p.robot)
         self.hardware_id, self.names = self.robot.name, self.robot.joint_names
-        self.joint_gains = [profile_gains(p.gains_file, joint.profile.name)
-                            for joint in self.robot.joints]
-        laws = self._build_laws({name: self.get_parameter(name).value
-                                 for name in LAW_PARAMETERS})
+        self.profiles = [joint.profile for joint in self.robot.joints]
+        self.loop_gains = [profile_gains(p.gains_file, joint.profile.name)
+                           for joint in self.robot.joints]
+        laws = self._build_laws(self._law_values())
         learner = Learner([
             IterativeLearner(law, bound, self.dt,
                              TableStore(joint_table_dir(table_dir, self.names, joint.name)),
@@ -57,18 +57,6 @@ class RobotIlcNode(IlcNode):
             f"{', '.join(f'{bound:.4f}' for _, bound in laws)}, {len(learner.tables)} "
             f"table(s) from {table_dir}")
         return learner
-
-    def _build_laws(self, values: dict) -> list[tuple]:
-        """Every joint's (law, bound) for the law parameters ``values``; notes are logged."""
-        params = {k: v for k, v in values.items() if k in LAW_PARAMETERS and k != "law"}
-        laws = []
-        for joint, gains in zip(self.robot.joints, self.joint_gains, strict=True):
-            law, bound, note = build_learning(joint.profile, gains, self.dt, values["law"],
-                                              params, self.learning_file)
-            if note is not None:
-                self.get_logger().warning(f"joint {joint.name}: {note}")
-            laws.append((law, bound))
-        return laws
 
     def _result_problem(self, msg: RobotTrialResult) -> str | None:
         if list(msg.name) != self.names or len(msg.e_max) != len(self.names) \

@@ -16,5 +16,14 @@ uint32 tracked_samples     # its first samples that are the requested trajectory
 float64 sample_period      # s
 bool learning              # the run feeds the ILC and applies its tables
 string message             # human-readable detail (reason of a stop or abort)
+# The gains the controller runs the run with (pneumatic_joint_control ControllerGains, SI), one
+# value per joint (a robot's in its order): the ILC models the loop it learns with these.
+float64[] kp               # N m/rad
+float64[] ki               # N m/(rad s)
+float64[] kd               # N m s/rad
+float64[] pressure_gain    # 1/s
+float64[] torque_limit     # N m; 0: automatic
+float64[] pressure_margin  # Pa
+float64[] integral_deadband  # rad
 uint8[16] mac              # MAC of the stack's key over the message's other fields
                            # (pneumatic_joint_runtime.membership); always the last field

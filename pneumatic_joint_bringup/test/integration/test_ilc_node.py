@@ -13,7 +13,7 @@ import pytest
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.offline import run_offline
 from pneumatic_joint_bringup.processes import NodeProcess
-from pneumatic_joint_bringup.stack import run_stack
+from pneumatic_joint_bringup.stack import run_stack, write_gains
 from pneumatic_joint_ilc.table_store import TableRecord, TableStore
 from pneumatic_joint_msgs.srv import ForgetTable
 
@@ -76,6 +76,33 @@ def test_lockstep_learning_equals_offline_and_persists(ros_domain, tmp_path, way
     assert again[0]["e_max_deg"] < lockstep[0]["e_max_deg"]
     stored = json.loads((tables / f"{tid}.json").read_text())
     assert len(stored["history"]) == 4
+
+
+def test_the_ilc_learns_with_the_loop_the_controller_runs(ros_domain, tmp_path, waypoint_file):
+    """The ILC is given the built-in gains, the controller another gains file (the paper-like
+    PD loop): the run's start event carries the controller's gains, and the ILC models their
+    loop (its convergence bound, 0.80 there against 0.68 on the built-in loop), saying so."""
+    trajectory = str(waypoint_file)
+    ilc_loop = ExperimentConfig(mode="lockstep", trajectory=trajectory, trials=2)
+    controller_loop = ExperimentConfig(mode="lockstep", gains={"ki": 0.0},
+                                       gains_file="controller_paper.yaml",
+                                       trajectory=trajectory, trials=2)
+    controller_gains = write_gains(controller_loop, tmp_path)
+    tables = tmp_path / "tables"
+    tid, lockstep = run_stack(ilc_loop, tmp_path / "logs", table_dir=tables, timeout=300,
+                              controller_params={"gains_file": str(controller_gains)})
+    offline = run_offline(ExperimentConfig(gains={"ki": 0.0}, gains_file="controller_paper.yaml",
+                                           trajectory=trajectory, trials=2))
+    declared = run_offline(ExperimentConfig(trajectory=trajectory, trials=1))
+    assert abs(offline["convergence_bound"] - declared["convergence_bound"]) > 0.05
+    for ros, off in zip(lockstep, offline["trials"], strict=True):
+        assert abs(math.radians(ros["e_max_deg"] - off["e_max_deg"])) < 1e-9
+    stored = json.loads((tables / f"{tid}.json").read_text())
+    bounds = [h["convergence_bound"] for h in stored["history"]]
+    assert bounds == pytest.approx([offline["convergence_bound"]] * 2, abs=1e-12)
+    ilc_log = "".join(p.read_text() for p in (tmp_path / "logs").glob("*ilc*"))
+    assert "the run's gains differ from the modelled ones in kd, pressure_gain, " \
+        "integral_deadband: the loop model takes the controller's" in ilc_log, ilc_log[-3000:]
 
 
 # small_moves (stiction at every plateau) in make soak: the default run keeps the suite's

@@ -30,6 +30,8 @@ from std_msgs.msg import Header
 from websockets.sync.client import connect
 
 from pneumatic_joint_bringup.live_view_channels import LIVE_TOPICS
+from pneumatic_joint_control.gain_values import gain_values
+from pneumatic_joint_control.joint_controller import ControllerGains
 from pneumatic_joint_msgs.msg import FeedforwardTable, RunEvent, TrialResult, TrialSample
 from pneumatic_joint_runtime.topic_qos import LATCHED_QOS, STREAM_PUBLISHER_QOS, TRIAL_QOS
 from ros_harness import NodeProcess
@@ -203,7 +205,9 @@ def test_published_messages_arrive_with_their_content(bridge, probe):
             publishers["run_event"].publish(RunEvent(
                 header=header(i), event="started", trajectory_id="0123456789abcdef",
                 repetitions=i, samples=6801, tracked_samples=6801, sample_period=0.001,
-                learning=True, message=f"run {i}"))
+                learning=True, message=f"run {i}", **gains))
+
+        gains = {name: [value] for name, value in gain_values(ControllerGains()).items()}
 
         events = publish_until_received(client, ids[f"{ns}/run_event"], run_event)
         i = events[0]["repetitions"]
@@ -213,7 +217,7 @@ def test_published_messages_arrive_with_their_content(bridge, probe):
                              "trajectory_id": "0123456789abcdef",
                              "repetitions": i, "samples": 6801, "tracked_samples": 6801,
                              "sample_period": 0.001, "learning": True, "message": f"run {i}",
-                             "mac": [0] * 16}
+                             **gains, "mac": [0] * 16}
 
         def table(i: int) -> None:
             publishers["feedforward_table"].publish(FeedforwardTable(
