@@ -38,13 +38,15 @@ from __future__ import annotations
 import math
 import secrets
 import sys
+import time
 
 import numpy as np
 import rclpy
 from std_srvs.srv import Trigger
 
 from pneumatic_joint_control.controller_parameters import controller_parameters
-from pneumatic_joint_control.gain_parameters import GAIN_NAMES, node_gains
+from pneumatic_joint_control.gain_parameters import node_gains
+from pneumatic_joint_control.gain_values import GAIN_NAMES, gain_values
 from pneumatic_joint_control.joint_controller import GainsError, JointController, Measurement
 from pneumatic_joint_control.run_action import RunAction
 from pneumatic_joint_control.sequencer import Phase, StepOutput, TrialSequencer
@@ -54,6 +56,7 @@ from pneumatic_joint_description.bounded_input import shortened
 from pneumatic_joint_description.profile import ProfileError, load_profile
 from pneumatic_joint_msgs.msg import (
     FeedforwardTable,
+    LoopTiming,
     PlantState,
     RunEvent,
     TrialResult,
@@ -61,7 +64,7 @@ from pneumatic_joint_msgs.msg import (
     ValveCommand,
 )
 from pneumatic_joint_msgs.srv import RunTrajectory
-from pneumatic_joint_runtime.diagnostics import OK, WARN, Diagnostics, Status
+from pneumatic_joint_runtime.diagnostics import ERROR, OK, WARN, Diagnostics, Status
 from pneumatic_joint_runtime.lockstep_driver import LockstepControllerDriver
 from pneumatic_joint_runtime.managed_node import ManagedNode
 from pneumatic_joint_runtime.member_topics import StackMembership
@@ -93,8 +96,8 @@ class ControllerNode(ManagedNode):
     def __init__(self, name: str = "controller", schema=None) -> None:
         super().__init__(name)
         self.schema = controller_parameters() if schema is None else schema
-        self.p = declare_parameters(self, self.schema.without(GAIN_NAMES))
-        self.mode = self.p["mode"]
+        self.param_listener = declare_parameters(self, self.schema.without(GAIN_NAMES))
+        self.mode = self.param_listener.params.mode
         # In lockstep the plant owns time and publishes /clock: the node runs on it, unless
         # use_sim_time was given explicitly (rclpy has no public way to ask), which is honoured.
         if self.mode == "lockstep":
@@ -109,8 +112,8 @@ class ControllerNode(ManagedNode):
 
     # --- lifecycle ---------------------------------------------------------------------------
     def configure(self) -> None:
-        p = self.p
-        self.dt = 1.0 / p["rate_hz"]
+        p = self.param_listener.params
+        self.dt = 1.0 / p.rate_hz
         what = self._build_sequencer(p)
         self._outputs: StepOutput | None = None  # of the last update, published after it
         # This controller's id in its commands: the plant follows one source (command_source).
@@ -137,12 +140,12 @@ class ControllerNode(ManagedNode):
             self.driver = LockstepControllerDriver(
                 self, self, self.STATE, self.STATE_TOPIC, self.command_pub, self.dt,
                 lambda: self.get_parameter("plant_timeout").value,
-                lambda: self.get_parameter("table_wait_timeout").value)
+                lambda: self.get_parameter("table_wait_timeout").value, plant_status)
         else:
             self.driver = RealtimeControllerDriver(
                 self, self, self.STATE, self.STATE_TOPIC, self.command_pub, self.dt,
                 lambda: self.get_parameter("watchdog_timeout").value,
-                p["realtime_priority"], p["timing_report_period"])
+                p.realtime_priority, p.timing_report_period, LoopTiming, plant_status)
         self.membership.subscription(self, self.TABLE, self.TABLE_TOPIC, self._on_table,
                                      LATCHED_SUBSCRIPTION_QOS, "feedforward table")
         self.create_service(RunTrajectory, "run_trajectory", self._on_run,
@@ -160,18 +163,22 @@ class ControllerNode(ManagedNode):
         self._duplicates_seen: str | None = None
         steady_timer(self, DUPLICATE_CHECK_PERIOD, self._warn_of_duplicates)
         self.get_logger().info(f"controller for {what} in {self.mode} mode at "
-                               f"{p['rate_hz']:.0f} Hz")
+                               f"{p.rate_hz:.0f} Hz")
 
-    def _build_sequencer(self, p: dict) -> str:
-        """Build ``sequencer`` and ``hardware_id``; say what is controlled, with the gains."""
-        self.profile = load_profile(p["profile"])
-        gains = node_gains(self, self.schema, p["gains_file"], self.profile.name)
-        self.joint_name = self.hardware_id = p["joint_name"]
+    def _build_sequencer(self, p) -> str:
+        """Build ``sequencer`` and ``hardware_id``; say what is controlled, with the gains.
+
+        Sets ``joint_gains`` too: the gains every joint runs with (the run events carry them).
+        """
+        self.profile = load_profile(p.profile)
+        gains = node_gains(self, self.schema, p.gains_file, self.profile.name)
+        self.joint_gains = [gains]
+        self.joint_name = self.hardware_id = p.joint_name
         # Lockstep never passes a sample (one step per state): only realtime catches up.
         self.sequencer = TrialSequencer(
-            JointController(self.profile, gains, self.dt), self.dt, rest_time=p["rest_time"],
-            catch_up_limit=p["catch_up_limit"] if self.mode == "realtime" else 0,
-            return_hold=p["return_hold"])
+            JointController(self.profile, gains, self.dt), self.dt, rest_time=p.rest_time,
+            catch_up_limit=p.catch_up_limit if self.mode == "realtime" else 0,
+            return_hold=p.return_hold)
         return (f"'{self.profile.name}' (kp {gains.kp}, ki {gains.ki}, kd {gains.kd}, k_p "
                 f"{gains.pressure_gain} 1/s)")
 
@@ -474,6 +481,9 @@ class ControllerNode(ManagedNode):
                        repetitions=self.sequencer.repetitions, samples=traj.samples,
                        tracked_samples=traj.tracked, sample_period=self.dt,
                        learning=self.sequencer.learning, message=message)
+        values = [gain_values(gains) for gains in self.joint_gains]
+        for name in GAIN_NAMES:
+            setattr(msg, name, [joint[name] for joint in values])
         msg.header.stamp = self.get_clock().now().to_msg()
         self.event_pub.publish(msg)
         if event != RunEvent.STARTED and self.run_action is not None:
@@ -501,6 +511,21 @@ class ControllerNode(ManagedNode):
             + (f", {r.caught_up} samples played late (caught up)" if r.caught_up else "")
             + (f", {self._late_in_trial} states integrated with a late command"
                if self._late_in_trial else ""))
+
+
+def plant_status(last_state, last_arrival: float | None, timeout: float, idle: bool) -> Status:
+    """The controller's view of the plant: its last state, and how long ago it came.
+
+    WARN before the first state and for a silence longer than ``timeout`` s between runs;
+    ERROR for such a silence in a run.
+    """
+    if last_state is None:
+        return Status(WARN, "no plant state received yet")
+    silent = time.monotonic() - last_arrival
+    values = {"last_step": last_state.step, "silent_s": silent}
+    if silent > timeout:
+        return Status(WARN if idle else ERROR, f"no plant state for {silent:.1f} s", values)
+    return Status(OK, f"plant at step {last_state.step}", values)
 
 
 def _measurement(msg: PlantState) -> Measurement:
