@@ -54,3 +54,5 @@ laws:
   pi_pi_loop: {law: pi, gains_file: controller_pi.yaml}
   # The default law after a fast start (law_config.FAST_START), under the shipped loop.
   feedback_fast: {law: feedback_fast}
+  # The same with its step halved for each repeated rise of e_max (laws.RelaxedLaw).
+  feedback_fast_relaxed: {law: feedback_fast, law_params: {step_relaxation: 0.5}}

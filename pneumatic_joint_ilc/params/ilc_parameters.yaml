@@ -59,8 +59,9 @@ ilc:
   law:
     type: string
     description: >-
-      Learning law: feedback (feedback-error learning), p (the paper's P-type), pd or
-      norm_optimal.
+      Learning law: feedback (feedback-error learning), feedback_fast (two first updates of a
+      new table at γ = 1, then feedback), p (the paper's P-type), pi (P-type plus the loop's
+      integrator transfer; needs ki > 0), pd or norm_optimal.
   gain:
     type: double
     description: >-
@@ -97,6 +98,15 @@ ilc:
       the law's default.
     validation:
       bounds<>: [0, 8]
+  step_relaxation:
+    type: double
+    description: >-
+      Factor of the learning step for each rise of a trial's e_max above 1.1 x the previous
+      trial's, the first rise of a table not counted (hunting at breakaways); the step stays
+      >= 0.25 of the law's; 1: the law's own step always; 0: the joint's tuning or the
+      default (1).
+    validation:
+      bounds<>: [0.0, 1.0]
   forgetting:
     type: double
     description: >-

@@ -20,6 +20,7 @@ from .laws import (
     PDTypeLaw,
     PITypeLaw,
     PTypeLaw,
+    RelaxedLaw,
 )
 from .models import ClosedLoopModel
 from .q_filters import ButterworthQ, GaussianQ, IdentityQ, QFilter
@@ -55,13 +56,15 @@ FAST_START = {"gain": 1.0, "q_cutoff_hz": 7.0, "trials": 2}
 DEFAULT_LAW = "feedback"
 #: Parameters every law takes, with their defaults.
 COMMON_DEFAULTS: dict[str, object] = {"q_filter": "gaussian", "q_order": 2,
-                                      "torque_limit": math.inf, "forgetting": 0.0}
+                                      "torque_limit": math.inf, "forgetting": 0.0,
+                                      "step_relaxation": 1.0}
 #: The value of each law parameter that means "not set: use the joint's tuning, else the law's
 #: default". A ROS parameter cannot be absent, so the ILC node declares its law parameters with
 #: these values (and their types, which the experiment matches).
 UNSET: dict[str, object] = {"gain": 0.0, "derivative_gain": 0.0, "delay": -1, "forgetting": -1.0,
                             "q_cutoff_hz": 0.0, "error_weight": 0.0, "input_weight": 0.0,
-                            "iterations": 0, "q_filter": "", "q_order": 0}
+                            "iterations": 0, "q_filter": "", "q_order": 0,
+                            "step_relaxation": 0.0}
 #: Every parameter name ``make_law`` takes.
 PARAMETER_NAMES = frozenset(UNSET) | frozenset(COMMON_DEFAULTS)
 
@@ -94,7 +97,9 @@ def make_law(name: str, params: Mapping[str, object], model: ClosedLoopModel | N
     - ``error_weight``, ``input_weight``, ``iterations``: the norm-optimal law's weight_e
       (1/rad²), weight_du (1/(N m)²) and CG iteration limit;
     - ``torque_limit``: table saturation, N m (or the ``torque_limit`` argument);
-    - ``forgetting``: α of Q((1 - α) u + L e), 0 <= α < 1.
+    - ``forgetting``: α of Q((1 - α) u + L e), 0 <= α < 1;
+    - ``step_relaxation``: the factor of the step for each repeated rise of the error
+      (``RelaxedLaw``), 0 < value <= 1; 1: the law's own step always.
 
     A value of None or its ``UNSET`` value (0, -1 for the delay, "" for the filter) selects
     the joint's ``tuning``, else the law's default (``LAW_DEFAULTS``). Parameters that the
@@ -136,6 +141,16 @@ def make_law(name: str, params: Mapping[str, object], model: ClosedLoopModel | N
     limit = check_number("torque_limit", p["torque_limit"], 0.0, strict=True, allow_inf=True)
     q = _make_q(p["q_filter"], check_number("q_cutoff_hz", p["q_cutoff_hz"], 0.0, strict=True),
                 p["q_order"], dt)
+    relaxation = check_number("step_relaxation", p["step_relaxation"], 0.0, strict=True)
+    if not relaxation <= 1.0:
+        raise ValueError(f"step_relaxation must be in (0, 1], got {relaxation!r}")
+    law = _law_of(name, p, model, dt, q, limit)
+    return law if relaxation == 1.0 else RelaxedLaw(law, relaxation)
+
+
+def _law_of(name: str, p: Mapping[str, object], model: ClosedLoopModel | None, dt: float,
+            q: QFilter, limit: float) -> LearningLaw:
+    """The law ``name`` of the layered parameters ``p`` (``make_law``), not relaxed."""
     forgetting = p["forgetting"]
     if name == "p":
         return PTypeLaw(check_number("gain", p["gain"], 0.0, strict=True),

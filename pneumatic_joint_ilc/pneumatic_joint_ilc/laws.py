@@ -13,8 +13,10 @@ into a spike.
 
 from __future__ import annotations
 
+import itertools
 import math
 from abc import ABC, abstractmethod
+from collections.abc import Sequence
 
 import numpy as np
 from scipy import fft
@@ -51,7 +53,7 @@ class LearningLaw(ABC):
                                          allow_inf=True)
 
     def update(self, u: np.ndarray, e: np.ndarray, feedback: np.ndarray | None = None,
-               trials_learned: int = 0) -> np.ndarray:
+               trials_learned: int = 0, e_max_history: Sequence[float] = ()) -> np.ndarray:
         """Next table u_{j+1} from the applied table and the error of trial j.
 
         Args:
@@ -62,6 +64,8 @@ class LearningLaw(ABC):
                 only the feedback-error law uses it (and requires it).
             trials_learned: How many trials the table u_j has been learned from (0: a new
                 table); only a law with a schedule (``FastStartLaw``) uses it.
+            e_max_history: e_max (rad) of every trial the table has been learned from, trial
+                j last; only a law that reacts to the measured errors (``RelaxedLaw``) uses it.
 
         Returns:
             u_{j+1}, shape (N,), N m, clipped to ±torque_limit.
@@ -305,7 +309,27 @@ class FeedbackErrorLaw(LearningLaw):
         return self.gain * c * np.exp(1j * omega * self.delay)
 
 
-class FastStartLaw(LearningLaw):
+class _ComposedLaw(LearningLaw):
+    """A law made of another one, ``inner``: its linear step and learning operator are inner's.
+
+    For ``FastStartLaw`` inner is the steady law (the one a table converges under), for
+    ``RelaxedLaw`` the relaxed law at its full step.
+    """
+
+    def __init__(self, name: str, inner: LearningLaw) -> None:
+        super().__init__(inner.delay, inner.q, inner.torque_limit, inner.forgetting)
+        self.name = name
+        self.inner = inner
+
+    def linear_update(self, u: np.ndarray, e: np.ndarray,
+                      feedback: np.ndarray | None) -> np.ndarray:
+        return self.inner.linear_update(u, e, feedback)
+
+    def _learning_response(self, omega: np.ndarray) -> np.ndarray:
+        return self.inner._learning_response(omega)
+
+
+class FastStartLaw(_ComposedLaw):
     """A fast law for a new table's first trials, then a steady one.
 
     The first ``start_trials`` updates of a table (``update``'s ``trials_learned``) are the
@@ -324,8 +348,7 @@ class FastStartLaw(LearningLaw):
 
     def __init__(self, name: str, start: LearningLaw, steady: LearningLaw,
                  start_trials: int) -> None:
-        super().__init__(steady.delay, steady.q, steady.torque_limit, steady.forgetting)
-        self.name = name
+        super().__init__(name, steady)
         self.start = start
         self.steady = steady
         self.start_trials = check_int("start_trials", start_trials, 1)
@@ -335,21 +358,71 @@ class FastStartLaw(LearningLaw):
                 f"steady={self.steady!r})")
 
     def update(self, u: np.ndarray, e: np.ndarray, feedback: np.ndarray | None = None,
-               trials_learned: int = 0) -> np.ndarray:
+               trials_learned: int = 0, e_max_history: Sequence[float] = ()) -> np.ndarray:
         law = self.start if trials_learned < self.start_trials else self.steady
         return law.update(u, e, feedback)
-
-    def linear_update(self, u: np.ndarray, e: np.ndarray,
-                      feedback: np.ndarray | None) -> np.ndarray:
-        """The steady law's step: the one a table converges under."""
-        return self.steady.linear_update(u, e, feedback)
-
-    def _learning_response(self, omega: np.ndarray) -> np.ndarray:
-        return self.steady._learning_response(omega)
 
     def convergence_factor(self, model: ClosedLoopModel, omega: np.ndarray) -> np.ndarray:
         return np.maximum(self.start.convergence_factor(model, omega),
                           self.steady.convergence_factor(model, omega))
+
+
+#: A trial's e_max above this multiple of the previous trial's is a rise (``RelaxedLaw``).
+RISE_RATIO = 1.1
+#: Rises of a table's history that ``RelaxedLaw`` does not count: one rise is how a steady law
+#: takes over from a fast start on plateaus static friction holds; hunting rises again and again.
+FREE_RISES = 1
+#: The smallest step ``RelaxedLaw`` takes, as a fraction of its law's.
+MIN_STEP = 0.25
+
+
+class RelaxedLaw(_ComposedLaw):
+    """A law whose step shrinks each time the measured error rises again (hunting).
+
+    u_{j+1} = u_j + s_j (law(u_j, e_j) - u_j),   s_j = max(MIN_STEP, relaxation^r_j),
+
+    r_j the trials of the table's history whose e_max exceeded RISE_RATIO times the previous
+    trial's, less FREE_RISES. Stiction makes the response to a table change depend on where
+    a breakaway falls, so a step that the linear model says contracts can overshoot a
+    breakaway and the next one undershoot it: the error rises every second trial. A smaller
+    step takes the table to the breakaway without jumping across it. The steps already taken
+    are kept; s never grows back, so a table whose plant changed learns on at the small step.
+
+    Per frequency the step maps the table's error z -> (1 - s) + s z, z the law's factor: its
+    magnitude is at most 1 - s (1 - |z|), which for s in [MIN_STEP, 1] is largest at
+    s = MIN_STEP. The bound is thus below 1 exactly where the law's is.
+
+    Args:
+        law: The law whose step is relaxed (its delay, Q and torque limit are this law's).
+        relaxation: The factor of each counted rise, 0 < relaxation <= 1.
+    """
+
+    def __init__(self, law: LearningLaw, relaxation: float) -> None:
+        super().__init__(law.name, law)
+        self.relaxation = check_number("relaxation", relaxation, 0.0, strict=True)
+        if not self.relaxation <= 1.0:
+            raise ValueError(f"relaxation must be in (0, 1], got {relaxation!r}")
+
+    def __repr__(self) -> str:
+        return f"RelaxedLaw({self.inner!r}, relaxation={self.relaxation:g})"
+
+    def step_fraction(self, e_max_history: Sequence[float]) -> float:
+        """The step's fraction s for the e_max (any unit) of the trials learned, oldest first."""
+        history = [float(x) for x in e_max_history]
+        rises = sum(1 for before, after in itertools.pairwise(history)
+                    if after > RISE_RATIO * before)
+        return max(MIN_STEP, self.relaxation ** max(0, rises - FREE_RISES))
+
+    def update(self, u: np.ndarray, e: np.ndarray, feedback: np.ndarray | None = None,
+               trials_learned: int = 0, e_max_history: Sequence[float] = ()) -> np.ndarray:
+        # Both tables lie within the torque limit, so does every point between them.
+        step = self.step_fraction(e_max_history)
+        full = self.inner.update(u, e, feedback, trials_learned, e_max_history)
+        return full if step == 1.0 else (1.0 - step) * np.asarray(u, dtype=float) + step * full
+
+    def convergence_factor(self, model: ClosedLoopModel, omega: np.ndarray) -> np.ndarray:
+        factor = self.inner.convergence_factor(model, omega)
+        return np.maximum(factor, 1.0 - MIN_STEP * (1.0 - factor))
 
 
 class NormOptimalLaw(LearningLaw):

@@ -157,9 +157,10 @@ class IterativeLearner:
         if previous is not None and len(previous.torque) != len(u):
             raise ValueError(f"a trial of {len(u)} samples for trajectory {trajectory_id}, "
                              f"whose table has {len(previous.torque)}: not learned from")
-        torque = self.law.update(u, e, feedback,
-                                 trials_learned=len(previous.history) if previous else 0)
-        history = [*(previous.history if previous is not None else []), {
+        history = previous.history if previous is not None else []
+        torque = self.law.update(u, e, feedback, trials_learned=len(history),
+                                 e_max_history=[*(h["e_max"] for h in history), e_max])
+        history = [*history, {
             "trial": int(trial), "e_max": float(e_max), "e_rms": float(e_rms),
             "convergence_bound": float(self.bound)}]
         record = TableRecord(trajectory_id=trajectory_id, trial=int(trial) + 1,

@@ -23,7 +23,13 @@ from pneumatic_joint_ilc.convergence import (
     spectral_radius_estimate,
 )
 from pneumatic_joint_ilc.law_config import LAW_DEFAULTS, make_law
-from pneumatic_joint_ilc.laws import NormOptimalLaw, PDTypeLaw, PTypeLaw
+from pneumatic_joint_ilc.laws import (
+    MIN_STEP,
+    NormOptimalLaw,
+    PDTypeLaw,
+    PTypeLaw,
+    RelaxedLaw,
+)
 from pneumatic_joint_ilc.models import ClosedLoopModel
 from pneumatic_joint_ilc.q_filters import IdentityQ
 
@@ -389,3 +395,57 @@ def test_fast_start_takes_most_of_the_error_out_in_two_updates():
         rms[name] = errors[2] / errors[0]
     assert rms["feedback_fast"] <= 0.05
     assert rms["feedback"] >= 0.2
+
+
+def test_relaxed_step_counts_the_repeated_rises_of_e_max():
+    law = RelaxedLaw(PTypeLaw(gain=1.0, delay=0), relaxation=0.5)
+    assert law.step_fraction([]) == law.step_fraction([1.0]) == 1.0
+    assert law.step_fraction([1.0, 1.2]) == 1.0  # the first rise is not counted
+    assert law.step_fraction([1.0, 1.2, 1.0, 1.3]) == 0.5
+    assert law.step_fraction([1.0, 1.05, 1.1, 1.15, 1.2]) == 1.0  # within 1.1 x: no rise
+    assert law.step_fraction([1.0, 2.0, 1.0, 2.0, 1.0, 2.0, 1.0, 2.0]) == MIN_STEP
+    rng = np.random.default_rng(3)
+    u, e = rng.standard_normal(200), rng.standard_normal(200)
+    full = law.inner.update(u, e)
+    np.testing.assert_allclose(law.update(u, e, e_max_history=[1.0, 2.0, 1.0, 2.0]),
+                               u + 0.5 * (full - u))
+    np.testing.assert_array_equal(law.update(u, e, e_max_history=[1.0, 0.5]), full)
+
+
+def test_relaxed_step_stops_the_hunting_of_an_overestimated_gain():
+    """A plant whose gain is 2.6 x what the law is tuned for: every full step multiplies the
+    error by 1 - 2.6 = -1.6, so e_max rises every trial. Relaxed, the first rise is taken at the
+    full step, from the second on at s = 0.5: 1 - 0.5 x 2.6 = -0.3, and the error falls with no
+    rise after it."""
+    n, plant_gain = 400, 2.6
+    d = np.sin(np.linspace(0.0, 3.0 * np.pi, n))
+
+    def run(law):
+        u, e_max = np.zeros(n), []
+        for learned in range(20):
+            e = d - plant_gain * u
+            e_max.append(float(np.max(np.abs(e))))
+            u = law.update(u, e, trials_learned=learned, e_max_history=e_max)
+        return np.array(e_max)
+
+    plain = run(PTypeLaw(gain=1.0, delay=0))
+    relaxed = run(RelaxedLaw(PTypeLaw(gain=1.0, delay=0), relaxation=0.5))
+    np.testing.assert_allclose(plain[1:] / plain[:-1], 1.6)
+    np.testing.assert_allclose(relaxed[1:3] / relaxed[:2], 1.6)
+    np.testing.assert_allclose(relaxed[3:] / relaxed[2:-1], 0.3)
+
+
+def test_relaxed_bound_is_below_one_where_the_laws_is(model):
+    omega = np.logspace(-4, math.log10(math.pi), 300)
+    for name, params in (("feedback", {}), ("feedback_fast", {})):
+        law = make_law(name, params, model, DT)
+        relaxed = make_law(name, {**params, "step_relaxation": 0.5}, model, DT)
+        assert isinstance(relaxed, RelaxedLaw) and relaxed.name == law.name
+        factor = law.convergence_factor(model, omega)
+        np.testing.assert_allclose(relaxed.convergence_factor(model, omega),
+                                   1.0 - MIN_STEP * (1.0 - factor))
+        assert check_convergence(law, model)[0] <= check_convergence(relaxed, model)[0] < 1.0
+    assert not isinstance(make_law("p", {"step_relaxation": 0.0}, model, DT), RelaxedLaw)
+    assert not isinstance(make_law("p", {"step_relaxation": 1.0}, model, DT), RelaxedLaw)
+    with pytest.raises(ValueError, match="step_relaxation"):
+        make_law("p", {"step_relaxation": 1.5}, model, DT)

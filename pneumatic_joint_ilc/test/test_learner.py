@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from pneumatic_joint_ilc.laws import FastStartLaw, PTypeLaw
+from pneumatic_joint_ilc.laws import FastStartLaw, PTypeLaw, RelaxedLaw
 from pneumatic_joint_ilc.learner import IterativeLearner
 from pneumatic_joint_ilc.table_store import TableStore
 
@@ -103,3 +103,18 @@ def test_a_schedule_counts_the_trials_its_table_learned_from_across_runs(tmp_pat
     table = again.first_table(TID, N)
     record, _ = again.learn(TID, 1, table, e, np.zeros(N), 0.01, 0.01)
     np.testing.assert_array_equal(record.torque, steady.update(table, e))
+
+
+def test_a_relaxed_law_sees_the_e_max_of_every_trial_its_table_learned_from(tmp_path):
+    """The rises that relax the step are counted over the table's whole history, so a table
+    persisted by an earlier run keeps its relaxed step."""
+    plain = PTypeLaw(gain=1.0, delay=0)
+    law = RelaxedLaw(plain, relaxation=0.5)
+    first = IterativeLearner(law, 0.5, 1e-3, store=TableStore(tmp_path))
+    for trial, e_max in enumerate((0.01, 0.02, 0.01), start=1):
+        first.learn(TID, trial, first.first_table(TID, N), np.full(N, e_max), np.zeros(N),
+                    e_max, e_max)
+    again = IterativeLearner(law, 0.5, 1e-3, store=TableStore(tmp_path))
+    table, e = again.first_table(TID, N), np.full(N, 0.02)
+    record, _ = again.learn(TID, 1, table, e, np.zeros(N), 0.02, 0.02)  # the second rise
+    np.testing.assert_allclose(record.torque, table + 0.5 * (plain.update(table, e) - table))

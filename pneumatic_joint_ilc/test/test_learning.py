@@ -15,7 +15,7 @@ class Doubling:
 
     name, delay = "doubling", 0
 
-    def update(self, u, e, feedback, trials_learned=0):
+    def update(self, u, e, feedback, trials_learned=0, e_max_history=()):
         return np.asarray(u) + 2.0 * np.asarray(e)
 
 
