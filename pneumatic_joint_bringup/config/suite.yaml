@@ -54,5 +54,7 @@ laws:
   pi_pi_loop: {law: pi, gains_file: controller_pi.yaml}
   # The default law after a fast start (law_config.FAST_START), under the shipped loop.
   feedback_fast: {law: feedback_fast}
-  # The same with its step halved for each repeated rise of e_max (laws.RelaxedLaw).
-  feedback_fast_relaxed: {law: feedback_fast, law_params: {step_relaxation: 0.5}}
+  # The same with its step halved for each repeated rise of e_max (laws.RelaxedLaw) and the
+  # default joint's steady γ of 0.5 on every joint (the hand axis' tuning has 0.3 for the
+  # unrelaxed law, which hunts at 0.5).
+  feedback_fast_relaxed: {law: feedback_fast, law_params: {step_relaxation: 0.5, gain: 0.5}}
