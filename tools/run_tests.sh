@@ -15,30 +15,32 @@
 # another ran tests.
 set -uo pipefail
 workers="${PYTEST_WORKERS:-2}"
-ros_free_log="$(mktemp)"
-# setpriv --pdeathsig: the ROS-free run ends if this script dies, however it dies.
-setpriv --pdeathsig TERM nice -n 10 \
-  python -m pytest -m "not integration and not soak" -n "$workers" "$@" >"$ros_free_log" 2>&1 &
+# Every pytest runs under setpriv --pdeathsig: it ends if this script dies, however it dies
+# (its node processes end with it in turn).
+pytest=(setpriv --pdeathsig TERM python -m pytest)
+mkdir -p log
+ros_free_log="log/ros_free_tests.txt"
+nice -n 10 "${pytest[@]}" -m "not integration and not soak" -n "$workers" "$@" \
+  >"$ros_free_log" 2>&1 &
 ros_free=$!
-# A background job of a script ignores SIGINT (Ctrl-C): it is stopped with SIGTERM.
+# A background job of a script ignores SIGINT (Ctrl-C): it is stopped with SIGTERM. (No trap
+# for SIGTERM itself: the script then ends at once, and --pdeathsig ends the runs.)
 stop_ros_free() {
   kill -TERM "$ros_free" 2>/dev/null
   wait "$ros_free" 2>/dev/null
-  rm -f "$ros_free_log"
 }
-trap 'stop_ros_free; exit 130' INT TERM
+trap 'stop_ros_free; exit 130' INT
 codes=()
-python -m pytest -m "integration and not serial and not soak" -n "$workers" --dist loadfile "$@"
+"${pytest[@]}" -m "integration and not serial and not soak" -n "$workers" --dist loadfile "$@"
 codes+=($?)
 if [ "${codes[0]}" -eq 2 ]; then stop_ros_free; exit 2; fi  # interrupted, or a usage error
 wait "$ros_free"
 codes+=($?)
-trap - INT TERM
-echo "---- the ROS-free tests (run beside the integration tests) ----"
+trap - INT
+echo "---- the ROS-free tests (run beside the integration tests; $ros_free_log) ----"
 cat "$ros_free_log"
-rm -f "$ros_free_log"
 if [ "${codes[1]}" -eq 2 ]; then exit 2; fi
-python -m pytest -m "integration and serial and not soak" "$@"
+"${pytest[@]}" -m "integration and serial and not soak" "$@"
 codes+=($?)
 ran=0
 for code in "${codes[@]}"; do
