@@ -115,27 +115,34 @@ def test_a_robot_plant_gone_in_realtime_trips_the_watchdog_and_nothing_is_learne
     client = StackClient(ros_context, robot=True)
     try:
         client.wait_ready(check=stack.check_running)
+        # The samples' subscription is matched before the run starts: one matched later
+        # would first see a later trial of the 3 s ones.
+        samples: list = []
+        subscription = client.node.create_subscription(
+            RobotTrialSample, "robot_trial_sample", samples.append, TRIAL_QOS)
+        client.spin_until(lambda: subscription.get_publisher_count() > 0, 30,
+                          "the controller's samples matched", stack.check_running)
         request = run_request(ExperimentConfig(robot="cobot6", trajectory=WAVE, trials=3))
         response = client.start_run(request, check=stack.check_running)
         assert response.accepted, response.message
-        samples: list = []
-        client.node.create_subscription(RobotTrialSample, "robot_trial_sample",
-                                        samples.append, TRIAL_QOS)
-        client.spin_until(lambda: len(samples) > 300, 30, "trial 1 under way",
+        client.spin_until(lambda: any(s.k > 300 for s in samples), 30, "trial 1 under way",
                           stack.check_running)
+        assert samples[-1].trial == 1, "the plant must be killed in trial 1"
         plant = next(p for p in stack.processes if p.name == "robot_plant")
         assert plant.stop(signal.SIGKILL) == -signal.SIGKILL
         client.spin_until(lambda: any(e.event == RunEvent.ABORTED for e in client.events), 10,
                           "the watchdog's abort")
-        client.spin_until(lambda: client.results, 5, "the cut trial's result")
+        client.spin_until(lambda: any(not r.complete for r in client.results), 5,
+                          "the cut trial's result")
     finally:
         client.destroy()
         codes = stack.stop()
     assert codes["robot_controller"] == 0 and codes["robot_ilc"] == 0, codes
     aborted = next(e for e in client.events if e.event == RunEvent.ABORTED)
     assert "watchdog" in aborted.message
+    assert [r.trial for r in client.results] == [1]  # no trial before the cut one
     cut = client.results[-1]
-    assert cut.trial == 1 and not cut.complete and "watchdog" in cut.abort_reason
+    assert not cut.complete and "watchdog" in cut.abort_reason
     ilc = next(p for p in stack.processes if p.name == "robot_ilc").output()
     assert "trial 1 not learned from" in ilc
     assert not any(tables.rglob("*.json"))
