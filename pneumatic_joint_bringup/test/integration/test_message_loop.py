@@ -16,6 +16,16 @@ from pneumatic_joint_runtime.topic_qos import STREAM_PUBLISHER_QOS, TRIAL_QOS
 pytestmark = pytest.mark.integration
 
 
+def matched_publisher(node: Node, topic: str):
+    """A UInt64 publisher of ``node`` on ``topic``, once the loop's subscription matched it."""
+    pub = node.create_publisher(UInt64, topic, STREAM_PUBLISHER_QOS)
+    deadline = time.monotonic() + 30.0
+    while pub.get_subscription_count() < 1:
+        assert time.monotonic() < deadline, "the loop's subscription was not matched"
+        time.sleep(0.05)
+    return pub
+
+
 def test_every_message_in_order_a_failing_one_is_logged_and_the_loop_goes_on(ros_context):
     """300 messages through DDS: all handled, in publication order, on the loop's thread
     (not the caller's); the one whose handling raises is skipped, the rest go on; stop()
@@ -36,11 +46,7 @@ def test_every_message_in_order_a_failing_one_is_logged_and_the_loop_goes_on(ros
     loop = MessageLoop(receiver, UInt64, "loop_test", TRIAL_QOS, handle)
     try:
         loop.start()
-        pub = sender.create_publisher(UInt64, "loop_test", STREAM_PUBLISHER_QOS)
-        deadline = time.monotonic() + 30.0
-        while pub.get_subscription_count() < 1:
-            assert time.monotonic() < deadline, "the loop's subscription was not matched"
-            time.sleep(0.05)
+        pub = matched_publisher(sender, "loop_test")
         for i in range(300):
             pub.publish(UInt64(data=i))
         assert done.wait(30.0), f"handled {len(handled)} of 300"
@@ -89,11 +95,8 @@ def test_a_batching_loop_takes_what_queued_during_its_pause_in_one_wake(ros_cont
                            len(handled)), batch_period=WAKE_PERIOD)
     try:
         loop.start()
-        pub = sender.create_publisher(UInt64, "loop_batch", STREAM_PUBLISHER_QOS)
+        pub = matched_publisher(sender, "loop_batch")
         deadline = time.monotonic() + 30.0
-        while pub.get_subscription_count() < 1:
-            assert time.monotonic() < deadline, "the loop's subscription was not matched"
-            time.sleep(0.05)
         pub.publish(UInt64(data=0))
         while not handled:
             assert time.monotonic() < deadline, "the first message was not handled"
