@@ -41,7 +41,6 @@ import sys
 import time
 
 import numpy as np
-import rclpy
 from std_srvs.srv import Trigger
 
 from pneumatic_joint_control.controller_parameters import controller_parameters
@@ -98,14 +97,6 @@ class ControllerNode(ManagedNode):
         self.schema = controller_parameters() if schema is None else schema
         self.param_listener = declare_parameters(self, self.schema.without(GAIN_NAMES))
         self.mode = self.param_listener.params.mode
-        # In lockstep the plant owns time and publishes /clock: the node runs on it, unless
-        # use_sim_time was given explicitly (rclpy has no public way to ask), which is honoured.
-        if self.mode == "lockstep":
-            if "use_sim_time" not in self._parameter_overrides:
-                self.set_parameters([rclpy.parameter.Parameter("use_sim_time", value=True)])
-            elif not self.get_parameter("use_sim_time").value:
-                self.get_logger().warning("lockstep with use_sim_time:=false as given: the "
-                                          "node's stamps are wall time, not the plant's /clock")
         self._plant_timing = (PlantState.TIMING_LOCKSTEP if self.mode == "lockstep"
                               else PlantState.TIMING_REALTIME)
         self.driver = None
@@ -139,12 +130,12 @@ class ControllerNode(ManagedNode):
         if self.mode == "lockstep":
             self.driver = LockstepControllerDriver(
                 self, self, self.STATE, self.STATE_TOPIC, self.command_pub, self.dt,
-                lambda: self.get_parameter("plant_timeout").value,
-                lambda: self.get_parameter("table_wait_timeout").value, plant_status)
+                lambda: self.param_listener.params.plant_timeout,
+                lambda: self.param_listener.params.table_wait_timeout, plant_status)
         else:
             self.driver = RealtimeControllerDriver(
                 self, self, self.STATE, self.STATE_TOPIC, self.command_pub, self.dt,
-                lambda: self.get_parameter("watchdog_timeout").value,
+                lambda: self.param_listener.params.watchdog_timeout,
                 p.realtime_priority, p.timing_report_period, LoopTiming, plant_status)
         self.membership.subscription(self, self.TABLE, self.TABLE_TOPIC, self._on_table,
                                      LATCHED_SUBSCRIPTION_QOS, "feedforward table")
@@ -484,7 +475,7 @@ class ControllerNode(ManagedNode):
         values = [gain_values(gains) for gains in self.joint_gains]
         for name in GAIN_NAMES:
             setattr(msg, name, [joint[name] for joint in values])
-        msg.header.stamp = self.get_clock().now().to_msg()
+        msg.header.stamp = self.driver.stamp()
         self.event_pub.publish(msg)
         if event != RunEvent.STARTED and self.run_action is not None:
             self.run_action.run_ended(msg)
@@ -498,7 +489,7 @@ class ControllerNode(ManagedNode):
             table_trial=r.table_trial, table_source=r.table_source,
             start_angle_error=r.start_angle_error, start_velocity=r.start_velocity,
             foreign_messages=self._foreign_in_trial())
-        result.header.stamp = self.get_clock().now().to_msg()
+        result.header.stamp = self.driver.stamp()
         self.result_pub.publish(result)
         if self.run_action is not None:
             self.run_action.trial_ended(result)

@@ -184,7 +184,7 @@ class RobotControllerNode(ControllerNode):
             start_angle_error=[r.start_angle_error for r in results],
             start_velocity=[r.start_velocity for r in results],
             foreign_messages=self._foreign_in_trial())
-        result.header.stamp = self.get_clock().now().to_msg()
+        result.header.stamp = self.driver.stamp()
         self.result_pub.publish(result)
         if self.run_action is not None:
             self.run_action.trial_ended(result)

@@ -214,14 +214,15 @@ class LockstepControllerDriver(Driver):
         self._pending = None  # a state held until the controller is ready
         self._hold_started = 0.0
         self._last_answer_time = 0.0
+        self._next_check = 0.0  # monotonic time of the next look at the waits
         self.plants = MessageSource(input_timeout, lambda: node.count_publishers(topic) > 1,
                                     "plant state", node.get_logger())
 
     def start(self) -> None:
         """Answer the plant's states (the node's entities are its own)."""
-        steady_timer(self._node, WAIT_CHECK_PERIOD, self._check_waits)
         self._loop = MessageLoop(self._node, self._state_type, self._topic,
                                  STREAM_SUBSCRIPTION_QOS, self._on_state,
+                                 on_wake=self._check_waits,
                                  receive=self._node.membership.receiver(self._state_type,
                                                                         "plant state"))
         self._loop.start()
@@ -259,7 +260,16 @@ class LockstepControllerDriver(Driver):
 
     def safe_command(self):
         """The controller's safe command, answering the newest state (lock held)."""
-        return safe_answer(self._node, self._controller, self.last_state)
+        return safe_answer(self.stamp(), self._controller, self.last_state)
+
+    def stamp(self) -> Time:
+        """The controller's time now: the newest state's, the plant's simulated time.
+
+        The controller takes its time from the states it answers, not from ``/clock``: the
+        executor's wake-up for each ``/clock`` message cost a fifth of the lockstep step rate.
+        """
+        state = self.last_state
+        return Time() if state is None else state.header.stamp
 
     def status(self) -> Status:
         """The diagnostics of the plant's states: ERROR when the plant is gone in a run."""
@@ -294,10 +304,19 @@ class LockstepControllerDriver(Driver):
             self.release()
 
     def _check_waits(self) -> None:
-        """(Timer, wall time.) The plant's silence and the hold of a state."""
+        """(Loop thread, every wake-up.) The plant's silence and the hold of a state.
+
+        Looked at every ``WAIT_CHECK_PERIOD`` at most; the loop wakes at least every
+        ``message_loop.WAKE_PERIOD``. On the loop thread, not on an executor timer: the
+        executor's wake-up costs more than a step.
+        """
+        now = time.monotonic()
+        if now < self._next_check:
+            return
+        self._next_check = now + WAIT_CHECK_PERIOD
         with self.lock:
             if self._last_arrival is not None and not self._controller.idle():
-                silent = time.monotonic() - self._last_arrival
+                silent = now - self._last_arrival
                 if silent > self._input_timeout():
                     self._controller.input_lost(f"no plant state for {silent:.1f} s (lockstep)")
                     self._pending = None

@@ -28,6 +28,8 @@ from __future__ import annotations
 import time
 from collections.abc import Callable
 
+from builtin_interfaces.msg import Time
+
 from pneumatic_joint_runtime.answer_buffer import AnswerBuffer
 from pneumatic_joint_runtime.diagnostics import ERROR, OK, WARN, Status
 from pneumatic_joint_runtime.message_loop import MessageLoop
@@ -250,7 +252,11 @@ class RealtimeControllerDriver(Driver):
 
     def safe_command(self):
         """The controller's safe command, answering the newest state (lock held)."""
-        return safe_answer(self._node, self._controller, self.last_state)
+        return safe_answer(self.stamp(), self._controller, self.last_state)
+
+    def stamp(self) -> Time:
+        """The controller's time now: the wall clock (a realtime node's clock)."""
+        return wall_stamp()
 
     def status(self) -> Status:
         """The diagnostics of the plant's states: ERROR while the watchdog holds the valves."""

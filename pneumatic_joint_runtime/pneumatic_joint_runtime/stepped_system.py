@@ -82,11 +82,11 @@ class SteppedController(Protocol):
         """Waited ``waited`` s wall time for :meth:`ready` in vain: go on without it."""
 
 
-def safe_answer(node, controller: SteppedController, last_state):
-    """``controller``'s safe command answering ``last_state`` (step 0 before any), stamped now."""
+def safe_answer(stamp, controller: SteppedController, last_state):
+    """``controller``'s safe command answering ``last_state`` (step 0 before any)."""
     command = controller.safe_command()
     command.step = last_state.step if last_state is not None else 0
-    command.header.stamp = node.get_clock().now().to_msg()
+    command.header.stamp = stamp
     return command
 
 

@@ -73,6 +73,12 @@ def test_two_lockstep_runs_of_the_same_request_give_identical_results(stack):
         stack.stop_all()  # the second run gets fresh processes on the same domain
     assert len(results[0]) == 2
     assert results[0] == results[1]
+    # The results are stamped with the plant's simulated time (the states' stamps): seconds
+    # since the plant started, not the wall clock's ~1.8e9 s; trial 2 ends at least its
+    # samples' steps after trial 1.
+    stamps = [r.header.stamp.sec + 1e-9 * r.header.stamp.nanosec for r in client.results]
+    assert 0.0 < stamps[0] < 3600.0, stamps
+    assert stamps[1] - stamps[0] >= client.results[1].samples * 1e-3, stamps
     # Friction leaves a visible error without learning (the default trajectory's ~1.7° is
     # shown by the offline closed-loop test; this one is shorter and slower).
     assert math.degrees(results[0][0][4]) > 0.3

@@ -145,21 +145,6 @@ def test_an_invalid_start_up_value_ends_the_controller_with_the_reason(ros_domai
     assert f"controller: parameter {next(iter(params))}: " in output and reason in output, output
 
 
-@pytest.mark.parametrize("given, expected", [(None, True), (False, False), (True, True)])
-def test_a_lockstep_controller_runs_on_sim_time_unless_told_otherwise(launch, probe, given,
-                                                                       expected):
-    """In lockstep the controller takes the plant's /clock, but an explicit use_sim_time is
-    honoured (and a false one warned about), never silently overridden."""
-    params = {"mode": "lockstep"}
-    if given is not None:
-        params["use_sim_time"] = given
-    controller = launch("pneumatic_joint_control", "controller", params=params)
-    client = parameter_client(probe, "controller")
-    assert read(probe, client, ["use_sim_time"]) == {"use_sim_time": expected}
-    warned = "use_sim_time:=false as given" in controller.output()
-    assert warned == (given is False), controller.output()[-2000:]
-
-
 def test_a_misspelt_parameter_in_a_parameter_file_is_warned_about(launch, probe, tmp_path):
     """``kpp`` and ``rest_tme`` name no parameter: the controller says which ones were meant.
     The plant's ``seed`` in the same ``/**`` section is another node's: nothing is said."""
