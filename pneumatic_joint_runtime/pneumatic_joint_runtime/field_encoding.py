@@ -88,7 +88,10 @@ class FieldEncoding:
         for name, kind in msg_type.get_fields_and_field_types().items():
             if name in skip:
                 continue
-            path = prefix + name
+            # A generated class keeps each field in the slot ``_<name>`` behind a property:
+            # reading the slot skips the property's Python call (the encoding's largest cost).
+            slot = f"_{name}"
+            path = prefix + (slot if slot in getattr(msg_type, "__slots__", ()) else name)
             if kind in SCALAR_CODES:
                 codes.append(SCALAR_CODES[kind])
                 paths.append(path)

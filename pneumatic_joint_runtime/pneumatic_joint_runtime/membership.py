@@ -41,8 +41,6 @@ import stat
 import tempfile
 from pathlib import Path
 
-import numpy as np
-
 from pneumatic_joint_runtime.field_encoding import FieldEncoding
 
 #: Bytes of the stack's secret key.
@@ -177,7 +175,7 @@ class Signer:
 
     def sign(self, msg):
         """``msg`` with its ``mac`` filled in (in place)."""
-        msg.mac[:] = np.frombuffer(self.mac(msg), np.uint8)
+        memoryview(msg.mac)[:] = self.mac(msg)  # into the array: no array of the MAC built
         return msg
 
     def verify(self, msg) -> bool:
