@@ -152,7 +152,7 @@ class PlantNode(ManagedNode):
 
     def update(self, command: ValveCommand | None) -> None:
         flows = (0.0, 0.0) if command is None else (command.mass_flow_1, command.mass_flow_2)
-        self.sim.advance((flows,), (self.get_parameter("load_torque").value,))
+        self.sim.advance((flows,), (self.param_listener.params.load_torque,))
 
     def publish(self, stamp, command_age: int) -> None:
         angle, velocity, p1, p2 = self.sim.measure()[0]
@@ -184,7 +184,9 @@ class PlantNode(ManagedNode):
         return 0 if source is None else source
 
     def _command_timeout(self) -> float:
-        return self.get_parameter("command_timeout").value or DEFAULT_COMMAND_TIMEOUT[self.mode]
+        # Read every step: the typed parameters' attribute, not get_parameter (a lookup).
+        return (self.param_listener.params.command_timeout
+                or DEFAULT_COMMAND_TIMEOUT[self.mode])
 
     # --- services ----------------------------------------------------------------------------
     def _on_reset(self, _request, response: Trigger.Response) -> Trigger.Response:
