@@ -156,12 +156,14 @@ def run(seconds: float) -> dict:
         rows.append((name, f["p50_ms"], f["p99_ms"], f["max_ms"], f["late_fraction"],
                      round(f["p99_ms"] / base["p99_ms"], 2)))
     per_round = [("round", "p99 ms: bare alone", "beside", "controller", "controller late",
-                  "controller / alone", "late commands", "others' busy", "steal")]
+                  "controller / alone", "late commands", "CPU: plant", "controller",
+                  "others' busy", "steal")]
     for i, r in enumerate(rounds, 1):
         per_round.append((i, r["bare_p99_ms"], r["beside_p99_ms"], r["controller"]["p99_ms"],
                           r["controller"]["late_fraction"],
                           round(r["controller"]["p99_ms"] / r["bare_p99_ms"], 2),
-                          r["late_command_fraction"],
+                          r["late_command_fraction"], r["cpu_share_per_process"]["plant"],
+                          r["cpu_share_per_process"]["controller"],
                           r["cpu_shares_bare_alone"]["busy"], r["cpu_shares_stack"]["steal"]))
     return {"bare_loop": base, "bare_loop_beside_stack": near, "controller_loop": controller,
             "plant_loop": plant, "rounds": rounds,
