@@ -8,16 +8,16 @@ different encodings (the scalars have a fixed layout, every variable part is
 length-prefixed), which is what a MAC over the encoding needs to cover every field.
 
 It works on the message objects of rclpy's generated classes: it reads the type's
-``get_fields_and_field_types()`` once, builds a plan, and then costs one ``struct.pack`` and
-one ``bytes.join``; serializing the message instead (``rclpy.serialization``) costs several
-times more, and a raw subscription's bytes must then be deserialized as well.
+``get_fields_and_field_types()`` once and compiles one function of the message: a
+``struct.pack`` of its scalars and a ``bytes.join``. Serializing the message instead
+(``rclpy.serialization``) costs many times more, and a raw subscription's bytes must then be
+deserialized as well.
 """
 
 from __future__ import annotations
 
 import array
 import functools
-import operator
 import re
 import struct
 from collections.abc import Callable
@@ -75,13 +75,10 @@ class FieldEncoding:
     def __init__(self, msg_type, skip: tuple[str, ...] = ()) -> None:
         codes: list[str] = []
         paths: list[str] = []
-        self._variable: list[tuple[Callable, Callable]] = []
+        self._variable: list[tuple[str, Callable]] = []
         self._plan(msg_type, "", skip, codes, paths)
-        self._scalars = struct.Struct("<" + "".join(codes))
-        self._get_scalars = operator.attrgetter(*paths) if paths else (lambda msg: ())
-        if len(paths) == 1:  # attrgetter of one name returns the value, not a tuple
-            get_one = self._get_scalars
-            self._get_scalars = lambda msg: (get_one(msg),)
+        #: ``encode(msg)``: the canonical bytes of ``msg``'s fields (those not skipped).
+        self.encode = _compile(struct.Struct("<" + "".join(codes)), paths, self._variable)
 
     def _plan(self, msg_type, prefix: str, skip, codes: list, paths: list) -> None:
         sample = msg_type()
@@ -96,21 +93,41 @@ class FieldEncoding:
                 codes.append(SCALAR_CODES[kind])
                 paths.append(path)
             elif kind == "string" or kind.startswith("string<"):
-                self._variable.append((operator.attrgetter(path), _string))
+                self._variable.append((path, _string))
             elif (match := _SEQUENCE.match(kind) or _ARRAY.match(kind)) is not None:
-                self._variable.append((operator.attrgetter(path),
-                                       _element_encoder(match.group(1))))
+                self._variable.append((path, _element_encoder(match.group(1))))
             elif "/" in kind:
                 self._plan(type(getattr(sample, name)), path + ".", (), codes, paths)
             else:
                 raise TypeError(f"{msg_type.__name__}.{name}: fields of type {kind} are not "
                                 "supported by the field encoding")
 
-    def encode(self, msg) -> bytes:
-        """The canonical bytes of ``msg``'s fields (those not skipped)."""
-        parts = [self._scalars.pack(*self._get_scalars(msg))]
-        parts.extend(encode(get(msg)) for get, encode in self._variable)
-        return b"".join(parts)
+
+def _compile(scalars: struct.Struct, paths: list[str],
+             variable: list[tuple[str, Callable]]) -> Callable[[object], bytes]:
+    """The encoding as one straight-line function of the message, compiled once per type.
+
+    A loop over the fields costs a few Python calls per field, and a MAC is computed on every
+    stream message: one function that reads each field where it is
+    (``msg._header._stamp._sec``) and packs them costs a fraction of it. The paths are the
+    type's own field names.
+    """
+    for path in [*paths, *(p for p, _ in variable)]:
+        if not all(part.isidentifier() for part in path.split(".")):
+            raise TypeError(f"field path {path!r} is not a Python attribute path")
+    namespace = {"pack": scalars.pack, "length": _LENGTH.pack}
+    lines, parts = [], [f"pack({', '.join(f'msg.{p}' for p in paths)})"]
+    for i, (path, encoder) in enumerate(variable):
+        if encoder is _string:  # inline: the headers' frame_id, the trajectory ids
+            lines.append(f"    s{i} = msg.{path}.encode()")
+            parts += [f"length(len(s{i}))", f"s{i}"]
+        else:
+            namespace[f"encode{i}"] = encoder
+            parts.append(f"encode{i}(msg.{path})")
+    source = ("def encode(msg):\n" + "".join(f"{line}\n" for line in lines)
+              + f"    return b''.join(({', '.join(parts)},))\n")
+    exec(source, namespace)  # the source holds only the type's own field names
+    return namespace["encode"]
 
 
 @functools.cache
