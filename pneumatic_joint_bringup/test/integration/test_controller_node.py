@@ -194,8 +194,11 @@ def test_a_second_controller_in_the_namespace_is_reported_loudly(launch, probe):
     if response.accepted:
         assert "WARNING: more than one node of a role" in response.message
         assert message in response.message
-    else:
-        assert "the plant follows another controller" in response.message
+    else:  # refused by the controller the plant does not follow, or by the one that took an
+        # earlier call (whose answer the client did not keep: the other's "no plant state") and
+        # runs it
+        assert ("the plant follows another controller" in response.message
+                or "a run is in progress" in response.message), response.message
 
     def ran(controller) -> bool:
         return "]: running '" in controller.output()
