@@ -18,6 +18,7 @@ from __future__ import annotations
 
 import array
 import functools
+import keyword
 import re
 import struct
 from collections.abc import Callable
@@ -113,7 +114,8 @@ def _compile(scalars: struct.Struct, paths: list[str],
     type's own field names.
     """
     for path in [*paths, *(p for p, _ in variable)]:
-        if not all(part.isidentifier() for part in path.split(".")):
+        if not all(part.isidentifier() and not keyword.iskeyword(part)
+                   for part in path.split(".")):
             raise TypeError(f"field path {path!r} is not a Python attribute path")
     namespace = {"pack": scalars.pack, "length": _LENGTH.pack}
     lines, parts = [], [f"pack({', '.join(f'msg.{p}' for p in paths)})"]

@@ -63,3 +63,16 @@ class Wide:
 def test_an_unsupported_field_type_is_refused_when_the_encoding_is_made():
     with pytest.raises(TypeError, match=r"Wide\.text: fields of type wstring"):
         FieldEncoding(Wide)
+
+
+class Keyword:
+    """A stand-in type whose field is named as a Python keyword (no slots: read by name)."""
+
+    @staticmethod
+    def get_fields_and_field_types() -> dict[str, str]:
+        return {"from": "double"}
+
+
+def test_a_field_name_that_is_no_attribute_path_is_refused_when_the_encoding_is_made():
+    with pytest.raises(TypeError, match="'from' is not a Python attribute path"):
+        FieldEncoding(Keyword)
