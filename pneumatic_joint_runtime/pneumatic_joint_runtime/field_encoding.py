@@ -76,12 +76,13 @@ class FieldEncoding:
     def __init__(self, msg_type, skip: tuple[str, ...] = ()) -> None:
         codes: list[str] = []
         paths: list[str] = []
-        self._variable: list[tuple[str, Callable]] = []
-        self._plan(msg_type, "", skip, codes, paths)
+        variable: list[tuple[str, Callable]] = []
+        self._plan(msg_type, "", skip, codes, paths, variable)
         #: ``encode(msg)``: the canonical bytes of ``msg``'s fields (those not skipped).
-        self.encode = _compile(struct.Struct("<" + "".join(codes)), paths, self._variable)
+        self.encode = _compile(struct.Struct("<" + "".join(codes)), paths, variable)
 
-    def _plan(self, msg_type, prefix: str, skip, codes: list, paths: list) -> None:
+    def _plan(self, msg_type, prefix: str, skip, codes: list, paths: list,
+              variable: list) -> None:
         sample = msg_type()
         for name, kind in msg_type.get_fields_and_field_types().items():
             if name in skip:
@@ -94,11 +95,11 @@ class FieldEncoding:
                 codes.append(SCALAR_CODES[kind])
                 paths.append(path)
             elif kind == "string" or kind.startswith("string<"):
-                self._variable.append((path, _string))
+                variable.append((path, _string))
             elif (match := _SEQUENCE.match(kind) or _ARRAY.match(kind)) is not None:
-                self._variable.append((path, _element_encoder(match.group(1))))
+                variable.append((path, _element_encoder(match.group(1))))
             elif "/" in kind:
-                self._plan(type(getattr(sample, name)), path + ".", (), codes, paths)
+                self._plan(type(getattr(sample, name)), path + ".", (), codes, paths, variable)
             else:
                 raise TypeError(f"{msg_type.__name__}.{name}: fields of type {kind} are not "
                                 "supported by the field encoding")

@@ -265,8 +265,8 @@ class LockstepControllerDriver(Driver):
     def stamp(self) -> Time:
         """The controller's time now: the newest state's, the plant's simulated time.
 
-        The controller takes its time from the states it answers, not from ``/clock``: the
-        executor's wake-up for each ``/clock`` message cost a fifth of the lockstep step rate.
+        The controller takes its time from the states it answers, not from ``/clock``: a
+        ``/clock`` subscription would wake the executor at the step rate (docs/design.md).
         """
         state = self.last_state
         return Time() if state is None else state.header.stamp
