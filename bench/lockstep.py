@@ -114,15 +114,31 @@ def run(seconds: float) -> dict:
                          "3 messages signed, 2 verified")]]}
 
 
+def one_joint_messages() -> dict[type, object]:
+    """A state, a command and a trial sample as the stack of one joint sends them.
+
+    A single joint is a robot of one joint: every per-joint array has one element (the node's
+    default joint name, a 16-character trajectory id), so the MACs cover what a step's do.
+    """
+    state = PlantState(step=1, source=1, controller=2, name=["joint"], angle=[0.1],
+                       velocity=[0.2], pressure_1=[4.1e5], pressure_2=[3.9e5])
+    state.header.frame_id = "joint"
+    command = ValveCommand(step=1, source=2, mass_flow_1=[2e-4], mass_flow_2=[-2e-4])
+    sample = TrialSample(source=2, trial=1, k=1, trajectory_id="0123456789abcdef",
+                         reference=[0.1], angle=[0.1], error=[1e-3],
+                         feedforward_torque=[0.01], feedback_torque=[0.02])
+    return {PlantState: state, ValveCommand: command, TrialSample: sample}
+
+
 def mac_time_per_step(repeats: int = 20000) -> float:
     """The time the MACs of one lockstep step take, timed in this process alone (s).
 
-    One step of plant + controller signs a state, a command and a trial sample, and verifies
-    the state and the command: the CPU the MACs add, free of the middleware's and the
-    scheduler's noise.
+    One step of plant + controller signs a state, a command and a trial sample (each of one
+    joint: :func:`one_joint_messages`), and verifies the state and the command: the CPU the
+    MACs add, free of the middleware's and the scheduler's noise.
     """
     signers = {t: Signer(bytes(KEY_BYTES), t) for t in (PlantState, ValveCommand, TrialSample)}
-    messages = {t: signer.sign(t()) for t, signer in signers.items()}
+    messages = {t: signers[t].sign(msg) for t, msg in one_joint_messages().items()}
 
     def step() -> None:
         for t, signer in signers.items():

@@ -1,7 +1,8 @@
 """Learning of the six-joint robot at 1 kHz wall clock: 20 realtime trials of cobot6.
 
 Every joint's e_max(1)/e_max(20) in a realtime learning run of the robot's whole stack
-(robot_plant, robot_controller, robot_ilc), next to the same run offline (≡ lockstep).
+(plant, controller and ilc, each serving all six joints), next to the same run offline
+(≡ lockstep).
 """
 
 from __future__ import annotations
@@ -48,9 +49,9 @@ def run(_seconds: float) -> dict:
 BENCHMARK = Benchmark(
     run=run,
     measures=f"A realtime (1 kHz wall clock) learning run of {TRIALS} trials of the default "
-    f"trajectory (rest_move, every joint its own) on {ROBOT}'s whole stack: robot_plant, "
-    "robot_controller and robot_ilc as processes; per joint e_max of trial 1 and trial "
-    f"{TRIALS} and their ratio.",
+    f"trajectory (rest_move, every joint its own) on {ROBOT}'s whole stack: plant, "
+    "controller and ilc as processes, each serving all its joints; per joint e_max of trial 1 "
+    f"and trial {TRIALS} and their ratio.",
     baseline="The same run offline (what lockstep gives to 1e-9 rad): the ratio is the "
     "realtime reduction over the offline one.",
     goals=(Goal(f"every joint e_max(1)/e_max({TRIALS}) ≥ {REDUCTION_MIN:.0f}×",

@@ -1,6 +1,6 @@
-"""Robot lockstep throughput: one robot_plant + robot_controller pair for 1, 2, 4 and 6 joints.
+"""Robot lockstep throughput: one plant + controller pair serving a robot of 1, 2, 4 and 6 joints.
 
-Each joint-count's robot is set next to as many namespaced single-joint stacks (plant +
+Each joint-count's robot is set next to as many namespaced stacks of one joint each (plant +
 controller each, :func:`bench.scale.stacks_rates`) and to the rclpy ping-pong between two
 processes, measured before and after in the same run.
 """
@@ -71,12 +71,12 @@ def run(seconds: float) -> dict:
                 "stacks_per_stack_steps_per_s": [round(x) for x in stacks.mean(axis=0)]})
         pp_after = ping_pong_rate(context, min(seconds, 10.0))
     pp = 0.5 * (pp_before + pp_after)
-    rows = [("robot (robot_plant + robot_controller)", "steps/s", "joint-steps/s",
+    rows = [("robot (plant + controller serving N joints)", "steps/s", "joint-steps/s",
              "1 s windows", "N stacks: joint-steps/s", "robot / stacks", "steps / ping-pong",
              "x real time")]
     rows.append(("rclpy ping-pong (baseline)", round(pp), "", f"{pp_before:.0f}, {pp_after:.0f}",
                  "", "", 1.0, ""))
-    cpu_rows = [("robot: CPU share (1.0 = one CPU)", "robot_plant", "robot_controller", "both",
+    cpu_rows = [("robot: CPU share (1.0 = one CPU)", "plant", "controller", "both",
                  "joint-steps per CPU s")]
     for p in points:
         p["ratio_to_stacks"] = round(p["robot_joint_steps_per_s"]
@@ -90,7 +90,7 @@ def run(seconds: float) -> dict:
                      p["stacks_joint_steps_per_s"], p["ratio_to_stacks"],
                      p["ratio_to_ping_pong"], p["real_time_factor"]))
         cpu, both = p["robot_cpu_share"], p["robot_cpu_share_total"]
-        cpu_rows.append((name, cpu["robot_plant"], cpu["robot_controller"],
+        cpu_rows.append((name, cpu["plant"], cpu["controller"],
                          both, round(p["robot_joint_steps_per_s"] / both) if both else ""))
     goal = next(p for p in points if p["joints"] == GOAL_JOINTS)
     return {"ping_pong_round_trips_per_s": {"before": round(pp_before),
@@ -107,14 +107,15 @@ BENCHMARK = Benchmark(
     run=run,
     measures=f"Closed-loop steps per second of a lockstep robot of "
     f"{', '.join(map(str, COUNTS))} joints (robot files written for the run: that many "
-    "`default_joint` joints without loads), each robot one robot_plant + robot_controller "
-    "process pair exchanging one message each way a step for all its joints, running a "
-    f"learning-free sine; {SETTLE:.0f} s after its trial started, the steps of the plant's "
-    "`/clock` in 1 s windows for `--seconds`; joint-steps/s = steps/s × joints. CPU share: "
+    "`default_joint` joints without loads), each robot one plant + controller process pair "
+    "serving all its joints (their `robot` parameter set) and exchanging one message each way "
+    f"a step, running a learning-free sine; {SETTLE:.0f} s after its trial started, the steps "
+    "of the plant's `/clock` in 1 s windows for `--seconds`; joint-steps/s = steps/s × joints. "
+    "CPU share: "
     "each node process's user + system CPU time over the wall time meanwhile "
     "(/proc/<pid>/stat; 1.0 is one CPU).",
-    baseline="In the same run, right after each robot: as many namespaced single-joint "
-    "lockstep stacks (plant + controller each, 2 processes a joint) at once, counted the same "
+    baseline="In the same run, right after each robot: as many namespaced lockstep stacks "
+    "of one joint each (plant + controller each, 2 processes a joint) at once, counted the same "
     "way for `--seconds` (their joint-steps/s are all stacks' steps/s); and an rclpy ping-pong "
     "between two processes (round trips per second, at most 10 s; a lockstep step is one "
     "message each way) before and after all, the ratio against the mean of the two.",

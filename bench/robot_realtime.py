@@ -1,8 +1,8 @@
 """Robot realtime loop timing: the six-joint robot's plant loop and its controller's answers.
 
-As the realtime benchmark (:mod:`bench.realtime`), for one robot_plant + robot_controller pair
-serving every joint of cobot6; the baseline is the bare absolute-deadline 1 kHz loop, alone
-before each of three rounds and beside the robot.
+As the realtime benchmark (:mod:`bench.realtime`), for one plant + controller pair serving
+every joint of cobot6 (a robot of six joints); the baseline is the bare absolute-deadline 1 kHz
+loop, alone before each of three rounds and beside the robot.
 """
 
 from __future__ import annotations
@@ -25,7 +25,7 @@ from pneumatic_joint_runtime.realtime_loop import LATE_FACTOR
 
 ROBOT = "cobot6"
 MIN_SECONDS = 30.0  # s: the shortest measurement, whatever --seconds says
-NODES = ("robot_plant", "robot_controller")
+NODES = ("plant", "controller")
 
 
 def robot_windows(context, seconds: float, log_dir: Path):
@@ -56,9 +56,9 @@ def run(seconds: float) -> dict:
              "CPU share")]
     for name, f, share in (("bare loop, alone (baseline)", base, ""),
                            ("bare loop, beside the robot", near, ""),
-                           ("robot_controller (plant running)", controller,
-                            cpu["robot_controller"]),
-                           ("robot_plant (controller running)", plant, cpu["robot_plant"])):
+                           ("controller, 6 joints (plant running)", controller,
+                            cpu["controller"]),
+                           ("plant, 6 joints (controller running)", plant, cpu["plant"])):
         rows.append((name, f["p50_ms"], f["p99_ms"], f["max_ms"], f["late_fraction"],
                      round(f["p99_ms"] / base["p99_ms"], 2), share))
     per_round = [("round", "p99 ms: bare alone", "beside", "controller", "controller / alone",
@@ -67,8 +67,8 @@ def run(seconds: float) -> dict:
         per_round.append((i, r["bare_p99_ms"], r["beside_p99_ms"], r["controller"]["p99_ms"],
                           round(r["controller"]["p99_ms"] / r["bare_p99_ms"], 2),
                           r["late_command_fraction"],
-                          r["cpu_share_per_process"]["robot_plant"],
-                          r["cpu_share_per_process"]["robot_controller"],
+                          r["cpu_share_per_process"]["plant"],
+                          r["cpu_share_per_process"]["controller"],
                           r["cpu_shares_bare_alone"]["busy"], r["cpu_shares_stack"]["steal"]))
     return {"robot": ROBOT, "measure_s": measure, "bare_loop": base,
             "bare_loop_beside_robot": near, "controller_loop": controller, "plant_loop": plant,
@@ -83,9 +83,9 @@ def run(seconds: float) -> dict:
 BENCHMARK = Benchmark(
     run=run,
     measures=f"The six-joint robot ({ROBOT}) in realtime at 1 kHz, no learning: one "
-    "robot_plant + robot_controller pair (every thread SCHED_FIFO if the machine allows) runs "
-    f"a sine on every joint, in {ROUNDS} rounds of `--seconds` / {ROUNDS} each, at least "
-    f"{MIN_SECONDS:.0f} s in all. As in the realtime benchmark: the loop periods are read "
+    "plant + controller pair serving all its joints (every thread SCHED_FIFO if the machine "
+    f"allows) runs a sine on every joint, in {ROUNDS} rounds of `--seconds` / {ROUNDS} each, "
+    f"at least {MIN_SECONDS:.0f} s in all. As in the realtime benchmark: the loop periods are read "
     "from the nodes' 1 s `loop_timing` windows (p99: the median over the windows of each "
     f"window's p99; late: a period longer than {LATE_FACTOR} × the 1 ms one), and late "
     "commands are the share of the plant's steps integrated with an older command than the "
@@ -98,4 +98,4 @@ BENCHMARK = Benchmark(
     "the bare loop's alone.",
     goals=(Goal("plant late commands ≤ 0.5 %", ("late_command_fraction",), 0.005,
                 percent=True),
-           Goal("robot_controller p99 ≤ 1.2 × the bare loop alone", ("p99_ratio",), 1.2)))
+           Goal("controller p99 ≤ 1.2 × the bare loop alone", ("p99_ratio",), 1.2)))

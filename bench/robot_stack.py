@@ -1,7 +1,8 @@
-"""The robot benchmarks' node pair: robot_plant + robot_controller, and the robots they serve.
+"""The robot benchmarks' node pair, plant + controller serving a robot, and their robots.
 
-The pair serves every joint of a robot in one process each, with one message exchange a step
-(``robot_state`` and ``robot_valve_command``); it is a robot's joint stack without its ILC,
+The pair (the ``plant`` and ``controller`` nodes with their ``robot`` parameter set) serves
+every joint of a robot in one process each, with one message exchange a step (``plant_state``
+and ``valve_command``, one array element a joint); it is a robot's joint stack without its ILC,
 driven by the joint stack's client for a robot (``StackClient(..., robot=True)``).
 """
 
@@ -36,7 +37,7 @@ def robot_file(joints: int, directory: Path, profile: str = "default_joint") -> 
 
 def robot_stack(robot: str | Path, mode: str, log_dir: Path,
                 rest_time: float | None = None) -> JointStack:
-    """robot_plant + robot_controller (no ILC) serving ``robot``, started.
+    """The plant and the controller (no ILC) serving every joint of ``robot``, started.
 
     Args:
         robot: The robot's name (``cobot6``) or the path of its YAML file.

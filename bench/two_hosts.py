@@ -146,7 +146,8 @@ class PlacedRun:
     """What a run of :func:`run_placed` left: its trials and the learned table.
 
     Attributes:
-        results: Each trial's (trial, complete, e_max, e_rms, table_source), from the bag.
+        results: Each trial's (trial, complete, e_max, e_rms, table_source) of the one joint,
+            from the bag.
         table: The learned table's file (JSON), as the ILC persisted it.
         steps_per_s: Closed-loop steps per second within the trials (from the trial samples'
             log times), median over the trials.
@@ -212,7 +213,9 @@ def _read_run(run_dir: Path) -> PlacedRun:
         times = np.array([t for t, m in samples if m.trial == trial], dtype=float)
         rates.append((times.size - 1) / ((times[-1] - times[0]) * 1e-9))
     (table,) = (run_dir / "tables").glob("*.json")
-    return PlacedRun([(r.trial, r.complete, r.e_max, r.e_rms, r.table_source) for r in results],
+    # The stack is a robot of one joint: each result's per-joint arrays have one element.
+    return PlacedRun([(r.trial, r.complete, float(r.e_max[0]), float(r.e_rms[0]),
+                       r.table_source[0]) for r in results],
                      json.loads(table.read_text()), float(np.median(rates)))
 
 

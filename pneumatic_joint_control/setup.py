@@ -22,6 +22,5 @@ setup(
     license="Apache-2.0",
     entry_points={"console_scripts": [
         "controller = pneumatic_joint_control.controller_node:main",
-        "robot_controller = pneumatic_joint_control.robot_controller_node:main",
     ]},
 )

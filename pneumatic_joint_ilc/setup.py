@@ -22,6 +22,5 @@ setup(
     license="Apache-2.0",
     entry_points={"console_scripts": [
         "ilc = pneumatic_joint_ilc.ilc_node:main",
-        "robot_ilc = pneumatic_joint_ilc.robot_ilc_node:main",
     ]},
 )

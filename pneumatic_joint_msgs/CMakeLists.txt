@@ -15,15 +15,9 @@ rosidl_generate_interfaces(${PROJECT_NAME}
   "msg/FeedforwardTable.msg"
   "msg/LoopTiming.msg"
   "msg/RunEvent.msg"
-  "msg/RobotState.msg"
-  "msg/RobotValveCommand.msg"
-  "msg/RobotTrialSample.msg"
-  "msg/RobotTrialResult.msg"
-  "msg/RobotFeedforwardTable.msg"
   "srv/RunTrajectory.srv"
   "srv/ForgetTable.srv"
   "action/RunTrajectory.action"
-  "action/RobotRunTrajectory.action"
   DEPENDENCIES std_msgs trajectory_msgs action_msgs
 )
 

@@ -22,6 +22,5 @@ setup(
     license="Apache-2.0",
     entry_points={"console_scripts": [
         "plant = pneumatic_joint_sim.plant_node:main",
-        "robot_plant = pneumatic_joint_sim.robot_plant_node:main",
     ]},
 )

@@ -24,7 +24,10 @@ fi
 "$venv/bin/python" tools/fix_wheel_cmake_exports.py
 
 # 3. colcon build, skipped when no package source changed since the last successful build.
-src_stamp="$(git ls-files -co --exclude-standard -- 'pneumatic_joint_*' | LC_ALL=C sort | xargs -d '\n' sha256sum 2>/dev/null | sha256sum | cut -d' ' -f1)"
+# (A tracked file deleted in the working tree is not hashed: it is gone from the build too.)
+src_stamp="$(git ls-files -co --exclude-standard -- 'pneumatic_joint_*' | LC_ALL=C sort \
+  | while IFS= read -r f; do if [ -e "$f" ]; then printf '%s\n' "$f"; fi; done \
+  | xargs -d '\n' sha256sum | sha256sum | cut -d' ' -f1)"
 if [ "$(cat install/.source-stamp 2>/dev/null)" != "$src_stamp" ]; then
   echo "setup: colcon build"
   # shellcheck disable=SC1091

@@ -1,6 +1,6 @@
 r"""Launch one joint stack on a full ROS 2 install: plant, controller, ILC, optionally recorder.
 
-``robot:=cobot6`` launches a robot's stack instead (robot_plant, robot_controller, robot_ilc).
+``robot:=cobot6`` launches a robot's stack instead: the same nodes serve all its joints.
 
 ``record:=DIR`` adds the recorder, ``live_view:=true`` the Foxglove bridge. The nodes and their
 parameters are those the stack module starts as processes (``pneumatic_joint_bringup.stack_nodes``).
@@ -26,8 +26,8 @@ ARGUMENTS = {
     "mode": ("lockstep", "Timing mode: lockstep (the plant owns time) or realtime (1 kHz)."),
     "law": (DEFAULT_LAW, "Learning law of the ILC (feedback, p, pd, norm_optimal)."),
     "profile": ("default_joint", "Joint profile (a name in pneumatic_joint_description)."),
-    "robot": ("", "A robot (cobot6, or a robot file): robot_plant, robot_controller and "
-              "robot_ilc serve all its joints; profile is then unused. Empty: one joint."),
+    "robot": ("", "A robot (cobot6, or a robot file): the nodes serve all its joints; "
+              "profile is then unused. Empty: the one joint of profile."),
     "namespace": ("", "Namespace of the whole stack (empty: the root)."),
     "record": ("", "Bag directory of the recorder (empty: no recorder)."),
     "table_dir": ("", "Directory of the ILC's persisted tables (empty: the ILC's default)."),

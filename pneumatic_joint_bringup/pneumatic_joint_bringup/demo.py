@@ -8,8 +8,8 @@ plots (paper Fig. 7a-c). Learned tables persist in ``runs/tables``: a second dem
 learning where the first stopped, unless ``--fresh``. ``--live-view`` starts the Foxglove
 bridge (``live_view``) beside the stack, to watch the run live in Foxglove.
 
-``--robot cobot6`` runs a whole robot instead: robot_plant, robot_controller, robot_ilc and
-the recorder, every joint learning its own table (in ``runs/tables/<robot>/<joint>``);
+``--robot cobot6`` runs a whole robot instead: the same nodes serve all its joints, every
+joint learning its own table (in ``runs/tables/<robot>/<joint>``);
 ``report.md`` has a row per joint and the convergence of all, each joint's own report is in
 ``<joint>/``.
 """
@@ -48,7 +48,6 @@ from pneumatic_joint_bringup.report.robot_report import write_robot_report
 from pneumatic_joint_bringup.stack import run_stack
 from pneumatic_joint_description.profile import load_profile
 from pneumatic_joint_ilc.law_config import DEFAULT_LAW, LAW_DEFAULTS
-from pneumatic_joint_ilc.learning import joint_table_dir
 from pneumatic_joint_ilc.table_store import TableStore
 
 #: What the demo records by default: everything the report and a replay of the learning
@@ -56,9 +55,6 @@ from pneumatic_joint_ilc.table_store import TableStore
 #: trial's samples) only with --record-all: recording costs the lockstep loop throughput.
 DEMO_TOPICS = ("trial_sample", "trial_result", "run_event", "feedforward_table",
                "joint_states", "loop_timing", "/clock")
-#: The same of a robot (``--robot``).
-ROBOT_DEMO_TOPICS = ("robot_trial_sample", "robot_trial_result", "run_event",
-                     "robot_feedforward_table", "joint_states", "loop_timing", "/clock")
 
 
 def main(argv=None) -> int:
@@ -140,17 +136,16 @@ def _robot_demo(config: ExperimentConfig, robot, args, run_dir: Path, tables: Pa
                 trajectory_id: str) -> int:
     """The demo of a whole robot (``--robot``); the exit status."""
     names = robot.joint_names
-    if args.fresh and any([TableStore(joint_table_dir(tables, names, name)).forget(trajectory_id)
-                           for name in names]):
+    if args.fresh and any([TableStore(tables / name).forget(trajectory_id) for name in names]):
         print(f"demo: forgot the learned tables of {trajectory_id}")
     print(f"demo: {config.trials} trials of '{config.trajectory}' on {robot.name} "
           f"({', '.join(robot.joint_names)}), law {config.law}, {config.mode} mode; "
-          "robot_plant, robot_controller, robot_ilc and recorder as processes", flush=True)
+          "plant, controller, ilc and recorder as processes", flush=True)
     started = time.monotonic()
     with own_domain():
         tid, trials = run_stack(config, run_dir / "logs", print_robot_trial, table_dir=tables,
                                 bag=run_dir / "bag", bag_topics=None if args.record_all
-                                else list(ROBOT_DEMO_TOPICS))
+                                else list(DEMO_TOPICS))
     joint_trials = [list(rows) for rows in zip(*trials, strict=True)] if trials else \
         [[] for _ in robot.joints]
     result = robot_report(config, robot, tid, joint_trials,

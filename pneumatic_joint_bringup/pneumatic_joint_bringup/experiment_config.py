@@ -222,10 +222,10 @@ def robot_report(config: ExperimentConfig, robot, trajectory_id: str,
             **extra}
 
 
-def robot_trial_entries(result, started: float) -> list[dict] | None:
-    """Per joint the ``trial_entry`` row of a RobotTrialResult (its arrays per joint).
+def trial_entries(result, started: float) -> list[dict] | None:
+    """Per joint the ``trial_entry`` row of a TrialResult message (its arrays per joint).
 
-    None for a result whose arrays do not have one value per joint (not a robot controller's).
+    None for a result whose arrays do not have one value per joint (not a controller's).
     """
     columns = (result.e_max, result.e_rms, result.start_angle_error, result.start_velocity,
                result.table_source)

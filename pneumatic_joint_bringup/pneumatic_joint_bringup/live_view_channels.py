@@ -1,8 +1,9 @@
 """The live view's channels: the topics of one joint stack as JSON, each with its JSON Schema.
 
 A message becomes a dict with the message's own field names (``/joint_states.position[0]``,
-``/trial_result.e_max``), so that a Foxglove layout's message paths fit the live view and a
-recorded bag alike. Nothing here imports ROS: a message is read by its field names, so any
+``/trial_result.e_max[0]``: a per-joint field is an array in the robot's joint order), so that
+a Foxglove layout's message paths fit the live view and a recorded bag alike. Nothing here
+imports ROS: a message is read by its field names, so any
 object with those attributes converts.
 
 The schemas use only what Foxglove's JSON Schema reader takes: one ``type`` per property
@@ -40,6 +41,8 @@ FIELD_KINDS: dict[str, tuple[dict, Callable]] = {
     "string": ({"type": "string"}, str),
     "number[]": ({"type": "array", "items": {"type": "number"}},
                  lambda values: [finite_or_none(v) for v in values]),
+    "integer[]": ({"type": "array", "items": {"type": "integer"}},
+                  lambda values: [int(v) for v in values]),
     "string[]": ({"type": "array", "items": {"type": "string"}},
                  lambda values: [str(v) for v in values]),
     "bytes": ({"type": "array", "items": {"type": "integer"}},
@@ -79,15 +82,16 @@ JOINT_STATE = MessageFormat("sensor_msgs/msg/JointState", {
     "effort": "number[]"})
 TRIAL_SAMPLE = MessageFormat("pneumatic_joint_msgs/msg/TrialSample", {
     "header": "header", "source": "integer", "trial": "integer", "k": "integer",
-    "trajectory_id": "string", "reference": "number", "angle": "number", "error": "number",
-    "feedforward_torque": "number", "feedback_torque": "number", "mac": "bytes"})
+    "trajectory_id": "string", "reference": "number[]", "angle": "number[]",
+    "error": "number[]", "feedforward_torque": "number[]", "feedback_torque": "number[]",
+    "mac": "bytes"})
 TRIAL_RESULT = MessageFormat("pneumatic_joint_msgs/msg/TrialResult", {
     "header": "header", "source": "integer", "trial": "integer", "trajectory_id": "string",
-    "learning": "boolean", "samples": "integer",
-    "expected_samples": "integer", "complete": "boolean", "abort_reason": "string",
-    "e_max": "number", "e_rms": "number", "table_trial": "integer", "table_source": "string",
-    "start_angle_error": "number", "start_velocity": "number", "foreign_messages": "integer",
-    "mac": "bytes"})
+    "name": "string[]", "joint_trajectory_id": "string[]", "learning": "boolean",
+    "samples": "integer", "expected_samples": "integer", "complete": "boolean",
+    "abort_reason": "string", "e_max": "number[]", "e_rms": "number[]",
+    "table_trial": "integer[]", "table_source": "string[]", "start_angle_error": "number[]",
+    "start_velocity": "number[]", "foreign_messages": "integer", "mac": "bytes"})
 RUN_EVENT = MessageFormat("pneumatic_joint_msgs/msg/RunEvent", {
     "header": "header", "source": "integer", "event": "string", "trajectory_id": "string",
     "repetitions": "integer", "samples": "integer", "tracked_samples": "integer",
@@ -96,8 +100,8 @@ RUN_EVENT = MessageFormat("pneumatic_joint_msgs/msg/RunEvent", {
     "pressure_margin": "number[]", "integral_deadband": "number[]", "mac": "bytes"})
 FEEDFORWARD_TABLE = MessageFormat("pneumatic_joint_msgs/msg/FeedforwardTable", {
     "header": "header", "trajectory_id": "string", "trial": "integer", "sample_period": "number",
-    "delay": "integer", "law": "string", "convergence_bound": "number", "torque": "number[]",
-    "mac": "bytes"})
+    "law": "string", "name": "string[]", "delay": "integer[]", "convergence_bound": "number[]",
+    "samples": "integer", "torque": "number[]", "mac": "bytes"})
 
 #: The topics the live view serves (relative to the stack's namespace) and their formats.
 LIVE_TOPICS: dict[str, MessageFormat] = {

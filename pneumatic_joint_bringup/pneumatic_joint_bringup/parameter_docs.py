@@ -14,24 +14,18 @@ import sys
 from pathlib import Path
 
 from pneumatic_joint_bringup.live_view import live_view_parameters
-from pneumatic_joint_control.controller_parameters import (
-    controller_parameters,
-    robot_controller_parameters,
-)
-from pneumatic_joint_ilc.ilc_parameters import ilc_parameters, robot_ilc_parameters
+from pneumatic_joint_control.controller_parameters import controller_parameters
+from pneumatic_joint_ilc.ilc_parameters import ilc_parameters
 from pneumatic_joint_recorder.recorder_parameters import recorder_parameters
 from pneumatic_joint_runtime.parameter_schema import ParameterDefinition, ParameterSchema
-from pneumatic_joint_sim.plant_parameters import plant_parameters, robot_plant_parameters
+from pneumatic_joint_sim.plant_parameters import plant_parameters
 
 #: The nodes: (package, schema); each node's executable is named as the schema.
 NODES = (("pneumatic_joint_sim", plant_parameters),
          ("pneumatic_joint_control", controller_parameters),
          ("pneumatic_joint_ilc", ilc_parameters),
          ("pneumatic_joint_recorder", recorder_parameters),
-         ("pneumatic_joint_bringup", live_view_parameters),
-         ("pneumatic_joint_sim", robot_plant_parameters),
-         ("pneumatic_joint_control", robot_controller_parameters),
-         ("pneumatic_joint_ilc", robot_ilc_parameters))
+         ("pneumatic_joint_bringup", live_view_parameters))
 DEFAULT_OUTPUT = Path("docs/parameters.md")
 
 HEADER = """\

@@ -6,11 +6,11 @@
     run_client [--namespace /wrist] [--preset rest_move | --file TRAJ.yaml]
                [--repetitions 20] [--no-learning] [--timeout 3600]
     run_client --stop [--namespace /wrist]
-    run_client --robot ...     (a robot's stack: robot_controller, robot_trial_result)
 
 Waits for the controller's ``run_trajectory`` service (and, with learning, for the ILC), calls
-it, prints one line per ``trial_result`` of the run and returns when its ``run_event`` says it
-ended; it takes only the stack's own results and events, those with the MAC of its key file
+it, prints one line per ``trial_result`` of the run (a robot's: every joint's e_max) and
+returns when its ``run_event`` says it ended; it takes only the stack's own results and events,
+those with the MAC of its key file
 (``--key-file``, by default the nodes' ``$ROS_HOME/pneumatic_joint/stack.key``, created if no
 node did yet). ``--stop`` calls the controller's ``controller/stop`` service instead. Exit
 status: 0 the run finished (or the stop was done), 1 it was stopped or aborted (the reason is
@@ -40,8 +40,6 @@ READY_TIMEOUT = 30.0
 def parse_args(argv=None) -> argparse.Namespace:
     parser = argparse.ArgumentParser(prog="run_client", description=__doc__.split("\n")[0])
     parser.add_argument("--namespace", default="", help="the joint stack's namespace")
-    parser.add_argument("--robot", action="store_true",
-                        help="the stack is a robot's (robot_plant, robot_controller, robot_ilc)")
     what = parser.add_mutually_exclusive_group()
     what.add_argument("--preset", default="rest_move", help="a preset (rest_move, sine)")
     what.add_argument("--file", type=Path, help="a trajectory YAML file")
@@ -69,7 +67,7 @@ def request_of(args: argparse.Namespace) -> RunTrajectory.Request:
 
 def stop(client: StackClient) -> int:
     service = client.node.create_client(
-        Trigger, f"{client.prefix}{'robot_' if client.robot else ''}controller/stop")
+        Trigger, f"{client.prefix}controller/stop")
     client.spin_until(service.service_is_ready, READY_TIMEOUT, "the controller's stop service")
     future = service.call_async(Trigger.Request())
     client.spin_until(future.done, READY_TIMEOUT, "the stop response")
@@ -81,10 +79,11 @@ def follow(client: StackClient, args: argparse.Namespace) -> int:
     request = request_of(args)
     client.wait_ready(ilc=request.learning, timeout=READY_TIMEOUT)
 
-    def on_trial(entry) -> None:
-        if client.robot:  # a row per joint
-            print_robot_trial(entry)
+    def on_trial(rows) -> None:
+        if len(rows) > 1:  # a robot's: a row per joint
+            print_robot_trial(rows)
             return
+        entry, = rows
         print(f"trial {entry['trial']:3d}: e_max {entry['e_max_deg']:.4f} deg, e_rms "
               f"{entry['e_rms_deg']:.4f} deg, table {entry['table_source']}"
               + ("" if entry["complete"] else ", incomplete"), flush=True)
@@ -112,7 +111,7 @@ def main(argv=None) -> int:
         return 2
     context = rclpy.Context()
     rclpy.init(context=context)
-    client = StackClient(context, args.namespace, robot=args.robot, key_file=key_file)
+    client = StackClient(context, args.namespace, robot=True, key_file=key_file)
     try:
         return stop(client) if args.stop else follow(client, args)
     except (OSError, TimeoutError) as exc:

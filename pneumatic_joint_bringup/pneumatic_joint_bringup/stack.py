@@ -18,22 +18,12 @@ import yaml
 from rclpy.executors import SingleThreadedExecutor
 from rclpy.node import Node
 
-from pneumatic_joint_bringup.experiment_config import (
-    ExperimentConfig,
-    robot_trial_entries,
-    trial_entry,
-)
+from pneumatic_joint_bringup.experiment_config import ExperimentConfig, trial_entries
 from pneumatic_joint_bringup.joint_config import learning_file
 from pneumatic_joint_bringup.processes import NodeProcess
 from pneumatic_joint_bringup.stack_nodes import stack_nodes
 from pneumatic_joint_description.profile import load_profile
-from pneumatic_joint_msgs.msg import (
-    PlantState,
-    RobotState,
-    RobotTrialResult,
-    RunEvent,
-    TrialResult,
-)
+from pneumatic_joint_msgs.msg import PlantState, RunEvent, TrialResult
 from pneumatic_joint_msgs.srv import RunTrajectory
 from pneumatic_joint_runtime.member_topics import StackMembership
 from pneumatic_joint_runtime.membership import new_key_file, read_key_file
@@ -43,9 +33,6 @@ from pneumatic_joint_runtime.topic_qos import TRIAL_QOS
 # publishers before the run starts, or their first messages are missing from the bag (the
 # ILC's table publisher connected 3 s after the others in a test).
 RUN_RECORD_TOPICS = ("trial_sample", "trial_result", "run_event", "feedforward_table")
-#: The same of a robot's stack.
-ROBOT_RECORD_TOPICS = ("robot_trial_sample", "robot_trial_result", "run_event",
-                       "robot_feedforward_table")
 
 
 def recorder_connected(recorder: NodeProcess, topics) -> bool:
@@ -86,8 +73,7 @@ class JointStack:
         self.record_topics: list[str] = []  # absolute: what the recorder must connect to
         if bag is not None:
             prefix = f"/{namespace.strip('/')}/" if namespace else "/"
-            self.record_topics = [prefix + t for t in (ROBOT_RECORD_TOPICS if config.robot
-                                                       else RUN_RECORD_TOPICS)
+            self.record_topics = [prefix + t for t in RUN_RECORD_TOPICS
                                   if bag_topics is None or t in bag_topics]
         self.key_file = Path(key_file) if key_file is not None else new_key_file(log_dir)
         nodes = stack_nodes(config, write_gains(config, log_dir), learning_file(), table_dir,
@@ -162,17 +148,16 @@ class StackClient:
     """The experiment's own node: waits for a stack, runs a request, follows its trials.
 
     With the stack's ``key_file`` it takes only results and run events with the stack's MAC
-    (``refused()`` counts the others); without it, every message.
+    (``refused()`` counts the others); without it, every message. A run's trial entries are
+    per joint rows (``trial_entries``); with ``robot`` false (the stack of one joint described
+    by its profile) a trial's entry is its joint's row.
     """
 
     def __init__(self, context, namespace: str = "", robot: bool = False,
                  key_file: Path | None = None) -> None:
         prefix = f"{namespace.rstrip('/')}/" if namespace else ""
         self.prefix = prefix
-        # A robot's stack: its robot_* topics and messages, a result row per joint.
         self.robot = robot
-        self.roles = ("robot_", RobotState, RobotTrialResult) if robot else (
-            "", PlantState, TrialResult)
         # One name per stack: rosout's logger is per node name.
         tag = namespace.strip("/").replace("/", "_")
         self.node = Node(f"experiment_{tag}" if tag else "experiment", context=context)
@@ -187,8 +172,7 @@ class StackClient:
             None if key_file is None else read_key_file(key_file), self.node.get_logger(),
             str(key_file or ""))
         self._follow = [
-            self.membership.subscription(self.node, self.roles[2],
-                                         f"{prefix}{self.roles[0]}trial_result",
+            self.membership.subscription(self.node, TrialResult, f"{prefix}trial_result",
                                          self.results.append, TRIAL_QOS, "trial result"),
             self.membership.subscription(self.node, RunEvent, f"{prefix}run_event",
                                          self.events.append, TRIAL_QOS, "run event")]
@@ -198,9 +182,8 @@ class StackClient:
     def watch_states(self) -> None:
         """Follow the plant's steps (first_step, last_step) until wait_ready is done."""
         if self._state_sub is None:
-            state = f"{self.prefix}{self.roles[0]}{'state' if self.robot else 'plant_state'}"
-            self._state_sub = self.node.create_subscription(self.roles[1], state,
-                                                            self._on_state, 10)
+            self._state_sub = self.node.create_subscription(
+                PlantState, f"{self.prefix}plant_state", self._on_state, 10)
 
     def _on_state(self, msg: PlantState) -> None:
         if self.first_step is None:
@@ -232,10 +215,8 @@ class StackClient:
             # graph: a result sent before the connection is lost (discovery can take seconds).
             following = all(sub.get_publisher_count() > 0 for sub in self._follow)
             return (self.client.service_is_ready() and stepping and following
-                    and (not ilc or all(subscribed_by(node, f"{prefix}{topic}",
-                                                      f"{self.roles[0]}ilc")
-                                        for topic in ("run_event",
-                                                      f"{self.roles[0]}trial_result"))))
+                    and (not ilc or all(subscribed_by(node, f"{prefix}{topic}", "ilc")
+                                        for topic in ("run_event", "trial_result"))))
 
         self.watch_states()
         self.spin_until(ready, timeout, "the joint stack to come up", check)
@@ -285,10 +266,11 @@ class StackClient:
                 taken += 1
                 if result.trajectory_id != tid:
                     continue
-                entry = (robot_trial_entries(result, started) if self.robot
-                         else trial_entry(result, started))
+                entry = trial_entries(result, started)
                 if entry is None:  # a malformed (forged) result: the controller's never are
                     continue
+                if not self.robot:
+                    entry = entry[0]
                 entries.append(entry)
                 if on_trial is not None:
                     on_trial(entry)

@@ -64,9 +64,8 @@ def stack_nodes(config: ExperimentConfig, gains_file: Path | str, learning_file:
     member = ({} if key_file is None else {"key_file": str(key_file)}) | (
         {} if authenticate else {"authenticate": False})
     mode = "realtime" if config.mode == "realtime" else "lockstep"
-    # A robot's nodes serve all its joints; the joints (profiles, loads) are its description's.
-    prefix, joint = ("robot_", {"robot": config.robot}) if config.robot else (
-        "", {"profile": config.profile})
+    # A robot's joints (profiles, loads) are its description's; one joint is its profile's.
+    joint = {"robot": config.robot} if config.robot else {"profile": config.profile}
     nodes = []
     if bag is not None:
         params = {"output": str(bag), **member}
@@ -82,13 +81,13 @@ def stack_nodes(config: ExperimentConfig, gains_file: Path | str, learning_file:
         plant.update(noise_angle_std_deg=noise.angle_std * 180.0 / math.pi,
                      noise_pressure_std_pa=noise.pressure_std,
                      noise_velocity_std=noise.velocity_std)
-    nodes.append(NodeSpec("pneumatic_joint_sim", prefix + "plant", plant))
+    nodes.append(NodeSpec("pneumatic_joint_sim", "plant", plant))
     controller = {"mode": mode, **joint, "rate_hz": rate_hz, **member,
                   "rest_time": config.rest_time, "return_hold": config.return_hold,
                   "gains_file": str(gains_file)}
     if config.watchdog_timeout is not None:
         controller["watchdog_timeout"] = config.watchdog_timeout
-    nodes.append(NodeSpec("pneumatic_joint_control", prefix + "controller",
+    nodes.append(NodeSpec("pneumatic_joint_control", "controller",
                           {**controller, **(controller_params or {})}))
     if ilc:
         # The ILC's model is of the loop the controller runs.
@@ -100,7 +99,7 @@ def stack_nodes(config: ExperimentConfig, gains_file: Path | str, learning_file:
             params["disturbance_ratio"] = 0.0
         if table_dir is not None:
             params["table_dir"] = str(table_dir)
-        nodes.append(NodeSpec("pneumatic_joint_ilc", prefix + "ilc", params, OFF_PATH_NICENESS))
+        nodes.append(NodeSpec("pneumatic_joint_ilc", "ilc", params, OFF_PATH_NICENESS))
     if live_view:
         nodes.append(NodeSpec("pneumatic_joint_bringup", "live_view", {}, OFF_PATH_NICENESS))
     return nodes

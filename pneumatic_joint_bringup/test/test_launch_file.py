@@ -88,9 +88,9 @@ def test_the_launch_description_declares_the_arguments():
     assert declared == set(launch_module().ARGUMENTS)
 
 
-def test_a_robot_launches_the_robot_nodes():
+def test_a_robot_launches_the_same_nodes_for_all_its_joints():
     module = launch_module()
     nodes = module.nodes_for(defaults(module, robot="cobot6"))
-    assert [n.executable for n in nodes] == ["robot_plant", "robot_controller", "robot_ilc"]
+    assert [n.executable for n in nodes] == ["plant", "controller", "ilc"]
     assert all(n.parameters["robot"] == "cobot6" and "profile" not in n.parameters
                for n in nodes)

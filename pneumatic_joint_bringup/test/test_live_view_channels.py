@@ -81,19 +81,23 @@ def test_each_format_has_every_field_of_its_message_and_its_type_name(topic):
 
 def test_a_trial_result_becomes_a_dict_of_its_fields():
     msg = TrialResult(header=stamp(7, 5), source=2**64 - 1, trial=3,
-                      trajectory_id="0123456789abcdef",
+                      trajectory_id="0123456789abcdef", name=["a", "b"],
+                      joint_trajectory_id=["0123456789abcdef", "fedcba9876543210"],
                       learning=True, samples=6800,
                       expected_samples=6801, complete=False, abort_reason="watchdog",
-                      e_max=0.0125, e_rms=0.004, table_trial=3, table_source="matched",
-                      start_angle_error=-1e-4, start_velocity=2e-3, foreign_messages=4,
-                      mac=list(range(16)))
+                      e_max=[0.0125, 0.5], e_rms=[0.004, 0.25], table_trial=[3, 2],
+                      table_source=["matched", "previous"], start_angle_error=[-1e-4, 0.0],
+                      start_velocity=[2e-3, 0.0], foreign_messages=4, mac=list(range(16)))
     data = TRIAL_RESULT.to_dict(msg)
     assert data == {"header": {"stamp": {"sec": 7, "nanosec": 5}, "frame_id": "joint"},
                     "source": 2**64 - 1, "trial": 3, "trajectory_id": "0123456789abcdef",
+                    "name": ["a", "b"],
+                    "joint_trajectory_id": ["0123456789abcdef", "fedcba9876543210"],
                     "learning": True, "samples": 6800, "expected_samples": 6801, "complete": False,
-                    "abort_reason": "watchdog", "e_max": 0.0125, "e_rms": 0.004,
-                    "table_trial": 3, "table_source": "matched", "start_angle_error": -1e-4,
-                    "start_velocity": 2e-3, "foreign_messages": 4, "mac": list(range(16))}
+                    "abort_reason": "watchdog", "e_max": [0.0125, 0.5], "e_rms": [0.004, 0.25],
+                    "table_trial": [3, 2], "table_source": ["matched", "previous"],
+                    "start_angle_error": [-1e-4, 0.0], "start_velocity": [2e-3, 0.0],
+                    "foreign_messages": 4, "mac": list(range(16))}
     assert conforms(data, TRIAL_RESULT.schema())
 
 
@@ -109,15 +113,15 @@ def test_a_joint_state_keeps_its_header_and_arrays():
 
 def test_every_message_of_the_live_topics_is_plain_json():
     messages = [
-        (TRIAL_SAMPLE, TrialSample(trial=2, k=40, trajectory_id="ab", reference=0.1,
-                                   angle=0.09, error=0.01, feedforward_torque=0.5,
-                                   feedback_torque=-0.2)),
+        (TRIAL_SAMPLE, TrialSample(trial=2, k=40, trajectory_id="ab", reference=[0.1],
+                                   angle=[0.09], error=[0.01], feedforward_torque=[0.5],
+                                   feedback_torque=[-0.2])),
         (RUN_EVENT, RunEvent(header=stamp(1, 2), event="started", trajectory_id="ab",
                              repetitions=20, samples=6801, sample_period=0.001, learning=True,
                              message="")),
         (FEEDFORWARD_TABLE, FeedforwardTable(trajectory_id="ab", trial=4, sample_period=0.001,
-                                             delay=12, law="feedback",
-                                             convergence_bound=0.6,
+                                             name=["joint"], delay=[12], law="feedback",
+                                             convergence_bound=[0.6], samples=3,
                                              torque=array.array("d", [0.0, 0.25, -0.5]))),
     ]
     for fmt, msg in messages:
@@ -166,8 +170,9 @@ def test_the_layout_places_every_panel_it_configures():
 def test_the_layout_plots_fields_of_recorded_live_topics():
     layout = json.loads(LAYOUT_FILE.read_text())
     paths = plotted_paths(layout)
-    assert {"/trial_sample.reference", "/trial_sample.angle", "/trial_sample.error",
-            "/trial_result.e_max", "/trial_result.e_rms", "/trial_result.trial"} <= set(paths)
+    assert {"/trial_sample.reference[0]", "/trial_sample.angle[0]", "/trial_sample.error[0]",
+            "/trial_result.e_max[0]", "/trial_result.e_rms[0]",
+            "/trial_result.trial"} <= set(paths)
     for path in paths:
         topic, field, _index = re.fullmatch(r"/(\w+)\.(\w+)(\[\d+\])?", path).groups()
         assert topic in DEMO_TOPICS and topic in LIVE_TOPICS, path  # in the bag and live

@@ -107,8 +107,9 @@ class BagBuilder:
 
     def table(self, trajectory_id: str, trial: int, sample_period: float = DT) -> None:
         self.put("feedforward_table", FeedforwardTable(
-            trajectory_id=trajectory_id, trial=trial, sample_period=sample_period, delay=3,
-            law="p", convergence_bound=0.8, torque=[0.0] * N))
+            trajectory_id=trajectory_id, trial=trial, sample_period=sample_period,
+            name=["joint"], delay=[3], law="p", convergence_bound=[0.8], samples=N,
+            torque=[0.0] * N))
 
     def trial(self, spec: dict, shuffle: bool = False) -> None:
         ref, e = reference(), error(spec["trial"])
@@ -119,14 +120,17 @@ class BagBuilder:
         for k in ks:
             self.put("trial_sample", TrialSample(
                 trial=spec["trial"], k=k, trajectory_id=spec["trajectory_id"],
-                reference=ref[k], angle=ref[k] - e[k], error=e[k],
-                feedforward_torque=0.01 * spec["trial"], feedback_torque=-0.02 * k))
+                reference=[ref[k]], angle=[ref[k] - e[k]], error=[e[k]],
+                feedforward_torque=[0.01 * spec["trial"]], feedback_torque=[-0.02 * k]))
         if spec["result"]:
             self.put("trial_result", TrialResult(
-                trial=spec["trial"], trajectory_id=spec["trajectory_id"], learning=True,
+                trial=spec["trial"], trajectory_id=spec["trajectory_id"], name=["joint"],
+                joint_trajectory_id=[spec["trajectory_id"]], learning=True,
                 samples=spec["samples"], expected_samples=N, complete=spec["complete"],
-                abort_reason=spec["abort_reason"], e_max=spec["e_max"], e_rms=spec["e_rms"],
-                table_trial=spec["table_trial"], table_source=spec["table_source"]))
+                abort_reason=spec["abort_reason"], e_max=[spec["e_max"]],
+                e_rms=[spec["e_rms"]], table_trial=[spec["table_trial"]],
+                table_source=[spec["table_source"]], start_angle_error=[0.0],
+                start_velocity=[0.0]))
 
     def close(self) -> None:
         self.bag.close()
@@ -279,9 +283,11 @@ def test_a_second_controllers_messages_are_left_out_of_the_run(tmp_path):
     for j in (1, 2):
         builder.put("trial_result", TrialResult(
             source=7, trial=j, trajectory_id="traj-a", learning=True, samples=N,
-            expected_samples=N, complete=True, e_max=9.0, e_rms=9.0))
-        builder.put("trial_sample", TrialSample(source=7, trial=j, k=0, trajectory_id="traj-a",
-                                                error=9.0))
+            expected_samples=N, complete=True, e_max=[9.0], e_rms=[9.0], table_trial=[0],
+            table_source=["none"], start_angle_error=[0.0], start_velocity=[0.0]))
+        builder.put("trial_sample", TrialSample(
+            source=7, trial=j, k=0, trajectory_id="traj-a", reference=[0.0], angle=[0.0],
+            error=[9.0], feedforward_torque=[0.0], feedback_torque=[0.0]))
         builder.trial(trial_spec(j))
     builder.put("run_event", RunEvent(source=7, event="aborted", trajectory_id="traj-a",
                                       **GAINS))

@@ -1,7 +1,8 @@
 # Parameters of the controller node, in generate_parameter_library's schema
 # (pneumatic_joint_runtime.parameter_schema). The node also has the shared groups realtime_node
 # (pneumatic_joint_runtime/params/realtime_parameters.yaml) and controller_gains
-# (gains_parameters.yaml). return_hold's default is the trial cycle's DEFAULT_RETURN_HOLD
+# (gains_parameters.yaml) and robot_node (pneumatic_joint_description/params/
+# robot_parameters.yaml: which robot it controls). return_hold's default is the trial cycle's DEFAULT_RETURN_HOLD
 # (pneumatic_joint_control.trial_cycle): pneumatic_joint_control.controller_parameters
 # supplies it.
 controller:
@@ -9,13 +10,15 @@ controller:
     type: string
     default_value: default_joint
     description: >-
-      Joint profile (nominal model): the name of a profile in
+      The one joint's profile (nominal model) when robot is empty: the name of a profile in
       share/pneumatic_joint_description/joints or the path of a profile YAML file.
     read_only: true
   joint_name:
     type: string
     default_value: joint
-    description: Name of the joint (a JointTrajectory request must name it, or no joint).
+    description: >-
+      The one joint's name when robot is empty (a JointTrajectory request must name it, or
+      no joint).
     read_only: true
   mode:
     type: string

@@ -11,9 +11,11 @@ controller_gains:
     default_value: ""
     description: >-
       Controller gains YAML (a path, or package://<package>/<path>): overrides of the built-in
-      gains, per joint profile under 'profiles'. When set, its gains for the node's profile
-      replace the values of the gain parameters (kp, ki, kd, pressure_gain, torque_limit,
-      pressure_margin, integral_deadband); empty: the gain parameters hold.
+      gains, per joint profile under 'profiles': every joint takes the gains of its profile.
+      For the one joint of an empty robot, its gains replace the values of the gain
+      parameters (kp, ki, kd, pressure_gain, torque_limit, pressure_margin,
+      integral_deadband), which hold when it is empty; a robot's joints take the built-in
+      gains then.
     read_only: true
   kp:
     type: double

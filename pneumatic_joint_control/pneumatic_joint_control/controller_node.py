@@ -1,17 +1,22 @@
-"""ROS 2 controller node: a thin adapter around :class:`TrialSequencer`, run by a timing driver.
+"""ROS 2 controller node: a thin adapter around :class:`RobotSequencer`, run by a timing driver.
 
-Subscribes ``plant_state`` (PlantState) and ``feedforward_table`` (FeedforwardTable, reliable +
-transient local); publishes ``valve_command`` (ValveCommand), ``trial_sample`` (TrialSample,
-one per control step of a trial), ``trial_result`` (TrialResult), ``run_event`` (RunEvent,
-transient local), ``/diagnostics`` (the plant's states, the run) and, in realtime mode,
-``loop_timing`` (LoopTiming). Action ``run_trajectory`` (``run_action``). Services:
-``run_trajectory`` (RunTrajectory) and ``~/stop`` (std_srvs/Trigger; node-scoped,
+It controls every joint of a robot (``robot``: a description, or one joint of the per-joint
+parameters), each with its own joint controller and tables, on one time base. Subscribes
+``plant_state`` (PlantState) and ``feedforward_table`` (FeedforwardTable, reliable + transient
+local); publishes ``valve_command`` (ValveCommand: every joint's flows), ``trial_sample``
+(TrialSample, one per control step of a trial), ``trial_result`` (TrialResult: every joint's
+figures), ``run_event`` (RunEvent, transient local), ``/diagnostics`` (the plant's states, the
+run) and, in realtime mode, ``loop_timing`` (LoopTiming). Action ``run_trajectory``
+(``run_action``). Services: ``run_trajectory`` (RunTrajectory: a preset every joint runs for
+its own profile, a trajectory file's text, or a JointTrajectory with the robot's joint names)
+and ``~/stop`` (std_srvs/Trigger; node-scoped,
 ``controller/stop``, so that it collides with no other software's ``stop``). All names are
 relative: ``-r __ns:=/wrist`` namespaces a whole stack. The streams are signed and verified
 with the stack's key (``member_topics``); a result counts the messages refused in its trial
 (``foreign_messages``). A run does not start, and one in progress ends, when the plant follows
 another controller's commands or was reset (a new ``epoch``). Parameters: ``controller_parameters``
-(docs/parameters.md); the gains are parameters, or come from ``gains_file``.
+(docs/parameters.md); a robot's joints take the gains of ``gains_file`` for their profiles,
+the one joint of an empty ``robot`` its gain parameters (or ``gains_file``'s).
 
 The node implements the controller's step once
 (:class:`~pneumatic_joint_runtime.stepped_system.SteppedController`: a state in, a command
@@ -28,7 +33,7 @@ and the trial outputs out); the ``mode`` parameter picks the driver that runs it
   a stall make the trial play late or skip the samples passed. No fresh state for
   ``watchdog_timeout``: zero flow, the run aborted.
 
-A lifecycle node: configure loads the profile and the gains and builds the sequencer,
+A lifecycle node: configure loads the robot and the gains and builds the sequencer,
 activate starts the driver, deactivate ends a run in progress ("stopped", with the result of
 the trial cut short) and commands zero flow.
 """
@@ -44,15 +49,17 @@ import numpy as np
 from std_srvs.srv import Trigger
 
 from pneumatic_joint_control.controller_parameters import controller_parameters
-from pneumatic_joint_control.gain_parameters import node_gains
+from pneumatic_joint_control.gain_parameters import node_gains, profile_gains
 from pneumatic_joint_control.gain_values import GAIN_NAMES, gain_values
 from pneumatic_joint_control.joint_controller import GainsError, JointController, Measurement
+from pneumatic_joint_control.robot_sequencer import RobotSequencer, RobotStepOutput
+from pneumatic_joint_control.robot_trajectory import robot_trajectory_of_request
 from pneumatic_joint_control.run_action import RunAction
-from pneumatic_joint_control.sequencer import Phase, StepOutput, TrialSequencer
+from pneumatic_joint_control.sequencer import Phase, TrialSequencer
 from pneumatic_joint_control.trajectory import TrajectoryError
-from pneumatic_joint_control.trajectory_request import trajectory_of_request
 from pneumatic_joint_description.bounded_input import shortened
-from pneumatic_joint_description.profile import ProfileError, load_profile
+from pneumatic_joint_description.profile import ProfileError
+from pneumatic_joint_description.robot_node_parameters import node_robot
 from pneumatic_joint_msgs.msg import (
     FeedforwardTable,
     LoopTiming,
@@ -86,15 +93,10 @@ DUPLICATE_CHECK_PERIOD = 1.0
 
 class ControllerNode(ManagedNode):
     CONFIG_ERRORS = (ProfileError, GainsError, ValueError)
-    #: The exchange with the plant and the trial outputs: message types and topics.
-    STATE, COMMAND, SAMPLE, RESULT, TABLE = (PlantState, ValveCommand, TrialSample,
-                                             TrialResult, FeedforwardTable)
-    STATE_TOPIC, COMMAND_TOPIC, SAMPLE_TOPIC, RESULT_TOPIC, TABLE_TOPIC = (
-        "plant_state", "valve_command", "trial_sample", "trial_result", "feedforward_table")
 
-    def __init__(self, name: str = "controller", schema=None) -> None:
-        super().__init__(name)
-        self.schema = controller_parameters() if schema is None else schema
+    def __init__(self) -> None:
+        super().__init__("controller")
+        self.schema = controller_parameters()
         self.param_listener = declare_parameters(self, self.schema.without(GAIN_NAMES))
         self.mode = self.param_listener.params.mode
         self._plant_timing = (PlantState.TIMING_LOCKSTEP if self.mode == "lockstep"
@@ -106,7 +108,7 @@ class ControllerNode(ManagedNode):
         p = self.param_listener.params
         self.dt = 1.0 / p.rate_hz
         what = self._build_sequencer(p)
-        self._outputs: StepOutput | None = None  # of the last update, published after it
+        self._outputs: RobotStepOutput | None = None  # of the last update, published after it
         # This controller's id in its commands: the plant follows one source (command_source).
         self.source = secrets.randbits(64)
         self._late_in_trial = 0  # realtime: states of this trial integrated with a late command
@@ -117,31 +119,32 @@ class ControllerNode(ManagedNode):
         self._refused_before = 0
 
         publisher = self.membership.publisher
-        self.command_pub = publisher(self, self.COMMAND, self.COMMAND_TOPIC,
-                                     STREAM_PUBLISHER_QOS)
-        self.sample_pub = publisher(self, self.SAMPLE, self.SAMPLE_TOPIC, TRIAL_QOS)
+        self.command_pub = publisher(self, ValveCommand, "valve_command", STREAM_PUBLISHER_QOS)
+        self.sample_pub = publisher(self, TrialSample, "trial_sample", TRIAL_QOS)
         # One command and one sample message, refilled every cycle: rclpy copies a message
         # on publish, and building one costs more than the controller's step.
-        self._command = self.COMMAND(source=self.source)
-        self._sample = self.SAMPLE(source=self.source)
-        self.result_pub = publisher(self, self.RESULT, self.RESULT_TOPIC, TRIAL_QOS)
+        self._command = ValveCommand(source=self.source)
+        self._sample = TrialSample(source=self.source)
+        self._zeros = [0.0] * len(self.names)
+        self.result_pub = publisher(self, TrialResult, "trial_result", TRIAL_QOS)
         # Transient local: an ILC that joins (or matches) late still sees the run start.
         self.event_pub = publisher(self, RunEvent, "run_event", LATCHED_QOS)
         if self.mode == "lockstep":
             self.driver = LockstepControllerDriver(
-                self, self, self.STATE, self.STATE_TOPIC, self.command_pub, self.dt,
+                self, self, PlantState, "plant_state", self.command_pub, self.dt,
                 lambda: self.param_listener.params.plant_timeout,
                 lambda: self.param_listener.params.table_wait_timeout, plant_status)
         else:
             self.driver = RealtimeControllerDriver(
-                self, self, self.STATE, self.STATE_TOPIC, self.command_pub, self.dt,
+                self, self, PlantState, "plant_state", self.command_pub, self.dt,
                 lambda: self.param_listener.params.watchdog_timeout,
                 p.realtime_priority, p.timing_report_period, LoopTiming, plant_status)
-        self.membership.subscription(self, self.TABLE, self.TABLE_TOPIC, self._on_table,
+        self.membership.subscription(self, FeedforwardTable, "feedforward_table", self._on_table,
                                      LATCHED_SUBSCRIPTION_QOS, "feedforward table")
         self.create_service(RunTrajectory, "run_trajectory", self._on_run,
                             qos_profile=SERVICE_QOS)
-        self.run_action = self._run_action()
+        self.run_action = RunAction(self, lambda request: self._run_refusal(request)[0],
+                                    self._start_run, self._stop_run, len(self.names))
         self._last_abort: str | None = None  # why the last run was aborted, until the next
         diagnostics = Diagnostics(self, self.hardware_id)
         diagnostics.add("plant", self.driver.status)
@@ -157,26 +160,32 @@ class ControllerNode(ManagedNode):
                                f"{p.rate_hz:.0f} Hz")
 
     def _build_sequencer(self, p) -> str:
-        """Build ``sequencer`` and ``hardware_id``; say what is controlled, with the gains.
+        """Build ``sequencer``, ``robot``, ``names`` and ``hardware_id``; say what is controlled.
 
-        Sets ``joint_gains`` too: the gains every joint runs with (the run events carry them).
+        Sets ``joint_gains`` too: the gains every joint runs with (the run events carry them):
+        a robot's joints those of ``gains_file`` for their profiles, the one joint of an empty
+        ``robot`` its gain parameters (``gains_file``'s, when set).
         """
-        self.profile = load_profile(p.profile)
-        gains = node_gains(self, self.schema, p.gains_file, self.profile.name)
-        self.joint_gains = [gains]
-        self.joint_name = self.hardware_id = p.joint_name
+        self.robot = robot = node_robot(p)
+        self.hardware_id, self.names = robot.name if p.robot else p.joint_name, robot.joint_names
+        if p.robot:
+            self.joint_gains = [profile_gains(p.gains_file, joint.profile.name)
+                                for joint in robot.joints]
+        else:
+            self.joint_gains = [node_gains(self, self.schema, p.gains_file,
+                                           robot.joints[0].profile.name)]
         # Lockstep never passes a sample (one step per state): only realtime catches up.
-        self.sequencer = TrialSequencer(
-            JointController(self.profile, gains, self.dt), self.dt, rest_time=p.rest_time,
-            catch_up_limit=p.catch_up_limit if self.mode == "realtime" else 0,
-            return_hold=p.return_hold)
-        return (f"'{self.profile.name}' (kp {gains.kp}, ki {gains.ki}, kd {gains.kd}, k_p "
-                f"{gains.pressure_gain} 1/s)")
-
-    def _run_action(self) -> RunAction | None:
-        """The ``run_trajectory`` action server (its feedback is a TrialResult)."""
-        return RunAction(self, lambda request: self._run_refusal(request)[0], self._start_run,
-                         self._stop_run)
+        catch_up = p.catch_up_limit if self.mode == "realtime" else 0
+        self.sequencer = RobotSequencer([
+            TrialSequencer(JointController(joint.profile, gains, self.dt), self.dt,
+                           rest_time=p.rest_time, catch_up_limit=catch_up,
+                           return_hold=p.return_hold)
+            for joint, gains in zip(robot.joints, self.joint_gains, strict=True)])
+        if not p.robot:  # the one joint of the parameters: its profile and gains
+            g = self.joint_gains[0]
+            return (f"'{robot.joints[0].profile.name}' (kp {g.kp}, ki {g.ki}, kd {g.kd}, k_p "
+                    f"{g.pressure_gain} 1/s)")
+        return f"'{robot.name}' ({len(robot.joints)} joints: {', '.join(self.names)})"
 
     def activate(self) -> None:
         self.driver.start()
@@ -203,37 +212,60 @@ class ControllerNode(ManagedNode):
         self.driver = None
 
     # --- the controller's step (SteppedController) ---------------------------------------------
+    def _sized(self, state: PlantState) -> bool:
+        """Whether ``state`` has a value of every joint in each of its arrays."""
+        n = len(self.names)
+        return all(len(values) == n for values in (state.angle, state.velocity,
+                                                   state.pressure_1, state.pressure_2))
+
     def update(self, state: PlantState, dt: float | None, now: float | None) -> ValveCommand:
-        out = self.sequencer.step(_measurement(state), dt=dt, now=now)
-        if out.sample is not None:  # a trial step: count its state's late command
-            first = out.caught_up[0] if out.caught_up else out.sample
+        if not self._sized(state):
+            # Not this robot's state: the joints get the safe input, the run goes on.
+            self.get_logger().warning(
+                f"a plant state of step {state.step} without a value of every joint: the "
+                "valves get zero flow", throttle_duration_sec=5.0)
+            self._outputs, self._outputs_stamp = None, state.header.stamp
+            return self.safe_command()
+        out = self.sequencer.step(
+            [Measurement(*m) for m in zip(state.angle, state.velocity, state.pressure_1,
+                                          state.pressure_2, strict=True)], dt=dt, now=now)
+        if out.samples is not None:  # a trial step: count its state's late command
+            first = out.caught_up[0][0] if out.caught_up else out.samples[0]
             if first.k == 0:
                 self._late_in_trial = 0
             self._late_in_trial += state.command_age > 0
         self._outputs, self._outputs_stamp = out, state.header.stamp
         command = self._command
-        command.mass_flow_1, command.mass_flow_2 = out.mass_flow_1, out.mass_flow_2
+        command.mass_flow_1 = [flow[0] for flow in out.flows]
+        command.mass_flow_2 = [flow[1] for flow in out.flows]
         return command
 
     def publish_outputs(self) -> None:
         out, self._outputs = self._outputs, None
-        for s in (*out.caught_up, out.sample):
-            if s is None:
+        if out is None:
+            return
+        for samples in (*out.caught_up, out.samples):
+            if samples is None:
                 continue
+            s0 = samples[0]
             sample = self._sample
-            sample.trial, sample.k, sample.trajectory_id = s.trial, s.k, s.trajectory_id
-            sample.reference, sample.angle, sample.error = s.reference, s.angle, s.error
-            sample.feedforward_torque = s.feedforward_torque
-            sample.feedback_torque = s.feedback_torque
+            sample.trial, sample.k = s0.trial, s0.k
+            sample.trajectory_id = self.sequencer.trajectory.trajectory_id
+            sample.reference = [s.reference for s in samples]
+            sample.angle = [s.angle for s in samples]
+            sample.error = [s.error for s in samples]
+            sample.feedforward_torque = [s.feedforward_torque for s in samples]
+            sample.feedback_torque = [s.feedback_torque for s in samples]
             sample.header.stamp = self._outputs_stamp
             self.sample_pub.publish(sample)
-        if out.result is not None:
-            self._publish_result(out.result)
+        if out.results is not None:
+            self._publish_result(out.results)
             if self.sequencer.phase is Phase.DONE:
                 self._publish_event(RunEvent.FINISHED)
 
     def safe_command(self) -> ValveCommand:
-        return ValveCommand(source=self.source)  # zero flow: valves closed
+        """Zero flow for every joint: valves closed."""
+        return ValveCommand(source=self.source, mass_flow_1=self._zeros, mass_flow_2=self._zeros)
 
     def input_lost(self, reason: str) -> None:
         """End a run in progress with ``reason``: the cut trial's result, the run event, the log."""
@@ -315,7 +347,7 @@ class ControllerNode(ManagedNode):
                 reason = self._refusal()
                 if reason is None:
                     self.sequencer.start(traj, request.repetitions, request.learning,
-                                         self._angles(self.driver.last_state))
+                                         list(self.driver.last_state.angle))
                     self._last_abort = None
                     self._run_epoch = self.driver.last_state.epoch
                     self._refused_before = self.membership.refused()
@@ -357,20 +389,20 @@ class ControllerNode(ManagedNode):
 
     def _trajectory_of(self, request: RunTrajectory.Request, max_duration: float):
         """The validated trajectory ``request`` asks for (a TrajectoryError if none)."""
-        return trajectory_of_request(request, self.joint_name, self.profile, self.dt,
-                                     max_duration)
+        return robot_trajectory_of_request(request, self.robot, self.dt, max_duration)
 
-    @staticmethod
-    def _angles(state: PlantState) -> float:
-        """Where the joint is, rad (its approach starts there; a robot's: every joint's)."""
-        return state.angle
-
-    @staticmethod
-    def _state_problem(state: PlantState) -> str | None:
+    def _state_problem(self, state: PlantState) -> str | None:
         """Why no run can start from ``state``, or None."""
-        if not math.isfinite(state.angle):
-            return (f"the last plant state's angle is {state.angle}: no run starts from a "
-                    "failed sensor")
+        if list(state.name) != self.names:
+            return (f"the plant's joints are {list(state.name)}, this controller's are "
+                    f"{self.names}: start both with the same robot")
+        if not self._sized(state):
+            return "the last plant state does not have a value of every joint"
+        bad = [name for name, angle in zip(self.names, state.angle, strict=True)
+               if not math.isfinite(angle)]
+        if bad:
+            return (f"the last plant state's angle of {bad} is not finite: no run starts from "
+                    "a failed sensor")
         return None
 
     def _run_status(self) -> Status:
@@ -395,8 +427,8 @@ class ControllerNode(ManagedNode):
     def _duplicates(self) -> str | None:
         """Why the graph shows more than one node of a role of this stack, or None."""
         found = [f"{count} publishers of {topic} ({role})"
-                 for topic, role in ((self.COMMAND_TOPIC, "controllers"),
-                                     (self.STATE_TOPIC, "plants"), (self.TABLE_TOPIC, "ILCs"))
+                 for topic, role in (("valve_command", "controllers"),
+                                     ("plant_state", "plants"), ("feedforward_table", "ILCs"))
                  if (count := self.count_publishers(topic)) > 1]
         if not found:
             return None
@@ -439,14 +471,22 @@ class ControllerNode(ManagedNode):
 
     # --- tables ------------------------------------------------------------------------------
     def _on_table(self, msg: FeedforwardTable) -> None:
+        n, samples = len(self.names), msg.samples
         torque = np.asarray(msg.torque, dtype=float)
+        if list(msg.name) != self.names or torque.size != n * samples:
+            self.get_logger().warning(
+                f"feedforward table for trial {msg.trial} ignored: it is for joints "
+                f"{list(msg.name)} with {torque.size} values ({samples} per joint, it says), "
+                f"this robot's joints are {self.names}")
+            return
         with self.driver.lock:
-            problem = self.sequencer.offer_table(msg.trajectory_id, msg.trial, torque)
+            problem = self.sequencer.offer_table(msg.trajectory_id, msg.trial,
+                                                 torque.reshape(n, samples))
             if problem is None:
-                self.driver.release()  # a state held for this table
+                self.driver.release()  # a state held for these tables
         if problem is None:
             self.get_logger().debug(
-                f"table for trial {msg.trial} of {msg.trajectory_id} taken ({torque.size} "
+                f"tables for trial {msg.trial} of {msg.trajectory_id} taken ({samples} "
                 f"samples, law {msg.law}, max |u| {np.max(np.abs(torque), initial=0.0):.3f} N m)")
             return
         traj = self.sequencer.trajectory
@@ -454,7 +494,7 @@ class ControllerNode(ManagedNode):
                 and msg.trajectory_id == traj.trajectory_id
                 and msg.trial == self.sequencer.repetitions + 1):
             # What the ILC learned from the run's last trial: persisted there for a next run.
-            self.get_logger().debug(f"table for trial {msg.trial} after the run's last trial")
+            self.get_logger().debug(f"tables for trial {msg.trial} after the run's last trial")
         else:
             self.get_logger().warning(f"feedforward table for trial {msg.trial} ignored: "
                                       f"{problem}")
@@ -477,29 +517,37 @@ class ControllerNode(ManagedNode):
             setattr(msg, name, [joint[name] for joint in values])
         msg.header.stamp = self.driver.stamp()
         self.event_pub.publish(msg)
-        if event != RunEvent.STARTED and self.run_action is not None:
+        if event != RunEvent.STARTED:
             self.run_action.run_ended(msg)
 
-    def _publish_result(self, r) -> None:
+    def _publish_result(self, results) -> None:
+        """Publish the trial's result: ``results``, every joint's ``TrialResultData``."""
+        r0, traj = results[0], self.sequencer.trajectory
         result = TrialResult(
-            source=self.source, trial=r.trial, trajectory_id=r.trajectory_id,
-            learning=self.sequencer.learning, samples=r.samples,
-            expected_samples=r.expected_samples, complete=r.complete,
-            abort_reason=r.abort_reason, e_max=r.e_max, e_rms=r.e_rms,
-            table_trial=r.table_trial, table_source=r.table_source,
-            start_angle_error=r.start_angle_error, start_velocity=r.start_velocity,
+            source=self.source, trial=r0.trial, trajectory_id=traj.trajectory_id,
+            name=self.names, joint_trajectory_id=[c.trajectory_id for c in traj.joints],
+            learning=self.sequencer.learning, samples=r0.samples,
+            expected_samples=r0.expected_samples, complete=all(r.complete for r in results),
+            abort_reason=next((r.abort_reason for r in results if r.abort_reason), ""),
+            e_max=[r.e_max for r in results], e_rms=[r.e_rms for r in results],
+            table_trial=[r.table_trial for r in results],
+            table_source=[r.table_source for r in results],
+            start_angle_error=[r.start_angle_error for r in results],
+            start_velocity=[r.start_velocity for r in results],
             foreign_messages=self._foreign_in_trial())
         result.header.stamp = self.driver.stamp()
         self.result_pub.publish(result)
-        if self.run_action is not None:
-            self.run_action.trial_ended(result)
+        self.run_action.trial_ended(result)
+        worst = max(range(len(results)), key=lambda i: results[i].e_max)
+        r, caught_up = results[worst], max(r.caught_up for r in results)
+        joint = f" ({self.names[worst]})" if self.param_listener.params.robot else ""
         self.get_logger().info(
-            f"trial {r.trial}: e_max {math.degrees(r.e_max):.4f} deg, e_rms "
+            f"trial {r0.trial}: e_max {math.degrees(r.e_max):.4f} deg{joint}, e_rms "
             f"{math.degrees(r.e_rms):.4f} deg, start off by "
             f"{math.degrees(r.start_angle_error):.4f} deg, "
-            f"{'complete' if r.complete else r.abort_reason}, "
+            f"{'complete' if result.complete else result.abort_reason}, "
             f"table {r.table_source}"
-            + (f", {r.caught_up} samples played late (caught up)" if r.caught_up else "")
+            + (f", {caught_up} samples played late (caught up)" if caught_up else "")
             + (f", {self._late_in_trial} states integrated with a late command"
                if self._late_in_trial else ""))
 
@@ -517,10 +565,6 @@ def plant_status(last_state, last_arrival: float | None, timeout: float, idle: b
     if silent > timeout:
         return Status(WARN if idle else ERROR, f"no plant state for {silent:.1f} s", values)
     return Status(OK, f"plant at step {last_state.step}", values)
-
-
-def _measurement(msg: PlantState) -> Measurement:
-    return Measurement(msg.angle, msg.velocity, msg.pressure_1, msg.pressure_2)
 
 
 def main(args=None) -> int:

@@ -9,8 +9,8 @@ keeps them together: one step takes every joint's measurement and gives every jo
 command; a lockstep node waits for the tables of all joints; the result of a trial is the
 results of all joints.
 
-For a robot of one joint every call is the joint's sequencer's call: the numbers are those of
-the single-joint stack, bit for bit.
+For a robot of one joint the common time base is the joint's own: its cycle is its own, its
+approach takes its own time.
 """
 
 from __future__ import annotations
@@ -98,18 +98,15 @@ class RobotSequencer:
         if len(trajectories) != len(self.joints) or len(current_angles) != len(self.joints):
             raise ValueError(f"{len(trajectories)} trajectories and {len(current_angles)} "
                              f"angles for a robot of {len(self.joints)} joints")
-        if len(self.joints) == 1:  # the single joint: its own times, exactly as ever
-            self.joints[0].start(trajectories[0], repetitions, learning, current_angles[0])
-        else:
-            cycles = [trial_cycle(t, s.controller.profile, s.return_hold)
-                      for t, s in zip(trajectories, self.joints, strict=True)]
-            samples = max(cycle.samples for cycle in cycles)
-            approach = max(move_time(angle, t.start_angle, s.controller.profile)
-                           for angle, t, s in zip(current_angles, trajectories, self.joints,
-                                                  strict=True))
-            for s, t, angle in zip(self.joints, trajectories, current_angles, strict=True):
-                s.start(t, repetitions, learning, angle, cycle_samples=samples,
-                        approach_move=approach)
+        cycles = [trial_cycle(t, s.controller.profile, s.return_hold)
+                  for t, s in zip(trajectories, self.joints, strict=True)]
+        samples = max(cycle.samples for cycle in cycles)
+        approach = max(move_time(angle, t.start_angle, s.controller.profile)
+                       for angle, t, s in zip(current_angles, trajectories, self.joints,
+                                              strict=True))
+        for s, t, angle in zip(self.joints, trajectories, current_angles, strict=True):
+            s.start(t, repetitions, learning, angle, cycle_samples=samples,
+                    approach_move=approach)
         self._trajectory = RobotTrajectory(trajectory.name, trajectory.joint_names,
                                            tuple(s.trajectory for s in self.joints))
 
@@ -147,7 +144,7 @@ class RobotSequencer:
                                           strict=True):
             problem = s.table_problem(cycle.trajectory_id, trial, torque)
             if problem is not None:
-                return problem if len(self.joints) == 1 else f"joint {name}: {problem}"
+                return f"joint {name}: {problem}"
         for s, torque in zip(self.joints, torques, strict=True):
             s.store_table(trial, torque)
         return None
@@ -168,7 +165,7 @@ class RobotSequencer:
         # A joint that has its table would start its trial while another waits for its
         # own: the joints wait for the last table together (realtime; lockstep does not step
         # then).
-        hold = len(self.joints) > 1 and self.waiting_for_table()
+        hold = self.waiting_for_table()
         outs = [s.step(m, dt=dt, now=now, hold=hold)
                 for s, m in zip(self.joints, measurements, strict=True)]
         first = outs[0]

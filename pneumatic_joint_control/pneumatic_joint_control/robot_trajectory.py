@@ -241,7 +241,7 @@ def robot_trajectory_of_request(request, robot: Robot, dt: float,
                                 max_duration: float) -> RobotTrajectory:
     """Build and validate the robot trajectory a ``RunTrajectory`` request asks for.
 
-    Exactly one of (sizes checked before anything is built, as ``trajectory_of_request``):
+    Exactly one of (sizes checked before anything is built):
 
     - ``joint_trajectory`` with points: its ``joint_names`` are the robot's joints, each once,
       in any order (empty for a robot of one joint), and every point has a position per joint

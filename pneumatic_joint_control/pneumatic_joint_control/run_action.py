@@ -16,8 +16,7 @@ FollowJointTrajectory semantics where they fit a run of trials:
   trial), with RUN_ENDED_EARLY when it was stopped or aborted (the reason in ``message``),
   CANCELED when the client canceled it, which stops the run as ``controller/stop`` does.
 
-The robot controller serves the same with ``RobotRunTrajectory`` (its trials'
-``RobotTrialResult``; a tolerance of one value for every joint or one per joint).
+A tolerance is one value for every joint or one per joint.
 
 The execute callback is a coroutine that awaits the run's end, so the node's single-threaded
 executor keeps serving tables, services and timers meanwhile; the run's end and its trials
@@ -42,7 +41,7 @@ from pneumatic_joint_runtime.topic_qos import SERVICE_QOS
 
 #: The goal's fields that are the service's request fields.
 REQUEST_FIELDS = tuple(RunTrajectoryService.Request.get_fields_and_field_types())
-Result = RunTrajectory.Result  # its error codes are RobotRunTrajectory's too
+Result = RunTrajectory.Result
 
 
 def request_of(goal) -> RunTrajectoryService.Request:
@@ -61,14 +60,14 @@ def tolerance_problem(goal, joints: int) -> str | None:
     return None
 
 
-def over(e_max: float | Sequence[float], tolerance: Sequence[float]) -> str | None:
-    """How a trial's ``e_max`` (a joint's, or every joint's) exceeds ``tolerance``, or None.
+def over(e_max: Sequence[float], tolerance: Sequence[float]) -> str | None:
+    """How a trial's ``e_max`` (every joint's) exceeds ``tolerance``, or None.
 
     ``tolerance``: none (empty), one value for every joint or one per joint, rad.
     """
     if len(tolerance) == 0:
         return None
-    e_max = np.atleast_1d(np.asarray(e_max, dtype=float))
+    e_max = np.asarray(e_max, dtype=float).reshape(-1)
     bound = np.broadcast_to(np.asarray(tolerance, dtype=float), e_max.shape)
     worst = int(np.argmax(e_max - bound))
     if e_max[worst] <= bound[worst]:
@@ -100,17 +99,16 @@ class RunAction:
             trial of it can end, it calls ``started(trajectory_id, samples)``. Called on the
             executor.
         stop: Stops the run in progress with a reason (the stop service's path).
-        action: The action type: ``RunTrajectory`` or ``RobotRunTrajectory``.
         joints: How many joints the controller runs (a tolerance has none, one or as many).
     """
 
     def __init__(self, node, check: Callable, start: Callable, stop: Callable[[str], None],
-                 action=RunTrajectory, joints: int = 1) -> None:
+                 joints: int) -> None:
         self._node, self._check, self._start, self._stop = node, check, start, stop
-        self._action, self._joints = action, joints
+        self._joints = joints
         self._lock = threading.Lock()  # the driver thread ends trials and runs
         self._goal: _Goal | None = None
-        self._server = ActionServer(node, action, "run_trajectory", self._execute,
+        self._server = ActionServer(node, RunTrajectory, "run_trajectory", self._execute,
                                     goal_callback=self._on_goal,
                                     cancel_callback=self._on_cancel,
                                     goal_service_qos_profile=SERVICE_QOS,
@@ -136,7 +134,7 @@ class RunAction:
             if goal is None or result.trajectory_id != goal.result.trajectory_id:
                 return
             goal.result.trials.append(result)
-            feedback = self._action.Feedback(trial=result,
+            feedback = RunTrajectory.Feedback(trial=result,
                                              trials_done=len(goal.result.trials))
             # A trial cut short ends the run anyway: only a complete one is judged.
             excess = over(result.e_max, goal.handle.request.path_tolerance) \
@@ -171,13 +169,13 @@ class RunAction:
     async def _execute(self, goal_handle):
         if goal_handle.is_cancel_requested:  # canceled before it started: nothing runs
             goal_handle.canceled()
-            return self._action.Result(error_code=Result.RUN_ENDED_EARLY,
+            return RunTrajectory.Result(error_code=Result.RUN_ENDED_EARLY,
                                        error_string="canceled before it started",
                                        message="canceled before it started")
         goals: list[_Goal] = []
 
         def started(trajectory_id: str, samples: int) -> None:
-            result = self._action.Result(trajectory_id=trajectory_id, samples=samples)
+            result = RunTrajectory.Result(trajectory_id=trajectory_id, samples=samples)
             goals.append(_Goal(goal_handle, result, self._node.executor))
             with self._lock:
                 self._goal = goals[0]
@@ -185,7 +183,7 @@ class RunAction:
         reason, _ = self._start(request_of(goal_handle.request), started)
         if reason is not None:  # the state changed since the goal was accepted
             goal_handle.abort()
-            return self._action.Result(error_code=Result.INVALID_GOAL, error_string=reason,
+            return RunTrajectory.Result(error_code=Result.INVALID_GOAL, error_string=reason,
                                        message=reason)
         goal = goals[0]
         await goal.ended

@@ -26,14 +26,11 @@ from pneumatic_joint_control.trajectory import (
     MAX_POINTS,
     Trajectory,
     TrajectoryError,
-    check_extent,
     validate,
 )
-from pneumatic_joint_control.trajectory_file import parse_trajectory_text
 from pneumatic_joint_control.trajectory_generators import (
     DEFAULT_SINE,
     default_rest_move,
-    from_joint_trajectory,
     rest_move,
     sine,
     waypoints,
@@ -190,33 +187,3 @@ def joint_trajectory_points(jt, joint_names: Sequence[str]) -> tuple[
     if not any(given_v):
         return times, columns, [None] * n
     return times, columns, [[v[j] for v in velocities] for j in range(n)]
-
-
-def trajectory_of_request(request, joint_name: str, profile: JointProfile, dt: float,
-                          max_duration: float) -> Trajectory:
-    """Build and validate the trajectory a ``RunTrajectory`` request asks for.
-
-    Exactly one of: ``joint_trajectory`` with points (its ``joint_names`` empty or
-    ``[joint_name]``), a ``definition`` (a trajectory file's text), or a ``preset`` with its
-    ``parameters`` (``from_request``). Sizes are checked before anything is built.
-
-    Raises:
-        TrajectoryError: the reason, as a user should read it.
-    """
-    source = request_source(request)
-    if source == "joint_trajectory":
-        jt = request.joint_trajectory
-        names = list(jt.joint_names)
-        if names not in ([], [joint_name]):
-            raise TrajectoryError(f"joint_trajectory names joints {names}; this controller "
-                                  f"drives [{joint_name!r}]")
-        times, (positions,), (velocities,) = joint_trajectory_points(jt, [joint_name])
-        check_extent(times[-1], dt, max_duration, "joint_trajectory")
-        traj = from_joint_trajectory(times, positions, velocities, dt)
-    elif source == "definition":
-        traj = parse_trajectory_text(request.definition, dt)
-    else:
-        return from_request(request.preset, request.parameters, request.waypoint_times,
-                            request.waypoint_angles, profile, dt, max_duration)
-    validate(traj, profile, max_duration)
-    return traj

@@ -19,8 +19,7 @@ from pneumatic_joint_control.robot_trajectory import (
     robot_trajectory_of_request,
 )
 from pneumatic_joint_control.trajectory import TrajectoryError
-from pneumatic_joint_control.trajectory_generators import rest_move
-from pneumatic_joint_control.trajectory_request import trajectory_of_request
+from pneumatic_joint_control.trajectory_generators import DEFAULT_REST_MOVE, rest_move
 from pneumatic_joint_description.profile import default_profile
 from pneumatic_joint_description.robot import load_robot, single_joint_robot
 
@@ -65,30 +64,11 @@ def _same(traj, other):
         np.testing.assert_array_equal(getattr(traj, key), getattr(other, key))
 
 
-@pytest.mark.parametrize("request_", [
-    _request(preset="rest_move"),
-    _request(preset="rest_move", parameters=[0.6, 0.3, 0.0, 0.5, 0.4, 0.3, 0.0]),
-    _request(preset="sine", parameters=[0.3, 1.0, 2.0]),
-    _request(definition=(SUITE / "open_waypoints.yaml").read_text()),
-    _request([_point(0.0, [0.0]), _point(1.5, [0.3]), _point(3.0, [0.0])], ["joint"]),
-    _request([_point(0.0, [0.0], [0.0]), _point(1.0, [0.2], [0.1]), _point(2.0, [0.0], [0.0])]),
-], ids=["default", "rest_move", "sine", "single_joint_file", "named_points", "unnamed_points"])
-def test_a_one_joint_robot_is_todays_single_joint(request_):
-    single = trajectory_of_request(request_, "joint", PROFILE, DT, 60.0)
-    robot = robot_trajectory_of_request(request_, ONE, DT, 60.0)
-    assert robot.joint_names == ("joint",) and len(robot.joints) == 1
-    _same(robot.joint("joint"), single)
-    assert robot.trajectory_id == single.trajectory_id
-    assert robot.samples == single.samples and robot.dt == DT
-
-
 @pytest.mark.parametrize(("request_", "reason"), [
     (_request(), "names no trajectory"),
     (_request(names=["joint"]), "names joints but has no points")])
 def test_a_request_must_say_what_to_run(request_, reason):
     """No default behind an empty request (an empty action goal ran the default move)."""
-    with pytest.raises(TrajectoryError, match=reason):
-        trajectory_of_request(request_, "joint", PROFILE, DT, 60.0)
     with pytest.raises(TrajectoryError, match=reason):
         robot_trajectory_of_request(request_, ONE, DT, 60.0)
 
@@ -97,8 +77,9 @@ def test_a_one_joint_robot_takes_a_robot_file_too():
     text = "name: mine\njoints:\n  joint: {preset: rest_move}\n"
     robot = robot_trajectory_of_request(_request(definition=text), ONE, DT, 60.0)
     assert robot.name == "mine"
-    _same(robot.joints[0], trajectory_of_request(_request(definition="preset: rest_move\n"),
-                                                 "joint", PROFILE, DT, 60.0))
+    _same(robot.joints[0], robot_trajectory_of_request(
+        _request(definition="preset: rest_move\n"), ONE, DT, 60.0).joints[0])
+    assert robot.trajectory_id == DEFAULT_REST_MOVE.trajectory_id  # the one joint's own id
 
 
 def test_a_cobot_file_puts_every_joint_on_one_time_base():

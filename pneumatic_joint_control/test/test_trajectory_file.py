@@ -9,7 +9,8 @@ from types import SimpleNamespace
 import numpy as np
 import pytest
 
-from pneumatic_joint_control import trajectory_request
+from pneumatic_joint_control import robot_trajectory
+from pneumatic_joint_control.robot_trajectory import robot_trajectory_of_request
 from pneumatic_joint_control.trajectory import MAX_POINTS, TrajectoryError, validate
 from pneumatic_joint_control.trajectory_file import load_trajectory_file, parse_trajectory_text
 from pneumatic_joint_control.trajectory_generators import (
@@ -19,8 +20,9 @@ from pneumatic_joint_control.trajectory_generators import (
     rest_move,
     sine,
 )
-from pneumatic_joint_control.trajectory_request import from_request, trajectory_of_request
+from pneumatic_joint_control.trajectory_request import from_request
 from pneumatic_joint_description.profile import default_profile
+from pneumatic_joint_description.robot import single_joint_robot
 
 DT = 1e-3
 PROFILE = default_profile()
@@ -133,26 +135,30 @@ def _request(points=(), names=(), definition="", preset="", parameters=()):
                            waypoint_times=[], waypoint_angles=[])
 
 
+def one_joint(request):
+    """The trajectory ``request`` asks of the one joint of ``PROFILE`` (as a controller's)."""
+    return robot_trajectory_of_request(request, single_joint_robot(PROFILE), DT, 60.0).joints[0]
+
+
 def test_request_takes_one_trajectory_source():
     points = [_point(0.0, 0.0), _point(1.5, 0.3), _point(3.0, 0.0)]
-    traj = trajectory_of_request(_request(points, ["joint"]), "joint", PROFILE, DT, 60.0)
+    traj = one_joint(_request(points, ["joint"]))
     assert traj.samples == 3001 and traj.angle[1500] == pytest.approx(0.3)
     text = (SUITE / "open_waypoints.yaml").read_text()
-    by_text = trajectory_of_request(_request(definition=text), "joint", PROFILE, DT, 60.0)
+    by_text = one_joint(_request(definition=text))
     assert by_text.trajectory_id == load_trajectory_file(SUITE / "open_waypoints.yaml",
                                                          DT).trajectory_id
-    preset = trajectory_of_request(_request(preset="rest_move"), "joint", PROFILE, DT, 60.0)
+    preset = one_joint(_request(preset="rest_move"))
     assert preset.trajectory_id == DEFAULT_REST_MOVE.trajectory_id
     with pytest.raises(TrajectoryError, match="one of"):
-        trajectory_of_request(_request(points, definition=text), "joint", PROFILE, DT, 60.0)
+        one_joint(_request(points, definition=text))
     with pytest.raises(TrajectoryError, match="names joints"):
-        trajectory_of_request(_request(points, ["elbow"]), "joint", PROFILE, DT, 60.0)
+        one_joint(_request(points, ["elbow"]))
     with pytest.raises(TrajectoryError, match="velocities for every point"):
-        trajectory_of_request(_request([_point(0.0, 0.0, 0.0), _point(1.0, 0.1)]), "joint",
-                              PROFILE, DT, 60.0)
+        one_joint(_request([_point(0.0, 0.0, 0.0), _point(1.0, 0.1)]))
     fast = [_point(0.0, 0.0), _point(0.1, 1.5), _point(0.2, 0.0)]
     with pytest.raises(TrajectoryError, match="over the limit"):
-        trajectory_of_request(_request(fast), "joint", PROFILE, DT, 60.0)
+        one_joint(_request(fast))
 
 
 def test_huge_requests_are_refused_before_anything_is_built():
@@ -174,10 +180,10 @@ def test_a_joint_trajectory_longer_than_allowed_is_refused_before_it_is_built(mo
         raise AssertionError("built before its duration was checked")
 
     points = [_point(600.0 * i / (MAX_POINTS - 1), 0.0) for i in range(MAX_POINTS)]
-    monkeypatch.setattr(trajectory_request, "from_joint_trajectory", never)
+    monkeypatch.setattr(robot_trajectory, "from_joint_trajectory", never)
     with pytest.raises(TrajectoryError, match="joint_trajectory lasts 600 s, longer than the "
                                               "allowed 60 s"):
-        trajectory_of_request(_request(points), "joint", PROFILE, DT, 60.0)
+        one_joint(_request(points))
 
 
 def test_the_largest_joint_trajectory_builds_and_its_samples_are_np_polynomial_s():

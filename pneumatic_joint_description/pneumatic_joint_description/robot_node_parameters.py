@@ -1,15 +1,34 @@
-"""What a node that serves a whole robot takes from the robot's description, not parameters.
+"""Which robot a node serves: the ``robot`` parameter, or a robot of one joint.
 
-A single-joint node (plant, controller, ILC) has parameters for its joint (``PER_JOINT``); the
-node of the same role for a robot has ``robot`` in their place (the group ``robot_node`` of
-``params/robot_parameters.yaml``, ``ROBOT_NODE_SCHEMA``), and reads them per joint from the
-robot's description. ROS-free: the nodes' parameter modules build the schemas.
+Every plant, controller and ILC node serves a robot. ``robot`` (the group ``robot_node`` of
+``params/robot_parameters.yaml``, ``ROBOT_NODE_SCHEMA``) names its description; empty, the
+robot is one joint described by the node's per-joint parameters (``PER_JOINT``: the joint
+profile, its name, its initial state and load). ROS-free: the nodes' parameter modules build
+the schemas.
 """
 
 from __future__ import annotations
 
-#: The single-joint nodes' parameters that a robot's description gives per joint.
+from pneumatic_joint_description.profile import JointProfile, load_profile
+from pneumatic_joint_description.robot import Robot, load_robot, single_joint_robot
+
+#: The parameters that describe the one joint of a node whose ``robot`` is empty.
 PER_JOINT = ("profile", "joint_name", "initial_angle_deg", "initial_pressure_1_pa",
              "initial_pressure_2_pa", "load_torque")
 #: The schema file (package, path) of the group ``robot_node``: ``robot``, which robot.
 ROBOT_NODE_SCHEMA = ("pneumatic_joint_description", "params/robot_parameters.yaml")
+
+
+def node_robot(params) -> Robot:
+    """The robot a node serves: ``params.robot``'s description, or one joint.
+
+    With ``params.robot`` empty: the one joint of ``params.profile``, named
+    ``params.joint_name``.
+
+    Raises:
+        ProfileError: the description or the profile cannot be loaded.
+    """
+    if params.robot:
+        return load_robot(params.robot)
+    profile: JointProfile = load_profile(params.profile)
+    return single_joint_robot(profile, params.joint_name)

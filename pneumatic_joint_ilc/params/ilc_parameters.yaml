@@ -1,7 +1,7 @@
 # Parameters of the ILC node, in generate_parameter_library's schema
 # (pneumatic_joint_runtime.parameter_schema). The node also has the shared group
 # controller_gains (pneumatic_joint_control/params/gains_parameters.yaml): the loop it learns
-# with. Defaults that the cores own are supplied by pneumatic_joint_ilc.ilc_parameters:
+# with, and robot_node (pneumatic_joint_description/params/robot_parameters.yaml). Defaults that the cores own are supplied by pneumatic_joint_ilc.ilc_parameters:
 # disturbance_ratio and disturbance_limit (pneumatic_joint_ilc.learner), law and its allowed
 # values (DEFAULT_LAW, LAW_DEFAULTS of pneumatic_joint_ilc.law_config) and the law parameters'
 # "not set" values (UNSET of pneumatic_joint_ilc.law_config).
@@ -9,13 +9,16 @@ ilc:
   profile:
     type: string
     default_value: default_joint
-    description: Joint profile (for the closed-loop model and the torque limit).
+    description: >-
+      The one joint's profile when robot is empty (for the closed-loop model and the torque
+      limit).
     read_only: true
   joint_name:
     type: string
     default_value: joint
-    description: Name of the joint (the hardware_id of the ILC's /diagnostics, as the plant's
-      and the controller's).
+    description: >-
+      The one joint's name when robot is empty (the hardware_id of the ILC's /diagnostics, as
+      the plant's and the controller's).
     read_only: true
   learning_file:
     type: string

@@ -1,12 +1,16 @@
-"""ROS 2 ILC node: a thin adapter around a :class:`LearningLaw` and a :class:`TableStore`.
+"""ROS 2 ILC node: a thin adapter around a :class:`Learner`, one learner per joint of a robot.
 
 Subscribes ``run_event`` (RunEvent), ``trial_sample`` (TrialSample) and ``trial_result``
-(TrialResult); publishes ``feedforward_table`` (FeedforwardTable, reliable + transient local)
-and ``/diagnostics`` (the learning, the table store).
-Service ``forget_table`` (ForgetTable) drops one trajectory's table and history. Parameters:
-``ilc_parameters`` (docs/parameters.md): the controller's gains (the loop it models until a
-run says which it is) and the law's, which may change at run time (the law is rebuilt, or the
-change refused).
+(TrialResult); publishes ``feedforward_table`` (FeedforwardTable: every joint's table for the
+next trial, reliable + transient local) and ``/diagnostics`` (the learning, the table store).
+Each joint of the robot (``robot``: a description, or one joint of the per-joint parameters)
+learns from its own error with the law built for its own loop; its tables persist in
+``table_dir/<joint name>`` (the one joint of an empty ``robot``: in ``table_dir``), keyed by
+the trajectory's id. Service ``forget_table`` (ForgetTable) drops one trajectory's tables and
+history of every joint. Parameters: ``ilc_parameters`` (docs/parameters.md): the controller's
+gains (the loop it models until a run says which it is: a robot's joints those of
+``gains_file`` for their profiles) and the law's, which may change at run time (the law is
+rebuilt, or the change refused).
 
 The loop a run is learned with is the controller's: its "started" event carries the gains it
 runs with (``run_loop``). Gains other than the modelled ones rebuild the laws on their loop
@@ -28,7 +32,7 @@ refuses to run).
 The 1 kHz samples are taken on a thread of their own (``message_loop``), the rest by the
 executor; both under one lock.
 
-A lifecycle node: configure loads the profile, the gains and the tables and refuses a learning
+A lifecycle node: configure loads the robot, the gains and the tables and refuses a learning
 law that does not converge; activate subscribes to the runs; deactivate stops following them.
 """
 
@@ -44,11 +48,12 @@ from pathlib import Path
 
 import numpy as np
 
-from pneumatic_joint_control.gain_parameters import GAIN_NAMES, node_gains
+from pneumatic_joint_control.gain_parameters import GAIN_NAMES, node_gains, profile_gains
 from pneumatic_joint_control.joint_controller import GainsError
 from pneumatic_joint_control.trajectory import MAX_SAMPLES
 from pneumatic_joint_description.bounded_input import shortened
-from pneumatic_joint_description.profile import ProfileError, load_profile
+from pneumatic_joint_description.profile import ProfileError
+from pneumatic_joint_description.robot_node_parameters import node_robot
 from pneumatic_joint_ilc.convergence import ConvergenceError
 from pneumatic_joint_ilc.ilc_parameters import LAW_PARAMETERS, ilc_parameters
 from pneumatic_joint_ilc.learner import IterativeLearner, build_learning
@@ -95,20 +100,17 @@ def default_table_dir() -> Path:
 
 class IlcNode(ManagedNode):
     CONFIG_ERRORS = (ProfileError, GainsError, ConvergenceError, TableStoreError, ValueError)
-    #: What is learned from and what is published: message types and topics.
-    SAMPLE, RESULT, TABLE = TrialSample, TrialResult, FeedforwardTable
-    SAMPLE_TOPIC, RESULT_TOPIC, TABLE_TOPIC = "trial_sample", "trial_result", "feedforward_table"
 
-    def __init__(self, name: str = "ilc", schema=None) -> None:
-        super().__init__(name)
-        self.schema = ilc_parameters() if schema is None else schema
+    def __init__(self) -> None:
+        super().__init__("ilc")
+        self.schema = ilc_parameters()
         self.param_listener = declare_parameters(self, self.schema.without(GAIN_NAMES),
                                                  on_set=self._on_set_law_parameters)
         self.learner: Learner | None = None  # configured
 
     # --- lifecycle ---------------------------------------------------------------------------
     def configure(self) -> None:
-        """Load the profile, the gains and the tables; refuse a non-convergent law."""
+        """Load the robot, the gains and the tables; refuse a non-convergent law."""
         p = self.param_listener.params
         self.learning_file = resolve_path(p.learning_file) if p.learning_file else None
         self.dt = 1.0 / p.rate_hz
@@ -132,7 +134,7 @@ class IlcNode(ManagedNode):
         # The stream messages carry the stack's MAC (member_topics): nothing without it is
         # learned from.
         self.membership = StackMembership.of_parameters(p, self.get_logger())
-        self.table_pub = self.membership.publisher(self, self.TABLE, self.TABLE_TOPIC,
+        self.table_pub = self.membership.publisher(self, FeedforwardTable, "feedforward_table",
                                                    LATCHED_QOS)
         self.create_service(ForgetTable, "forget_table", self._on_forget, qos_profile=SERVICE_QOS)
         self._store_problem: str | None = None  # the last persistence failure, until a success
@@ -146,21 +148,34 @@ class IlcNode(ManagedNode):
         self.learner = learner
 
     def _build_learner(self, p, table_dir: Path) -> Learner:
-        """The learner of the node's joint, its tables loaded from ``table_dir``.
+        """Every joint's learner, its tables loaded from ``table_dir/<joint>``.
 
-        Sets ``profiles`` and ``loop_gains`` too: every joint's profile and the gains of the
-        loop its law models (the declared ones, until a run's start event carries others).
+        The one joint of an empty ``robot`` keeps its tables in ``table_dir`` itself. Sets
+        ``robot``, ``names``, ``profiles`` and ``loop_gains`` too: every joint's profile and the
+        gains of the loop its law models (the declared ones, until a run's start event carries
+        others).
         """
-        self.profile = load_profile(p.profile)
-        self.hardware_id = p.joint_name
-        self.profiles = [self.profile]
-        self.loop_gains = [node_gains(self, self.schema, p.gains_file, self.profile.name)]
-        (law, bound), = self._build_laws(self._law_values())
-        learner = Learner([IterativeLearner(
-            law, bound, self.dt, TableStore(table_dir),
-            disturbance_ratio=p.disturbance_ratio, disturbance_limit=p.disturbance_limit)])
+        self.robot = robot = node_robot(p)
+        self.hardware_id = robot.name if p.robot else p.joint_name
+        self.names = robot.joint_names
+        self.profiles = [joint.profile for joint in robot.joints]
+        if p.robot:
+            self.loop_gains = [profile_gains(p.gains_file, profile.name)
+                               for profile in self.profiles]
+        else:
+            self.loop_gains = [node_gains(self, self.schema, p.gains_file,
+                                          self.profiles[0].name)]
+        laws = self._build_laws(self._law_values())
+        learner = Learner([
+            IterativeLearner(law, bound, self.dt,
+                             TableStore(table_dir / name if p.robot else table_dir),
+                             disturbance_ratio=p.disturbance_ratio,
+                             disturbance_limit=p.disturbance_limit)
+            for name, (law, bound) in zip(self.names, laws, strict=True)])
+        law = learner.law
         self.get_logger().info(
-            f"ilc: law {law.name}, delay {law.delay}, convergence bound {bound:.6f}, "
+            f"ilc for {self.hardware_id!r} ({len(self.names)} joint(s)): law {law.name}, delay "
+            f"{law.delay}, convergence bound(s) {', '.join(f'{b:.6f}' for _, b in laws)}, "
             f"{len(learner.tables)} table(s) from {table_dir}")
         return learner
 
@@ -175,11 +190,11 @@ class IlcNode(ManagedNode):
                             LATCHED_SUBSCRIPTION_QOS, "run event")
         # 1 kHz: taken on a thread of its own, not by the executor (see message_loop), in
         # batches: the samples are learned from after the trial, not answered one by one.
-        self.sample_loop = MessageLoop(self, self.SAMPLE, self.SAMPLE_TOPIC, TRIAL_QOS,
+        self.sample_loop = MessageLoop(self, TrialSample, "trial_sample", TRIAL_QOS,
                                        self._on_sample,
-                                       receive=member.receiver(self.SAMPLE, "trial sample"),
+                                       receive=member.receiver(TrialSample, "trial sample"),
                                        batch_period=SAMPLE_BATCH_PERIOD)
-        member.subscription(self, self.RESULT, self.RESULT_TOPIC, self._on_result, TRIAL_QOS,
+        member.subscription(self, TrialResult, "trial_result", self._on_result, TRIAL_QOS,
                             "trial result")
         self.sample_loop.start()
 
@@ -316,16 +331,11 @@ class IlcNode(ManagedNode):
                     self._finish(pending)  # the next trial began: the result's samples are all in
                 else:
                     self._pending_since = time.monotonic()  # they are still coming in
-            self.assembler.add(msg.trial, msg.k, msg.trajectory_id, *self._columns(msg))
+            self.assembler.add(msg.trial, msg.k, msg.trajectory_id, msg.reference, msg.angle,
+                               msg.error, msg.feedforward_torque, msg.feedback_torque)
             pending = self._pending_result
             if pending is not None and self.assembler.samples >= pending.expected_samples:
                 self._finish(pending)
-
-    @staticmethod
-    def _columns(msg: TrialSample) -> tuple:
-        """A sample's reference, angle, error, feedforward and feedback of every joint."""
-        return ([msg.reference], [msg.angle], [msg.error], [msg.feedforward_torque],
-                [msg.feedback_torque])
 
     def _run_problem(self, msg: RunEvent) -> str | None:
         """Why a "started" event cannot be a run of this stack's controller, or None."""
@@ -344,13 +354,17 @@ class IlcNode(ManagedNode):
         run = self._started
         if run is None:
             return "no run was seen to start"
+        n = len(self.names)
+        if list(msg.name) != self.names or len(msg.e_max) != n or len(msg.e_rms) != n:
+            return (f"it is for joints {list(msg.name)} with {len(msg.e_max)} figures, this "
+                    f"robot's are {self.names}")
         if (msg.trajectory_id, msg.expected_samples) != (run.trajectory_id, run.samples):
             return (f"it is for trajectory {shortened(repr(msg.trajectory_id), 80)} of "
                     f"{msg.expected_samples} samples, the run is {run.trajectory_id!r} of "
                     f"{run.samples}")
         if not 1 <= msg.trial <= run.repetitions:
             return f"trial {msg.trial} is outside the run's 1..{run.repetitions}"
-        if not all(map(math.isfinite, (*np.atleast_1d(msg.e_max), *np.atleast_1d(msg.e_rms)))):
+        if not all(map(math.isfinite, (*msg.e_max, *msg.e_rms))):
             return f"non-finite figures (e_max {msg.e_max}, e_rms {msg.e_rms})"
         return None
 
@@ -406,8 +420,7 @@ class IlcNode(ManagedNode):
                                         msg.complete, msg.abort_reason)
         self.assembler = self._new_assembler()
         if self._refusal is not None:  # answered, learned from nothing
-            self._last_trial = (msg.trial, float(np.max(np.atleast_1d(msg.e_max))),
-                                self._refusal)
+            self._last_trial = (msg.trial, max(msg.e_max), self._refusal)
             self._not_learned += 1
             self.get_logger().warning(f"trial {msg.trial} not learned from: {self._refusal}")
             self._publish(msg.trajectory_id, msg.trial + 1,
@@ -417,11 +430,9 @@ class IlcNode(ManagedNode):
         decision = self.learner.decide(
             msg.trajectory_id, msg.trial, records,
             [self._started.tracked_samples] * len(records), msg.expected_samples,
-            reported=list(zip(np.atleast_1d(msg.e_max), np.atleast_1d(msg.e_rms),
-                              strict=True)))
+            reported=list(zip(msg.e_max, msg.e_rms, strict=True)))
         for i, (joint, reported) in enumerate(zip(decision.joints, zip(
-                np.atleast_1d(msg.e_max), np.atleast_1d(msg.e_rms), strict=True),
-                strict=True)):
+                msg.e_max, msg.e_rms, strict=True), strict=True)):
             self._log_decision(self._joint_label(i), msg.trial, joint, reported)
         if decision.learned:  # a table was learned and persisted
             self._store_problem = decision.store_problem
@@ -451,24 +462,25 @@ class IlcNode(ManagedNode):
             f"{who}trial {trial}: e_max {math.degrees(joint.e_max):.4f} deg -> table for trial "
             f"{trial + 1} (max |u| {np.max(np.abs(joint.table)):.3f} N m)")
 
-    @staticmethod
-    def _joint_label(_index: int) -> str:
-        """How the log names joint ``_index`` ("" for the one joint)."""
-        return ""
+    def _joint_label(self, index: int) -> str:
+        """How the log names joint ``index`` (a robot's; "" for the one joint of parameters)."""
+        return f"joint {self.names[index]}: " if self.param_listener.params.robot else ""
 
     def _publish(self, trajectory_id: str, trial: int, tables) -> None:
         """Publish the table of every joint (``tables``, robot order) for ``trial``."""
+        torque = np.stack([np.asarray(table, dtype=float) for table in tables])
         table = FeedforwardTable(
             trajectory_id=trajectory_id, trial=trial, sample_period=self.dt,
-            delay=self.learner.law.delay, law=self.learner.law.name,
-            convergence_bound=self.learner.bound,
-            torque=np.asarray(tables[0], dtype=float))
+            law=self.learner.law.name, name=self.names,
+            delay=[learner.law.delay for learner in self.learner.joints],
+            convergence_bound=[learner.bound for learner in self.learner.joints],
+            samples=torque.shape[1], torque=torque.ravel())
         table.header.stamp = self.get_clock().now().to_msg()
         self.table_pub.publish(table)
-        # The controller may have waited for this table, silent: its silence counts from now.
+        # The controller may have waited for these tables, silent: its silence counts from now.
         self.controllers.follows(self.controllers.source, time.monotonic())
-        self.get_logger().debug(f"published the table for trial {trial} of {trajectory_id} "
-                                f"({len(table.torque)} samples)")
+        self.get_logger().debug(f"published the tables for trial {trial} of {trajectory_id} "
+                                f"({torque.shape[1]} samples)")
 
     def _learning_status(self) -> Status:
         """The diagnostics of the learning: ERROR for the store, WARN for a trial not learned."""

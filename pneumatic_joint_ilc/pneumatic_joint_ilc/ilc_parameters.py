@@ -8,9 +8,8 @@ from __future__ import annotations
 
 from functools import cache
 
-from pneumatic_joint_control.controller_parameters import ROBOT_GAINS_FILE
-from pneumatic_joint_control.gain_parameters import GAIN_NAMES, gain_parameters
-from pneumatic_joint_description.robot_node_parameters import PER_JOINT, ROBOT_NODE_SCHEMA
+from pneumatic_joint_control.gain_parameters import gain_parameters
+from pneumatic_joint_description.robot_node_parameters import ROBOT_NODE_SCHEMA
 from pneumatic_joint_ilc.law_config import DEFAULT_LAW, LAW_DEFAULTS, UNSET
 from pneumatic_joint_ilc.learner import DEFAULT_DISTURBANCE_LIMIT, DEFAULT_DISTURBANCE_RATIO
 from pneumatic_joint_runtime.managed_node import managed_node_parameters
@@ -32,16 +31,6 @@ def ilc_parameters() -> ParameterSchema:
         **{name: {"default_value": value} for name, value in UNSET.items()},
     }
     return package_schema("pneumatic_joint_ilc", "params/ilc_parameters.yaml",
-                          supplied).including(managed_node_parameters(), gain_parameters(),
+                          supplied).including(package_schema(*ROBOT_NODE_SCHEMA),
+                                             managed_node_parameters(), gain_parameters(),
                                              membership_parameters())
-
-
-@cache
-def robot_ilc_parameters() -> ParameterSchema:
-    """The robot ILC node's schema: the ILC's, ``robot`` for the per-joint ones.
-
-    No gain parameters: every joint's gains are ``gains_file``'s for its profile.
-    """
-    return ilc_parameters().serving_many(
-        "robot_ilc", package_schema(*ROBOT_NODE_SCHEMA), (*PER_JOINT, *GAIN_NAMES),
-        {"gains_file": ROBOT_GAINS_FILE})

@@ -2,8 +2,8 @@
 
 Each joint has an :class:`IterativeLearner` and a :class:`TrialAssembler`.
 Every joint learns from its own error with its own law (the model of its own loop); what the
-joints share is the trajectory, whose id keys every joint's table (each joint's tables persist
-in a directory of their own, named by the joint: ``joint_table_dir``). ROS-free: the ILC node
+joints share is the trajectory, whose id keys every joint's table (the ILC node keeps each
+joint's tables in a directory of their own). ROS-free: the ILC node
 and the offline path take the same decision with this code, so both give the same tables for
 the same trials.
 """
@@ -12,21 +12,12 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from pathlib import Path
 
 import numpy as np
 
 from pneumatic_joint_ilc.laws import LearningLaw
 from pneumatic_joint_ilc.learner import IterativeLearner
 from pneumatic_joint_ilc.trial_record import TrialAssembler, TrialRecord
-
-
-def joint_table_dir(table_dir: Path, joint_names: Sequence[str], joint: str) -> Path:
-    """Where joint ``joint``'s tables persist: ``table_dir/<joint>``.
-
-    The tables of a description of one joint (the single joint) are in ``table_dir`` itself.
-    """
-    return Path(table_dir) if len(joint_names) == 1 else Path(table_dir) / joint
 
 
 class Assembler:

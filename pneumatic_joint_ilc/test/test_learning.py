@@ -6,7 +6,7 @@ import numpy as np
 
 from pneumatic_joint_description.robot import MAX_JOINT_NAME
 from pneumatic_joint_ilc.learner import IterativeLearner
-from pneumatic_joint_ilc.learning import Assembler, Learner, joint_table_dir
+from pneumatic_joint_ilc.learning import Assembler, Learner
 from pneumatic_joint_ilc.table_store import TableStore
 
 
@@ -52,7 +52,7 @@ def test_the_joints_tables_persist_apart_under_one_trajectory_id(tmp_path):
 
 def _robot_learner(table_dir, names):
     return Learner([IterativeLearner(Doubling(), 0.5, 1e-3,
-                                          TableStore(joint_table_dir(table_dir, names, name)))
+                                          TableStore(table_dir / name))
                          for name in names])
 
 

@@ -17,7 +17,7 @@ float64 sample_period      # s
 bool learning              # the run feeds the ILC and applies its tables
 string message             # human-readable detail (reason of a stop or abort)
 # The gains the controller runs the run with (pneumatic_joint_control ControllerGains, SI), one
-# value per joint (a robot's in its order): the ILC models the loop it learns with these.
+# value per joint, in the robot's order: the ILC models the loop it learns with these.
 float64[] kp               # N m/rad
 float64[] ki               # N m/(rad s)
 float64[] kd               # N m s/rad

@@ -1,4 +1,4 @@
-"""The topics of a joint stack (and a robot's) and the message type the stack sends on each.
+"""The topics of a stack and the message type the stack sends on each.
 
 The recorder's default ``topics``. A stack topic is recorded with the stack's type only: a
 publisher of another type on it (a script's ``std_msgs/String`` on ``plant_state``) is warned
@@ -19,11 +19,6 @@ STACK_TOPIC_TYPES: dict[str, str] = {
     "feedforward_table": f"{_MSG}/FeedforwardTable",
     "run_event": f"{_MSG}/RunEvent",
     "loop_timing": f"{_MSG}/LoopTiming",
-    "robot_state": f"{_MSG}/RobotState",
-    "robot_valve_command": f"{_MSG}/RobotValveCommand",
-    "robot_trial_sample": f"{_MSG}/RobotTrialSample",
-    "robot_trial_result": f"{_MSG}/RobotTrialResult",
-    "robot_feedforward_table": f"{_MSG}/RobotFeedforwardTable",
     "/clock": "rosgraph_msgs/msg/Clock",
 }
 

@@ -127,7 +127,8 @@ def test_size_splitting_writes_numbered_files_listed_in_the_metadata(tmp_path):
             time_type = store.types["builtin_interfaces/msg/Time"]
             msg = store.types[PLANT_STATE](
                 header=header_type(stamp=time_type(sec=i, nanosec=7), frame_id="joint"), step=i,
-                angle=i * 1e-3, velocity=-i * 1e-2, pressure_1=4e5 + i, pressure_2=4e5 - i,
+                name=["joint"], angle=np.array([i * 1e-3]), velocity=np.array([-i * 1e-2]),
+                pressure_1=np.array([4e5 + i]), pressure_2=np.array([4e5 - i]),
                 command_age=i % 5, timing_mode=1, source=7, epoch=1, controller=9,
                 mac=np.arange(16, dtype=np.uint8))
             topic, type_name = "/plant_state", PLANT_STATE

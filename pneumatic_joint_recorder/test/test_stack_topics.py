@@ -15,7 +15,8 @@ def test_the_default_topics_are_the_stacks():
 @pytest.mark.parametrize(("name", "resolved", "expected"), [
     ("plant_state", "/plant_state", "pneumatic_joint_msgs/msg/PlantState"),
     ("plant_state", "/somewhere/else", "pneumatic_joint_msgs/msg/PlantState"),  # remapped
-    ("/wrist/robot_state", "/wrist/robot_state", "pneumatic_joint_msgs/msg/RobotState"),
+    ("/wrist/plant_state", "/wrist/plant_state", "pneumatic_joint_msgs/msg/PlantState"),
+    ("robot_state", "/robot_state", None),  # no topic of the stack
     ("joint_states", "/wrist/joint_states", "sensor_msgs/msg/JointState"),
     ("/clock", "/clock", "rosgraph_msgs/msg/Clock"),
     ("clock", "/wrist/clock", None),  # a namespaced clock is not the stack's /clock

@@ -31,7 +31,7 @@ from __future__ import annotations
 import math
 import re
 from collections.abc import Iterable, Mapping
-from dataclasses import dataclass, replace
+from dataclasses import dataclass
 from pathlib import Path
 
 from pneumatic_joint_description.bounded_input import InputError, read_yaml_file
@@ -185,20 +185,6 @@ class ParameterSchema:
     def without(self, names: Iterable[str]) -> ParameterSchema:
         """The parameters of this schema except ``names``."""
         return self.select(set(self.names) - set(names))
-
-    def serving_many(self, name: str, group: ParameterSchema, per_member: Iterable[str],
-                     descriptions: Mapping[str, str] | None = None) -> ParameterSchema:
-        """The schema of the node ``name`` that serves many members where this one serves one.
-
-        The parameters ``per_member`` (those of them this schema has) go: the node takes them
-        per member from what ``group``'s parameters name (a robot's description, for its
-        joints), and ``group``'s parameters follow this schema's. ``descriptions`` replaces
-        the descriptions of parameters that mean more for many members, by name.
-        """
-        kept = self.without(n for n in per_member if n in self)
-        described = tuple(replace(p, description=(descriptions or {}).get(p.name, p.description))
-                          for p in kept.parameters)
-        return replace(kept, name=name, parameters=described).including(group)
 
 
 def load_schema(path: Path, supplied: Mapping[str, Mapping] | None = None,

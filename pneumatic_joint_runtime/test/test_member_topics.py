@@ -34,7 +34,7 @@ def test_a_signed_message_is_received_whole_and_a_changed_one_is_refused_and_cou
     member, lines = membership()
     wire = Wire()
     publisher = member.publisher(wire, PlantState, "plant_state", 10)
-    state = PlantState(source=3, step=7, epoch=2, controller=9, angle=0.25)
+    state = PlantState(source=3, step=7, epoch=2, controller=9, name=["joint"], angle=[0.25])
     state.header.frame_id = "default_joint"
     publisher.publish(state)
     assert publisher.topic_name == "t"  # the rest is the rclpy publisher's

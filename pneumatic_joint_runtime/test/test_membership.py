@@ -7,7 +7,7 @@ import stat
 
 import pytest
 
-from pneumatic_joint_msgs.msg import LoopTiming, PlantState, RobotState, ValveCommand
+from pneumatic_joint_msgs.msg import LoopTiming, PlantState, ValveCommand
 from pneumatic_joint_runtime.membership import (
     KEY_BYTES,
     MAC_BYTES,
@@ -22,8 +22,9 @@ from pneumatic_joint_runtime.membership import (
 
 
 def plant_state() -> PlantState:
-    state = PlantState(source=3, step=7, epoch=2, controller=9, angle=0.25, velocity=-1.5,
-                       pressure_1=4e5, pressure_2=3e5, command_age=1, timing_mode=1)
+    state = PlantState(source=3, step=7, epoch=2, controller=9, name=["joint"], angle=[0.25],
+                       velocity=[-1.5], pressure_1=[4e5], pressure_2=[3e5], command_age=1,
+                       timing_mode=1)
     state.header.frame_id = "default_joint"
     state.header.stamp.sec, state.header.stamp.nanosec = 12, 345
     return state
@@ -41,8 +42,10 @@ def test_a_signed_message_verifies_and_an_unsigned_one_does_not(tmp_path):
 @pytest.mark.parametrize("change", [
     lambda m: setattr(m, "source", 4), lambda m: setattr(m, "step", 8),
     lambda m: setattr(m, "epoch", 3), lambda m: setattr(m, "controller", 0),
-    lambda m: setattr(m, "angle", 0.25000000000000006), lambda m: setattr(m, "velocity", 1.5),
-    lambda m: setattr(m, "pressure_1", 4.1e5), lambda m: setattr(m, "pressure_2", 0.0),
+    lambda m: setattr(m, "angle", [0.25000000000000006]),
+    lambda m: setattr(m, "velocity", [1.5]), lambda m: setattr(m, "pressure_1", [4.1e5]),
+    lambda m: setattr(m, "pressure_2", [0.0]), lambda m: setattr(m, "name", ["join"]),
+    lambda m: setattr(m, "angle", [0.25, 0.0]),
     lambda m: setattr(m, "command_age", 0), lambda m: setattr(m, "timing_mode", 0),
     lambda m: setattr(m.header, "frame_id", "default_join"),
     lambda m: setattr(m.header.stamp, "sec", 13), lambda m: setattr(m.header.stamp, "nanosec", 0),
@@ -55,18 +58,25 @@ def test_any_changed_field_fails_the_mac(tmp_path, change):
     assert not signer.verify(state)
 
 
+class TwinState(PlantState):
+    """PlantState's fields under another type's name."""
+
+
 def test_another_key_or_another_type_does_not_verify(tmp_path):
     key = create_key_file(tmp_path / "k")
-    command = Signer(key, ValveCommand).sign(ValveCommand(step=5, source=2, mass_flow_1=1e-4))
+    command = Signer(key, ValveCommand).sign(ValveCommand(step=5, source=2, mass_flow_1=[1e-4],
+                                                          mass_flow_2=[0.0]))
     assert not Signer(create_key_file(tmp_path / "other"), ValveCommand).verify(command)
     assert Signer(read_key_file(tmp_path / "k"), ValveCommand).verify(command)
     # The same field values under another type's key do not verify.
     signer = Signer(key, PlantState)
     state = signer.sign(plant_state())
-    twin = RobotState(source=3, step=7, epoch=2, controller=9, command_age=1, timing_mode=1)
+    twin = TwinState(source=3, step=7, epoch=2, controller=9, name=["joint"], angle=[0.25],
+                     velocity=[-1.5], pressure_1=[4e5], pressure_2=[3e5], command_age=1,
+                     timing_mode=1)
     twin.header = state.header
     twin.mac = state.mac
-    assert not Signer(key, RobotState).verify(twin)
+    assert not Signer(key, TwinState).verify(twin)
 
 
 def test_a_key_of_the_wrong_size_or_a_type_without_a_mac_is_refused():

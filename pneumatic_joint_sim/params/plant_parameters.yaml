@@ -1,12 +1,15 @@
 # Parameters of the plant node, in generate_parameter_library's schema
 # (pneumatic_joint_runtime.parameter_schema). The node also has the shared group
-# realtime_node (pneumatic_joint_runtime/params/realtime_parameters.yaml).
+# realtime_node (pneumatic_joint_runtime/params/realtime_parameters.yaml) and robot_node
+# (pneumatic_joint_description/params/robot_parameters.yaml: which robot it simulates). The
+# per-joint parameters (profile, joint_name, initial_*, load_torque) describe the one joint of
+# an empty robot; a robot's description gives its joints' (each starts at 0 rad, at rest).
 plant:
   profile:
     type: string
     default_value: default_joint
     description: >-
-      Joint profile: the name of a profile in share/pneumatic_joint_description/joints or the
+      The one joint's profile when robot is empty: the name of a profile in share/pneumatic_joint_description/joints or the
       path of a profile YAML file.
     read_only: true
   mode:
@@ -85,7 +88,7 @@ plant:
   load_torque:
     type: double
     default_value: 0.0
-    description: External load torque on the joint, N m.
+    description: External load torque on the one joint when robot is empty, N m.
     validation:
       bounds<>: [-50.0, 50.0]
   command_timeout:
@@ -119,7 +122,9 @@ plant:
   joint_name:
     type: string
     default_value: joint
-    description: Name of the joint in sensor_msgs/JointState (and the header's frame_id).
+    description: >-
+      The one joint's name when robot is empty, in sensor_msgs/JointState; the robot's name
+      is the header's frame_id.
     read_only: true
   clock_decimation:
     type: int

@@ -1,11 +1,14 @@
 """ROS 2 plant node: a thin adapter around :class:`Plant`, run by a timing driver.
 
-Publishes ``plant_state`` (PlantState), ``joint_states`` (sensor_msgs/JointState, decimated),
+It simulates every joint of a robot (``robot``: a description, whose joints start at 0 rad
+with their links' loads, or one joint of the per-joint parameters) in one process, one
+exchange per step. Publishes ``plant_state`` (PlantState: every joint, in the robot's order),
+``joint_states`` (sensor_msgs/JointState with the joints' names, decimated),
 ``/diagnostics`` (the stepping: missed and late commands) and, in lockstep, ``/clock``;
-subscribes ``valve_command`` (ValveCommand). All names are relative, so
+subscribes ``valve_command`` (ValveCommand: every joint's flows). All names are relative, so
 ``--ros-args -r __ns:=/wrist`` moves a whole joint stack under its own prefix (``/clock`` is
 global by nature: one lockstep plant per domain owns simulated time). Service ``~/reset``
-(std_srvs/Trigger): the joint back to its initial state, a new ``epoch`` in the states (a
+(std_srvs/Trigger): the joints back to their initial state, a new ``epoch`` in the states (a
 controller ends the run in progress). Each state names the controller whose commands the
 plant follows (``controller``), so that another controller refuses to run. The streams are
 signed and verified with the stack's key (``member_topics``). Parameters:
@@ -25,7 +28,7 @@ out); the ``mode`` parameter picks the driver that runs it:
   newest older command and counted). No command for ``command_timeout``: valves closed. Loop
   timing is published on ``loop_timing``.
 
-A lifecycle node: configure loads the profile and builds the simulator, activate starts the
+A lifecycle node: configure loads the robot and builds the simulator, activate starts the
 driver, deactivate stops it (the joint holds its state).
 """
 
@@ -38,8 +41,8 @@ import sys
 from sensor_msgs.msg import JointState
 from std_srvs.srv import Trigger
 
-from pneumatic_joint_description.profile import ProfileError, load_profile
-from pneumatic_joint_description.robot import single_joint_robot
+from pneumatic_joint_description.profile import ProfileError
+from pneumatic_joint_description.robot_node_parameters import node_robot
 from pneumatic_joint_msgs.msg import LoopTiming, PlantState, ValveCommand
 from pneumatic_joint_runtime import lockstep_driver, realtime_driver
 from pneumatic_joint_runtime.diagnostics import Diagnostics
@@ -61,14 +64,10 @@ DEFAULT_COMMAND_TIMEOUT = {"lockstep": lockstep_driver.DEFAULT_INPUT_TIMEOUT,
 
 class PlantNode(ManagedNode):
     CONFIG_ERRORS = (ProfileError, ValueError)
-    #: The exchange with the controller: the state published, the command answering it.
-    STATE, COMMAND = PlantState, ValveCommand
-    STATE_TOPIC, COMMAND_TOPIC = "plant_state", "valve_command"
 
-    def __init__(self, name: str = "plant", schema=None) -> None:
-        super().__init__(name)
-        self.param_listener = declare_parameters(
-            self, plant_parameters() if schema is None else schema)
+    def __init__(self) -> None:
+        super().__init__("plant")
+        self.param_listener = declare_parameters(self, plant_parameters())
         self.mode = self.param_listener.params.mode
         self._timing_mode = (PlantState.TIMING_LOCKSTEP if self.mode == "lockstep"
                              else PlantState.TIMING_REALTIME)
@@ -93,19 +92,21 @@ class PlantNode(ManagedNode):
         self.epoch = 0
         # The stream messages carry the stack's MAC (member_topics).
         self.membership = StackMembership.of_parameters(p, self.get_logger())
-        self.state_pub = self.membership.publisher(self, self.STATE, self.STATE_TOPIC,
+        self.state_pub = self.membership.publisher(self, PlantState, "plant_state",
                                                    STREAM_PUBLISHER_QOS)
         # One state message, refilled every step: rclpy copies it on publish, and building
         # a message costs more than the step's physics.
-        self._state_msg = self.STATE(source=self.source, timing_mode=self._timing_mode)
+        self._state_msg = PlantState(source=self.source, timing_mode=self._timing_mode,
+                                     name=self.names)
+        self._state_msg.header.frame_id = self.hardware_id
         self.joint_pub = self.create_publisher(JointState, "joint_states", STREAM_PUBLISHER_QOS)
         if self.mode == "lockstep":
             self.driver = LockstepPlantDriver(
-                self, self, self.COMMAND, self.COMMAND_TOPIC, self.state_pub, self.dt,
+                self, self, ValveCommand, "valve_command", self.state_pub, self.dt,
                 self._command_timeout, p.clock_decimation)
         else:
             self.driver = RealtimePlantDriver(
-                self, self, self.COMMAND, self.COMMAND_TOPIC, self.dt, self._command_timeout,
+                self, self, ValveCommand, "valve_command", self.dt, self._command_timeout,
                 p.command_delay_steps, p.realtime_priority, p.timing_report_period,
                 LoopTiming)
         self.create_service(Trigger, "~/reset", self._on_reset, qos_profile=SERVICE_QOS)
@@ -118,22 +119,30 @@ class PlantNode(ManagedNode):
             f"noise {'on' if p.noise else 'off'}")
 
     def _build_simulator(self, p, noise: NoiseLevels) -> str:
-        """Build ``sim`` (``step_index``, ``advance``, ``reset``); say what it simulates.
+        """Build ``sim``, ``names`` and ``hardware_id``; say what it simulates.
 
-        Sets ``friction`` too: whether the simulated joint has friction.
+        Sets ``friction`` too: whether a simulated joint has friction. The one joint of an
+        empty ``robot`` starts where the per-joint parameters say; a robot's joints at 0 rad.
         """
-        profile = load_profile(p.profile)
-        if not p.friction:
-            profile = profile.without_friction()
-        # The plant the offline path steps too: here, a description of one joint.
-        self.sim = Plant(
-            single_joint_robot(profile), dt=self.dt, noise=noise,
-            seed=p.seed, initial_angles=[math.radians(p.initial_angle_deg)],
-            initial_pressures=[(p.initial_pressure_1_pa or None,
-                                p.initial_pressure_2_pa or None)])
-        self.profile, self.friction = profile, profile.friction.enabled
-        self.joint_name = self.hardware_id = p.joint_name
-        return f"'{profile.name}'"
+        robot = node_robot(p)
+        initial = {} if p.robot else {
+            "initial_angles": [math.radians(p.initial_angle_deg)],
+            "initial_pressures": [(p.initial_pressure_1_pa or None,
+                                   p.initial_pressure_2_pa or None)]}
+        # The plant the offline path steps too.
+        self.sim = Plant(robot, dt=self.dt, noise=noise, seed=p.seed, friction=p.friction,
+                         **initial)
+        self.robot, self.names = robot, robot.joint_names
+        self.hardware_id = robot.name if p.robot else p.joint_name
+        self.friction = any(joint.profile.friction.enabled for joint in self.sim.joints)
+        self._v_spec = [joint.profile.v_spec for joint in robot.joints]
+        self._closed = [(0.0, 0.0)] * len(robot.joints)
+        # An external load on the one joint of an empty robot (a parameter, settable at run
+        # time); a robot's joints carry their links' loads.
+        self._external_load = not p.robot
+        if not p.robot:
+            return f"'{robot.joints[0].profile.name}'"
+        return f"'{robot.name}' ({len(robot.joints)} joints)"
 
     def activate(self) -> None:
         self.driver.start()
@@ -151,24 +160,34 @@ class PlantNode(ManagedNode):
         return self._step_offset + self.sim.step_index
 
     def update(self, command: ValveCommand | None) -> None:
-        flows = (0.0, 0.0) if command is None else (command.mass_flow_1, command.mass_flow_2)
-        self.sim.advance((flows,), (self.param_listener.params.load_torque,))
+        n = len(self.names)
+        if command is None or len(command.mass_flow_1) != n or len(command.mass_flow_2) != n:
+            if command is not None:  # a command of another size is not one for this robot
+                self.get_logger().warning(
+                    f"a valve command without a flow of every joint at step {self.step}: the "
+                    "step is done with the valves closed", throttle_duration_sec=5.0)
+            flows = self._closed
+        else:
+            flows = list(zip(command.mass_flow_1, command.mass_flow_2, strict=True))
+        self.sim.advance(flows, (self.param_listener.params.load_torque,)
+                         if self._external_load else None)
 
     def publish(self, stamp, command_age: int) -> None:
-        angle, velocity, p1, p2 = self.sim.measure()[0]
+        angle, velocity, p1, p2 = (list(column) for column in zip(*self.sim.measure(),
+                                                                   strict=True))
         k = self.step
         msg = self._state_msg
         msg.step, msg.epoch, msg.controller = k, self.epoch, self.followed_controller()
         msg.angle, msg.velocity, msg.pressure_1, msg.pressure_2 = angle, velocity, p1, p2
         msg.command_age = command_age
         msg.header.stamp = stamp
-        msg.header.frame_id = self.joint_name
         self.state_pub.publish(msg)
         if k % self.decimation == 0:
-            js = JointState(name=[self.joint_name], position=[angle], velocity=[velocity],
-                            effort=[self.profile.v_spec * (p1 - p2)])
+            js = JointState(name=self.names, position=angle, velocity=velocity,
+                            effort=[v * (a - b) for v, a, b in zip(self._v_spec, p1, p2,
+                                                                    strict=True)])
             js.header.stamp = stamp
-            js.header.frame_id = self.joint_name
+            js.header.frame_id = self.hardware_id
             self.joint_pub.publish(js)
 
     def restart(self, first_step: int) -> None:
@@ -192,7 +211,7 @@ class PlantNode(ManagedNode):
     def _on_reset(self, _request, response: Trigger.Response) -> Trigger.Response:
         self.driver.restart()
         response.success = True
-        response.message = "joint returned to its initial state"
+        response.message = "joints returned to their initial state"
         self.get_logger().info(response.message)
         return response
 

@@ -1,8 +1,9 @@
 """The trials of one run recorded in a rosbag2 bag (MCAP, as the ``recorder`` writes it).
 
-The bag holds ``trial_result`` and ``trial_sample`` of one joint stack, in the root namespace
-or under a namespace. Read with ``rosbags`` (our interfaces come from the bag's own schemas, or
-from the installed ``pneumatic_joint_msgs`` when a bag has none). A bag may hold several runs
+The bag holds ``trial_result`` and ``trial_sample`` of one stack, in the root namespace or
+under a namespace; the report is of one joint (of a robot of several: the one chosen). Read
+with ``rosbags`` (our interfaces come from the bag's own schemas, or from the installed
+``pneumatic_joint_msgs`` when a bag has none). A bag may hold several runs
 (``run_splitter``); the report shows the last one unless another is chosen. The sample period,
 needed for the time axis, comes from the caller, else the run's ``run_event`` or
 ``feedforward_table``, else the controller's default 1 ms (said in the report).
@@ -26,12 +27,7 @@ RUN_EVENT = f"{MSG_PACKAGE}/msg/RunEvent"
 FEEDFORWARD_TABLE = f"{MSG_PACKAGE}/msg/FeedforwardTable"
 TOPICS = {"trial_sample": TRIAL_SAMPLE, "trial_result": TRIAL_RESULT, "run_event": RUN_EVENT,
           "feedforward_table": FEEDFORWARD_TABLE}
-#: A robot's stack: the same, every joint's values in arrays (by the same roles).
-ROBOT_TOPICS = {"robot_trial_sample": f"{MSG_PACKAGE}/msg/RobotTrialSample",
-                "robot_trial_result": f"{MSG_PACKAGE}/msg/RobotTrialResult",
-                "run_event": RUN_EVENT,
-                "robot_feedforward_table": f"{MSG_PACKAGE}/msg/RobotFeedforwardTable"}
-#: The fields of the robot messages that hold one value per joint.
+#: The fields of the messages that hold one value per joint.
 PER_JOINT_FIELDS = frozenset((
     "reference", "angle", "error", "feedforward_torque", "feedback_torque", "e_max", "e_rms",
     "table_trial", "table_source", "start_angle_error", "start_velocity", "convergence_bound",
@@ -66,15 +62,22 @@ def _typestore():
     return store
 
 
-def _joint_view(msg, joint: int):
-    """A robot message as the message of its joint ``joint``: its per-joint fields indexed."""
+def _joint_view(msg, joint: int | None):
+    """A message as the message of its joint ``joint``: its per-joint fields indexed.
+
+    ``joint`` None: the one joint of a robot of one (a message of more is refused).
+    """
     fields = {name: getattr(msg, name) for name in msg.__dataclass_fields__}
     for name in PER_JOINT_FIELDS & fields.keys():
         values = fields[name]
-        if joint >= len(values):
-            raise ReportError(f"a robot message has {len(values)} values of '{name}', no "
-                              f"joint {joint}")
-        fields[name] = values[joint]
+        if joint is None and len(values) > 1:
+            raise ReportError(f"it is a robot's bag ({len(values)} values of '{name}'): "
+                              "choose a joint (--joint)")
+        index = 0 if joint is None else joint
+        if index >= len(values):
+            raise ReportError(f"a message has {len(values)} values of '{name}', no joint "
+                              f"{index}")
+        fields[name] = values[index]
     return SimpleNamespace(**fields)
 
 
@@ -82,27 +85,24 @@ def _read_bag(bag: Path, namespace: str, joint: int | None = None) -> RunSplitte
     from rosbags.highlevel import AnyReader
 
     splitter = RunSplitter()
-    topics, prefix = (TOPICS, "") if joint is None else (ROBOT_TOPICS, "robot_")
-    roles = dict(zip(topics, (splitter.sample, splitter.result, splitter.event, splitter.table),
+    roles = dict(zip(TOPICS, (splitter.sample, splitter.result, splitter.event, splitter.table),
                      strict=True))
-    handlers = roles if joint is None else {
-        name: (lambda msg, handle=handle: handle(_joint_view(msg, joint)))
-        for name, handle in roles.items()}
+    handlers = {name: (lambda msg, handle=handle: handle(_joint_view(msg, joint)))
+                for name, handle in roles.items()}
     try:
         with AnyReader([bag], default_typestore=_typestore()) as reader:
-            wanted = {f"{namespace}/{name}": name for name in topics}
+            wanted = {f"{namespace}/{name}": name for name in TOPICS}
             present = {c.topic for c in reader.connections}
-            if not {f"{namespace}/{prefix}trial_result",
-                    f"{namespace}/{prefix}trial_sample"} & present:
+            if not {f"{namespace}/trial_result", f"{namespace}/trial_sample"} & present:
                 raise ReportError(_missing_topics_message(bag, namespace, present))
             connections = []
             for c in reader.connections:
                 name = wanted.get(c.topic)
                 if name is None:
                     continue
-                if c.msgtype != topics[name]:
+                if c.msgtype != TOPICS[name]:
                     raise ReportError(f"{c.topic} in {bag} is {c.msgtype}, expected "
-                                      f"{topics[name]}")
+                                      f"{TOPICS[name]}")
                 connections.append(c)
             for connection, _time, raw in reader.messages(connections=connections):
                 msg = reader.deserialize(raw, connection.msgtype)
@@ -122,9 +122,6 @@ def _missing_topics_message(bag: Path, namespace: str, present: Iterable[str]) -
     message = f"no trial_result or trial_sample topic in {where} of bag {bag}"
     if others:
         message += f"; the bag has them under {', '.join(others)} (use --namespace)"
-    robot = {"robot_trial_result", "robot_trial_sample"}
-    if any(t.rsplit("/", 1)[-1] in robot for t in present):
-        message += "; it is a robot's bag (robot_trial_result): choose a joint (--joint)"
     return message
 
 
@@ -138,8 +135,8 @@ def load_trials_from_bag(bag_dir: Path | str, namespace: str = "", *,
         namespace: The joint stack's namespace ("/wrist"); "" for the root namespace.
         run: Which run of the bag, 1-based; negative counts from the end (-1: the last).
         sample_period: Overrides the sample period from the bag, s.
-        joint: A robot's bag (``robot_trial_sample``, ...): the trials of its joint of this
-            index, in the robot's order. None: a single joint's bag.
+        joint: The trials of the joint of this index, in the robot's order. None: the one
+            joint of a robot of one (a bag of a robot of more is refused, naming ``--joint``).
     """
     bag = Path(bag_dir)
     if not bag.exists():

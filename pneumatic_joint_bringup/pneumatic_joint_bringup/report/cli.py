@@ -33,7 +33,7 @@ def parse_args(argv=None) -> argparse.Namespace:
     parser.add_argument("--sample-period", type=float, metavar="S",
                         help="sample period in s (default: from the bag, else 0.001)")
     parser.add_argument("--joint", type=int, metavar="I",
-                        help="a robot's bag (robot_trial_sample, ...): the report of its joint "
+                        help="the report of the joint "
                         "of index I (0-based, in the robot's order)")
     parser.add_argument("--title", default=DEFAULT_TITLE, help="title of report.md")
     args = parser.parse_args(argv)

@@ -68,10 +68,12 @@ def test_two_lockstep_runs_of_the_same_request_give_identical_results(stack):
     for _ in range(2):
         client = stack()
         client.run(request("rest_move", SHORT_REST_MOVE, repetitions=2), timeout=180)
-        results.append([(r.trial, r.trajectory_id, r.samples, r.complete, r.e_max, r.e_rms)
-                        for r in client.results])
+        results.append([(r.trial, r.trajectory_id, r.samples, r.complete, list(r.name),
+                         list(r.e_max), list(r.e_rms)) for r in client.results])
         stack.stop_all()  # the second run gets fresh processes on the same domain
     assert len(results[0]) == 2
+    # One joint: its name and one figure of each.
+    assert all(r[4] == ["joint"] and len(r[5]) == len(r[6]) == 1 for r in results[0]), results
     assert results[0] == results[1]
     # The results are stamped with the plant's simulated time (the states' stamps): seconds
     # since the plant started, not the wall clock's ~1.8e9 s; trial 2 ends at least its
@@ -81,7 +83,7 @@ def test_two_lockstep_runs_of_the_same_request_give_identical_results(stack):
     assert stamps[1] - stamps[0] >= client.results[1].samples * 1e-3, stamps
     # Friction leaves a visible error without learning (the default trajectory's ~1.7° is
     # shown by the offline closed-loop test; this one is shorter and slower).
-    assert math.degrees(results[0][0][4]) > 0.3
+    assert math.degrees(results[0][0][5][0]) > 0.3
 
 
 BAD_REQUESTS = [
@@ -127,8 +129,9 @@ def test_two_namespaced_stacks_run_side_by_side_without_crosstalk(stack):
     # Each stack reports only its own trajectory, and the physics differ (friction or not).
     assert [r.trajectory_id for r in wrist.results] == [calls["wrist"].trajectory_id]
     assert [r.trajectory_id for r in elbow.results] == [calls["elbow"].trajectory_id]
-    assert math.degrees(wrist.results[0].e_max) < 0.05
-    assert math.degrees(elbow.results[0].e_max) > 0.3
+    assert len(wrist.results[0].e_max) == len(elbow.results[0].e_max) == 1
+    assert math.degrees(wrist.results[0].e_max[0]) < 0.05
+    assert math.degrees(elbow.results[0].e_max[0]) > 0.3
 
 
 def test_a_failed_sensor_state_gets_a_reason_not_a_crash(launch, probe):
@@ -146,8 +149,8 @@ def test_a_failed_sensor_state_gets_a_reason_not_a_crash(launch, probe):
     for angle in (NAN, INF):
         deadline = time.monotonic() + 30.0  # until the controller has taken the state
         while True:
-            pub.publish(PlantState(step=0, angle=angle, velocity=0.0, pressure_1=4e5,
-                                   pressure_2=4e5))
+            pub.publish(PlantState(step=0, name=["joint"], angle=[angle], velocity=[0.0],
+                                   pressure_1=[4e5], pressure_2=[4e5]))
             response = probe.call(client, request())
             if "no plant state" not in response.message:
                 break

@@ -29,6 +29,7 @@ from pneumatic_joint_runtime.topic_qos import (
 )
 
 pytestmark = pytest.mark.integration
+JOINT = "joint"  # the nodes' default joint_name: the one joint of a stack without a robot
 SINE = RunTrajectory.Request(preset="sine", parameters=[0.3, 0.2, 2.0], repetitions=3,
                              learning=False)
 
@@ -87,13 +88,23 @@ def test_bad_tables_and_parameters_are_refused_and_the_controller_keeps_running(
                                         repetitions=2, learning=True)
         response = client.start_run(request)
         tid, n = response.trajectory_id, response.samples
-        # A member's tables (the MAC right), wrong in what the controller checks.
+        # A member's tables (the MAC right), wrong in what the controller checks: another
+        # trajectory; the one joint's table one sample short (as its sample count says, and
+        # against it); non-finite; for another joint; for two joints.
         pub = client.membership.publisher(client.node, FeedforwardTable, "feedforward_table",
                                           LATCHED_QOS)
-        bad = [FeedforwardTable(trajectory_id="0123456789abcdef", trial=1, torque=[0.0] * n),
-               FeedforwardTable(trajectory_id=tid, trial=1, torque=[0.0] * (n - 1)),
-               FeedforwardTable(trajectory_id=tid, trial=1,
-                                torque=list(np.where(np.arange(n) == 3, np.nan, 0.0)))]
+
+        def forged(torque, name=(JOINT,), samples=n, trajectory_id=tid) -> FeedforwardTable:
+            return FeedforwardTable(trajectory_id=trajectory_id, trial=1, name=list(name),
+                                    delay=[0] * len(name), convergence_bound=[0.5] * len(name),
+                                    samples=samples, torque=list(torque))
+
+        bad = [forged([0.0] * n, trajectory_id="0123456789abcdef"),
+               forged([0.0] * (n - 1), samples=n - 1),
+               forged([0.0] * (n - 1)),
+               forged(np.where(np.arange(n) == 3, np.nan, 0.0)),
+               forged([0.0] * n, name=("elbow",)),
+               forged([0.0] * (2 * n), name=(JOINT, "wrist"))]
         client.spin_until(lambda: pub.get_subscription_count() >= 1, 10, "the table reader")
         for table in bad:
             pub.publish(table)
@@ -113,13 +124,24 @@ def test_bad_tables_and_parameters_are_refused_and_the_controller_keeps_running(
         assert not results[1].successful and results[1].reason
         # no valid table arrives: both trials run (after the bounded wait) without one
         client.spin_until(lambda: len(client.results) >= 2, 120, "two trials")
-        assert [r.table_source for r in client.results] == ["none", "none"]
+        assert [list(r.name) for r in client.results] == [[JOINT], [JOINT]]
+        assert [list(r.table_source) for r in client.results] == [["none"], ["none"]]
         assert all(r.complete for r in client.results)
     finally:
         client.destroy()
         codes = stack.stop()
     log = next(p for p in stack.processes if p.name == "controller").output()
-    assert "is for trajectory" in log and "samples" in log and "non-finite" in log
+    ignored = "feedforward table for trial 1 ignored: "
+    for refusal in ("tables are for trajectory '0123456789abcdef'",
+                    f"joint {JOINT}: table has shape ({n - 1},), the trajectory has {n} samples",
+                    f"it is for joints ['{JOINT}'] with {n - 1} values ({n} per joint, it "
+                    f"says), this robot's joints are ['{JOINT}']",
+                    f"joint {JOINT}: table has non-finite values (first at sample 3)",
+                    f"it is for joints ['elbow'] with {n} values ({n} per joint, it says), this "
+                    f"robot's joints are ['{JOINT}']",
+                    f"it is for joints ['{JOINT}', 'wrist'] with {2 * n} values ({n} per joint, "
+                    f"it says), this robot's joints are ['{JOINT}']"):
+        assert ignored + refusal in log, (refusal, log[-5000:])
     assert codes["controller"] == 0
 
 
@@ -178,8 +200,9 @@ def test_lost_trial_samples_are_detected_and_do_not_corrupt_learning(ros_context
 def test_forged_runs_and_results_do_not_crash_or_teach_the_ilc(launch, probe, tmp_path):
     """Forged messages on the ILC's topics, as a user's script on the domain would send them:
     a "started" event of 2^32-1 samples (a 32 GiB table) or a non-hex id, results of another
-    size or with infinite figures. Each is ignored with a warning; the ILC stays up, learns
-    nothing, and still answers a real run's start with its table."""
+    size, with infinite figures, for another joint or without figures. Each is ignored with a
+    warning; the ILC stays up, learns nothing, and still answers a real run's start with its
+    table (of its one joint)."""
     from pneumatic_joint_msgs.msg import TrialResult
     from pneumatic_joint_runtime.topic_qos import TRIAL_QOS
 
@@ -205,18 +228,31 @@ def test_forged_runs_and_results_do_not_crash_or_teach_the_ilc(launch, probe, tm
                     tracked_samples=100, sample_period=1e-3, learning=True)
     events.publish(real)
     probe.spin_until(lambda: any(t.trajectory_id == tid for t in seen), 10, "the table")
-    for forged in (TrialResult(trial=1, trajectory_id=tid, learning=True, samples=2**32 - 1,
-                               expected_samples=2**32 - 1, complete=True),
-                   TrialResult(trial=1, trajectory_id=tid, learning=True, samples=100,
-                               expected_samples=100, complete=True, e_max=float("inf"),
-                               e_rms=0.1)):
+    (answer,) = [t for t in seen if t.trajectory_id == tid]
+    assert (list(answer.name), answer.samples, len(answer.torque)) == ([JOINT], 100, 100)
+
+    def forged_result(samples=100, name=(JOINT,), e_max=(0.01,), e_rms=(0.005,)):
+        return TrialResult(trial=1, trajectory_id=tid, learning=True, samples=samples,
+                           expected_samples=samples, complete=True, name=list(name),
+                           joint_trajectory_id=[tid] * len(name), e_max=list(e_max),
+                           e_rms=list(e_rms))
+
+    for forged in (forged_result(samples=2**32 - 1),
+                   forged_result(e_max=(float("inf"),), e_rms=(0.1,)),
+                   forged_result(name=("elbow",)),
+                   forged_result(e_max=(), e_rms=())):
         results.publish(forged)
     t0 = time.monotonic()
     probe.spin_until(lambda: time.monotonic() - t0 > 1.5, 5)  # past the result grace
     assert ilc.running(), ilc.output()[-3000:]
     output = ilc.output()
     assert "run event ignored" in output and "16 hex digits" in output
-    assert output.count("trial result 1 ignored") == 2, output[-3000:]
+    assert output.count("trial result 1 ignored") == 4, output[-3000:]
+    for refusal in (f"it is for trajectory '{tid}' of 4294967295 samples",
+                    "non-finite figures (e_max",
+                    f"it is for joints ['elbow'] with 1 figures, this robot's are ['{JOINT}']",
+                    f"it is for joints ['{JOINT}'] with 0 figures"):
+        assert f"trial result 1 ignored: {refusal}" in output, (refusal, output[-3000:])
     assert not (tables / f"{tid}.json").exists(), "nothing is learned from a forged trial"
     assert [t.trial for t in seen if t.trajectory_id == tid] == [1]
     # The table of the run in progress cannot be forgotten (the next trial would write it
@@ -244,8 +280,8 @@ def lockstep_run_results(ros_context, tmp_path, spoof: bool) -> tuple[list, str]
                                                     STREAM_PUBLISHER_QOS)
 
             def answer(state: PlantState) -> None:
-                publisher.publish(ValveCommand(step=state.step, source=1, mass_flow_1=1e30,
-                                               mass_flow_2=-1e30))
+                publisher.publish(ValveCommand(step=state.step, source=1,
+                                               mass_flow_1=[1e30], mass_flow_2=[-1e30]))
 
             client.node.create_subscription(PlantState, "plant_state", answer,
                                             STREAM_SUBSCRIPTION_QOS)

@@ -114,8 +114,8 @@ def test_a_managed_controller_follows_its_lifecycle(managed_controller):
     client.spin_until(lambda: len(client.results) >= 2, 30, "the cut trial's result")
     cut = client.results[-1]
     assert cut.trial == 2 and not cut.complete and "deactivated" in cut.abort_reason
-    client.spin_until(lambda: commands[-1].mass_flow_1 == commands[-1].mass_flow_2 == 0.0, 10,
-                      "zero flow")
+    client.spin_until(lambda: list(commands[-1].mass_flow_1) == list(commands[-1].mass_flow_2)
+                      == [0.0], 10, "zero flow")
     answered = len(commands)
     spin_for(client, 0.5)
     assert len(commands) == answered  # the plant's repeats go unanswered now

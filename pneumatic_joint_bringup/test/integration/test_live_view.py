@@ -183,10 +183,11 @@ def test_published_messages_arrive_with_their_content(bridge, probe):
         def trial_result(i: int) -> None:
             publishers["trial_result"].publish(TrialResult(
                 header=header(i), source=0xC0FFEE, trial=i, trajectory_id="0123456789abcdef",
+                name=["joint"], joint_trajectory_id=["fedcba9876543210"],
                 learning=True, samples=6801,
-                expected_samples=6801, complete=True, e_max=0.01 / i, e_rms=0.004 / i,
-                table_trial=i, table_source="matched", start_angle_error=1e-5,
-                start_velocity=-2e-4))
+                expected_samples=6801, complete=True, e_max=[0.01 / i], e_rms=[0.004 / i],
+                table_trial=[i], table_source=["matched"], start_angle_error=[1e-5],
+                start_velocity=[-2e-4]))
 
         results = publish_until_received(client, ids[f"{ns}/trial_result"],
                                          trial_result)
@@ -194,12 +195,14 @@ def test_published_messages_arrive_with_their_content(bridge, probe):
         assert results[0] == {"header": {"stamp": {"sec": i, "nanosec": 250_000_000},
                                          "frame_id": "joint"},
                               "source": 0xC0FFEE, "trial": i,
-                              "trajectory_id": "0123456789abcdef",
+                              "trajectory_id": "0123456789abcdef", "name": ["joint"],
+                              "joint_trajectory_id": ["fedcba9876543210"],
                               "learning": True, "samples": 6801, "expected_samples": 6801,
-                              "complete": True, "abort_reason": "", "e_max": 0.01 / i,
-                              "e_rms": 0.004 / i, "table_trial": i, "table_source": "matched",
-                              "start_angle_error": 1e-5, "start_velocity": -2e-4,
-                              "foreign_messages": 0, "mac": [0] * 16}
+                              "complete": True, "abort_reason": "", "e_max": [0.01 / i],
+                              "e_rms": [0.004 / i], "table_trial": [i],
+                              "table_source": ["matched"], "start_angle_error": [1e-5],
+                              "start_velocity": [-2e-4], "foreign_messages": 0,
+                              "mac": [0] * 16}
 
         def run_event(i: int) -> None:
             publishers["run_event"].publish(RunEvent(
@@ -222,25 +225,26 @@ def test_published_messages_arrive_with_their_content(bridge, probe):
         def table(i: int) -> None:
             publishers["feedforward_table"].publish(FeedforwardTable(
                 header=header(i), trajectory_id="0123456789abcdef", trial=i, sample_period=0.001,
-                delay=12,
-                law="feedback", convergence_bound=0.5, torque=[0.0, 0.5 * i, -0.25]))
+                name=["joint"], delay=[12], law="feedback", convergence_bound=[0.5], samples=3,
+                torque=[0.0, 0.5 * i, -0.25]))
 
         tables = publish_until_received(client, ids[f"{ns}/feedforward_table"], table)
         i = tables[0]["trial"]
         assert tables[0] == {"header": {"stamp": {"sec": i, "nanosec": 250_000_000},
                                         "frame_id": "joint"},
                              "trajectory_id": "0123456789abcdef", "trial": i,
-                             "sample_period": 0.001, "delay": 12, "law": "feedback",
-                             "convergence_bound": 0.5, "torque": [0.0, 0.5 * i, -0.25],
-                             "mac": [0] * 16}
+                             "sample_period": 0.001, "law": "feedback", "name": ["joint"],
+                             "delay": [12], "convergence_bound": [0.5], "samples": 3,
+                             "torque": [0.0, 0.5 * i, -0.25], "mac": [0] * 16}
 
 
 def sample(trial: int, k: int) -> TrialSample:
-    """A trial sample whose values are a function of (trial, k)."""
+    """A trial sample (of one joint) whose values are a function of (trial, k)."""
     reference = 0.001 * k
-    return TrialSample(trial=trial, k=k, trajectory_id="0123456789abcdef", reference=reference,
-                       angle=reference - 1e-4 * trial, error=1e-4 * trial,
-                       feedforward_torque=0.01 * k, feedback_torque=-0.5 * trial)
+    return TrialSample(trial=trial, k=k, trajectory_id="0123456789abcdef",
+                       reference=[reference], angle=[reference - 1e-4 * trial],
+                       error=[1e-4 * trial], feedforward_torque=[0.01 * k],
+                       feedback_torque=[-0.5 * trial])
 
 
 def test_trial_samples_are_decimated_by_their_index(bridge, probe):
@@ -273,8 +277,11 @@ def test_trial_samples_are_decimated_by_their_index(bridge, probe):
     for r in received:
         assert r["k"] % DECIMATION == 0, keys
         expected = sample(r["trial"], r["k"])
-        fields = [f for f in LIVE_TOPICS["trial_sample"].fields if f not in ("header", "mac")]
-        assert {f: r[f] for f in fields} == {f: getattr(expected, f) for f in fields}
+        kinds = LIVE_TOPICS["trial_sample"].fields
+        fields = [f for f in kinds if f not in ("header", "mac")]
+        assert {f: r[f] for f in fields} == {
+            f: list(getattr(expected, f)) if kinds[f].endswith("[]") else getattr(expected, f)
+            for f in fields}
         assert r["header"] == {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""}
     for j in later:
         assert sorted(k for t, k in keys if t == j) == list(range(0, per_trial, DECIMATION))

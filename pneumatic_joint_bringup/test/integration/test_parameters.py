@@ -75,7 +75,9 @@ def test_a_joint_parameter_file_configures_the_controller_and_the_ilc_alike(
     _, bound, _ = build_learning(load_profile("hand_axis"), joint_gains("hand_axis"), 1e-3,
                                  DEFAULT_LAW, {}, learning_file())
     probe.spin_until(lambda: "convergence bound" in ilc.output(), 10, "the ILC's law")
-    assert f"convergence bound {bound:.6f}" in ilc.output()
+    # One joint, one bound: the offline one.
+    assert "ilc for 'joint' (1 joint(s)): " in ilc.output()
+    assert f"convergence bound(s) {bound:.6f}, " in ilc.output()
     assert controller.running() and ilc.running()
 
 

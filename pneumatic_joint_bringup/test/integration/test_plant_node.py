@@ -30,11 +30,15 @@ def drive_lockstep(probe, steps: int, namespace: str = "") -> list[tuple]:
         if states and msg.step < states[-1][0]:
             return  # an old state
         if not states or msg.step > states[-1][0]:
-            states.append((msg.step, msg.angle, msg.velocity, msg.pressure_1, msg.pressure_2))
+            # One joint: every array has one value.
+            assert len(msg.angle) == len(msg.velocity) == len(msg.pressure_1) \
+                == len(msg.pressure_2) == 1, msg
+            states.append((msg.step, msg.angle[0], msg.velocity[0], msg.pressure_1[0],
+                           msg.pressure_2[0]))
         # A repeated state gets the same command again, as the controller answers it: the
         # first answer may go out before the plant's subscription has matched this publisher.
         m1, m2 = command_sequence(len(states) - 1)
-        pub.publish(ValveCommand(step=msg.step, mass_flow_1=m1, mass_flow_2=m2))
+        pub.publish(ValveCommand(step=msg.step, mass_flow_1=[m1], mass_flow_2=[m2]))
 
     sub = probe.node.create_subscription(PlantState, f"{prefix}plant_state", on_state, QOS)
     probe.spin_until(lambda: len(states) >= steps, 60.0, f"{steps} lockstep states")
@@ -76,10 +80,15 @@ def test_joint_states_name_the_joint_as_configured(launch, probe):
     launch("pneumatic_joint_sim", "plant", params={"mode": "lockstep", "joint_name": "elbow"})
     seen: list[JointState] = []
     probe.node.create_subscription(JointState, "joint_states", seen.append, QOS)
+    plant_states: list[PlantState] = []
+    probe.node.create_subscription(PlantState, "plant_state", plant_states.append, QOS)
     drive_lockstep(probe, 50)
     probe.spin_until(lambda: bool(seen), 10, "a joint state")
     assert seen[-1].name == ["elbow"] and len(seen[-1].position) == 1
     assert seen[-1].header.frame_id == "elbow"
+    # The plant state names it too: a robot of one joint, named by the joint.
+    assert plant_states and plant_states[-1].name == ["elbow"]
+    assert plant_states[-1].header.frame_id == "elbow"
 
 
 def test_a_second_lockstep_plant_on_one_clock_is_warned_about_naming_the_remap(launch, probe):
@@ -121,7 +130,7 @@ def test_reset_service_returns_the_joint_to_its_initial_state(launch, probe):
         PlantState, "plant_state", lambda m: after.append(m), QOS)
     probe.spin_until(lambda: any(m.step > states[-1][0] for m in after), 10.0, "state after reset")
     fresh = next(m for m in after if m.step > states[-1][0])
-    assert fresh.angle == states[0][1] and fresh.pressure_1 == states[0][3]
+    assert list(fresh.angle) == [states[0][1]] and list(fresh.pressure_1) == [states[0][3]]
     probe.node.destroy_subscription(sub)
 
 
@@ -133,8 +142,8 @@ def test_realtime_plant_closes_valves_without_commands(launch, probe):
     probe.spin_until(lambda: len(seen) >= 300, 20.0, "300 realtime states")
     probe.node.destroy_subscription(sub)
     # No controller: zero flow, balanced chambers, the joint stays at rest at its initial state.
-    assert all(abs(m.angle) < 1e-9 for m in seen)
-    assert max(m.pressure_1 for m in seen) - min(m.pressure_1 for m in seen) < 1.0
+    assert all(len(m.angle) == 1 and abs(m.angle[0]) < 1e-9 for m in seen)
+    assert max(m.pressure_1[0] for m in seen) - min(m.pressure_1[0] for m in seen) < 1.0
     steps = [m.step for m in seen]
     assert steps == sorted(steps)
 
@@ -170,7 +179,7 @@ def test_realtime_plant_integrates_each_step_with_the_answer_to_its_state(launch
                 skipped.append(msg.step)
             return
         answered.append(msg.step)
-        pub.publish(ValveCommand(step=msg.step, mass_flow_1=1e-6, mass_flow_2=-1e-6))
+        pub.publish(ValveCommand(step=msg.step, mass_flow_1=[1e-6], mass_flow_2=[-1e-6]))
 
     sub = probe.node.create_subscription(PlantState, "plant_state", on_state, QOS)
     probe.spin_until(lambda: len(skipped) >= 500, 30.0, "500 unanswered realtime states")

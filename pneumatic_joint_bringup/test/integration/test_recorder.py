@@ -72,6 +72,7 @@ pytestmark = pytest.mark.integration
 
 STEPS = 300
 SAMPLES = 250
+JOINT = "joint"  # the plant's default joint_name: the one joint of a plant without a robot
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
                      durability=DurabilityPolicy.TRANSIENT_LOCAL)
@@ -79,16 +80,17 @@ CUSTOM_TYPES = ("FeedforwardTable", "LoopTiming", "PlantState", "TrialResult", "
                 "ValveCommand")
 STAMP = ("header.stamp.sec", "header.stamp.nanosec", "header.frame_id")
 FIELDS = {  # per topic: the fields compared between what was sent/received and the bag
-    "/plant_state": (*STAMP, "step", "angle", "velocity", "pressure_1", "pressure_2"),
+    "/plant_state": (*STAMP, "step", "name", "angle", "velocity", "pressure_1", "pressure_2"),
     "/joint_states": (*STAMP, "name", "position", "velocity", "effort"),
     "/clock": ("clock.sec", "clock.nanosec"),
     "/valve_command": (*STAMP, "step", "mass_flow_1", "mass_flow_2"),
     "/trial_sample": ("trial", "k", "trajectory_id", "reference", "angle", "error",
                       "feedforward_torque", "feedback_torque"),
-    "/trial_result": ("trial", "trajectory_id", "samples", "expected_samples", "complete",
-                      "abort_reason", "e_max", "e_rms", "table_trial", "table_source"),
-    "/feedforward_table": ("trajectory_id", "trial", "sample_period", "delay", "law",
-                           "convergence_bound", "torque"),
+    "/trial_result": ("trial", "trajectory_id", "name", "joint_trajectory_id", "samples",
+                      "expected_samples", "complete", "abort_reason", "e_max", "e_rms",
+                      "table_trial", "table_source", "start_angle_error", "start_velocity"),
+    "/feedforward_table": ("trajectory_id", "trial", "sample_period", "name", "delay", "law",
+                           "convergence_bound", "samples", "torque"),
     "/loop_timing": (*STAMP, "loop", "target_period", "cycles", "late_cycles", "period_mean",
                      "period_p50", "period_p99", "period_max", "jitter_std", "missed_commands"),
 }
@@ -170,24 +172,27 @@ def spin_for(probe, seconds: float) -> None:
 
 
 def table(trial: int) -> FeedforwardTable:
+    """The one joint's table (500 samples) for ``trial``."""
     return FeedforwardTable(
-        trajectory_id="traj-7f3a", trial=trial, sample_period=1e-3, delay=3 + trial,
-        law="p_type", convergence_bound=0.25 + 0.125 * trial,
+        trajectory_id="traj-7f3a", trial=trial, sample_period=1e-3, name=[JOINT],
+        delay=[3 + trial], law="p_type", convergence_bound=[0.25 + 0.125 * trial], samples=500,
         torque=[math.sin(0.01 * k * trial) * 0.1 for k in range(500)])
 
 
 def sample(k: int) -> TrialSample:
-    return TrialSample(trial=2, k=k, trajectory_id="traj-7f3a", reference=math.sin(1e-3 * k),
-                       angle=math.sin(1e-3 * k) - 1e-5 * k, error=1e-5 * k,
-                       feedforward_torque=-0.01 * k, feedback_torque=math.pi * k)
+    return TrialSample(trial=2, k=k, trajectory_id="traj-7f3a", reference=[math.sin(1e-3 * k)],
+                       angle=[math.sin(1e-3 * k) - 1e-5 * k], error=[1e-5 * k],
+                       feedforward_torque=[-0.01 * k], feedback_torque=[math.pi * k])
 
 
 def result(trial: int) -> TrialResult:
-    return TrialResult(trial=trial, trajectory_id="traj-7f3a", samples=SAMPLES,
+    return TrialResult(trial=trial, trajectory_id="traj-7f3a", name=[JOINT],
+                       joint_trajectory_id=["traj-7f3a"], samples=SAMPLES,
                        expected_samples=SAMPLES, complete=trial == 1,
-                       abort_reason="" if trial == 1 else "stopped", e_max=0.03 / trial,
-                       e_rms=0.01 / trial, table_trial=trial - 1,
-                       table_source="none" if trial == 1 else "matched")
+                       abort_reason="" if trial == 1 else "stopped", e_max=[0.03 / trial],
+                       e_rms=[0.01 / trial], table_trial=[trial - 1],
+                       table_source=["none" if trial == 1 else "matched"],
+                       start_angle_error=[1e-4 * trial], start_velocity=[-2e-3 * trial])
 
 
 def timing(i: int) -> LoopTiming:
@@ -224,8 +229,8 @@ class LockstepController:
         if not self.driving or msg.step <= self.answered or len(self.sent) >= STEPS:
             return
         k = len(self.sent)
-        command = ValveCommand(step=msg.step, mass_flow_1=2e-4 * math.sin(0.013 * k),
-                               mass_flow_2=-1.5e-4 * math.cos(0.021 * k))
+        command = ValveCommand(step=msg.step, mass_flow_1=[2e-4 * math.sin(0.013 * k)],
+                               mass_flow_2=[-1.5e-4 * math.cos(0.021 * k)])
         command.header.stamp = msg.header.stamp
         command.header.frame_id = "controller"
         self.pub.publish(command)
@@ -407,6 +412,9 @@ def test_recorded_lockstep_run_reads_back_with_rosbags_and_mcap(launch, probe, m
         assert driven == expected, topic
     steps = sorted({r[3] for r in recorded["/plant_state"]})
     assert steps == list(range(STEPS + 1))
+    # A plant of one joint: its name as the frame and the joint, one value per array.
+    assert {(r[2], r[4]) for r in recorded["/plant_state"]} == {(JOINT, (JOINT,))}
+    assert all(len(value) == 1 for r in recorded["/plant_state"] for value in r[5:])
     assert len(recorded["/joint_states"]) >= STEPS // 10
     assert recorded["/feedforward_table"][0] == fields("/feedforward_table", table(1))
 
@@ -546,9 +554,10 @@ def test_under_use_sim_time_the_log_times_are_clock_times(launch, probe, member,
 
 
 def big_table(trial: int) -> FeedforwardTable:
-    """16 kB of a table (2000 samples), ``trial`` its number in the stream."""
-    return FeedforwardTable(trajectory_id="fill", trial=trial, sample_period=1e-3, delay=3,
-                            law="p_type", convergence_bound=0.5,
+    """16 kB of a table (the one joint's 2000 samples), ``trial`` its number in the stream."""
+    return FeedforwardTable(trajectory_id="fill", trial=trial, sample_period=1e-3,
+                            name=[JOINT], delay=[3], law="p_type", convergence_bound=[0.5],
+                            samples=2000,
                             torque=[math.sin(1e-3 * k * (trial + 1)) for k in range(2000)])
 
 

@@ -192,6 +192,18 @@ def call_stop(client: StackClient) -> None:
     client.node.destroy_client(stop)
 
 
+def only(values):
+    """The one joint's value of a per-joint array field: the stacks here are of one joint, so
+    each such array of theirs has exactly one value (anything else fails here)."""
+    (value,) = values
+    return value
+
+
+def zero_flow(f1, f2) -> bool:
+    """Whether a valve command's flows, one per joint, are the one joint's zero flows."""
+    return list(f1) == [0.0] and list(f2) == [0.0]
+
+
 def degrees(values) -> list[float]:
     return [round(math.degrees(v), 4) for v in values]
 
@@ -223,16 +235,18 @@ MAX_ATTEMPTS = 4
 
 class ValveWatch:
     """The controller's valve commands around the plant's death. Each command carries the step
-    of the newest plant state the controller has: after the plant's last state, all do."""
+    of the newest plant state the controller has: after the plant's last state, all do. (A
+    queue of 10 s of commands: under load this process takes them late, none may be lost.)"""
 
     def __init__(self, client: StackClient) -> None:
         self.client = client
-        self.commands: list[tuple[float, int, float, float]] = []
+        self.commands: list[tuple[float, int, list[float], list[float]]] = []
         self._sub = client.node.create_subscription(ValveCommand, "valve_command", self._on,
-                                                    1000)
+                                                    10000)
 
     def _on(self, msg: ValveCommand) -> None:
-        self.commands.append((stamp_s(msg), msg.step, msg.mass_flow_1, msg.mass_flow_2))
+        self.commands.append((stamp_s(msg), msg.step, list(msg.mass_flow_1),
+                              list(msg.mass_flow_2)))
 
     def closed_after(self) -> tuple[float, float, list]:
         """(seconds from the last state's arrival to the first zero-flow command, the longest
@@ -240,7 +254,7 @@ class ValveWatch:
         last_step = self.commands[-1][1]
         first = next(i for i, c in enumerate(self.commands) if c[1] == last_step)
         zero = next(i for i, c in enumerate(self.commands)
-                    if i >= first and c[2] == 0.0 and c[3] == 0.0)
+                    if i >= first and zero_flow(c[2], c[3]))
         stamps = [c[0] for c in self.commands[first:zero + 1]]
         pause = max((b - a for a, b in itertools.pairwise(stamps)), default=0.0)
         return self.commands[zero][0] - self.commands[first][0], pause, self.commands[zero:]
@@ -315,7 +329,12 @@ def plant_gone(client: StackClient, stack: JointStack, seen: list, sig: int,
             after = client.results[-1].trial + 1
             client.spin_until(lambda k=known, j=after: any(t.trial == j for t in seen[k:]), 10,
                               "the ILC's answer to the aborted trial")
-        spin_for(client, 0.2, "more zero-flow commands")
+        # 0.2 s more of the controller's commands after the abort, by their stamps (the
+        # controller's wall clock, as the event's): under load this process takes the 1 kHz
+        # stream hundreds of ms late, the commands still queued in its subscription.
+        more = stamp_s([e for e in client.events if e.event == "aborted"][-1]) + 0.2
+        client.spin_until(lambda w=watch, t=more: bool(w.commands) and w.commands[-1][0] >= t,
+                          30, "more zero-flow commands")
         watch.close()
         # A new plant (after the SIGKILL too): the controller takes its states once its
         # commands answer fresh steps again (until then the watchdog would abort a run at once).
@@ -365,6 +384,10 @@ def test_plant_gone_mid_trial_closes_the_valves_and_nothing_is_learned(ros_conte
     phases = []
     try:
         client.wait_ready(check=stack.check_running)
+        # The ILC is to see each aborted trial (its samples, then its result): its samples'
+        # subscription too (under load, once it had none of the first trial's samples yet).
+        client.spin_until(lambda: subscribed_by(client.node, "/trial_sample", "ilc"), 30,
+                          "the ILC's sample subscription", stack.check_running)
         for sig, _ in PHASES:
             phases.append(plant_gone(client, stack, seen, sig, tid))
         for _ in range(MAX_ATTEMPTS):
@@ -395,7 +418,7 @@ def test_plant_gone_mid_trial_closes_the_valves_and_nothing_is_learned(ros_conte
         # state, which may itself be a late cycle: no lower bound here; the controller's own
         # figure, in the abort reason, has one.)
         assert 0.0 < latency <= watchdog + WATCHDOG_SLACK, (sig.name, latency)
-        assert all(c[2] == 0.0 and c[3] == 0.0 for c in phase["closed"]), sig.name
+        assert all(zero_flow(c[2], c[3]) for c in phase["closed"]), sig.name
         ms = float(aborted.abort_reason.split("for ")[1].split(" ms")[0])  # rounded to ms
         assert watchdog * 1e3 <= ms + 0.5 <= (watchdog + WATCHDOG_SLACK) * 1e3, sig.name
     print(f"on the last new plant: {on_new_plant.samples} samples, "
@@ -452,8 +475,8 @@ def check_ilc_restarted(phase: dict) -> None:
     learned = [h["trial"] for h in phase["after"]["history"]]
     first = learned[1]  # the first trial the new ILC learned from
     results = results[:first + 1]
-    e = [r.e_max for r in results]
-    sources = [(r.table_trial, r.table_source) for r in results]
+    e = [only(r.e_max) for r in results]
+    sources = [(only(r.table_trial), only(r.table_source)) for r in results]
     print(f"\n{sig.name}: e_max {degrees(e)} deg, tables {sources}, new ILC learned from "
           f"{learned[1:]} (missed {first - 3} trials), served "
           f"{[t.trial for t in phase['served']]}")
@@ -488,7 +511,7 @@ def check_ilc_restarted(phase: dict) -> None:
     # far below trial 1 (zeros give about trial 1's error), and the first trial on the new
     # ILC's table below trial 2, the last one the old ILC's learning drove. In RMS: a trial's
     # e_max can be its start error, the end error of the trial before.
-    rms = [r.e_rms for r in results]
+    rms = [only(r.e_rms) for r in results]
     assert rms[1] < rms[0], what
     assert all(x < rms[0] for x in rms[2:]), what
     assert rms[first] < rms[1], what
@@ -624,13 +647,15 @@ def test_controller_stopped_mid_run_ends_it_with_zero_flow(ros_context, tmp_path
 
     with run_under_way(ros_context, tmp_path, 5, (2, 100), follow_commands) as (stack, client):
         before = latest["command"]
-        assert (before.mass_flow_1, before.mass_flow_2) != (0.0, 0.0), "flow before the stop"
+        assert len(before.mass_flow_1) == len(before.mass_flow_2) == 1, "one joint's flows"
+        assert not zero_flow(before.mass_flow_1, before.mass_flow_2), "flow before the stop"
         stopped = stop_node(stack, "controller", sig)
         assert stopped.code == 0, stopped.process.output()[-2000:]
         run_event(client, "stopped", 10)
         spin_for(client, 0.5, "the last commands")
         last = latest["command"]
-        assert (last.mass_flow_1, last.mass_flow_2) == (0.0, 0.0)
+        assert zero_flow(last.mass_flow_1, last.mass_flow_2), \
+            (list(last.mass_flow_1), list(last.mass_flow_2))
         cut = [r for r in client.results if r.trial == 2]
         assert cut and not cut[-1].complete and "deactivated" in cut[-1].abort_reason
 
@@ -682,9 +707,9 @@ def controller_restarted(client: StackClient, stack: JointStack, tables: Path, s
 
 def check_controller_restarted(phase: dict) -> None:
     sig, results = phase["sig"], phase["results"]
-    e = [r.e_max for r in results]
-    print(f"\n{sig.name}: e_max {degrees(e)} deg, tables "
-          f"{[(r.table_trial, r.table_source) for r in results]}, served "
+    e = [only(r.e_max) for r in results]
+    sources = [(only(r.table_trial), only(r.table_source)) for r in results]
+    print(f"\n{sig.name}: e_max {degrees(e)} deg, tables {sources}, served "
           f"{[t.trial for t in phase['served']]}")
     what = f"controller {sig.name}"
     # The old controller finished trial 1 only. Stopped by SIGINT it ended the run first and
@@ -706,13 +731,13 @@ def check_controller_restarted(phase: dict) -> None:
     assert np.array_equal(np.array(phase["old_table"].torque), persisted), what
     first = next(t for t in phase["served"] if t.trial == 1)
     assert np.array_equal(np.array(first.torque), persisted), what
-    assert [(r.table_trial, r.table_source) for r in results[1:]] == \
+    assert [(only(r.table_trial), only(r.table_source)) for r in results[1:]] == \
         [(1, "matched"), (2, "matched")], what
     # Learning goes on: the new run's trial 2, learned from its trial 1, is lower than both
     # that trial and the old run's trial 1. (The new run's trial 1 itself starts after an
     # approach from wherever the stop left the joint, so it may start off the start angle by
     # a stiction offset: it is not compared.) In RMS: a trial's e_max can be its start error.
-    rms = [r.e_rms for r in results]
+    rms = [only(r.e_rms) for r in results]
     assert rms[2] < rms[1], what
     assert rms[2] < rms[0], what
     assert [h["trial"] for h in phase["after"]["history"]] == [1, 1, 2], what
@@ -892,9 +917,11 @@ def test_recorders_stopped_and_killed_mid_run(own_domain_context, tmp_path):
     ks = [m.k for _, m in messages["/trial_sample"] if m.trial == 2]
     assert ks1 == list(range(len(ks1))) and ks == list(range(len(ks)))
     assert not ks or len(ks1) == n  # trial 2 in the bag: trial 1 whole
-    results = [(m.trial, m.e_max, m.complete) for _, m in messages.get("/trial_result", [])]
-    assert results == [(r.trial, r.e_max, r.complete) for r in client.results[:len(results)]]
-    assert not ks or results[:1] == [(1, client.results[0].e_max, True)]
+    results = [(m.trial, list(m.e_max), m.complete)
+               for _, m in messages.get("/trial_result", [])]
+    assert results == [(r.trial, list(r.e_max), r.complete)
+                       for r in client.results[:len(results)]]
+    assert not ks or results[:1] == [(1, [only(client.results[0].e_max)], True)]
     tables = [(m.trial, list(m.torque)) for _, m in messages["/feedforward_table"]]
     assert tables and tables == [(t.trial, list(t.torque)) for t in seen[:len(tables)]]
     assert [m.event for _, m in messages["/run_event"]] == ["started"]

@@ -1,4 +1,5 @@
-"""A whole robot through three processes: robot_plant, robot_controller and robot_ilc."""
+"""A whole robot through three processes: plant, controller and ilc serving all its joints
+(their parameter ``robot``)."""
 
 from __future__ import annotations
 
@@ -20,8 +21,8 @@ from pneumatic_joint_bringup.report import cli as report_cli
 from pneumatic_joint_bringup.report.bag_reader import load_trials_from_bag
 from pneumatic_joint_bringup.stack import JointStack, StackClient, run_request, run_stack
 from pneumatic_joint_description.robot import load_robot
-from pneumatic_joint_msgs.action import RobotRunTrajectory
-from pneumatic_joint_msgs.msg import RobotTrialSample, RunEvent
+from pneumatic_joint_msgs.action import RunTrajectory
+from pneumatic_joint_msgs.msg import RunEvent, TrialSample
 from pneumatic_joint_runtime.topic_qos import TRIAL_QOS
 
 pytestmark = pytest.mark.integration
@@ -75,7 +76,8 @@ def test_six_joints_learn_in_lockstep_as_offline_and_persist_per_joint(ros_domai
 
 
 def test_a_robot_of_one_joint_is_the_single_joint(ros_domain, tmp_path):
-    """The robot nodes with a one-joint robot give the single joint's numbers, to the bit."""
+    """The nodes serving a robot description of one joint give the numbers of the joint its
+    parameters describe, to the bit."""
     robot_file = tmp_path / "one.yaml"
     robot_file.write_text("name: one\njoints:\n  - {name: joint, profile: default_joint}\n")
     trajectory = tmp_path / "short.yaml"
@@ -89,8 +91,8 @@ def test_a_robot_of_one_joint_is_the_single_joint(ros_domain, tmp_path):
     for (ros,), off in zip(trials, single["trials"], strict=True):
         for key in ("e_max_deg", "e_rms_deg", "start_error_deg", "complete", "table_source"):
             assert ros[key] == off[key], (key, ros, off)
-    # Its table is where the single joint's ILC keeps it (and would continue from it).
-    assert (tmp_path / "tables" / f"{tid}.json").is_file()
+    # Its table is where every robot's ILC keeps a joint's: under the joint's name.
+    assert (tmp_path / "tables" / "joint" / f"{tid}.json").is_file()
 
 
 @pytest.mark.serial
@@ -119,7 +121,7 @@ def test_a_robot_plant_gone_in_realtime_trips_the_watchdog_and_nothing_is_learne
         # would first see a later trial of the 3 s ones.
         samples: list = []
         subscription = client.node.create_subscription(
-            RobotTrialSample, "robot_trial_sample", samples.append, TRIAL_QOS)
+            TrialSample, "trial_sample", samples.append, TRIAL_QOS)
         client.spin_until(lambda: subscription.get_publisher_count() > 0, 30,
                           "the controller's samples matched", stack.check_running)
         request = run_request(ExperimentConfig(robot="cobot6", trajectory=WAVE, trials=3))
@@ -128,7 +130,7 @@ def test_a_robot_plant_gone_in_realtime_trips_the_watchdog_and_nothing_is_learne
         client.spin_until(lambda: any(s.k > 300 for s in samples), 30, "trial 1 under way",
                           stack.check_running)
         assert samples[-1].trial == 1, "the plant must be killed in trial 1"
-        plant = next(p for p in stack.processes if p.name == "robot_plant")
+        plant = next(p for p in stack.processes if p.name == "plant")
         assert plant.stop(signal.SIGKILL) == -signal.SIGKILL
         client.spin_until(lambda: any(e.event == RunEvent.ABORTED for e in client.events), 10,
                           "the watchdog's abort")
@@ -137,35 +139,35 @@ def test_a_robot_plant_gone_in_realtime_trips_the_watchdog_and_nothing_is_learne
     finally:
         client.destroy()
         codes = stack.stop()
-    assert codes["robot_controller"] == 0 and codes["robot_ilc"] == 0, codes
+    assert codes["controller"] == 0 and codes["ilc"] == 0, codes
     aborted = next(e for e in client.events if e.event == RunEvent.ABORTED)
     assert "watchdog" in aborted.message
     assert [r.trial for r in client.results] == [1]  # no trial before the cut one
     cut = client.results[-1]
     assert not cut.complete and "watchdog" in cut.abort_reason
-    ilc = next(p for p in stack.processes if p.name == "robot_ilc").output()
+    ilc = next(p for p in stack.processes if p.name == "ilc").output()
     assert "trial 1 not learned from" in ilc
     assert not any(tables.rglob("*.json"))
 
 
 def test_the_robot_controller_runs_goals_with_per_joint_tolerances(ros_context, tmp_path):
-    """The run_trajectory action of a robot: every joint's results as feedback and result, a
-    tolerance per joint judged on each, a tolerance of the wrong size rejected."""
+    """The run_trajectory action of a robot's controller: every joint's results as feedback
+    and result, a tolerance per joint judged on each, a tolerance of the wrong size rejected."""
     robot_file = tmp_path / "two.yaml"
     robot_file.write_text("name: two\njoints:\n  - {name: a, profile: default_joint}\n"
                           "  - {name: b, profile: default_joint}\n")
     stack = JointStack(ExperimentConfig(mode="lockstep", robot=str(robot_file), rest_time=0.3),
                        tmp_path / "logs", ilc=False)
     client = StackClient(ros_context, robot=True, key_file=stack.key_file)
-    action = ActionClient(client.node, RobotRunTrajectory, "run_trajectory")
+    action = ActionClient(client.node, RunTrajectory, "run_trajectory")
     try:
         client.wait_ready(ilc=False, check=stack.check_running)
         assert action.wait_for_server(timeout_sec=30)
 
         def goal(goal_tolerance):
-            return RobotRunTrajectory.Goal(preset="rest_move", repetitions=2,
-                                           parameters=[0.4, 0.3, 0.0, 0.4, 0.4],
-                                           goal_tolerance=goal_tolerance)
+            return RunTrajectory.Goal(preset="rest_move", repetitions=2,
+                                      parameters=[0.4, 0.3, 0.0, 0.4, 0.4],
+                                      goal_tolerance=goal_tolerance)
 
         sent = action.send_goal_async(goal([0.1, 0.2, 0.3]))  # three values for two joints
         client.spin_until(sent.done, 30, "the goal's answer")
@@ -176,7 +178,7 @@ def test_the_robot_controller_runs_goals_with_per_joint_tolerances(ros_context, 
         client.spin_until(done.done, 120, "the goal's result", stack.check_running)
         assert done.result().status == GoalStatus.STATUS_ABORTED
         result = done.result().result
-        assert result.error_code == RobotRunTrajectory.Result.GOAL_TOLERANCE_VIOLATED
+        assert result.error_code == RunTrajectory.Result.GOAL_TOLERANCE_VIOLATED
         assert "joint 1" in result.error_string
         assert [list(t.name) for t in result.trials] == [["a", "b"], ["a", "b"]]
         published = [r for r in client.results if r.trajectory_id == result.trajectory_id]

@@ -68,12 +68,16 @@ def test_a_goal_runs_its_trials_with_feedback_and_their_results(action_stack):
 
     client.spin_until(lambda: len(published_results()) >= 3, 30, "the three published results")
     published = published_results()
-    assert [(r.trial, r.e_max, r.e_rms) for r in published] \
-        == [(t.trial, t.e_max, t.e_rms) for t in result.trials]
+    # One joint: every trial has its name and one figure of each.
+    assert all(t.name == ["joint"] and len(t.e_max) == len(t.e_rms) == 1
+               for t in result.trials), result.trials
+    assert [(r.trial, list(r.e_max), list(r.e_rms)) for r in published] \
+        == [(t.trial, list(t.e_max), list(t.e_rms)) for t in result.trials]
     client.spin_until(lambda: len(feedback) == 3, 10, "three feedbacks")
-    assert [(f.trials_done, f.trial.e_max) for f in feedback] \
-        == [(t.trial, t.e_max) for t in result.trials]
-    assert result.trials[2].table_source == "matched"  # learning: the ILC's table for trial 3
+    assert [(f.trials_done, list(f.trial.e_max)) for f in feedback] \
+        == [(t.trial, list(t.e_max)) for t in result.trials]
+    # learning: the ILC's table for trial 3
+    assert result.trials[2].table_source == ["matched"]
 
 
 def test_canceling_a_goal_stops_its_run(action_stack):

@@ -154,11 +154,14 @@ def clean(stack):
     assert [r.trial for r in results] == list(range(1, TRIALS + 1))
     assert all(r.complete and r.foreign_messages == 0 for r in results)
     return {"trajectory_id": tid, "figures": figures(results), "table": stack.table_text(tid),
-            "samples": results[0].expected_samples, "ended": time.monotonic()}
+            "samples": results[0].expected_samples, "names": list(results[0].name),
+            "joint_ids": list(results[0].joint_trajectory_id), "ended": time.monotonic()}
 
 
 def figures(results: list) -> list[tuple]:
-    return [(r.trial, r.complete, r.e_max, r.e_rms, r.table_source) for r in results]
+    """Each trial's figures, per joint (the one joint's arrays of length 1)."""
+    return [(r.trial, r.complete, list(r.name), list(r.e_max), list(r.e_rms),
+             list(r.table_source)) for r in results]
 
 
 class Forger:
@@ -178,23 +181,28 @@ class Forger:
         publisher.publish(msg)
         self.sent += 1
 
-    def trials(self, source: int, trajectory_id: str, samples: int, count: int) -> None:
-        """A learning run of ``count`` complete trials with a large error, as a controller's."""
+    def trials(self, source: int, trajectory_id: str, samples: int, names: list[str],
+               joint_ids: list[str], count: int) -> None:
+        """A learning run of ``count`` complete trials with a large error, as a controller's
+        for the joints ``names`` (well formed: only the MAC tells it from one)."""
         self.publish(self.event, RunEvent(
             source=source, event=RunEvent.STARTED, trajectory_id=trajectory_id,
             repetitions=count, samples=samples, tracked_samples=samples, sample_period=1e-3,
             learning=True))
-        error = 0.1  # rad: a table of a newton metre after a few trials
+        error, n = 0.1, len(names)  # rad: a table of a newton metre after a few trials
         for trial in range(1, count + 1):
             for k in range(samples):
                 self.publish(self.sample, TrialSample(
                     source=source, trial=trial, k=k, trajectory_id=trajectory_id,
-                    reference=0.0, angle=-error, error=error, feedforward_torque=0.0,
-                    feedback_torque=0.0))
+                    reference=[0.0] * n, angle=[-error] * n, error=[error] * n,
+                    feedforward_torque=[0.0] * n, feedback_torque=[0.0] * n))
             self.publish(self.result, TrialResult(
-                source=source, trial=trial, trajectory_id=trajectory_id, learning=True,
-                samples=samples, expected_samples=samples, complete=True, e_max=error,
-                e_rms=error, table_source=TrialResult.TABLE_MATCHED))
+                source=source, trial=trial, trajectory_id=trajectory_id, name=names,
+                joint_trajectory_id=joint_ids, learning=True, samples=samples,
+                expected_samples=samples, complete=True, e_max=[error] * n,
+                e_rms=[error] * n, table_trial=[trial] * n,
+                table_source=[TrialResult.TABLE_MATCHED] * n, start_angle_error=[0.0] * n,
+                start_velocity=[0.0] * n))
 
 
 def test_forged_trials_after_the_controller_fell_silent_teach_nothing(stack, clean):
@@ -205,7 +213,8 @@ def test_forged_trials_after_the_controller_fell_silent_teach_nothing(stack, cle
     stack.client.spin_until(lambda: time.monotonic() - clean["ended"] > CONTROLLER_SILENCE + 1,
                             CONTROLLER_SILENCE + 30, "the controller's silence")
     before = stack.refused("ilc")
-    forger.trials(0x5EED_F00D_0000_0001, tid, clean["samples"], count=3)
+    forger.trials(0x5EED_F00D_0000_0001, tid, clean["samples"], clean["names"],
+                  clean["joint_ids"], count=3)
     stack.wait_refused("ilc", before + forger.sent)
     assert stack.table_text(tid) == clean["table"]  # nothing learned, nothing stored
     assert "ignored a trial sample without a valid MAC" in stack.output("ilc")
@@ -216,12 +225,13 @@ def test_an_exact_forged_table_is_not_applied(stack, clean):
     tid = clean["trajectory_id"]
     stack.fresh(tid)
     forger = Forger(stack.client)
-    samples = clean["samples"]
+    samples, names = clean["samples"], clean["names"]
 
-    def forge(trial: int) -> None:
+    def forge(trial: int) -> None:  # the run's joints, of its length: only the MAC tells it
         forger.publish(forger.table, FeedforwardTable(
-            trajectory_id=tid, trial=trial, sample_period=1e-3, delay=1, law="forged",
-            convergence_bound=0.5, torque=[1.0] * samples))
+            trajectory_id=tid, trial=trial, sample_period=1e-3, law="forged", name=names,
+            delay=[1] * len(names), convergence_bound=[0.5] * len(names), samples=samples,
+            torque=[1.0] * (samples * len(names))))
 
     # Each trial's table forged twice: before the ILC's (when the trial before ends) and
     # right after it (when the stack's client sees the ILC's).
@@ -251,10 +261,11 @@ def test_a_forger_copying_the_sources_drives_nothing_and_teaches_nothing(stack, 
     def on_state(msg: PlantState) -> None:  # the plant's step, with the controller's source
         if controller:
             forger.publish(forger.command, ValveCommand(
-                source=controller[0], step=msg.step, mass_flow_1=0.01, mass_flow_2=-0.01))
+                source=controller[0], step=msg.step, mass_flow_1=[0.01] * len(msg.angle),
+                mass_flow_2=[-0.01] * len(msg.angle)))
 
     def on_sample(msg: TrialSample) -> None:  # the controller's sample with another error
-        msg.error += 0.05
+        msg.error = [e + 0.05 for e in msg.error]
         forger.publish(forger.sample, msg)
 
     def on_event(msg: RunEvent) -> None:
@@ -353,7 +364,8 @@ def test_a_plant_reset_mid_trial_aborts_the_run_and_teaches_nothing(stack, clean
     cut = stack.client.results[first_result]
     assert (cut.trial, cut.complete) == (1, False)
     assert "the plant was reset" in cut.abort_reason
-    assert math.isfinite(cut.e_max)
+    assert list(cut.name) == clean["names"] and len(cut.e_max) == len(clean["names"])
+    assert all(map(math.isfinite, cut.e_max))
     stack.client.spin_until(
         lambda: stack.output("ilc").count("trial 1 not learned from") > not_learned, 30,
         "the ILC's word on the cut trial")
