@@ -148,7 +148,7 @@ def _run_robot(config: ExperimentConfig, robot: Robot, trajectory: RobotTrajecto
 
 
 def robot_sequencer(config: ExperimentConfig, robot: Robot) -> RobotSequencer:
-    """The robot's sequencer as the robot controller builds it: a joint's gains its profile's."""
+    """The robot's sequencer as the controller builds it: a joint's gains its profile's."""
     return RobotSequencer([
         TrialSequencer(JointController(joint.profile,
                                        config.controller_gains(joint.profile.name), config.dt),
@@ -160,7 +160,7 @@ def robot_cycle(config: ExperimentConfig, robot: Robot,
                 trajectory: RobotTrajectory) -> RobotTrajectory:
     """The joints' trial cycles of ``trajectory`` on their common time base.
 
-    Its id is the key of every joint's tables (what the robot controller's run announces).
+    Its id is the key of every joint's tables (what the controller's run announces).
     """
     sequencer = robot_sequencer(config, robot)
     sequencer.start(trajectory, 1, False, [joint.start_angle for joint in trajectory.joints])

@@ -93,7 +93,7 @@ class Robot:
 
 
 def single_joint_robot(profile: JointProfile, name: str = "joint") -> Robot:
-    """The robot of one joint without a load: what every single-joint stack is."""
+    """The robot of one joint without a load: what a node without ``robot`` serves."""
     return Robot(profile.name, (RobotJoint(name, profile),))
 
 

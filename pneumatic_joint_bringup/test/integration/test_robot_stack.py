@@ -109,7 +109,7 @@ def test_six_joints_learn_in_realtime(ros_domain, tmp_path):
 @pytest.mark.serial
 def test_a_robot_plant_gone_in_realtime_trips_the_watchdog_and_nothing_is_learned(
         ros_context, tmp_path):
-    """The robot plant is killed in trial 1 of a realtime learning run: the controller's
+    """The plant of a robot is killed in trial 1 of a realtime learning run: the controller's
     watchdog aborts the run, the trial is not learned from, the tables stay unwritten."""
     tables = tmp_path / "tables"
     stack = JointStack(ExperimentConfig(mode="realtime", robot="cobot6", trajectory=WAVE),
