@@ -120,7 +120,7 @@ class IlcNode(ManagedNode):
         # The sample loop's thread and the executor (events, results, timer, services,
         # parameters) share the assembler and the learner.
         self._lock = threading.Lock()
-        self.assembler = Assembler(len(learner.joints))
+        self.assembler = Assembler(len(self.names))
         self.run: RunEvent | None = None
         self._started: RunEvent | None = None  # the last run seen to start (results of it count)
         self._pending_result: TrialResult | None = None
@@ -178,9 +178,6 @@ class IlcNode(ManagedNode):
             f"{law.delay}, convergence bound(s) {', '.join(f'{b:.6f}' for _, b in laws)}, "
             f"{len(learner.tables)} table(s) from {table_dir}")
         return learner
-
-    def _new_assembler(self) -> Assembler:
-        return Assembler(len(self.learner.joints))
 
     def activate(self) -> None:
         """Follow the runs: subscribe to the run events, the samples and the results."""
@@ -302,7 +299,7 @@ class IlcNode(ManagedNode):
             self.get_logger().warning(f"run event ignored: {problem}")
             return
         self.run = self._started = msg
-        self.assembler = self._new_assembler()
+        self.assembler = Assembler(len(self.names))
         self._pending_result = None
         if not msg.learning:
             return
@@ -377,7 +374,7 @@ class IlcNode(ManagedNode):
                 self.get_logger().warning(f"trial result {msg.trial} ignored: {problem}")
                 return
             if not msg.learning:
-                self.assembler = self._new_assembler()
+                self.assembler = Assembler(len(self.names))
                 return
             # Samples and results are different topics: DDS keeps no order between them, so the
             # last samples of a trial may still be queued when its result arrives. Learn once the
@@ -418,7 +415,7 @@ class IlcNode(ManagedNode):
         self._pending_result = None
         records = self.assembler.finish(msg.trial, msg.trajectory_id, msg.expected_samples,
                                         msg.complete, msg.abort_reason)
-        self.assembler = self._new_assembler()
+        self.assembler = Assembler(len(self.names))
         if self._refusal is not None:  # answered, learned from nothing
             self._last_trial = (msg.trial, max(msg.e_max), self._refusal)
             self._not_learned += 1
