@@ -35,7 +35,7 @@ def resident_growth(config: ExperimentConfig) -> dict:
     """
     with ros_session() as (context, tmp):
         stack = JointStack(config, tmp / "logs", table_dir=tmp / "tables")
-        client = StackClient(context, robot=config.robot is not None)
+        client = StackClient(context)
         try:
             client.wait_ready(check=stack.check_running)
             started = time.monotonic()

@@ -13,8 +13,8 @@ from pathlib import Path
 
 from bench.benchmark import Benchmark, Goal
 from pneumatic_joint_bringup.domain import own_domain
-from pneumatic_joint_bringup.experiment_config import ExperimentConfig, resolve_robot_trajectory
-from pneumatic_joint_bringup.offline import run_robot_offline
+from pneumatic_joint_bringup.experiment_config import ExperimentConfig
+from pneumatic_joint_bringup.offline import run_offline
 from pneumatic_joint_bringup.stack import run_stack
 
 ROBOT = "cobot6"
@@ -29,7 +29,7 @@ def run(_seconds: float) -> dict:
     with own_domain(), tempfile.TemporaryDirectory() as tmp:
         _, trials = run_stack(config, Path(tmp) / "logs", table_dir=Path(tmp) / "tables")
     wall = time.monotonic() - started
-    offline = run_robot_offline(config, robot, resolve_robot_trajectory(config, robot))
+    offline = run_offline(config)
     rows = [("joint", "profile", "realtime e_max(1) °", f"e_max({TRIALS}) °", "reduction",
              "offline reduction", "realtime / offline")]
     reductions, worst = {}, float("inf")

@@ -35,7 +35,7 @@ def robot_rates(context, joints: int, seconds: float,
         The steps per second of each 1 s window, and each node process's CPU share meanwhile.
     """
     stack = robot_stack(robot_file(joints, log_dir), "lockstep", log_dir, rest_time=REST_TIME)
-    client = StackClient(context, robot=True)
+    client = StackClient(context)
     times = SimTimes(context, [""])
     try:
         start_sine(stack, client, ilc=False, repetitions=10)

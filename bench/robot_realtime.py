@@ -35,7 +35,7 @@ def robot_windows(context, seconds: float, log_dir: Path):
         What :func:`bench.realtime.stack_timing` returns.
     """
     stack = robot_stack(ROBOT, "realtime", log_dir)
-    client = StackClient(context, robot=True)
+    client = StackClient(context)
     try:
         return stack_timing(stack, client, seconds)
     finally:

@@ -3,7 +3,7 @@
 The pair (the ``plant`` and ``controller`` nodes with their ``robot`` parameter set) serves
 every joint of a robot in one process each, with one message exchange a step (``plant_state``
 and ``valve_command``, one array element a joint); it is a robot's joint stack without its ILC,
-driven by the joint stack's client for a robot (``StackClient(..., robot=True)``).
+driven by the joint stack's client for a robot (``StackClient``).
 """
 
 from __future__ import annotations

@@ -3,15 +3,16 @@
 Starts plant, controller, ilc and recorder as separate processes (lockstep by default,
 ``--mode realtime`` for the wall-clock loop), calls ``run_trajectory`` for 20 trials of the
 default trajectory with learning on, prints one line per trial, stops every process with
-SIGINT, and leaves ``runs/<timestamp>/`` with the bag, ``report.json``, ``report.md`` and the
-plots (paper Fig. 7a-c). Learned tables persist in ``runs/tables``: a second demo continues
-learning where the first stopped, unless ``--fresh``. ``--live-view`` starts the Foxglove
-bridge (``live_view``) beside the stack, to watch the run live in Foxglove.
+SIGINT, and leaves ``runs/<timestamp>/`` with the bag, ``report.json`` and the reports:
+``report.md`` has a row per joint and the convergence of all, each joint's own report (its
+table and the plots of paper Fig. 7a-c) is in ``<joint>/``. Learned tables persist in
+``runs/tables``: a second demo continues learning where the first stopped, unless
+``--fresh``. ``--live-view`` starts the Foxglove bridge (``live_view``) beside the stack, to
+watch the run live in Foxglove.
 
-``--robot cobot6`` runs a whole robot instead: the same nodes serve all its joints, every
-joint learning its own table (in ``runs/tables/<robot>/<joint>``);
-``report.md`` has a row per joint and the convergence of all, each joint's own report is in
-``<joint>/``.
+``--robot cobot6`` runs a whole robot instead of the one joint of ``--profile``: the same
+nodes serve all its joints, every joint learning its own table (in
+``runs/tables/<robot>/<joint>``).
 """
 
 from __future__ import annotations
@@ -28,25 +29,17 @@ from pneumatic_joint_bringup.experiment import (
     add_tuning_options,
     add_watchdog_option,
     foreign_note,
-    print_robot_trial,
+    joint_rows,
     print_trial,
     watchdog_timeout,
 )
-from pneumatic_joint_bringup.experiment_config import (
-    ExperimentConfig,
-    report,
-    resolve_cycle,
-    resolve_robot_trajectory,
-    robot_report,
-)
+from pneumatic_joint_bringup.experiment_config import ExperimentConfig, report, resolve_trajectory
 from pneumatic_joint_bringup.joint_config import share_dir
 from pneumatic_joint_bringup.live_view import HOST, LAYOUT, default_port
 from pneumatic_joint_bringup.offline import robot_cycle
 from pneumatic_joint_bringup.report.bag_reader import load_trials_from_bag
-from pneumatic_joint_bringup.report.markdown import write_report
-from pneumatic_joint_bringup.report.robot_report import write_robot_report
+from pneumatic_joint_bringup.report.run_report import write_report
 from pneumatic_joint_bringup.stack import run_stack
-from pneumatic_joint_description.profile import load_profile
 from pneumatic_joint_ilc.law_config import DEFAULT_LAW, LAW_DEFAULTS
 from pneumatic_joint_ilc.table_store import TableStore
 
@@ -88,89 +81,56 @@ def main(argv=None) -> int:
                                   gains=dict(args.gain), gains_file=args.gains_file,
                                   law_params=dict(args.law_param),
                                   watchdog_timeout=watchdog_timeout(args), robot=args.robot)
-        if config.robot is None:
-            trajectory_id = resolve_cycle(config, load_profile(config.profile)).trajectory_id
-        else:
-            robot = config.joint_robot()
-            # Refused here, not by the controller; its cycle's id keys the joints' tables.
-            trajectory_id = robot_cycle(config, robot,
-                                        resolve_robot_trajectory(config, robot)).trajectory_id
+        robot = config.joint_robot()
+        # Refused here, not by the controller; its cycle's id keys the joints' tables.
+        trajectory_id = robot_cycle(config, robot,
+                                    resolve_trajectory(config, robot)).trajectory_id
     except ValueError as exc:
         parser.error(str(exc))  # exits 2 with the usage line, before anything is started
     run_dir = args.runs / time.strftime("%Y%m%d-%H%M%S")
-    tables = args.runs / "tables"
     run_dir.mkdir(parents=True)
-    if config.robot is not None:
-        return _robot_demo(config, robot, args, run_dir, tables / robot.name, trajectory_id)
-    if args.fresh and TableStore(tables).forget(trajectory_id):
-        print(f"demo: forgot the learned table of {trajectory_id}")
-    print(f"demo: {config.trials} trials of the default trajectory, law {config.law}, "
-          f"{config.mode} mode; plant, controller, ilc and recorder as processes", flush=True)
+    # The one joint of --profile keeps its tables in runs/tables, a robot's joints theirs in
+    # runs/tables/<robot>/<joint> (the nodes' table_dir and table_dir/<joint>).
+    if config.robot is None:
+        table_dir, joint_tables = args.runs / "tables", [args.runs / "tables"]
+    else:
+        table_dir = args.runs / "tables" / robot.name
+        joint_tables = [table_dir / name for name in robot.joint_names]
+    if args.fresh and any([TableStore(tables).forget(trajectory_id) for tables in joint_tables]):
+        print(f"demo: forgot the learned tables of {trajectory_id}")
+    print(f"demo: {config.trials} trials of '{config.trajectory}' on {robot.name} "
+          f"({', '.join(robot.joint_names)}), law {config.law}, {config.mode} mode; "
+          "plant, controller, ilc and recorder as processes", flush=True)
     if args.live_view:
         print(f"demo: live view: in Foxglove, Open connection > Foxglove WebSocket > "
               f"ws://{HOST}:{default_port()}; layout {share_dir() / LAYOUT}", flush=True)
     started = time.monotonic()
     with own_domain():
-        tid, trials = run_stack(config, run_dir / "logs", print_trial, table_dir=tables,
+        tid, trials = run_stack(config, run_dir / "logs", print_trial, table_dir=table_dir,
                                 bag=run_dir / "bag", bag_topics=None if args.record_all
                                 else list(DEMO_TOPICS), live_view=args.live_view)
-    result = report(config, tid, trials, wall_time_s=round(time.monotonic() - started, 1))
+    joint_trials = joint_rows(trials, len(robot.joints))
+    result = report(config, robot, tid, joint_trials,
+                    wall_time_s=round(time.monotonic() - started, 1))
     (run_dir / "report.json").write_text(json.dumps(result, indent=2) + "\n")
-    notes = _notes(trials, config.trials, run_dir / "logs")
+    notes = [note for note in (aborted_note(len(trials), config.trials, run_dir / "logs"),
+                               foreign_note(joint_trials[0])) if note is not None]
     if trials:  # a run aborted before its first trial ended has nothing to plot
-        markdown = write_report(load_trials_from_bag(run_dir / "bag"), run_dir,
-                                title=f"ILC demo: {config.law} law, {config.mode}")
-        first, last = trials[0], trials[-1]
-        print(f"demo: e_max {first['e_max_deg']:.4f} deg (trial {first['trial']}) -> "
-              f"{last['e_max_deg']:.4f} deg (trial {last['trial']}), "
-              f"{time.monotonic() - started:.0f} s")
+        joints = [(joint.name, load_trials_from_bag(run_dir / "bag", joint=i))
+                  for i, joint in enumerate(robot.joints)]
+        markdown = write_report(result, run_dir, f"ILC demo: {robot.name}, {config.law} law, "
+                                                 f"{config.mode}", joints)
+        for joint, rows in zip(robot.joints, joint_trials, strict=True):
+            first, last = rows[0], rows[-1]
+            print(f"demo: {joint.name:16s} e_max {first['e_max_deg']:.4f} deg (trial "
+                  f"{first['trial']}) -> {last['e_max_deg']:.4f} deg (trial {last['trial']})")
     for note in notes:
         print(f"demo: {note}")
     print(f"demo: bag {run_dir / 'bag'}")
     if trials:
-        print(f"demo: report {markdown} (plots beside it)")
+        print(f"demo: report {markdown} (each joint's report and plots in its folder), "
+              f"{time.monotonic() - started:.0f} s")
     return 1 if notes else 0
-
-
-def _robot_demo(config: ExperimentConfig, robot, args, run_dir: Path, tables: Path,
-                trajectory_id: str) -> int:
-    """The demo of a whole robot (``--robot``); the exit status."""
-    names = robot.joint_names
-    if args.fresh and any([TableStore(tables / name).forget(trajectory_id) for name in names]):
-        print(f"demo: forgot the learned tables of {trajectory_id}")
-    print(f"demo: {config.trials} trials of '{config.trajectory}' on {robot.name} "
-          f"({', '.join(robot.joint_names)}), law {config.law}, {config.mode} mode; "
-          "plant, controller, ilc and recorder as processes", flush=True)
-    started = time.monotonic()
-    with own_domain():
-        tid, trials = run_stack(config, run_dir / "logs", print_robot_trial, table_dir=tables,
-                                bag=run_dir / "bag", bag_topics=None if args.record_all
-                                else list(DEMO_TOPICS))
-    joint_trials = [list(rows) for rows in zip(*trials, strict=True)] if trials else \
-        [[] for _ in robot.joints]
-    result = robot_report(config, robot, tid, joint_trials,
-                          wall_time_s=round(time.monotonic() - started, 1))
-    (run_dir / "report.json").write_text(json.dumps(result, indent=2) + "\n")
-    notes = _notes(trials, config.trials, run_dir / "logs")
-    if trials:
-        joints = [(joint.name, load_trials_from_bag(run_dir / "bag", joint=i))
-                  for i, joint in enumerate(robot.joints)]
-        markdown = write_robot_report(result, run_dir, f"ILC demo: {robot.name}, {config.law} "
-                                                       f"law, {config.mode}", joints)
-        for joint, rows in zip(robot.joints, joint_trials, strict=True):
-            first, last = rows[0], rows[-1]
-            print(f"demo: {joint.name:16s} e_max {first['e_max_deg']:.4f} deg -> "
-                  f"{last['e_max_deg']:.4f} deg ({first['e_max_deg'] / last['e_max_deg']:.0f}x)")
-        print(f"demo: {time.monotonic() - started:.0f} s; report {markdown}")
-    for note in notes:
-        print(f"demo: {note}")
-    return 1 if notes else 0
-
-
-def _notes(trials: list, wanted: int, log_dir: Path) -> list[str]:
-    """What to tell the user after the run: trials missing, foreign traffic (the exit is 1)."""
-    return [note for note in (aborted_note(len(trials), wanted, log_dir), foreign_note(trials))
-            if note is not None]
 
 
 if __name__ == "__main__":

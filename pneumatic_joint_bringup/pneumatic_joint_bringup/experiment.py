@@ -7,8 +7,9 @@ r"""The experiment command: N trials of a trajectory with a chosen law, joint, n
 
 ``offline`` composes the cores in this process (no ROS); ``lockstep`` and ``realtime`` start
 the real node executables as separate processes and drive them through ``run_trajectory``.
-Writes a JSON report ``{"mode", "law", "profile", "trajectory_id", "trials": [{"trial",
-"e_max_deg", "e_rms_deg", "complete"}, ...], ...}`` and prints one line per trial. Exit
+Writes a JSON report ``{"mode", "law", "robot", "trajectory_id", "joints": [{"name",
+"profile", "trials": [{"trial", "e_max_deg", "e_rms_deg", "complete"}, ...]}, ...], ...}``
+(one entry per joint; one for the joint of ``--profile``) and prints one line per trial. Exit
 status 0; 1 when the run was aborted before all its trials (the report holds those that ran);
 2 for a bad configuration or a failure to run.
 """
@@ -21,13 +22,8 @@ import sys
 import tempfile
 from pathlib import Path
 
-from pneumatic_joint_bringup.experiment_config import (
-    ExperimentConfig,
-    report,
-    resolve_robot_trajectory,
-    robot_report,
-)
-from pneumatic_joint_bringup.offline import run_offline, run_robot_offline
+from pneumatic_joint_bringup.experiment_config import ExperimentConfig, report
+from pneumatic_joint_bringup.offline import run_offline
 from pneumatic_joint_control.controller_parameters import controller_parameters
 from pneumatic_joint_ilc.law_config import DEFAULT_LAW, LAW_DEFAULTS
 
@@ -54,7 +50,7 @@ def parse_args(argv=None) -> tuple[ExperimentConfig, argparse.Namespace]:
     add_tuning_options(parser)
     parser.add_argument("--profile", default="default_joint")
     parser.add_argument("--robot", help="run every joint of this robot (cobot6, or a robot "
-                        "YAML file); the report has a trials list per joint")
+                        "YAML file) instead of the one joint of --profile")
     parser.add_argument("--trajectory", default="rest_move",
                         help="preset (rest_move, sine) or a trajectory YAML file (with --robot: "
                         "a robot trajectory file, or a preset every joint runs)")
@@ -117,12 +113,12 @@ def aborted_note(ran: int, wanted: int, log_dir: Path | None) -> str | None:
             "--watchdog-ms 100 tolerates more)")
 
 
-def foreign_note(trials: list) -> str | None:
+def foreign_note(rows: list[dict]) -> str | None:
     """What to tell the user when trials saw messages without the stack's MAC, else None.
 
-    ``trials``: the rows of ``trial_entry`` (a robot's: a list of rows per trial).
+    ``rows``: a joint's rows of ``trial_entry``, one per trial (a trial's result counts the
+    messages its controller refused, the same in every joint's row).
     """
-    rows = [row for trial in trials for row in (trial if isinstance(trial, list) else [trial])]
     foreign = {row["trial"]: row["foreign_messages"] for row in rows
                if row.get("foreign_messages")}
     if not foreign:
@@ -132,57 +128,41 @@ def foreign_note(trials: list) -> str | None:
             + ": another process publishes on the stack's topics (nothing of it was taken)")
 
 
-def print_trial(entry: dict) -> None:
-    print(f"trial {entry['trial']:3d}  e_max {entry['e_max_deg']:9.5f} deg  "
-          f"e_rms {entry['e_rms_deg']:9.5f} deg  "
-          f"{'complete' if entry['complete'] else 'INCOMPLETE'}  "
-          f"table {entry.get('table_source', '-'):8s}  {entry.get('elapsed_s', 0):7.1f} s",
-          flush=True)
-
-
-def print_robot_trial(entries: list[dict]) -> None:
-    """A robot trial's line: every joint's e_max, in the robot's order."""
+def print_trial(entries: list[dict]) -> None:
+    """A trial's line: every joint's e_max and e_rms, in the robot's order."""
     first = entries[0]
+    sources = sorted({entry.get("table_source", "") or "-" for entry in entries})
     print(f"trial {first['trial']:3d}  e_max "
-          + " ".join(f"{entry['e_max_deg']:8.4f}" for entry in entries)
-          + f" deg  {'complete' if all(e['complete'] for e in entries) else 'INCOMPLETE'}  "
-          f"{first.get('elapsed_s', 0):7.1f} s", flush=True)
+          + " ".join(f"{entry['e_max_deg']:9.5f}" for entry in entries) + " deg  e_rms "
+          + " ".join(f"{entry['e_rms_deg']:9.5f}" for entry in entries) + " deg  "
+          f"{'complete' if all(e['complete'] for e in entries) else 'INCOMPLETE'}  "
+          f"table {'/'.join(sources):8s}  {first.get('elapsed_s', 0):7.1f} s", flush=True)
+
+
+def joint_rows(trials: list[list[dict]], joints: int) -> list[list[dict]]:
+    """Per joint its rows, from the rows of each trial (``joints``: for a run of no trial)."""
+    return [list(rows) for rows in zip(*trials, strict=True)] if trials else \
+        [[] for _ in range(joints)]
 
 
 def run(config: ExperimentConfig, args: argparse.Namespace) -> dict:
-    if config.robot is not None:
-        return run_robot(config, args)
+    """The experiment: offline in this process, or on a node stack in its own ROS domain."""
     if config.mode == "offline":
         result = run_offline(config, print_trial)
-        if result["convergence_note"]:
-            print(f"experiment: warning: {result['convergence_note']}", file=sys.stderr)
+        for joint in result["joints"]:
+            if joint["convergence_note"]:
+                print(f"experiment: warning: {joint['name']}: {joint['convergence_note']}",
+                      file=sys.stderr)
         return result
     from pneumatic_joint_bringup.domain import own_domain
     from pneumatic_joint_bringup.stack import run_stack
 
+    robot = config.joint_robot()
     with tempfile.TemporaryDirectory(prefix="ilc_tables_") as fresh, own_domain():
         log_dir = args.log_dir or Path(fresh) / "logs"
         tid, trials = run_stack(config, log_dir, print_trial,
                                 table_dir=args.table_dir or Path(fresh))
-    return report(config, tid, trials)
-
-
-def run_robot(config: ExperimentConfig, args: argparse.Namespace) -> dict:
-    """The experiment of a robot (``--robot``): its report has a ``trials`` list per joint."""
-    robot = config.joint_robot()
-    if config.mode == "offline":
-        return run_robot_offline(config, robot, resolve_robot_trajectory(config, robot),
-                                 print_robot_trial)
-    from pneumatic_joint_bringup.domain import own_domain
-    from pneumatic_joint_bringup.stack import run_stack
-
-    with tempfile.TemporaryDirectory(prefix="ilc_tables_") as fresh, own_domain():
-        log_dir = args.log_dir or Path(fresh) / "logs"
-        tid, trials = run_stack(config, log_dir, print_robot_trial,
-                                table_dir=args.table_dir or Path(fresh))
-    joint_trials = [list(rows) for rows in zip(*trials, strict=True)] if trials else \
-        [[] for _ in robot.joints]
-    return robot_report(config, robot, tid, joint_trials)
+    return report(config, robot, tid, joint_rows(trials, len(robot.joints)))
 
 
 def main(argv=None) -> int:
@@ -197,11 +177,9 @@ def main(argv=None) -> int:
         args.output.parent.mkdir(parents=True, exist_ok=True)
         args.output.write_text(text + "\n")
         print(f"report: {args.output}")
-    ran = len(result["joints"][0]["trials"]) if "joints" in result else len(result["trials"])
-    notes = [note for note in (
-        aborted_note(ran, config.trials, args.log_dir),
-        foreign_note([row for joint in result["joints"] for row in joint["trials"]]
-                     if "joints" in result else result["trials"])) if note is not None]
+    rows = result["joints"][0]["trials"]
+    notes = [note for note in (aborted_note(len(rows), config.trials, args.log_dir),
+                               foreign_note(rows)) if note is not None]
     for note in notes:  # the report holds the trials that ran; the exit status says so
         print(f"experiment: {note}", file=sys.stderr)
     return 1 if notes else 0

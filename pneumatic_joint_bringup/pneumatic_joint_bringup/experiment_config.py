@@ -12,10 +12,8 @@ from pneumatic_joint_bringup.joint_config import joint_gains, learning_file
 from pneumatic_joint_control.controller_parameters import controller_parameters
 from pneumatic_joint_control.joint_controller import ControllerGains, GainsError
 from pneumatic_joint_control.robot_trajectory import RobotTrajectory, robot_trajectory_of_request
-from pneumatic_joint_control.trajectory import Trajectory, validate
-from pneumatic_joint_control.trajectory_file import load_trajectory_file
-from pneumatic_joint_control.trajectory_request import from_request
-from pneumatic_joint_control.trial_cycle import DEFAULT_RETURN_HOLD, trial_cycle
+from pneumatic_joint_control.trajectory_file import load_definition
+from pneumatic_joint_control.trial_cycle import DEFAULT_RETURN_HOLD
 from pneumatic_joint_description.plant_variant import load_plant_variant
 from pneumatic_joint_description.profile import JointProfile, ProfileError, load_profile
 from pneumatic_joint_description.robot import Robot, load_robot, single_joint_robot
@@ -152,30 +150,23 @@ class ExperimentConfig:
         return path if path.suffix in (".yaml", ".yml") else None
 
 
-def resolve_trajectory(config: ExperimentConfig, profile: JointProfile) -> Trajectory:
-    """The validated trajectory of ``config`` (a preset with defaults, or a trajectory file)."""
+def resolve_trajectory(config: ExperimentConfig, robot: Robot) -> RobotTrajectory:
+    """The validated trajectory of ``config`` for ``robot``, as the controller builds it.
+
+    A preset (every joint runs it for its own profile, with the preset's defaults) or a
+    trajectory file (a robot trajectory file, or for a robot of one joint a single-joint file),
+    read with the bounds of every input file; errors name the file.
+    """
+    def of_request(preset: str, definition: str) -> RobotTrajectory:
+        request = SimpleNamespace(preset=preset, parameters=[], waypoint_times=[],
+                                  waypoint_angles=[], definition=definition,
+                                  joint_trajectory=SimpleNamespace(joint_names=[], points=[]))
+        return robot_trajectory_of_request(request, robot, config.dt, MAX_DURATION)
+
     path = config.trajectory_file()
     if path is None:
-        return from_request(config.trajectory, [], [], [], profile, config.dt, MAX_DURATION)
-    traj = load_trajectory_file(path, config.dt)
-    validate(traj, profile, MAX_DURATION)
-    return traj
-
-
-def resolve_robot_trajectory(config: ExperimentConfig, robot: Robot) -> RobotTrajectory:
-    """The validated robot trajectory of ``config``: a robot trajectory file, or a preset."""
-    path = config.trajectory_file()
-    request = SimpleNamespace(
-        preset="" if path is not None else config.trajectory, parameters=[],
-        waypoint_times=[], waypoint_angles=[],
-        definition=path.read_text() if path is not None else "",
-        joint_trajectory=SimpleNamespace(joint_names=[], points=[]))
-    return robot_trajectory_of_request(request, robot, config.dt, MAX_DURATION)
-
-
-def resolve_cycle(config: ExperimentConfig, profile: JointProfile) -> Trajectory:
-    """The trial cycle the controller plays for ``config`` (its id is the tables' key)."""
-    return trial_cycle(resolve_trajectory(config, profile), profile, config.return_hold)
+        return of_request(config.trajectory, "")
+    return load_definition(path, lambda text, _path: of_request("", text))
 
 
 def trial_entry(result, started: float) -> dict:
@@ -199,24 +190,21 @@ def trial_entry(result, started: float) -> dict:
     return entry
 
 
-def report(config: ExperimentConfig, trajectory_id: str, trials: list[dict], **extra) -> dict:
-    """The experiment's JSON report."""
-    return {"mode": config.mode, "law": config.law, "profile": config.profile,
-            "trajectory_id": trajectory_id, "trials": trials,
-            "config": asdict(config), **extra}
+def report(config: ExperimentConfig, robot: Robot, trajectory_id: str,
+           joint_trials: list[list[dict]], joint_extra: list[dict] | None = None,
+           **extra) -> dict:
+    """The experiment's JSON report: the run, and per joint (robot order) its trial rows.
 
-
-def robot_report(config: ExperimentConfig, robot, trajectory_id: str,
-                 joint_trials: list[list[dict]], **extra) -> dict:
-    """A robot experiment's JSON report: per joint (robot order) what ``report`` has of one.
-
-    ``trajectory_id`` is the robot trial cycle's (every joint's tables' key); ``joints[i]``:
-    the joint's name, profile, the peak of its load (N m) and its ``trials`` rows.
+    ``trajectory_id`` is the trial cycle's (every joint's tables' key); ``joints[i]``: the
+    joint's name, profile, the peak of its load (N m), ``trajectory_id``, its ``trials`` rows
+    and ``joint_extra[i]`` (e.g. its law's convergence bound); ``extra``: run-wide entries.
     """
     joints = [{"name": joint.name, "profile": joint.profile.name,
                "load_peak_nm": joint.load.peak if joint.load is not None else 0.0,
-               "trajectory_id": trajectory_id, "trials": trials}
-              for joint, trials in zip(robot.joints, joint_trials, strict=True)]
+               "trajectory_id": trajectory_id, **more, "trials": trials}
+              for joint, trials, more in zip(robot.joints, joint_trials,
+                                             joint_extra or [{} for _ in robot.joints],
+                                             strict=True)]
     return {"mode": config.mode, "law": config.law, "robot": robot.name,
             "trajectory_id": trajectory_id, "joints": joints, "config": asdict(config),
             **extra}

@@ -15,7 +15,6 @@ from pneumatic_joint_bringup.experiment_config import (
     ExperimentConfig,
     report,
     resolve_trajectory,
-    robot_report,
     trial_entry,
 )
 from pneumatic_joint_bringup.joint_config import learning_file
@@ -24,8 +23,7 @@ from pneumatic_joint_control.robot_sequencer import RobotSequencer
 from pneumatic_joint_control.robot_trajectory import RobotTrajectory
 from pneumatic_joint_control.sequencer import Phase, TrialSequencer
 from pneumatic_joint_control.trajectory import Trajectory
-from pneumatic_joint_description.profile import load_profile
-from pneumatic_joint_description.robot import Robot, single_joint_robot
+from pneumatic_joint_description.robot import Robot
 from pneumatic_joint_ilc.learner import IterativeLearner, build_learning
 from pneumatic_joint_ilc.learning import Assembler, Learner
 from pneumatic_joint_ilc.trial_record import TrialRecord
@@ -33,65 +31,55 @@ from pneumatic_joint_sim.simulator import Plant
 
 
 def run_offline(config: ExperimentConfig,
-                on_trial: Callable[[dict], None] | None = None,
-                on_record: Callable[[TrialRecord, Trajectory], None] | None = None) -> dict:
-    """Run ``config.trials`` trials of the configured trajectory and return the report.
-
-    The single joint is a robot of one joint (:func:`run_robot_offline`), number for number.
-    ``on_trial`` gets each trial's report row, ``on_record`` each trial's samples and the
-    trial cycle (for figures the rows do not hold).
-    """
-    profile = load_profile(config.profile)
-    robot = single_joint_robot(profile)
-    trajectory = resolve_trajectory(config, profile)
-    run = _run_robot(config, robot, RobotTrajectory(trajectory.name, tuple(robot.joint_names),
-                                                    (trajectory,)),
-                     None if on_trial is None else lambda entries: on_trial(entries[0]),
-                     on_record)
-    joint = run.joints[0]
-    return report(config, joint.trajectory_id, joint.trials,
-                  convergence_bound=joint.learner.bound, convergence_note=joint.note,
-                  wall_time_s=run.wall_time_s, simulated_time_s=run.simulated_time_s)
-
-
-def run_robot_offline(config: ExperimentConfig, robot: Robot, trajectory: RobotTrajectory,
-                      on_trial: Callable[[list[dict]], None] | None = None) -> dict:
-    """Run ``config.trials`` trials of ``robot`` tracking ``trajectory``.
+                on_trial: Callable[[list[dict]], None] | None = None,
+                on_record: Callable[[int, TrialRecord, Trajectory], None] | None = None,
+                robot: Robot | None = None, trajectory: RobotTrajectory | None = None) -> dict:
+    """Run ``config.trials`` trials of the configured robot and trajectory; the report.
 
     Every joint has its own controller (the gains of its profile), its own learning law and
-    its own tables; all run on one time base. ``on_trial`` gets every trial's rows, one per
-    joint (robot order).
+    its own tables; all run on one time base.
+
+    Args:
+        config: The experiment.
+        on_trial: Gets every trial's rows, one per joint (robot order).
+        on_record: Gets every trial's samples per joint (the joint's index, its record, its
+            trial cycle), for figures the rows do not hold.
+        robot: The robot to run instead of ``config``'s (``config.joint_robot()``).
+        trajectory: Its trajectory instead of ``config``'s (``resolve_trajectory``).
 
     Returns:
-        The robot's report (``robot_report``): per joint its trials, as a single joint's.
+        The report (``experiment_config.report``); each joint also has its law's
+        ``convergence_bound`` and ``convergence_note`` (None, or why the bound is doubtful).
     """
-    run = _run_robot(config, robot, trajectory, on_trial)
-    return robot_report(config, robot, run.trajectory_id, [joint.trials for joint in run.joints],
-                        convergence_bounds=[joint.learner.bound for joint in run.joints],
-                        wall_time_s=run.wall_time_s, simulated_time_s=run.simulated_time_s)
+    robot = robot or config.joint_robot()
+    run = _run(config, robot, trajectory or resolve_trajectory(config, robot), on_trial,
+                     on_record)
+    return report(config, robot, run.trajectory_id, [joint.trials for joint in run.joints],
+                  [{"convergence_bound": joint.learner.bound, "convergence_note": joint.note}
+                   for joint in run.joints],
+                  wall_time_s=run.wall_time_s, simulated_time_s=run.simulated_time_s)
 
 
 @dataclass
 class _JointRun:
-    """What a run keeps of one joint: its learner, its cycle's id and its trial rows."""
+    """What a run keeps of one joint: its learner and its trial rows."""
 
     learner: IterativeLearner
     note: str | None
-    trajectory_id: str = ""
     trials: list[dict] = field(default_factory=list)
 
 
 @dataclass(frozen=True)
-class _RobotRun:
+class _Run:
     trajectory_id: str  # the robot trial cycle's
     joints: list[_JointRun]
     wall_time_s: float
     simulated_time_s: float
 
 
-def _run_robot(config: ExperimentConfig, robot: Robot, trajectory: RobotTrajectory,
-               on_trial: Callable[[list[dict]], None] | None,
-               on_record: Callable[[TrialRecord, Trajectory], None] | None = None) -> _RobotRun:
+def _run(config: ExperimentConfig, robot: Robot, trajectory: RobotTrajectory,
+         on_trial: Callable[[list[dict]], None] | None,
+         on_record: Callable[[int, TrialRecord, Trajectory], None] | None) -> _Run:
     plant = Plant(config.plant_robot(robot), dt=config.dt, noise=config.noise_levels,
                   seed=config.seed, friction=config.friction)
     joints = []
@@ -109,8 +97,6 @@ def _run_robot(config: ExperimentConfig, robot: Robot, trajectory: RobotTrajecto
     sequencer.start(trajectory, config.trials, config.learning,
                     [m[0] for m in plant.measure()])
     robot_id, cycles = sequencer.trajectory.trajectory_id, sequencer.trajectory.joints
-    for run, cycle in zip(joints, cycles, strict=True):
-        run.trajectory_id = cycle.trajectory_id
     assembler = Assembler(len(joints))
     started = time.monotonic()
     if config.learning:
@@ -132,8 +118,8 @@ def _run_robot(config: ExperimentConfig, robot: Robot, trajectory: RobotTrajecto
                                    r0.complete, r0.abort_reason)
         assembler = Assembler(len(joints))  # as the ILC node's: both learn from the same trials
         if on_record is not None:
-            for record, cycle in zip(records, cycles, strict=True):
-                on_record(record, cycle)
+            for i, (record, cycle) in enumerate(zip(records, cycles, strict=True)):
+                on_record(i, record, cycle)
         if config.learning:
             # The ILC node's decision, its tables keyed by the trajectory's id as the node's.
             decision = learner.decide(robot_id, r0.trial, records,
@@ -144,7 +130,7 @@ def _run_robot(config: ExperimentConfig, robot: Robot, trajectory: RobotTrajecto
             run.trials.append(entry)
         if on_trial is not None:
             on_trial(entries)
-    return _RobotRun(robot_id, joints, time.monotonic() - started, plant.step_index * config.dt)
+    return _Run(robot_id, joints, time.monotonic() - started, plant.step_index * config.dt)
 
 
 def robot_sequencer(config: ExperimentConfig, robot: Robot) -> RobotSequencer:

@@ -20,10 +20,10 @@ import sys
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
 
-from pneumatic_joint_bringup.experiment_config import ExperimentConfig, resolve_robot_trajectory
+from pneumatic_joint_bringup.experiment_config import ExperimentConfig, resolve_trajectory
 from pneumatic_joint_bringup.generated_block import replace_block
 from pneumatic_joint_bringup.joint_config import share_dir
-from pneumatic_joint_bringup.offline import run_robot_offline
+from pneumatic_joint_bringup.offline import run_offline
 from pneumatic_joint_control.robot_trajectory import RobotTrajectory
 from pneumatic_joint_description.robot import Robot, RobotJoint, load_robot
 
@@ -47,7 +47,7 @@ def run_case(job: tuple[str, str, int]) -> dict:
     for i, (joint, result) in enumerate(zip(robot.joints, together["joints"], strict=True)):
         alone = Robot(joint.name, (RobotJoint(joint.name, joint.profile),))
         motion = RobotTrajectory(trajectory.name, (joint.name,), (trajectory.joints[i],))
-        single = run_robot_offline(config, alone, motion)["joints"][0]
+        single, = run_offline(config, robot=alone, trajectory=motion)["joints"]
         joints.append({"joint": joint.name, "profile": joint.profile.name,
                        "load_peak_nm": result["load_peak_nm"],
                        "robot": _figures(result["trials"]), "alone": _figures(single["trials"])})
@@ -59,8 +59,8 @@ def robot_run(robot_name: str, case: str, trials: int):
     """The robot's offline run of a case: (config, robot, trajectory, report)."""
     config = ExperimentConfig(robot=robot_name, trajectory=case_trajectory(case), trials=trials)
     robot = load_robot(robot_name)
-    trajectory = resolve_robot_trajectory(config, robot)
-    return config, robot, trajectory, run_robot_offline(config, robot, trajectory)
+    trajectory = resolve_trajectory(config, robot)
+    return config, robot, trajectory, run_offline(config, robot=robot, trajectory=trajectory)
 
 
 def robot_figures(robot_name: str, case: str, trials: int) -> list[dict]:

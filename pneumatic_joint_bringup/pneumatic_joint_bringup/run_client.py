@@ -27,7 +27,7 @@ from pathlib import Path
 import rclpy
 from std_srvs.srv import Trigger
 
-from pneumatic_joint_bringup.experiment import print_robot_trial
+from pneumatic_joint_bringup.experiment import print_trial
 from pneumatic_joint_bringup.stack import StackClient
 from pneumatic_joint_msgs.msg import RunEvent
 from pneumatic_joint_msgs.srv import RunTrajectory
@@ -79,17 +79,8 @@ def follow(client: StackClient, args: argparse.Namespace) -> int:
     request = request_of(args)
     client.wait_ready(ilc=request.learning, timeout=READY_TIMEOUT)
 
-    def on_trial(rows) -> None:
-        if len(rows) > 1:  # a robot's: a row per joint
-            print_robot_trial(rows)
-            return
-        entry, = rows
-        print(f"trial {entry['trial']:3d}: e_max {entry['e_max_deg']:.4f} deg, e_rms "
-              f"{entry['e_rms_deg']:.4f} deg, table {entry['table_source']}"
-              + ("" if entry["complete"] else ", incomplete"), flush=True)
-
     try:
-        trajectory_id, _ = client.run(request, args.timeout, on_trial)
+        trajectory_id, _ = client.run(request, args.timeout, print_trial)
     except ValueError as exc:  # refused, with the controller's reason
         print(f"run_client: {exc}", file=sys.stderr)
         return 2
@@ -111,7 +102,7 @@ def main(argv=None) -> int:
         return 2
     context = rclpy.Context()
     rclpy.init(context=context)
-    client = StackClient(context, args.namespace, robot=True, key_file=key_file)
+    client = StackClient(context, args.namespace, key_file=key_file)
     try:
         return stop(client) if args.stop else follow(client, args)
     except (OSError, TimeoutError) as exc:

@@ -22,7 +22,6 @@ from pneumatic_joint_bringup.experiment_config import ExperimentConfig, trial_en
 from pneumatic_joint_bringup.joint_config import learning_file
 from pneumatic_joint_bringup.processes import NodeProcess
 from pneumatic_joint_bringup.stack_nodes import stack_nodes
-from pneumatic_joint_description.profile import load_profile
 from pneumatic_joint_msgs.msg import PlantState, RunEvent, TrialResult
 from pneumatic_joint_msgs.srv import RunTrajectory
 from pneumatic_joint_runtime.member_topics import StackMembership
@@ -111,16 +110,13 @@ class JointStack:
 
 
 def write_gains(config: ExperimentConfig, log_dir: Path) -> Path:
-    """The joint's gains of ``config``, written as a gains file in ``log_dir``.
+    """The gains of ``config``'s joints, written as a gains file in ``log_dir``.
 
-    The gains are ``ExperimentConfig.controller_gains``; the file is for the controller and the
-    ILC.
+    Every joint profile of the run its ``ExperimentConfig.controller_gains``; the file is for
+    the controller and the ILC.
     """
-    if config.robot is None:
-        data = asdict(config.controller_gains(load_profile(config.profile).name))
-    else:  # every joint profile of the robot its own gains
-        data = {"profiles": {profile.name: asdict(config.controller_gains(profile.name))
-                             for profile in config.profiles()}}
+    data = {"profiles": {profile.name: asdict(config.controller_gains(profile.name))
+                         for profile in config.profiles()}}
     text = yaml.safe_dump(data, sort_keys=False)
     # Named by its content: stacks sharing a log directory never overwrite each other's.
     digest = hashlib.sha256(text.encode()).hexdigest()[:12]
@@ -149,15 +145,12 @@ class StackClient:
 
     With the stack's ``key_file`` it takes only results and run events with the stack's MAC
     (``refused()`` counts the others); without it, every message. A run's trial entries are
-    per joint rows (``trial_entries``); with ``robot`` false (the stack of one joint described
-    by its profile) a trial's entry is its joint's row.
+    per joint rows (``trial_entries``).
     """
 
-    def __init__(self, context, namespace: str = "", robot: bool = False,
-                 key_file: Path | None = None) -> None:
+    def __init__(self, context, namespace: str = "", key_file: Path | None = None) -> None:
         prefix = f"{namespace.rstrip('/')}/" if namespace else ""
         self.prefix = prefix
-        self.robot = robot
         # One name per stack: rosout's logger is per node name.
         tag = namespace.strip("/").replace("/", "_")
         self.node = Node(f"experiment_{tag}" if tag else "experiment", context=context)
@@ -245,8 +238,11 @@ class StackClient:
             self.executor.spin_once(timeout_sec=0.1)
 
     def run(self, request: RunTrajectory.Request, timeout: float,
-            on_trial: Callable[[dict], None] | None = None, check=None) -> tuple[str, list]:
+            on_trial: Callable[[list[dict]], None] | None = None,
+            check=None) -> tuple[str, list[list[dict]]]:
         """Call run_trajectory and follow the run to its end; returns (id, trial entries).
+
+        A trial's entry is its rows, one per joint (robot order); ``on_trial`` gets each.
 
         Only this run's results and events count (those that arrive after the call, of its
         trajectory id), so that one client can follow one run after the other.
@@ -269,8 +265,6 @@ class StackClient:
                 entry = trial_entries(result, started)
                 if entry is None:  # a malformed (forged) result: the controller's never are
                     continue
-                if not self.robot:
-                    entry = entry[0]
                 entries.append(entry)
                 if on_trial is not None:
                     on_trial(entry)
@@ -322,8 +316,7 @@ def run_stack(config: ExperimentConfig, log_dir: Path, on_trial=None, namespace=
     rclpy.init(context=context)
     stack = JointStack(config, log_dir, namespace, table_dir, bag, bag_topics=bag_topics,
                        controller_params=controller_params, live_view=live_view)
-    client = StackClient(context, namespace or "", robot=config.robot is not None,
-                         key_file=stack.key_file)
+    client = StackClient(context, namespace or "", key_file=stack.key_file)
     try:
         client.wait_ready(check=stack.check_running)
         if stack.recorder is not None:

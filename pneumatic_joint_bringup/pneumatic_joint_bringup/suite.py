@@ -92,7 +92,7 @@ def run_case(job: tuple[str, dict, dict, int]) -> dict:
     law_name, law, case, trials = job
     plateau: list[float] = []
 
-    def on_record(record: TrialRecord, cycle: Trajectory) -> None:
+    def on_record(_joint: int, record: TrialRecord, cycle: Trajectory) -> None:
         plateau.append(plateau_error(record.reference, record.error, cycle.tracked, cycle.dt))
 
     try:
@@ -100,19 +100,19 @@ def run_case(job: tuple[str, dict, dict, int]) -> dict:
                                   gains_file=law["gains_file"], gains=law["gains"],
                                   profile=case["profile"], plant=case.get("plant"),
                                   trajectory=case["trajectory"], trials=trials)
-        report = run_offline(config, on_record=on_record)
+        joint, = run_offline(config, on_record=on_record)["joints"]  # a case is of one joint
     except ValueError as exc:  # a law refused for this joint (its bound), a bad file
         return {"law": law_name, "case": case["name"], "refused": str(exc)}
-    e_rms = [t["e_rms_deg"] for t in report["trials"]]
-    return {"law": law_name, "case": case["name"], **figures(report["trials"]),
+    e_rms = [t["e_rms_deg"] for t in joint["trials"]]
+    return {"law": law_name, "case": case["name"], **figures(joint["trials"]),
             "trials_to_95": next((j for j, value in enumerate(e_rms, 1)
                                   if value <= RMS_CUT * e_rms[0]), None),
             "plateau_error_first_deg": math.degrees(plateau[0]),
             "plateau_error_last_deg": math.degrees(plateau[-1]),
-            "convergence_bound": report["convergence_bound"],
+            "convergence_bound": joint["convergence_bound"],
             "trials": [{key: t[key] for key in ("trial", "e_max_deg", "e_rms_deg",
                                                  "start_error_deg", "complete")}
-                       for t in report["trials"]]}
+                       for t in joint["trials"]]}
 
 
 def figures(trials: list[dict]) -> dict:

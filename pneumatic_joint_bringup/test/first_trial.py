@@ -14,6 +14,6 @@ def first_trial_plateau_error(**config) -> float:
     """
     seen = []
     run_offline(ExperimentConfig(trajectory="rest_move", trials=1, learning=False, **config),
-                on_record=lambda record, cycle: seen.append(
+                on_record=lambda _joint, record, cycle: seen.append(
                     plateau_error(record.reference, record.error, cycle.tracked, cycle.dt)))
     return seen[0]

@@ -41,9 +41,10 @@ def test_the_gains_file_of_the_nodes_reads_back_as_the_offline_gains(tmp_path):
     other = write_gains(ExperimentConfig(profile="hand_axis", law="feedback",
                                          gains={"ki": 0.0}), tmp_path)
     assert other != path and load_gains(path, "hand_axis").kd == 0.1  # none overwritten
-    # The nodes know only the built-in gains: the hand axis' own reach them through the file.
+    # The nodes know only the built-in gains: the hand axis' own reach them through the file,
+    # under its profile.
     hand = write_gains(ExperimentConfig(profile="hand_axis"), tmp_path)
-    assert load_gains(hand) == joint_gains("hand_axis") != ControllerGains()
+    assert load_gains(hand, "hand_axis") == joint_gains("hand_axis") != ControllerGains()
 
 
 def test_cli_gain_option():
@@ -151,4 +152,3 @@ def test_trials_that_saw_foreign_traffic_are_named_in_the_note():
     note = foreign_note(rows)
     assert note is not None and "trial 2 (17)" in note and "trial 1" not in note
     assert foreign_note(rows[:1]) is None
-    assert foreign_note([[rows[1], rows[0]]]) is not None  # a robot's: the rows per trial

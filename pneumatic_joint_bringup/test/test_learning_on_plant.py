@@ -31,11 +31,13 @@ from pneumatic_joint_ilc.models import ClosedLoopModel
 
 
 def e_max(report: dict) -> np.ndarray:
-    return np.array([t["e_max_deg"] for t in report["trials"]])
+    """The e_max per trial of the one joint of an offline report, degrees."""
+    return np.array([t["e_max_deg"] for t in report["joints"][0]["trials"]])
 
 
 def e_rms(report: dict) -> np.ndarray:
-    return np.array([t["e_rms_deg"] for t in report["trials"]])
+    """The e_rms per trial of the one joint of an offline report, degrees."""
+    return np.array([t["e_rms_deg"] for t in report["joints"][0]["trials"]])
 
 
 SUITE_RESULTS = Path(__file__).resolve().parents[2] / "docs" / "results" / "suite.json"
@@ -92,7 +94,8 @@ def test_the_papers_p_type_learns_under_the_shipped_loop():
     assert em[19] <= em[0] / 20
     assert rms[19] <= rms[0] / 30
     assert np.all(em[1:] <= 1.15 * em[:-1]), em
-    assert report["convergence_bound"] < 1.0 and report["convergence_note"] is None
+    joint, = report["joints"]
+    assert joint["convergence_bound"] < 1.0 and joint["convergence_note"] is None
 
 
 def test_the_papers_p_type_under_the_pi_loop_is_marginal_and_stays_bounded():
@@ -100,7 +103,7 @@ def test_the_papers_p_type_under_the_pi_loop_is_marginal_and_stays_bounded():
     warning, and on this plant it does not learn within 20 trials; it must stay bounded."""
     report = run_offline(ExperimentConfig(law="p", gains_file="controller_paper.yaml",
                                           trials=20))
-    assert "no monotone-convergence guarantee" in report["convergence_note"]
+    assert "no monotone-convergence guarantee" in report["joints"][0]["convergence_note"]
     em = e_max(report)
     assert np.all(em < 3 * em[0])
 

@@ -29,7 +29,7 @@ def test_without_learning_the_pi_loop_holds_the_plateaus_the_pd_loop_cannot():
 
 
 def test_the_default_law_learns_monotonically_under_the_pi_loop():
-    report = run_offline(ExperimentConfig(gains_file=PI_LOOP, trials=20))
+    report, = run_offline(ExperimentConfig(gains_file=PI_LOOP, trials=20))["joints"]
     e_max = np.array([t["e_max_deg"] for t in report["trials"]])
     assert report["convergence_bound"] < 1.0
     assert e_max[0] / e_max[-1] >= 20
@@ -42,7 +42,7 @@ def test_the_integrator_transfer_makes_the_p_type_learn_under_the_pi_loop():
     "pi") the bound is below 1 and it learns several times further in 20 trials."""
     runs = {law: run_offline(ExperimentConfig(law=law, gains_file=PI_LOOP, trials=20,
                                               law_params={"gain": 60.0, "delay": 20}))
-            for law in ("p", "pi")}
+            ["joints"][0] for law in ("p", "pi")}
     assert runs["p"]["convergence_note"] is not None
     assert runs["pi"]["convergence_bound"] < 1.0 and runs["pi"]["convergence_note"] is None
     last = {law: run["trials"][-1]["e_max_deg"] for law, run in runs.items()}

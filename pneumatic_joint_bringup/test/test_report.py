@@ -36,9 +36,13 @@ from pneumatic_joint_bringup.report.figures import (
 )
 from pneumatic_joint_bringup.report.json_reader import load_trials_from_json
 from pneumatic_joint_bringup.report.markdown import _number, markdown_table, write_report
+from pneumatic_joint_bringup.report.run_report import CONVERGENCE_FIGURE
+from pneumatic_joint_bringup.report.run_report import write_report as write_run_report
 from pneumatic_joint_bringup.report.trials import DEFAULT_SAMPLE_PERIOD, Trial, convergence_summary
 from pneumatic_joint_control.gain_values import gain_values
 from pneumatic_joint_control.joint_controller import ControllerGains
+from pneumatic_joint_description.profile import load_profile
+from pneumatic_joint_description.robot import Robot, RobotJoint
 from pneumatic_joint_ilc.law_config import DEFAULT_LAW
 from pneumatic_joint_msgs.msg import FeedforwardTable, RunEvent, TrialResult, TrialSample
 from pneumatic_joint_recorder.bag_writer import Rosbag2McapWriter, qos_profile_dict
@@ -425,13 +429,15 @@ def test_json_report_gives_table_and_convergence_only(tmp_path):
                                            start_angle_error=1e-4 * j, start_velocity=0.0),
                            started)
                for j, s in enumerate(default_run()[:6], 1)]
-    document = experiment_report(ExperimentConfig(trials=6), "traj-json", entries,
-                                 convergence_bound=0.9)
+    config = ExperimentConfig(trials=6)
+    document = experiment_report(config, config.joint_robot(), "traj-json", [entries],
+                                 [{"convergence_bound": 0.9}])
     source = tmp_path / "r.json"
     source.write_text(json.dumps(document))
     data = load_trials_from_json(source)
     assert not data.has_series and data.kind == "json" and data.trajectory_id == "traj-json"
     assert data.info["law"] == DEFAULT_LAW and data.info["mode"] == "offline"
+    assert data.info["convergence_bound"] == 0.9 and data.info["profile"] == "default_joint"
     path = write_report(data, tmp_path / "out")
     rows = parse_markdown_table(path.read_text())
     assert [(int(r["trial"]), float(r["e_max_deg"]), float(r["e_rms_deg"]),
@@ -444,6 +450,35 @@ def test_json_report_gives_table_and_convergence_only(tmp_path):
                                                              "report.md"]
     assert_png(path.parent / "fig7c_convergence.png")
     assert "need the time series of a bag" in path.read_text()
+
+
+def test_the_run_report_has_a_row_and_a_report_per_joint(tmp_path):
+    """A report of two joints: each joint's report in its folder, the summary row of each
+    (first and last e_max, their ratio) in report.md; one joint's read back on request."""
+    robot = Robot("pair", (RobotJoint("shoulder", load_profile("default_joint")),
+                           RobotJoint("hand", load_profile("hand_axis"))))
+    runs = [default_run()[:3], default_run()[2:5]]
+    joint_trials = [[trial_entry(SimpleNamespace(trial=j, e_max=s["e_max"], e_rms=s["e_rms"],
+                                                 complete=True, table_source="matched",
+                                                 start_angle_error=0.0, start_velocity=0.0),
+                                 0.0) for j, s in enumerate(run, 1)] for run in runs]
+    document = experiment_report(ExperimentConfig(trials=3), robot, "traj-pair", joint_trials)
+    path = write_run_report(document, tmp_path / "out", "pair run")
+    lines = path.read_text().splitlines()
+    for name, run in zip(("shoulder", "hand"), runs, strict=True):
+        row = next(line for line in lines if line.startswith(f"| [{name}]"))
+        first, last = math.degrees(run[0]["e_max"]), math.degrees(run[-1]["e_max"])
+        assert f"| {first:.4f} | {last:.4f} (trial 3) | {first / last:.1f}x |" in row, row
+        assert (tmp_path / "out" / name / "report.md").is_file()
+    assert_png(tmp_path / "out" / CONVERGENCE_FIGURE)
+    source = tmp_path / "pair.json"
+    source.write_text(json.dumps(document))
+    with pytest.raises(ReportError, match="2 joints: choose a joint"):
+        load_trials_from_json(source)
+    hand = load_trials_from_json(source, joint=1)
+    assert [t.e_max for t in hand.trials] == pytest.approx([s["e_max"] for s in runs[1]])
+    assert cli.main(["--json", str(source), "--joint", "2", "--output",
+                     str(tmp_path / "none")]) == 2
 
 
 def test_markdown_cells_are_escaped_and_parse_back():
@@ -476,8 +511,9 @@ def corrupt_inputs(tmp: Path, good_bag: Path) -> dict[str, tuple[str, Path]]:
     (tmp / "plain_file").write_text("x")
     (tmp / "bad.json").write_text('{"trials": [')
     (tmp / "not_report.json").write_text('{"mode": "offline"}')
-    (tmp / "bad_entry.json").write_text('{"trials": [{"trial": 1, "e_rms_deg": 0.1}]}')
-    (tmp / "empty.json").write_text('{"trials": []}')
+    (tmp / "bad_entry.json").write_text(
+        '{"joints": [{"name": "joint", "trials": [{"trial": 1, "e_rms_deg": 0.1}]}]}')
+    (tmp / "empty.json").write_text('{"joints": [{"name": "joint", "trials": []}]}')
     return {
         "missing bag": ("--bag", tmp / "nope"),
         "truncated mcap": ("--bag", truncated),

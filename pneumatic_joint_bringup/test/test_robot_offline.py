@@ -6,8 +6,8 @@ import json
 from pathlib import Path
 
 from pneumatic_joint_bringup import experiment, robot_suite
-from pneumatic_joint_bringup.experiment_config import ExperimentConfig, resolve_robot_trajectory
-from pneumatic_joint_bringup.offline import run_offline, run_robot_offline
+from pneumatic_joint_bringup.experiment_config import ExperimentConfig
+from pneumatic_joint_bringup.offline import run_offline
 from pneumatic_joint_description.profile import load_profile
 from pneumatic_joint_description.robot import GravityLoad, Robot, RobotJoint
 
@@ -26,9 +26,9 @@ def test_a_robot_of_one_joint_gives_the_single_joints_numbers(tmp_path):
     config = ExperimentConfig(trajectory=str(path), trials=4)
     robot = Robot("one", (RobotJoint("joint", load_profile("default_joint")),))
     single = run_offline(config)
-    together = run_robot_offline(config, robot, resolve_robot_trajectory(config, robot))
+    together = run_offline(config, robot=robot)
     assert together["trajectory_id"] == single["trajectory_id"]
-    for a, b in zip(together["joints"][0]["trials"], single["trials"], strict=True):
+    for a, b in zip(together["joints"][0]["trials"], single["joints"][0]["trials"], strict=True):
         assert {k: v for k, v in a.items() if k != "elapsed_s"} == \
             {k: v for k, v in b.items() if k != "elapsed_s"}
 
@@ -44,7 +44,7 @@ def test_two_joints_with_a_load_learn_together(tmp_path):
     config = ExperimentConfig(robot=str(path), trajectory=str(trajectory), trials=6)
     robot = config.joint_robot()
     assert robot.joints[0].load == GravityLoad(0.6, 0.25, 0.0)
-    result = run_robot_offline(config, robot, resolve_robot_trajectory(config, robot))
+    result = run_offline(config)
     for joint in result["joints"]:
         trials = joint["trials"]
         assert all(t["complete"] for t in trials)

@@ -33,13 +33,13 @@ def parse_args(argv=None) -> argparse.Namespace:
     parser.add_argument("--sample-period", type=float, metavar="S",
                         help="sample period in s (default: from the bag, else 0.001)")
     parser.add_argument("--joint", type=int, metavar="I",
-                        help="the report of the joint "
-                        "of index I (0-based, in the robot's order)")
+                        help="the report of the joint of index I (0-based, in the robot's "
+                        "order); needed for a run of several joints")
     parser.add_argument("--title", default=DEFAULT_TITLE, help="title of report.md")
     args = parser.parse_args(argv)
     if args.json is not None and (args.namespace or args.run != -1
-                                  or args.sample_period is not None or args.joint is not None):
-        parser.error("--namespace, --run, --sample-period and --joint apply to --bag only")
+                                  or args.sample_period is not None):
+        parser.error("--namespace, --run and --sample-period apply to --bag only")
     if args.joint is not None and args.joint < 0:
         parser.error(f"--joint must be >= 0, got {args.joint}")
     return args
@@ -52,7 +52,7 @@ def main(argv=None) -> int:
             data = load_trials_from_bag(args.bag, args.namespace, run=args.run,
                                         sample_period=args.sample_period, joint=args.joint)
         else:
-            data = load_trials_from_json(args.json)
+            data = load_trials_from_json(args.json, joint=args.joint)
         path = write_report(data, args.output, title=args.title)
     except ReportError as exc:
         print(f"report: error: {exc}", file=sys.stderr)

@@ -1,4 +1,4 @@
-"""The trials of an ``experiment`` JSON report: its per-trial table, no time series."""
+"""The trials of an ``experiment`` JSON report: per joint its table, no time series."""
 
 from __future__ import annotations
 
@@ -10,8 +10,12 @@ from pneumatic_joint_bringup.report.errors import ReportError
 from pneumatic_joint_bringup.report.trials import Trial, TrialData
 
 
-def load_trials_from_json(path: Path | str) -> TrialData:
-    """The per-trial table of an ``experiment`` JSON report (no time series)."""
+def load_trials_from_json(path: Path | str, joint: int | None = None) -> TrialData:
+    """The per-trial table of joint ``joint`` (robot order) of an ``experiment`` JSON report.
+
+    ``joint`` None: the one joint of a run of one (a report of more is refused). No time
+    series: a report holds the trials' figures only.
+    """
     path = Path(path)
     try:
         document = json.loads(path.read_text(encoding="utf-8"))
@@ -22,14 +26,38 @@ def load_trials_from_json(path: Path | str) -> TrialData:
     except json.JSONDecodeError as exc:
         raise ReportError(f"not valid JSON: {path} (line {exc.lineno}, column {exc.colno}: "
                           f"{exc.msg})") from None
-    if not isinstance(document, dict) or not isinstance(document.get("trials"), list):
-        raise ReportError(f"not an experiment report (no 'trials' list): {path}")
-    trials = trials_of_entries(document["trials"], str(document.get("trajectory_id", "")),
-                               str(path))
-    info = {key: document[key] for key in ("mode", "law", "profile", "convergence_bound")
-            if key in document}
-    return TrialData(trials=trials, source=str(path), kind="json",
-                     trajectory_id=str(document.get("trajectory_id", "")), info=info)
+    joints = joint_trial_data(document, str(path))
+    if joint is None and len(joints) > 1:
+        raise ReportError(f"{path} has {len(joints)} joints: choose a joint (--joint)")
+    index = 0 if joint is None else joint
+    if not 0 <= index < len(joints):
+        raise ReportError(f"no joint {index} in {path}: it has {len(joints)} (0-based)")
+    return joints[index][1]
+
+
+def joint_trial_data(document, where: str) -> list[tuple[str, TrialData]]:
+    """Per joint (robot order) its name and trials, from a report's contents.
+
+    Raises:
+        ReportError: not a report (no ``joints`` list of entries with a ``name`` and
+            ``trials``), or a bad trial row.
+    """
+    joints = document.get("joints") if isinstance(document, dict) else None
+    if not isinstance(joints, list) or not joints or not all(
+            isinstance(j, dict) and isinstance(j.get("trials"), list) and "name" in j
+            for j in joints):
+        raise ReportError(f"not an experiment report (no 'joints' list with each joint's "
+                          f"'name' and 'trials'): {where}")
+    info = {key: document[key] for key in ("mode", "law") if key in document}
+    data = []
+    for joint in joints:
+        trajectory_id = str(joint.get("trajectory_id", ""))
+        more = {key: joint[key] for key in ("profile", "convergence_bound") if key in joint}
+        data.append((str(joint["name"]), TrialData(
+            trials=trials_of_entries(joint["trials"], trajectory_id,
+                                     f"{where}, joint {joint['name']}"),
+            source=where, kind="json", trajectory_id=trajectory_id, info={**info, **more})))
+    return data
 
 
 def trials_of_entries(entries, trajectory_id: str, where: str) -> list[Trial]:

@@ -59,8 +59,8 @@ def stack(ros_context, tmp_path):
 def test_slow_sine_without_friction_is_tracked_to_005_deg(stack):
     client = stack(friction=False)
     _, trials = client.run(request("sine", [0.2, 0.25, 1.0]), timeout=180)
-    assert len(trials) == 1 and trials[0]["complete"]
-    assert trials[0]["e_max_deg"] < 0.05, trials
+    assert len(trials) == 1 and len(trials[0]) == 1 and trials[0][0]["complete"]  # one joint
+    assert trials[0][0]["e_max_deg"] < 0.05, trials
 
 
 def test_two_lockstep_runs_of_the_same_request_give_identical_results(stack):
@@ -111,7 +111,7 @@ def test_bad_requests_are_rejected_and_the_node_keeps_serving(stack):
         assert not response.accepted, f"accepted {bad}"
         assert keyword in response.message.lower(), (keyword, response.message)
     _, trials = client.run(request("sine", [0.2, 0.5, 1.0]), timeout=180)
-    assert trials and trials[0]["complete"]
+    assert trials and trials[0][0]["complete"]
 
 
 def test_two_namespaced_stacks_run_side_by_side_without_crosstalk(stack):
@@ -218,7 +218,10 @@ def test_a_second_controller_in_the_namespace_is_reported_loudly(launch, probe):
     assert not (ran(first) and ran(second))  # never both
     for controller in (first, second):
         if not ran(controller):  # whenever a call reached it, it refused with the reason
-            assert all(refusal in line for line in controller.output().splitlines()
+            # (before its first plant state, a call's reason is that it has none: the plant's
+            # states may reach one controller well before the other)
+            assert all(refusal in line or "no plant state received yet" in line
+                       for line in controller.output().splitlines()
                        if "run_trajectory rejected" in line), controller.output()[-2000:]
     assert first.running() and second.running()
 
@@ -253,4 +256,4 @@ def test_bombs_and_huge_requests_are_refused_at_once_and_stop_is_answered(stack)
     client.spin_until(future.done, 30.0, "the stop answer")
     assert future.result().success
     _, trials = client.run(request("sine", [0.2, 0.5, 1.0]), timeout=180)
-    assert trials and trials[0]["complete"]
+    assert trials and trials[0][0]["complete"]

@@ -186,10 +186,10 @@ def test_lost_trial_samples_are_detected_and_do_not_corrupt_learning(ros_context
         codes = stack.stop()
     assert all(code == 0 for code in codes.values()), codes
     assert dropped[0] > 0
-    assert [t["complete"] for t in trials] == [True, True, True]  # the controller's view
+    assert [t["complete"] for t, in trials] == [True, True, True]  # the controller's view
     # Every trial got its table: trial 2 the unchanged table of trial 1 (zeros: nothing
     # learned from the lossy trial), trial 3 the one learned from trial 2.
-    assert [t["table_source"] for t in trials] == ["matched", "matched", "matched"]
+    assert [t["table_source"] for t, in trials] == ["matched", "matched", "matched"]
     log = ilc.output()
     assert "trial 1 not learned from" in log and "missing" in log
     # Learned from trial 2 (and trial 3 if the ILC saved it before it was stopped), never 1.
@@ -295,7 +295,7 @@ def lockstep_run_results(ros_context, tmp_path, spoof: bool) -> tuple[list, str]
         codes = stack.stop()
     assert all(code == 0 for code in codes.values()), codes
     plant_log = next(p for p in stack.processes if p.name == "plant").output()
-    return [(t["e_max_deg"], t["e_rms_deg"]) for t in trials], plant_log
+    return [(t["e_max_deg"], t["e_rms_deg"]) for t, in trials], plant_log
 
 
 def test_spoofed_valve_commands_do_not_drive_the_lockstep_plant(ros_context, tmp_path):

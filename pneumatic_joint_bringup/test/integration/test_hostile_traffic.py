@@ -210,7 +210,7 @@ def learning_run(ros_context, tmp_path, robot: str | None, trials: int, hostile:
                               else str(robot_file))
     names = [joint.name for joint in config.joint_robot().joints]
     stack = JointStack(config, tmp_path / "logs", table_dir=tmp_path / "tables")
-    client = StackClient(ros_context, robot=robot is not None, key_file=stack.key_file)
+    client = StackClient(ros_context, key_file=stack.key_file)
     probe = HostileProbe(client, seed=trials, names=names) if hostile else None
     if hostile:  # with the probe, a second controller: a member, as the stack's first
         controller = next(p for p in stack.processes if p.name == "controller")

@@ -48,9 +48,10 @@ def test_lockstep_learning_equals_offline_and_persists(ros_domain, tmp_path, way
                               trajectory=str(waypoint_file), trials=3)
     tables = tmp_path / "tables"
     tid, lockstep = run_stack(config, tmp_path / "logs", table_dir=tables, timeout=300)
-    offline = run_offline(ExperimentConfig(mode="offline", law="p", gains=pd_loop,
-                                           gains_file=paper, trajectory=str(waypoint_file),
-                                           trials=3))
+    lockstep = [row for row, in lockstep]  # one joint: a row per trial
+    offline, = run_offline(ExperimentConfig(mode="offline", law="p", gains=pd_loop,
+                                            gains_file=paper, trajectory=str(waypoint_file),
+                                            trials=3))["joints"]
     assert tid == offline["trajectory_id"]
     assert [t["trial"] for t in lockstep] == [1, 2, 3]
     for ros, off in zip(lockstep, offline["trials"], strict=True):
@@ -72,8 +73,8 @@ def test_lockstep_learning_equals_offline_and_persists(ros_domain, tmp_path, way
                                           gains_file=paper, trajectory=str(waypoint_file),
                                           trials=1),
                          tmp_path / "logs2", table_dir=tables, timeout=300)
-    assert again[0]["table_source"] == "matched"
-    assert again[0]["e_max_deg"] < lockstep[0]["e_max_deg"]
+    assert again[0][0]["table_source"] == "matched"
+    assert again[0][0]["e_max_deg"] < lockstep[0]["e_max_deg"]
     stored = json.loads((tables / f"{tid}.json").read_text())
     assert len(stored["history"]) == 4
 
@@ -91,9 +92,10 @@ def test_the_ilc_learns_with_the_loop_the_controller_runs(ros_domain, tmp_path, 
     tables = tmp_path / "tables"
     tid, lockstep = run_stack(ilc_loop, tmp_path / "logs", table_dir=tables, timeout=300,
                               controller_params={"gains_file": str(controller_gains)})
-    offline = run_offline(ExperimentConfig(gains={"ki": 0.0}, gains_file="controller_paper.yaml",
-                                           trajectory=trajectory, trials=2))
-    declared = run_offline(ExperimentConfig(trajectory=trajectory, trials=1))
+    lockstep = [row for row, in lockstep]
+    offline, = run_offline(ExperimentConfig(gains={"ki": 0.0}, gains_file="controller_paper.yaml",
+                                            trajectory=trajectory, trials=2))["joints"]
+    declared, = run_offline(ExperimentConfig(trajectory=trajectory, trials=1))["joints"]
     assert abs(offline["convergence_bound"] - declared["convergence_bound"]) > 0.05
     for ros, off in zip(lockstep, offline["trials"], strict=True):
         assert abs(math.radians(ros["e_max_deg"] - off["e_max_deg"])) < 1e-9
@@ -117,7 +119,8 @@ def test_lockstep_equals_offline_on_suite_trajectories(ros_domain, tmp_path, nam
                               trials=3)
     tid, lockstep = run_stack(config, tmp_path / "logs", table_dir=tmp_path / "tables",
                               timeout=300)
-    offline = run_offline(ExperimentConfig(trajectory=config.trajectory, trials=3))
+    lockstep = [row for row, in lockstep]
+    offline, = run_offline(ExperimentConfig(trajectory=config.trajectory, trials=3))["joints"]
     assert tid == offline["trajectory_id"]
     for ros, off in zip(lockstep, offline["trials"], strict=True):
         assert ros["complete"] and off["complete"]

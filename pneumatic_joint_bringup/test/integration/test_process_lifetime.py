@@ -59,7 +59,7 @@ def stop_all_at_once(stack: JointStack) -> dict[str, int | None]:
 def stop_mid_run(ros_context, logs: Path, config: ExperimentConfig) -> dict[str, int | None]:
     """Start a stack, start a run, stop every process at once; the exit codes."""
     stack = JointStack(config, logs, table_dir=logs / "tables", bag=logs / "bag")
-    client = StackClient(ros_context, robot=bool(config.robot))
+    client = StackClient(ros_context)
     try:
         client.wait_ready(check=stack.check_running)
         response = client.start_run(run_request(config), check=stack.check_running)

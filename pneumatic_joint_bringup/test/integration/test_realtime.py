@@ -30,10 +30,12 @@ def test_a_realtime_trial_tracks_as_the_lockstep_one(ros_domain, tmp_path):
     # more tries if it happens anyway (the test is about the numbers, not about stalls; runs
     # aborted in the approach by a ~100 ms stall of the plant's loop: README, realtime).
     config = ExperimentConfig(mode="realtime", trials=1, learning=False, watchdog_timeout=0.1)
-    expected = run_offline(dataclasses.replace(config, mode="offline"))["trials"][0]["e_max_deg"]
+    expected = run_offline(dataclasses.replace(config, mode="offline"))["joints"][0]["trials"][0][
+        "e_max_deg"]
     for attempt in range(4):
         log_dir = tmp_path / f"logs{attempt}"
         _, trials = run_stack(config, log_dir)
+        trials = [row for row, in trials]  # one joint: a row per trial
         if trials and trials[0]["complete"]:
             break
     assert trials and trials[0]["complete"], trials

@@ -12,15 +12,11 @@ import pytest
 from action_msgs.msg import GoalStatus
 from rclpy.action import ActionClient
 
-from pneumatic_joint_bringup.experiment_config import (
-    ExperimentConfig,
-    resolve_robot_trajectory,
-)
-from pneumatic_joint_bringup.offline import run_offline, run_robot_offline
+from pneumatic_joint_bringup.experiment_config import ExperimentConfig
+from pneumatic_joint_bringup.offline import run_offline
 from pneumatic_joint_bringup.report import cli as report_cli
 from pneumatic_joint_bringup.report.bag_reader import load_trials_from_bag
 from pneumatic_joint_bringup.stack import JointStack, StackClient, run_request, run_stack
-from pneumatic_joint_description.robot import load_robot
 from pneumatic_joint_msgs.action import RunTrajectory
 from pneumatic_joint_msgs.msg import RunEvent, TrialSample
 from pneumatic_joint_runtime.topic_qos import TRIAL_QOS
@@ -46,8 +42,7 @@ def test_six_joints_learn_in_lockstep_as_offline_and_persist_per_joint(ros_domai
     tables = tmp_path / "tables"
     tid, trials = run_stack(config, tmp_path / "logs", table_dir=tables, timeout=300,
                             bag=tmp_path / "bag")
-    robot = load_robot("cobot6")
-    offline = run_robot_offline(config, robot, resolve_robot_trajectory(config, robot))
+    offline = run_offline(config)
     assert tid == offline["trajectory_id"]
     assert len(trials) == 3
     for joint, off in enumerate(offline["joints"]):
@@ -88,7 +83,7 @@ def test_a_robot_of_one_joint_is_the_single_joint(ros_domain, tmp_path):
                             timeout=300)
     single = run_offline(ExperimentConfig(trajectory=str(trajectory), trials=3))
     assert tid == single["trajectory_id"]
-    for (ros,), off in zip(trials, single["trials"], strict=True):
+    for (ros,), off in zip(trials, single["joints"][0]["trials"], strict=True):
         for key in ("e_max_deg", "e_rms_deg", "start_error_deg", "complete", "table_source"):
             assert ros[key] == off[key], (key, ros, off)
     # Its table is where every robot's ILC keeps a joint's: under the joint's name.
@@ -114,7 +109,7 @@ def test_a_robot_plant_gone_in_realtime_trips_the_watchdog_and_nothing_is_learne
     tables = tmp_path / "tables"
     stack = JointStack(ExperimentConfig(mode="realtime", robot="cobot6", trajectory=WAVE),
                        tmp_path / "logs", table_dir=tables)
-    client = StackClient(ros_context, robot=True)
+    client = StackClient(ros_context)
     try:
         client.wait_ready(check=stack.check_running)
         # The samples' subscription is matched before the run starts: one matched later
@@ -158,7 +153,7 @@ def test_the_robot_controller_runs_goals_with_per_joint_tolerances(ros_context, 
                           "  - {name: b, profile: default_joint}\n")
     stack = JointStack(ExperimentConfig(mode="lockstep", robot=str(robot_file), rest_time=0.3),
                        tmp_path / "logs", ilc=False)
-    client = StackClient(ros_context, robot=True, key_file=stack.key_file)
+    client = StackClient(ros_context, key_file=stack.key_file)
     action = ActionClient(client.node, RunTrajectory, "run_trajectory")
     try:
         client.wait_ready(ilc=False, check=stack.check_running)

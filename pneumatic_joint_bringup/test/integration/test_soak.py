@@ -18,7 +18,7 @@ TRIALS = int(os.environ.get("SOAK_TRIALS", "200"))
 
 def test_offline_200_trials_error_floor_holds():
     em = np.array([t["e_max_deg"] for t in run_offline(
-        ExperimentConfig(law="feedback", trials=TRIALS))["trials"]])
+        ExperimentConfig(law="feedback", trials=TRIALS))["joints"][0]["trials"]])
     assert em[-1] <= 1.5 * em.min(), em
 
 
