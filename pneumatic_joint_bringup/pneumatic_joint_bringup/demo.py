@@ -26,21 +26,19 @@ from pathlib import Path
 from pneumatic_joint_bringup.domain import own_domain
 from pneumatic_joint_bringup.experiment import (
     aborted_note,
-    add_tuning_options,
-    add_watchdog_option,
+    add_run_options,
     foreign_note,
     joint_rows,
     print_trial,
-    watchdog_timeout,
+    run_config,
 )
-from pneumatic_joint_bringup.experiment_config import ExperimentConfig, report, resolve_trajectory
+from pneumatic_joint_bringup.experiment_config import report, resolve_trajectory
 from pneumatic_joint_bringup.joint_config import share_dir
 from pneumatic_joint_bringup.live_view import HOST, LAYOUT, default_port
 from pneumatic_joint_bringup.offline import robot_cycle
 from pneumatic_joint_bringup.report.bag_reader import load_trials_from_bag
 from pneumatic_joint_bringup.report.run_report import write_report
 from pneumatic_joint_bringup.stack import run_stack
-from pneumatic_joint_ilc.law_config import DEFAULT_LAW, LAW_DEFAULTS
 from pneumatic_joint_ilc.table_store import TableStore
 
 #: What the demo records by default: everything the report and a replay of the learning
@@ -53,17 +51,7 @@ DEMO_TOPICS = ("trial_sample", "trial_result", "run_event", "feedforward_table",
 def main(argv=None) -> int:
     parser = argparse.ArgumentParser(prog="demo", description=__doc__.split("\n")[0])
     parser.add_argument("--mode", choices=("lockstep", "realtime"), default="lockstep")
-    parser.add_argument("--trials", type=int, default=20)
-    parser.add_argument("--law", default=DEFAULT_LAW, choices=sorted(LAW_DEFAULTS),
-                        help=f"learning law (default {DEFAULT_LAW}): feedback, p (the "
-                             "paper's), pd, norm_optimal")
-    add_tuning_options(parser)
-    parser.add_argument("--profile", default="default_joint")
-    parser.add_argument("--robot", help="run every joint of this robot (a name such as cobot6, "
-                        "or a robot YAML file) instead of the one joint of --profile")
-    parser.add_argument("--trajectory", default="rest_move",
-                        help="preset (rest_move, sine) or a trajectory YAML file (with "
-                        "--robot: a robot trajectory file, or a preset every joint runs)")
+    add_run_options(parser)
     parser.add_argument("--fresh", action="store_true",
                         help="forget the learned table of the trajectory first")
     parser.add_argument("--record-all", action="store_true",
@@ -73,14 +61,9 @@ def main(argv=None) -> int:
     parser.add_argument("--live-view", action="store_true",
                         help=f"serve the run to Foxglove on ws://{HOST}:{default_port()} (the "
                              "live_view bridge)")
-    add_watchdog_option(parser)
     args = parser.parse_args(argv)
     try:
-        config = ExperimentConfig(mode=args.mode, law=args.law, profile=args.profile,
-                                  trajectory=args.trajectory, trials=args.trials,
-                                  gains=dict(args.gain), gains_file=args.gains_file,
-                                  law_params=dict(args.law_param),
-                                  watchdog_timeout=watchdog_timeout(args), robot=args.robot)
+        config = run_config(args)
         robot = config.joint_robot()
         # Refused here, not by the controller; its cycle's id keys the joints' tables.
         trajectory_id = robot_cycle(config, robot,

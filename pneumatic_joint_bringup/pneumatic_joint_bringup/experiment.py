@@ -44,38 +44,26 @@ def parse_args(argv=None) -> tuple[ExperimentConfig, argparse.Namespace]:
     parser = argparse.ArgumentParser(prog="experiment", description=__doc__.split("\n")[0])
     parser.add_argument("--mode", default="offline", choices=("offline", "lockstep",
                                                               "realtime"))
-    parser.add_argument("--law", default=DEFAULT_LAW, choices=sorted(LAW_DEFAULTS),
-                        help="feedback (feedback-error learning), p (the paper's P-type), pd "
-                        f"or norm_optimal (default {DEFAULT_LAW})")
-    add_tuning_options(parser)
-    parser.add_argument("--profile", default="default_joint")
-    parser.add_argument("--robot", help="run every joint of this robot (cobot6, or a robot "
-                        "YAML file) instead of the one joint of --profile")
-    parser.add_argument("--trajectory", default="rest_move",
-                        help="preset (rest_move, sine) or a trajectory YAML file (with --robot: "
-                        "a robot trajectory file, or a preset every joint runs)")
-    parser.add_argument("--trials", type=int, default=20)
+    add_run_options(parser)
     parser.add_argument("--noise", action="store_true", help="sensor noise on")
     parser.add_argument("--no-friction", action="store_true", help="plant friction off")
     parser.add_argument("--no-learning", action="store_true")
     parser.add_argument("--seed", type=int, default=0)
-    add_watchdog_option(parser)
     parser.add_argument("--output", type=Path, help="JSON report path (default: stdout only)")
     parser.add_argument("--log-dir", type=Path, help="node logs (ROS modes)")
     parser.add_argument("--table-dir", type=Path,
                         help="ILC table directory (ROS modes; default: a fresh temporary one)")
     args = parser.parse_args(argv)
-    config = ExperimentConfig(mode=args.mode, law=args.law, law_params=dict(args.law_param),
-                              gains=dict(args.gain), gains_file=args.gains_file,
-                              profile=args.profile, trajectory=args.trajectory,
-                              trials=args.trials, learning=not args.no_learning,
-                              noise=args.noise, friction=not args.no_friction, seed=args.seed,
-                              watchdog_timeout=watchdog_timeout(args), robot=args.robot)
+    config = run_config(args, learning=not args.no_learning, noise=args.noise,
+                        friction=not args.no_friction, seed=args.seed)
     return config, args
 
 
-def add_tuning_options(parser: argparse.ArgumentParser) -> None:
-    """``--law-param`` and ``--gain`` (experiment and demo), both repeatable KEY=VALUE."""
+def add_run_options(parser: argparse.ArgumentParser) -> None:
+    """What experiment and demo both take: law, gains, joint or robot, trajectory, trials."""
+    parser.add_argument("--law", default=DEFAULT_LAW, choices=sorted(LAW_DEFAULTS),
+                        help="feedback (feedback-error learning), p (the paper's P-type), pd "
+                        f"or norm_optimal (default {DEFAULT_LAW})")
     parser.add_argument("--law-param", action="append", type=key_value, default=[],
                         metavar="KEY=VALUE", help="override a parameter of the law")
     parser.add_argument("--gains-file",
@@ -86,10 +74,13 @@ def add_tuning_options(parser: argparse.ArgumentParser) -> None:
                         help="override a controller gain of the joint (config/controller.yaml "
                         "keys, SI), for the controller and the ILC's model; e.g. ki=0 runs a "
                         "PD position loop")
-
-
-def add_watchdog_option(parser: argparse.ArgumentParser) -> None:
-    """``--watchdog-ms`` (experiment and demo); read it back with :func:`watchdog_timeout`."""
+    parser.add_argument("--profile", default="default_joint")
+    parser.add_argument("--robot", help="run every joint of this robot (cobot6, or a robot "
+                        "YAML file) instead of the one joint of --profile")
+    parser.add_argument("--trajectory", default="rest_move",
+                        help="preset (rest_move, sine) or a trajectory YAML file (with --robot: "
+                        "a robot trajectory file, or a preset every joint runs)")
+    parser.add_argument("--trials", type=int, default=20)
     default = controller_parameters()["watchdog_timeout"].default
     parser.add_argument("--watchdog-ms", type=float,
                         help="realtime: the controller's plant-state watchdog, ms (default "
@@ -97,9 +88,18 @@ def add_watchdog_option(parser: argparse.ArgumentParser) -> None:
                         "states for longer)")
 
 
-def watchdog_timeout(args: argparse.Namespace) -> float | None:
-    """The ``--watchdog-ms`` given, in s, or None (the controller's default)."""
-    return None if args.watchdog_ms is None else args.watchdog_ms / 1000.0
+def run_config(args: argparse.Namespace, **more) -> ExperimentConfig:
+    """The experiment of ``add_run_options``' options (and ``--mode``), with ``more`` fields.
+
+    Raises:
+        ValueError: a bad option (``ExperimentConfig``'s checks).
+    """
+    return ExperimentConfig(
+        mode=args.mode, law=args.law, law_params=dict(args.law_param), gains=dict(args.gain),
+        gains_file=args.gains_file, profile=args.profile, robot=args.robot,
+        trajectory=args.trajectory, trials=args.trials,
+        watchdog_timeout=None if args.watchdog_ms is None else args.watchdog_ms / 1000.0,
+        **more)
 
 
 def aborted_note(ran: int, wanted: int, log_dir: Path | None) -> str | None:
