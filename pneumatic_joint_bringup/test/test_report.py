@@ -45,7 +45,8 @@ from pneumatic_joint_description.profile import load_profile
 from pneumatic_joint_description.robot import Robot, RobotJoint
 from pneumatic_joint_ilc.law_config import DEFAULT_LAW
 from pneumatic_joint_msgs.msg import FeedforwardTable, RunEvent, TrialResult, TrialSample
-from pneumatic_joint_recorder.bag_writer import Rosbag2McapWriter, qos_profile_dict
+from pneumatic_joint_recorder.bag_metadata import qos_profile_dict
+from pneumatic_joint_recorder.bag_writer import Rosbag2McapWriter
 
 N = 100  # samples per trial
 DT = 2e-3  # s, deliberately not the 1 ms default: the time axis must come from the bag

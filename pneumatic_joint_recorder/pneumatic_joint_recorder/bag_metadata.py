@@ -96,14 +96,17 @@ def serialize_qos_profiles(profiles: Iterable[Mapping]) -> str:
 
 @dataclass
 class BagTopic:
-    """A topic of a bag: its channel and the messages of it on disk."""
+    """A topic of a bag: its channel and the messages of it on disk.
+
+    ``definition`` is the schema the writer registers in each file (None for a bag read back).
+    """
 
     name: str
     type_name: str
     offered_qos_profiles: list[dict]
     type_description_hash: str
-    definition: MessageDefinition
     message_count: int = 0
+    definition: MessageDefinition | None = None
 
 
 @dataclass
@@ -161,8 +164,8 @@ def bag_metadata(topics: Iterable[BagTopic], files: list[BagFile],
     }}
 
 
-def write_metadata_yaml(bag_dir: Path, metadata: Mapping) -> Path:
-    """Write ``bag_dir``/metadata.yaml; returns its path.
+def write_metadata_yaml(bag_dir: Path, metadata: Mapping) -> None:
+    """Write ``bag_dir``/metadata.yaml.
 
     Over ``metadata.yaml.tmp`` (the writer's reserve: no new room needed while the text fits
     in it), synced, then renamed.
@@ -176,4 +179,3 @@ def write_metadata_yaml(bag_dir: Path, metadata: Mapping) -> Path:
         f.flush()
         os.fsync(f.fileno())
     temporary.replace(path)
-    return path

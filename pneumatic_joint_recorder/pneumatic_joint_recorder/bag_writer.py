@@ -22,8 +22,6 @@ keeps what is on disk and is closed at once (:class:`BagStorageError` says what 
 file is cut back to its last complete record and ended with a footer if that fits
 (:mod:`~pneumatic_joint_recorder.record_file`), and ``metadata.yaml`` counts exactly the
 messages in the files (its room was kept from the start).
-
-The names of those modules that callers use are importable from here as well.
 """
 
 from __future__ import annotations
@@ -38,68 +36,36 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import NoReturn
 
-from mcap.writer import CompressionType, Writer
+from mcap.writer import LIBRARY_IDENTIFIER, CompressionType, Writer
 
 from pneumatic_joint_recorder.bag_metadata import (
-    INFINITE_DURATION,
     METADATA_FILE,
     METADATA_RESERVE,
     METADATA_TMP,
-    METADATA_VERSION,
-    NO_MESSAGE_START,
     SERIALIZATION_FORMAT,
-    STORAGE_IDENTIFIER,
     BagFile,
     BagTopic,
     bag_metadata,
-    dump_yaml,
-    qos_profile_dict,
     serialize_qos_profiles,
     write_metadata_yaml,
 )
-from pneumatic_joint_recorder.message_definitions import (
-    DELIMITER,
-    DefinitionNotFoundError,
-    MessageDefinition,
-    message_definition,
-    split_type,
-    type_description_hash,
-)
+from pneumatic_joint_recorder.message_definitions import message_definition, type_description_hash
 from pneumatic_joint_recorder.record_file import (
     ENDS_UNKNOWN,
     ENDS_WITH_FOOTER,
     ENDS_WITH_RECORD,
     ENDS_WITH_SUMMARY,
-    WRITE_BUFFER_SIZE,
     RecordFile,
     end_after_failure,
 )
 
-try:
-    from mcap.writer import LIBRARY_IDENTIFIER as _MCAP_LIBRARY
-except ImportError:  # pragma: no cover - older mcap
-    _MCAP_LIBRARY = "mcap-python"
-
-__all__ = [
-    "DEFAULT_CHUNK_SIZE", "DEFAULT_ROS_DISTRO", "DEFAULT_STORAGE_PRESET", "DELIMITER",
-    "ENDS_UNKNOWN", "ENDS_WITH_FOOTER", "ENDS_WITH_RECORD", "ENDS_WITH_SUMMARY",
-    "INFINITE_DURATION", "LIBRARY", "METADATA_FILE", "METADATA_RESERVE", "METADATA_TMP",
-    "METADATA_VERSION", "MINIMUM_SPLIT_SIZE", "NO_MESSAGE_START", "PROFILE",
-    "SERIALIZATION_FORMAT", "STORAGE_IDENTIFIER", "STORAGE_PRESETS", "WRITE_BUFFER_SIZE",
-    "BagFile", "BagStorageError", "BagTopic", "BagWriterError", "DefinitionNotFoundError",
-    "MessageDefinition", "Rosbag2McapWriter", "bag_metadata", "dump_yaml", "message_definition",
-    "qos_profile_dict", "serialize_qos_profiles", "type_description_hash",
-    "write_metadata_yaml",
-]
-
 PROFILE = "ros2"
-LIBRARY = f"pneumatic_joint_recorder rosbag2-compatible recorder; {_MCAP_LIBRARY}"
+LIBRARY = f"pneumatic_joint_recorder rosbag2-compatible recorder; {LIBRARY_IDENTIFIER}"
 DEFAULT_ROS_DISTRO = "jazzy"
 # rosbag2_storage_mcap's get_minimum_split_file_size(): smaller split sizes are refused.
 MINIMUM_SPLIT_SIZE = 1024
 # mcap C++ DefaultChunkSize, which rosbag2 keeps unless a storage config overrides it.
 DEFAULT_CHUNK_SIZE = 768 * 1024
-_installed_type_hash = type_description_hash  # add_topic's parameter shadows the name
 
 # rosbag2_storage_mcap's storage presets (SetOptionsForPreset). The Python mcap writer cannot
 # choose a zstd level nor switch the chunk and summary CRCs separately, so the presets map to the
@@ -190,8 +156,7 @@ class Rosbag2McapWriter:
 
     def __init__(self, bag_dir: Path | str, storage_preset: str = DEFAULT_STORAGE_PRESET,
                  max_bag_size_bytes: int = 0, *, chunk_size: int | None = None,
-                 custom_data: Mapping[str, str] | None = None,
-                 ros_distro: str | None = None) -> None:
+                 custom_data: Mapping[str, str] | None = None) -> None:
         if storage_preset not in STORAGE_PRESETS:
             raise BagWriterError(f"unknown MCAP storage preset {storage_preset!r} (valid: "
                                  f"{', '.join(STORAGE_PRESETS)})")
@@ -199,21 +164,17 @@ class Rosbag2McapWriter:
         if max_bag_size_bytes < 0 or 0 < max_bag_size_bytes < MINIMUM_SPLIT_SIZE:
             raise BagWriterError(f"invalid bag split size {max_bag_size_bytes}: 0 (no split) "
                                  f"or at least {MINIMUM_SPLIT_SIZE} bytes")
-        options = dict(STORAGE_PRESETS[storage_preset])
-        options.setdefault("chunk_size", DEFAULT_CHUNK_SIZE)
+        self._options = {"chunk_size": DEFAULT_CHUNK_SIZE, **STORAGE_PRESETS[storage_preset]}
         if chunk_size is not None:
-            options["chunk_size"] = int(chunk_size)
-        self._options = options
-        self.storage_preset = storage_preset
+            self._options["chunk_size"] = int(chunk_size)
         self.max_bag_size_bytes = max_bag_size_bytes
         self.custom_data = dict(custom_data) if custom_data else None
-        self.ros_distro = ros_distro or os.environ.get("ROS_DISTRO") or DEFAULT_ROS_DISTRO
+        self.ros_distro = os.environ.get("ROS_DISTRO") or DEFAULT_ROS_DISTRO
         self.path = Path(bag_dir)
         if self.path.exists():
             raise FileExistsError(f"bag directory already exists ({self.path}), "
                                   "can't overwrite an existing bag")
         self.path.mkdir(parents=True)
-        self.name = self.path.name
         self._lock = threading.RLock()
         self._topics: dict[str, BagTopic] = {}
         self._files: list[BagFile] = []
@@ -236,36 +197,24 @@ class Rosbag2McapWriter:
     def relative_file_paths(self) -> list[str]:
         return [f.path for f in self._files]
 
-    @property
-    def metadata_path(self) -> Path:
-        return self.path / METADATA_FILE
-
-    def has_topic(self, name: str) -> bool:
-        return name in self._topics
-
-    def topic_message_count(self, name: str) -> int:
-        return self._topics[name].message_count
-
     def add_topic(self, name: str, type_name: str,
                   offered_qos_profiles: Iterable[Mapping] = (),
-                  type_description_hash: str | None = None,
-                  definition: MessageDefinition | None = None) -> None:
+                  type_hash: str | None = None) -> None:
         """Register a topic (channel) of type ``pkg/msg/T``; a second call for it is ignored.
 
-        ``offered_qos_profiles`` are the publishers' profiles (see :func:`qos_profile_dict`).
-        The type hash and the schema are looked up in the installed interfaces when not given.
+        ``offered_qos_profiles`` are the publishers' profiles (see
+        :func:`~pneumatic_joint_recorder.bag_metadata.qos_profile_dict`). The schema, and the
+        type hash when not given, are looked up in the installed interfaces.
         """
         with self._lock:
             self._check_open()
             if name in self._topics:
                 return
-            split_type(type_name)
-            if type_description_hash is None:
-                type_description_hash = _installed_type_hash(type_name)
             topic = BagTopic(name=name, type_name=type_name,
                            offered_qos_profiles=[dict(p) for p in offered_qos_profiles],
-                           type_description_hash=type_description_hash or "",
-                           definition=definition or message_definition(type_name))
+                           type_description_hash=type_description_hash(type_name)
+                           if type_hash is None else type_hash,
+                           definition=message_definition(type_name))
             self._topics[name] = topic
             self._register(topic)
 
@@ -282,15 +231,17 @@ class Rosbag2McapWriter:
                 raise BagWriterError(f"negative log time {log_time_ns}")
             self._accepted += 1
             if self.max_bag_size_bytes and self._open.accepted \
-                    and self._current_size() >= self.max_bag_size_bytes:
-                self._split()
+                    and self._open.stream.tell() >= self.max_bag_size_bytes:
+                # The bytes of the file on disk: written records and chunks, as stored.
+                self._close_current_file()
+                self._open_next_file()
             current = self._open
-            data = bytes(cdr_bytes)
             current.unplaced.append((info, log_time_ns))
             current.accepted += 1
             # Sequence 0, as rosbag2 Jazzy writes it.
             self._mcap(current.writer.add_message,
-                       channel_id=current.channel_ids[topic], log_time=log_time_ns, data=data,
+                       channel_id=current.channel_ids[topic], log_time=log_time_ns,
+                       data=bytes(cdr_bytes),
                        publish_time=log_time_ns if publish_time_ns is None
                        else int(publish_time_ns), sequence=0)
 
@@ -302,9 +253,9 @@ class Rosbag2McapWriter:
             self._closed = True
             self._close_current_file()
             try:
-                self._write_metadata_yaml()
+                write_metadata_yaml(self.path, self.metadata())
             except OSError as exc:
-                raise BagStorageError(exc, self.metadata_path, self.message_count, 0,
+                raise BagStorageError(exc, self.path / METADATA_FILE, self.message_count, 0,
                                       ENDS_WITH_SUMMARY, exc) from exc
 
     def metadata(self) -> dict:
@@ -324,10 +275,6 @@ class Rosbag2McapWriter:
         if self._closed:
             raise BagWriterError(f"bag {self.path} is closed")
 
-    def _current_size(self) -> int:
-        """Bytes of the current file on disk: written records and chunks, as stored."""
-        return self._open.stream.tell()
-
     def _mcap(self, call: Callable, *args, **kwargs):
         """``call`` (a method of the open file's mcap Writer), then what it put on disk.
 
@@ -345,8 +292,7 @@ class Rosbag2McapWriter:
         if current.unplaced and after != before:
             current.placed.extend((after, topic, t) for topic, t in current.unplaced)
             current.unplaced.clear()
-        if current.placed and current.placed[0][0] <= stream.complete:
-            self._confirm(current)
+        self._confirm(current)
         return result
 
     def _confirm(self, current: _OpenFile) -> None:
@@ -358,7 +304,7 @@ class Rosbag2McapWriter:
             file.add(log_time)
 
     def _open_next_file(self) -> None:
-        relative = f"{self.name}_{len(self._files)}.mcap"
+        relative = f"{self.path.name}_{len(self._files)}.mcap"
         try:
             stream = RecordFile(self.path / relative)
         except OSError as exc:
@@ -409,10 +355,6 @@ class Rosbag2McapWriter:
             self._fail(exc, current.stream.path)
         self._open = None
 
-    def _split(self) -> None:
-        self._close_current_file()
-        self._open_next_file()
-
     def _fail(self, error: OSError, path: Path) -> NoReturn:
         """Close the bag with what is on disk: the file system refused a write to ``path``."""
         current, self._open = self._open, None
@@ -427,13 +369,10 @@ class Rosbag2McapWriter:
                     self._files.pop()
                     ending = ENDS_WITH_SUMMARY
         try:
-            self._write_metadata_yaml()
+            write_metadata_yaml(self.path, self.metadata())
             metadata_error = None
         except OSError as exc:
             metadata_error = exc
         raise BagStorageError(error, path, self.message_count,
                               self._accepted - self.message_count, ending,
                               metadata_error) from error
-
-    def _write_metadata_yaml(self) -> None:
-        write_metadata_yaml(self.path, self.metadata())

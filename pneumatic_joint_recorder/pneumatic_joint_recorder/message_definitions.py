@@ -51,20 +51,15 @@ def split_type(type_name: str) -> tuple[str, str, str]:
     return package, namespace or "msg", name
 
 
-def _share_dir(package: str) -> Path:
-    from ament_index_python.packages import (
-        PackageNotFoundError,
-        get_package_share_directory,
-    )
-    try:
-        return Path(get_package_share_directory(package))
-    except (PackageNotFoundError, LookupError, ValueError) as exc:
-        raise DefinitionNotFoundError(f"package {package!r} not found: {exc}") from None
-
-
 def _interface_file(type_name: str, extension: str) -> Path:
+    from ament_index_python.packages import get_package_share_directory
+
     package, namespace, name = split_type(type_name)
-    return _share_dir(package) / namespace / f"{name}{extension}"
+    try:
+        share = Path(get_package_share_directory(package))
+    except (LookupError, ValueError) as exc:  # PackageNotFoundError is a LookupError
+        raise DefinitionNotFoundError(f"package {package!r} not found: {exc}") from None
+    return share / namespace / f"{name}{extension}"
 
 
 def _read_definition(type_name: str, extension: str) -> str:
@@ -108,8 +103,11 @@ def _full_text(root: str, extension: str) -> str:
 
 
 def message_definition(type_name: str) -> MessageDefinition:
-    """The schema rosbag2 Jazzy would store for ``type_name`` ('pkg/msg/T')."""
-    split_type(type_name)
+    """The schema rosbag2 Jazzy would store for ``type_name`` ('pkg/msg/T').
+
+    Raises:
+        ValueError: ``type_name`` is no interface type name.
+    """
     for extension, encoding in ((".msg", "ros2msg"), (".idl", "ros2idl")):
         try:
             return MessageDefinition(type_name, encoding, _full_text(type_name, extension))

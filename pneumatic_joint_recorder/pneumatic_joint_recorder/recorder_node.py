@@ -84,14 +84,10 @@ from rclpy.qos import (
 )
 from rclpy.signals import SignalHandlerOptions
 
-from pneumatic_joint_recorder.bag_writer import (
-    BagStorageError,
-    BagWriterError,
-    Rosbag2McapWriter,
-    qos_profile_dict,
-    type_description_hash,
-)
+from pneumatic_joint_recorder.bag_metadata import qos_profile_dict
+from pneumatic_joint_recorder.bag_writer import BagStorageError, BagWriterError, Rosbag2McapWriter
 from pneumatic_joint_recorder.log_order import LogTimeOrder, Pending
+from pneumatic_joint_recorder.message_definitions import type_description_hash
 from pneumatic_joint_recorder.recorder_parameters import recorder_parameters
 from pneumatic_joint_recorder.stack_topics import stack_type
 from pneumatic_joint_runtime.diagnostics import ERROR, OK, WARN, Diagnostics, Status
@@ -104,11 +100,6 @@ from pneumatic_joint_runtime.steady_timer import steady_timer
 DRAIN_LIMIT_S = 5.0  # at most this long taking already received messages after a stop signal
 STORAGE_FAILED_EXIT_CODE = 3  # the storage refused a write: the bag holds what was on disk
 HELD_LIMIT = 20_000  # messages the reorder buffer holds at most while a queue is not emptied
-
-
-def default_bag_path(now: datetime | None = None) -> Path:
-    stamp = (now or datetime.now()).strftime("%Y_%m_%d-%H_%M_%S")
-    return Path("runs") / f"bag_{stamp}"
 
 
 def _duration(value) -> dict:
@@ -157,9 +148,8 @@ class RecorderNode(Node):
         for name in p.topics:
             resolved = self.resolve_topic_name(name)
             self.expected.setdefault(resolved, stack_type(name, resolved))
-        self.topics = list(self.expected)
         self.queue_depth = p.queue_depth
-        output = Path(p.output) if p.output else default_bag_path()
+        output = Path(p.output or f"runs/bag_{datetime.now():%Y_%m_%d-%H_%M_%S}")
         self.writer = Rosbag2McapWriter(
             output.expanduser().absolute(), storage_preset=p.storage_preset,
             max_bag_size_bytes=round(p.max_bag_size_mb * 1e6))
@@ -183,7 +173,7 @@ class RecorderNode(Node):
         try:
             Diagnostics(self, "").add("bag", self._bag_status)
             self._discovery_timer = steady_timer(self, p.discovery_period, self.discover)
-            self.get_logger().info(f"recording {', '.join(self.topics)} into {self.bag_path}")
+            self.get_logger().info(f"recording {', '.join(self.expected)} into {self.bag_path}")
             self.discover()
         except BaseException:
             self.writer.close()  # main() never sees this node: leave a complete (empty) bag
@@ -196,7 +186,7 @@ class RecorderNode(Node):
         storage refused a write.
         """
         values = {"bag": str(self.bag_path), "messages": self.writer.message_count,
-                  "topics_recorded": len(self._recorded), "topics_wanted": len(self.topics),
+                  "topics_recorded": len(self._recorded), "topics_wanted": len(self.expected),
                   "refused_messages": self.refused}
         if self.failure is not None:
             return Status(ERROR, f"recording stopped, the bag holds what is on disk: "
@@ -205,7 +195,7 @@ class RecorderNode(Node):
             others = "; ".join(f"{topic} {', '.join(names)}"
                                for topic, names in self._foreign.items())
             return Status(WARN, f"publishers of types not recorded: {others}", values)
-        return Status(OK, f"recording {len(self._recorded)} of {len(self.topics)} topics",
+        return Status(OK, f"recording {len(self._recorded)} of {len(self.expected)} topics",
                       values)
 
     # --- discovery ---------------------------------------------------------------------------
@@ -218,7 +208,7 @@ class RecorderNode(Node):
         """Subscribe to every wanted topic that has a publisher of the type to record now."""
         types = dict(self.get_topic_names_and_types())
         foreign: dict[str, list[str]] = {}
-        for topic in self.topics:
+        for topic in self.expected:
             if self.failure is not None:
                 return
             if topic not in types:
@@ -311,16 +301,13 @@ class RecorderNode(Node):
 
     def _check_new_publishers(self, topic: str, publishers) -> None:
         qos = self._recorded[topic].qos_profile
-        for info in publishers:
-            offer = info.qos_profile
-            if qos.reliability == ReliabilityPolicy.RELIABLE \
-                    and offer.reliability != ReliabilityPolicy.RELIABLE:
-                self._warn_once(topic, "reliability", f"{topic}: a best-effort publisher "
-                                "appeared after the reliable subscription; it is not recorded")
-            if qos.durability == DurabilityPolicy.TRANSIENT_LOCAL \
-                    and offer.durability != DurabilityPolicy.TRANSIENT_LOCAL:
-                self._warn_once(topic, "durability", f"{topic}: a volatile publisher appeared "
-                                "after the transient-local subscription; it is not recorded")
+        for policy, asked, offer, subscription in (
+                ("reliability", ReliabilityPolicy.RELIABLE, "best-effort", "reliable"),
+                ("durability", DurabilityPolicy.TRANSIENT_LOCAL, "volatile", "transient-local")):
+            if getattr(qos, policy) == asked \
+                    and any(getattr(info.qos_profile, policy) != asked for info in publishers):
+                self._warn_once(topic, policy, f"{topic}: a {offer} publisher appeared after "
+                                f"the {subscription} subscription; it is not recorded")
 
     # --- recording ---------------------------------------------------------------------------
     def _on_message(self, topic: str, data: bytes, info: dict) -> None:
@@ -367,7 +354,7 @@ class RecorderNode(Node):
             self.destroy_subscription(subscription)
         self._recorded.clear()
 
-    def take_queued(self) -> int:
+    def take_queued(self) -> None:
         """Take and write what every subscription has queued now, at most ``queue_depth`` per topic.
 
         The executor runs one callback per turn and rebuilds its wait set of every entity for
@@ -382,7 +369,6 @@ class RecorderNode(Node):
         is written at once (a clock that stands still would hold them all).
         """
         began = time.time_ns()
-        taken = 0
         emptied = True
         for topic, sub in list(self._recorded.items()):
             for _ in range(self.queue_depth):
@@ -390,14 +376,12 @@ class RecorderNode(Node):
                 if result is None:
                     break
                 self._on_message(topic, *result)
-                taken += 1
             else:
                 emptied = False
         if self.sim_time:  # logged at the node clock's time, which no take moves: in order
             self._write(self.order.drain())
         elif emptied or len(self.order) > HELD_LIMIT:
             self._write(self.order.release(began))
-        return taken
 
     def _take(self, topic: str, sub):
         """The (raw message, info) of the next message queued on ``sub``, or None.

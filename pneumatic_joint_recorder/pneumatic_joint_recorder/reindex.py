@@ -45,7 +45,6 @@ from pneumatic_joint_recorder.bag_writer import (
     PROFILE,
     STORAGE_PRESETS,
 )
-from pneumatic_joint_recorder.message_definitions import MessageDefinition
 
 ROSBAG2_RECORD = "rosbag2"  # the metadata record that names the ROS distribution
 _FILE_INDEX = re.compile(r"_(\d+)\.mcap$")
@@ -62,10 +61,6 @@ class McapContent:
     header: Header | None = None
     records: list = field(default_factory=list)  # Schema, Channel, Message, Metadata
     summary: bool = False  # the file ends with a footer that points to a summary
-
-    @property
-    def messages(self) -> list[Message]:
-        return [r for r in self.records if isinstance(r, Message)]
 
 
 def read_mcap(path: Path) -> McapContent:
@@ -142,19 +137,15 @@ def _topics_and_files(bag: Path, contents: dict[Path, McapContent]):
             topics[channel.topic] = BagTopic(
                 name=channel.topic, type_name=schema.name if schema else "",
                 offered_qos_profiles=list(qos) if isinstance(qos, list) else [],
-                type_description_hash=channel.metadata.get("topic_type_hash", ""),
-                definition=MessageDefinition(schema.name if schema else "",
-                                             schema.encoding if schema else "unknown",
-                                             schema.data.decode("utf-8", "replace")
-                                             if schema else ""))
+                type_description_hash=channel.metadata.get("topic_type_hash", ""))
         file = BagFile(path=path.relative_to(bag).as_posix())
-        for message in content.messages:
-            topics[channels[message.channel_id].topic].message_count += 1
-            file.add(message.log_time)
-        files.append(file)
         for record in content.records:
-            if isinstance(record, Metadata) and record.name == ROSBAG2_RECORD:
+            if isinstance(record, Message):
+                topics[channels[record.channel_id].topic].message_count += 1
+                file.add(record.log_time)
+            elif isinstance(record, Metadata) and record.name == ROSBAG2_RECORD:
                 ros_distro = record.metadata.get("ROS_DISTRO") or ros_distro
+        files.append(file)
     return list(topics.values()), files, ros_distro or DEFAULT_ROS_DISTRO
 
 

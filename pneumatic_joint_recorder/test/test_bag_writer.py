@@ -25,19 +25,21 @@ from rosbags.typesys import Stores, get_types_from_msg, get_typestore
 from small_filesystem import mounted_tmpfs
 
 from pneumatic_joint_msgs.msg import PlantState
-from pneumatic_joint_recorder.bag_writer import (
+from pneumatic_joint_recorder.bag_metadata import (
+    NO_MESSAGE_START,
+    qos_profile_dict,
+    serialize_qos_profiles,
+)
+from pneumatic_joint_recorder.bag_writer import BagStorageError, BagWriterError, Rosbag2McapWriter
+from pneumatic_joint_recorder.message_definitions import (
     DELIMITER,
+    message_definition,
+    type_description_hash,
+)
+from pneumatic_joint_recorder.record_file import (
     ENDS_WITH_FOOTER,
     ENDS_WITH_RECORD,
     ENDS_WITH_SUMMARY,
-    NO_MESSAGE_START,
-    BagStorageError,
-    BagWriterError,
-    Rosbag2McapWriter,
-    message_definition,
-    qos_profile_dict,
-    serialize_qos_profiles,
-    type_description_hash,
 )
 
 STRING = "std_msgs/msg/String"
