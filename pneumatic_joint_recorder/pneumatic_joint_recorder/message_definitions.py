@@ -51,19 +51,15 @@ def split_type(type_name: str) -> tuple[str, str, str]:
     return package, namespace or "msg", name
 
 
-def _interface_file(type_name: str, extension: str) -> Path:
+def _interface_text(type_name: str, extension: str) -> str:
+    """The installed ``share/<pkg>/<namespace>/<T><extension>`` of ``type_name``."""
     from ament_index_python.packages import get_package_share_directory
 
     package, namespace, name = split_type(type_name)
     try:
-        share = Path(get_package_share_directory(package))
+        path = Path(get_package_share_directory(package)) / namespace / f"{name}{extension}"
     except (LookupError, ValueError) as exc:  # PackageNotFoundError is a LookupError
         raise DefinitionNotFoundError(f"package {package!r} not found: {exc}") from None
-    return share / namespace / f"{name}{extension}"
-
-
-def _read_definition(type_name: str, extension: str) -> str:
-    path = _interface_file(type_name, extension)
     try:
         return path.read_text(encoding="utf-8")
     except OSError:
@@ -90,7 +86,7 @@ def _full_text(root: str, extension: str) -> str:
     def append(type_name: str, depth: int) -> str:
         if depth <= 0:
             raise ValueError(f"max recursion depth reached resolving {root}")
-        text = _read_definition(type_name, extension)
+        text = _interface_text(type_name, extension)
         result = text
         for dep in _dependencies(text, split_type(type_name)[0], extension):
             if dep not in seen:
@@ -119,9 +115,8 @@ def message_definition(type_name: str) -> MessageDefinition:
 def type_description_hash(type_name: str) -> str:
     """The RIHS01 type hash of ``type_name`` from its installed type description (.json)."""
     try:
-        path = _interface_file(type_name, ".json")
-        description = json.loads(path.read_text(encoding="utf-8"))
-    except (DefinitionNotFoundError, OSError, ValueError):
+        description = json.loads(_interface_text(type_name, ".json"))
+    except (DefinitionNotFoundError, ValueError):
         return ""
     for entry in description.get("type_hashes", []):
         if entry.get("type_name") == type_name:

@@ -77,11 +77,8 @@ class RecordFile:
                 del self._buffer[:taken]
                 self._written += taken
         finally:
-            self._advance()
-
-    def _advance(self) -> None:
-        while self._marks and self._marks[0] <= self._written:
-            self.complete = self._marks.popleft()
+            while self._marks and self._marks[0] <= self._written:
+                self.complete = self._marks.popleft()
 
     def cut(self) -> None:
         """Drop what is buffered and truncate the file to ``complete``."""
