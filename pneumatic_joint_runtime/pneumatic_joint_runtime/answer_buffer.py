@@ -71,15 +71,13 @@ class AnswerBuffer:
                 continue
             self._last_arrival = now
             newest = self._queued[-1] if self._queued else self._held
-            if newest is not None and command.step < newest.step:
-                continue
-            if newest is not None and command.step == newest.step:
+            if newest is None or command.step > newest.step:
+                self._queued.append(command)
+            elif command.step == newest.step:
                 if self._queued:
                     self._queued[-1] = command
                 else:
                     self._held = command
-                continue
-            self._queued.append(command)
 
     def due(self, step: int, now: float, timeout: float) -> Answer | None:
         """The answer to integrate ``step`` -> ``step + 1`` with at wall time ``now``.

@@ -22,8 +22,8 @@ from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus, KeyValue
 from pneumatic_joint_runtime.steady_timer import steady_timer
 
 OK, WARN, ERROR = DiagnosticStatus.OK, DiagnosticStatus.WARN, DiagnosticStatus.ERROR
-#: The default report period, s (diagnostic_updater's default is 1 s too).
-DEFAULT_PERIOD = 1.0
+#: The report period, s (diagnostic_updater's default is 1 s too).
+PERIOD = 1.0
 
 
 @dataclass(frozen=True)
@@ -41,36 +41,31 @@ class Diagnostics:
     Args:
         node: The node (its publisher and timer are created here).
         hardware_id: What the statuses are about (the joint's name).
-        period: The report period, s.
     """
 
-    def __init__(self, node, hardware_id: str, period: float = DEFAULT_PERIOD) -> None:
+    def __init__(self, node, hardware_id: str) -> None:
         self._node, self._hardware_id = node, hardware_id
         self._tasks: list[tuple[str, Callable[[], Status]]] = []
         self._pub = node.create_publisher(DiagnosticArray, "/diagnostics", 10)
-        steady_timer(node, period, self.publish)
+        steady_timer(node, PERIOD, self.publish)
 
     def add(self, task: str, check: Callable[[], Status]) -> None:
         """Report ``check()`` as the status of ``task``."""
         self._tasks.append((task, check))
 
-    def statuses(self) -> list[DiagnosticStatus]:
-        """The statuses of the tasks now."""
+    def publish(self) -> None:
+        """Publish one array with the statuses of the tasks now."""
         prefix = self._node.get_fully_qualified_name().lstrip("/")
-        out = []
+        msg = DiagnosticArray()
         for task, check in self._tasks:
             try:
                 status = check()
             except Exception as exc:  # a broken check is a finding, not a dead timer
                 status = Status(ERROR, f"the check failed: {exc!r}")
-            out.append(DiagnosticStatus(
+            msg.status.append(DiagnosticStatus(
                 level=status.level, name=f"{prefix}: {task}", message=status.message,
                 hardware_id=self._hardware_id,
                 values=[KeyValue(key=k, value=_text(v)) for k, v in status.values.items()]))
-        return out
-
-    def publish(self) -> None:
-        msg = DiagnosticArray(status=self.statuses())
         msg.header.stamp = self._node.get_clock().now().to_msg()
         self._pub.publish(msg)
 

@@ -67,7 +67,6 @@ class ExitDeadline:
     def __init__(self, code: int) -> None:
         if not 0 <= code <= 255:
             raise ValueError(f"an exit code is 0-255, not {code}")
-        self.code = code
         event = _SigEvent(value=code, notify=_SIGEV_THREAD, function=_EXIT)
         self._timer = ctypes.c_void_p()
         if _LIBC.timer_create(_CLOCK_MONOTONIC, ctypes.byref(event),

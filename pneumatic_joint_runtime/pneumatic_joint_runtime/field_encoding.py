@@ -1,6 +1,6 @@
 """A canonical byte string of a ROS message's field values, for a MAC over them (ROS-free).
 
-``FieldEncoding(msg_type).encode(msg)`` is one byte string of every field of ``msg`` but the
+``field_encoder(msg_type)(msg)`` is one byte string of every field of ``msg`` but the
 ``skip`` ones, nested messages included: first every fixed-size scalar, little-endian, in
 field order (depth first), then every variable-size value (strings, arrays) in field order,
 each with its length before it. Two messages of one type with different field values have
@@ -56,13 +56,14 @@ def _element_encoder(element: str) -> Callable[[object], bytes]:
     if "/" in element:
         def messages(value) -> bytes:
             return _LENGTH.pack(len(value)) + b"".join(
-                encoding_of(type(item)).encode(item) for item in value)
+                field_encoder(type(item))(item) for item in value)
         return messages
     raise TypeError(f"arrays of {element} are not supported by the field encoding")
 
 
-class FieldEncoding:
-    """The encoding of the messages of one type.
+@functools.cache
+def field_encoder(msg_type, skip: tuple[str, ...] = ()) -> Callable[[object], bytes]:
+    """``encode(msg)``: the canonical bytes of the fields of a ``msg_type`` message but ``skip``.
 
     Args:
         msg_type: A generated ROS message class.
@@ -70,39 +71,36 @@ class FieldEncoding:
 
     Raises:
         TypeError: A field of a type the encoding does not support (``wstring``, ``char``,
-            ``octet``): said at construction, not at the first message.
+            ``octet``): said when the encoder is made, not at the first message.
     """
+    codes: list[str] = []
+    paths: list[str] = []
+    variable: list[tuple[str, Callable]] = []
+    _plan(msg_type, "", skip, codes, paths, variable)
+    return _compile(struct.Struct("<" + "".join(codes)), paths, variable)
 
-    def __init__(self, msg_type, skip: tuple[str, ...] = ()) -> None:
-        codes: list[str] = []
-        paths: list[str] = []
-        variable: list[tuple[str, Callable]] = []
-        self._plan(msg_type, "", skip, codes, paths, variable)
-        #: ``encode(msg)``: the canonical bytes of ``msg``'s fields (those not skipped).
-        self.encode = _compile(struct.Struct("<" + "".join(codes)), paths, variable)
 
-    def _plan(self, msg_type, prefix: str, skip, codes: list, paths: list,
-              variable: list) -> None:
-        sample = msg_type()
-        for name, kind in msg_type.get_fields_and_field_types().items():
-            if name in skip:
-                continue
-            # A generated class keeps each field in the slot ``_<name>`` behind a property:
-            # reading the slot skips the property's Python call (the encoding's largest cost).
-            slot = f"_{name}"
-            path = prefix + (slot if slot in getattr(msg_type, "__slots__", ()) else name)
-            if kind in SCALAR_CODES:
-                codes.append(SCALAR_CODES[kind])
-                paths.append(path)
-            elif kind == "string" or kind.startswith("string<"):
-                variable.append((path, _string))
-            elif (match := _SEQUENCE.match(kind) or _ARRAY.match(kind)) is not None:
-                variable.append((path, _element_encoder(match.group(1))))
-            elif "/" in kind:
-                self._plan(type(getattr(sample, name)), path + ".", (), codes, paths, variable)
-            else:
-                raise TypeError(f"{msg_type.__name__}.{name}: fields of type {kind} are not "
-                                "supported by the field encoding")
+def _plan(msg_type, prefix: str, skip, codes: list, paths: list, variable: list) -> None:
+    sample = msg_type()
+    for name, kind in msg_type.get_fields_and_field_types().items():
+        if name in skip:
+            continue
+        # A generated class keeps each field in the slot ``_<name>`` behind a property:
+        # reading the slot skips the property's Python call (the encoding's largest cost).
+        slot = f"_{name}"
+        path = prefix + (slot if slot in getattr(msg_type, "__slots__", ()) else name)
+        if kind in SCALAR_CODES:
+            codes.append(SCALAR_CODES[kind])
+            paths.append(path)
+        elif kind == "string" or kind.startswith("string<"):
+            variable.append((path, _string))
+        elif (match := _SEQUENCE.match(kind) or _ARRAY.match(kind)) is not None:
+            variable.append((path, _element_encoder(match.group(1))))
+        elif "/" in kind:
+            _plan(type(getattr(sample, name)), path + ".", (), codes, paths, variable)
+        else:
+            raise TypeError(f"{msg_type.__name__}.{name}: fields of type {kind} are not "
+                            "supported by the field encoding")
 
 
 def _compile(scalars: struct.Struct, paths: list[str],
@@ -131,9 +129,3 @@ def _compile(scalars: struct.Struct, paths: list[str],
               + f"    return b''.join(({', '.join(parts)},))\n")
     exec(source, namespace)  # the source holds only the type's own field names
     return namespace["encode"]
-
-
-@functools.cache
-def encoding_of(msg_type) -> FieldEncoding:
-    """The encoding of every field of ``msg_type`` (nested messages in arrays)."""
-    return FieldEncoding(msg_type)

@@ -116,18 +116,20 @@ class ManagedNode(LifecycleNode):
         return result
 
     def on_deactivate(self, state: State) -> TransitionCallbackReturn:
-        return self._leave_active()
+        self.active = False
+        return self._leave("deactivate", self.deactivate, "activate")
 
     def on_cleanup(self, state: State) -> TransitionCallbackReturn:
-        return self._leave_configured()
+        self.configured = False
+        return self._leave("cleanup", self.cleanup, "configure")
 
     def on_shutdown(self, state: State) -> TransitionCallbackReturn:
         """From any state: deactivate an active node, clean up a configured one."""
         results = []
         if self.active:
-            results.append(self._leave_active())
+            results.append(self.on_deactivate(state))
         if self.configured:
-            results.append(self._leave_configured())
+            results.append(self.on_cleanup(state))
         self.finalized = True
         failed = [r for r in results if r != TransitionCallbackReturn.SUCCESS]
         return failed[0] if failed else TransitionCallbackReturn.SUCCESS
@@ -137,16 +139,10 @@ class ManagedNode(LifecycleNode):
         return TransitionCallbackReturn.SUCCESS
 
     # --- helpers ------------------------------------------------------------------------------
-    def _leave_configured(self) -> TransitionCallbackReturn:
-        self.configured = False
-        result = self._guarded("cleanup", self.cleanup)
-        self._destroy("configure")
-        return result
-
-    def _leave_active(self) -> TransitionCallbackReturn:
-        self.active = False
-        result = self._guarded("deactivate", self.deactivate)
-        self._destroy("activate")
+    def _leave(self, hook: str, function, entered: str) -> TransitionCallbackReturn:
+        """Run ``function``, then destroy the entities that the hook ``entered`` created."""
+        result = self._guarded(hook, function)
+        self._destroy(entered)
         return result
 
     def _run_owning(self, hook: str, function) -> TransitionCallbackReturn:

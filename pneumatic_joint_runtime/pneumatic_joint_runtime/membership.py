@@ -41,7 +41,7 @@ import stat
 import tempfile
 from pathlib import Path
 
-from pneumatic_joint_runtime.field_encoding import FieldEncoding
+from pneumatic_joint_runtime.field_encoding import field_encoder
 
 #: Bytes of the stack's secret key.
 KEY_BYTES = 32
@@ -167,7 +167,7 @@ class Signer:
         if msg_type.get_fields_and_field_types().get("mac") != f"uint8[{MAC_BYTES}]":
             raise ValueError(f"{msg_type.__name__} has no uint8[{MAC_BYTES}] mac field")
         self._key = hashlib.blake2b(type_name(msg_type).encode(), key=key).digest()
-        self._encode = FieldEncoding(msg_type, skip=("mac",)).encode
+        self._encode = field_encoder(msg_type, skip=("mac",))
 
     def mac(self, msg) -> bytes:
         """The MAC of ``msg``'s fields but ``mac``."""

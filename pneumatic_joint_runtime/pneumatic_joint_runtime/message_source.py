@@ -66,21 +66,17 @@ class MessageSource:
 
     def accept(self, source: int, now: float) -> bool:
         """Whether to take a message of ``source`` received at ``now`` (s, monotonic)."""
-        if source == self.source:
-            self._heard = now
-            return True
         silent = now - self._heard
         # The graph's word alone is not enough: a new publisher's first messages can come
         # before the graph shows it, so a lone publisher must also have been silent a while.
-        if self.source is None or silent > max(self._silence(), MIN_SILENCE) \
-                or (silent > MIN_SILENCE and not self._others_present()):
+        if source != self.source and (
+                self.source is None or silent > max(self._silence(), MIN_SILENCE)
+                or (silent > MIN_SILENCE and not self._others_present())):
             if self.source is not None:
                 self._logger.info(f"following the {self._what}s of source {source:016x} "
                                   f"(source {self.source:016x} is gone)")
-            self.source, self._heard = source, now
-            return True
-        self._ignore(source)
-        return False
+            self.source = source
+        return self.follows(source, now)
 
     def _ignore(self, source: int) -> None:
         self.foreign += 1

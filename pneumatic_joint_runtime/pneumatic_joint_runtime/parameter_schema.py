@@ -76,13 +76,9 @@ class ParameterDefinition:
     @property
     def lower(self) -> tuple[float, bool] | None:
         """The lower limit and whether it is allowed itself, or None."""
-        v = self.validation
-        if "bounds<>" in v:
-            return v["bounds<>"][0], True
-        if "gt_eq<>" in v:
-            return v["gt_eq<>"][0], True
-        if "gt<>" in v:
-            return v["gt<>"][0], False
+        for validator in NUMERIC_VALIDATORS:  # a definition has one of them at most
+            if validator in self.validation:
+                return self.validation[validator][0], validator != "gt<>"
         return None
 
     @property
@@ -101,10 +97,8 @@ class ParameterDefinition:
             return f"{self.name} must be of type {self.type}, got {value!r}"
         lower, upper, choices = self.lower, self.upper, self.choices
         # Written so that NaN fails every limit.
-        if upper is not None and not lower[0] <= value <= upper:
-            return f"{self.name} must be within [{lower[0]!r}, {upper!r}], got {value!r}"
-        if lower is not None and upper is None and not (
-                value >= lower[0] if lower[1] else value > lower[0]):
+        if (lower is not None and not (value >= lower[0] if lower[1] else value > lower[0])) \
+                or (upper is not None and not value <= upper):
             return f"{self.name} must be {self.constraint()}, got {value!r}"
         if choices is not None and value not in choices:
             return f"{self.name} must be one of {list(choices)}, got {value!r}"

@@ -34,12 +34,8 @@ def parameters_type(schema: ParameterSchema) -> type:
     a wrong type or an invalid value raises ParameterValueError naming the parameter.
     """
     key = (schema.name, repr(schema.parameters))
-    if key not in _TYPES:
-        _TYPES[key] = _make_type(schema)
-    return _TYPES[key]
-
-
-def _make_type(schema: ParameterSchema) -> type:
+    if key in _TYPES:
+        return _TYPES[key]
 
     def check(self) -> None:
         for definition in schema.parameters:
@@ -48,10 +44,11 @@ def _make_type(schema: ParameterSchema) -> type:
                 raise ParameterValueError(f"{schema.name}: {reason}")
 
     name = "".join(part.capitalize() for part in schema.name.split("_")) + "Parameters"
-    return make_dataclass(
+    _TYPES[key] = make_dataclass(
         name, [(p.name, PYTHON_TYPES[p.type], field(default=p.default))
                for p in schema.parameters],
         namespace={"__post_init__": check}, frozen=True)
+    return _TYPES[key]
 
 
 def typed_values(schema: ParameterSchema, values: Mapping[str, object]) -> dict[str, object]:

@@ -5,7 +5,7 @@ import copy
 import pytest
 from sensor_msgs.msg import JointState
 
-from pneumatic_joint_runtime.field_encoding import FieldEncoding
+from pneumatic_joint_runtime.field_encoding import field_encoder
 
 
 def joint_state() -> JointState:
@@ -29,23 +29,23 @@ CHANGES = [
 
 @pytest.mark.parametrize("change", CHANGES)
 def test_every_changed_field_value_changes_the_encoding(change):
-    encode = FieldEncoding(JointState).encode
+    encode = field_encoder(JointState)
     changed = joint_state()
     change(changed)
     assert encode(changed) != encode(joint_state())
 
 
 def test_equal_values_encode_equally_and_a_skipped_field_does_not_count():
-    encode = FieldEncoding(JointState).encode
+    encode = field_encoder(JointState)
     assert encode(joint_state()) == encode(copy.deepcopy(joint_state()))
-    without_effort = FieldEncoding(JointState, skip=("effort",)).encode
+    without_effort = field_encoder(JointState, skip=("effort",))
     changed = joint_state()
     changed.effort = [1.0, 2.0]
     assert without_effort(changed) == without_effort(joint_state())
 
 
 def test_the_moves_of_values_between_neighbouring_arrays_are_told_apart():
-    encode = FieldEncoding(JointState).encode
+    encode = field_encoder(JointState)
     left, right = joint_state(), joint_state()
     left.position, left.velocity = [0.5, -1.0, 2.0], [3.0]
     right.position, right.velocity = [0.5, -1.0], [2.0, 3.0]
@@ -62,7 +62,7 @@ class Wide:
 
 def test_an_unsupported_field_type_is_refused_when_the_encoding_is_made():
     with pytest.raises(TypeError, match=r"Wide\.text: fields of type wstring"):
-        FieldEncoding(Wide)
+        field_encoder(Wide)
 
 
 class Keyword:
@@ -75,4 +75,4 @@ class Keyword:
 
 def test_a_field_name_that_is_no_attribute_path_is_refused_when_the_encoding_is_made():
     with pytest.raises(TypeError, match="'from' is not a Python attribute path"):
-        FieldEncoding(Keyword)
+        field_encoder(Keyword)
