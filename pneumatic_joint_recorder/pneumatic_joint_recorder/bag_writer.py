@@ -186,16 +186,8 @@ class Rosbag2McapWriter:
 
     # -- public API -----------------------------------------------------------------------------
     @property
-    def closed(self) -> bool:
-        return self._closed
-
-    @property
     def message_count(self) -> int:
         return sum(t.message_count for t in self._topics.values())
-
-    @property
-    def relative_file_paths(self) -> list[str]:
-        return [f.path for f in self._files]
 
     def add_topic(self, name: str, type_name: str,
                   offered_qos_profiles: Iterable[Mapping] = (),

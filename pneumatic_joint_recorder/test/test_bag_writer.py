@@ -191,17 +191,18 @@ def test_close_is_idempotent_and_final(tmp_path):
     first = (bag / "metadata.yaml").read_text()
     mcap_bytes = (bag / "once_0.mcap").read_bytes()
     writer.close()
-    assert writer.closed
     assert (bag / "metadata.yaml").read_text() == first
     assert (bag / "once_0.mcap").read_bytes() == mcap_bytes
-    with pytest.raises(BagWriterError):
+    with pytest.raises(BagWriterError, match="is closed"):
         writer.write("/text", b"\x00\x01\x00\x00", T0 + 1)
-    with pytest.raises(BagWriterError):
+    with pytest.raises(BagWriterError, match="is closed"):
         writer.add_topic("/other", STRING)
     # Context manager closes too.
     with Rosbag2McapWriter(tmp_path / "ctx") as ctx:
         ctx.add_topic("/text", STRING)
-    assert ctx.closed and (tmp_path / "ctx" / "metadata.yaml").exists()
+    assert (tmp_path / "ctx" / "metadata.yaml").exists()
+    with pytest.raises(BagWriterError, match="is closed"):
+        ctx.add_topic("/other", STRING)
 
 
 def test_metadata_yaml_fields_match_rosbag2_jazzy(tmp_path):
@@ -348,8 +349,7 @@ def check_bag_holds_a_prefix(writer: Rosbag2McapWriter, messages, given: int,
     """The closed bag's files hold exactly the first N messages written, metadata.yaml says
     so, and the error counts them; returns N."""
     bag = writer.path
-    assert writer.closed
-    with pytest.raises(BagWriterError, match="closed"):
+    with pytest.raises(BagWriterError, match="is closed"):
         writer.write("/a", messages[0][2], T0)
     writer.close()  # nothing more to do
     assert failure.metadata_error is None and "metadata.yaml written" in str(failure)
@@ -479,7 +479,8 @@ def test_metadata_that_cannot_be_written_is_reported(tmp_path, monkeypatch):
     assert failure.metadata_error is not None and failure.metadata_error.errno == errno.ENOSPC
     assert "metadata.yaml NOT written" in str(failure)
     assert not (bag / "metadata.yaml").exists()
-    assert writer.closed
+    with pytest.raises(BagWriterError, match="is closed"):
+        writer.write("/a", messages[0][2], T0)
 
 
 @contextlib.contextmanager

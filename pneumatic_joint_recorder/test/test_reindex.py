@@ -30,11 +30,16 @@ def read_back(bag: Path) -> list[tuple[str, int, bytes]]:
     return rows
 
 
+def file_paths(writer: Rosbag2McapWriter) -> list[str]:
+    """The files of the bag ``writer`` writes, as its metadata.yaml lists them."""
+    return writer.metadata()["rosbag2_bagfile_information"]["relative_file_paths"]
+
+
 def killed_copy(writer: Rosbag2McapWriter, to: Path, cut: int) -> Path:
     """What a SIGKILL leaves of the open bag: its files as on disk now, the last one ``cut``
     bytes shorter (a partial record at the end), metadata.yaml.tmp and no metadata.yaml."""
     shutil.copytree(writer.path, to)
-    last = to / writer.relative_file_paths[-1]
+    last = to / file_paths(writer)[-1]
     data = last.read_bytes()
     last.write_bytes(data[:len(data) - cut])
     assert not (to / "metadata.yaml").exists() and (to / "metadata.yaml.tmp").exists()
@@ -52,7 +57,7 @@ def test_a_killed_recorders_bag_is_read_again_after_reindex(tmp_path, capsys, cu
         AnyReader([bag], default_typestore=typestore()).open()
 
     assert reindex.main([str(bag)]) == 0
-    assert f"{writer.relative_file_paths[-1]}: no summary, written again" \
+    assert f"{file_paths(writer)[-1]}: no summary, written again" \
         in capsys.readouterr().out
     rows = read_back(bag)
     written = [(topic, t, data) for topic, t, data in messages]
@@ -60,7 +65,7 @@ def test_a_killed_recorders_bag_is_read_again_after_reindex(tmp_path, capsys, cu
     assert len(rows) > len(messages) // 2
     meta = metadata_of(bag)
     assert meta["message_count"] == len(rows)
-    assert [f["path"] for f in meta["files"]] == writer.relative_file_paths
+    assert [f["path"] for f in meta["files"]] == file_paths(writer)
     counts = {t["topic_metadata"]["name"]: t["message_count"]
               for t in meta["topics_with_message_count"]}
     assert counts == {topic: sum(r[0] == topic for r in rows) for topic in ("/a", "/b")}
