@@ -57,11 +57,11 @@ class PositionController:
 
     After ``update`` the attributes hold ``tau_feedback`` (N m, the PI and velocity terms:
     without J phi_dd_d and the offset, unsaturated), ``tau_total`` (N m, saturated),
-    ``tau_rate`` (N m/s) and ``saturated`` (bool). ``integral`` (rad s) is the state.
+    and ``tau_rate`` (N m/s, 0 while saturated). ``integral`` (rad s) is the state.
     """
 
-    __slots__ = ("inertia", "integral", "integral_deadband", "kd", "ki", "kp", "saturated",
-                 "tau_feedback", "tau_rate", "tau_total", "torque_limit")
+    __slots__ = ("inertia", "integral", "integral_deadband", "kd", "ki", "kp", "tau_feedback",
+                 "tau_rate", "tau_total", "torque_limit")
 
     def __init__(self, kp: float, ki: float, kd: float, inertia: float,
                  torque_limit: float, integral_deadband: float = 0.0) -> None:
@@ -85,7 +85,6 @@ class PositionController:
         self.tau_feedback = 0.0
         self.tau_total = 0.0
         self.tau_rate = 0.0
-        self.saturated = False
 
     def update(self, error: float, velocity_error: float, acceleration_ref: float,
                jerk_ref: float, dt: float, torque_offset: float = 0.0,
@@ -121,19 +120,13 @@ class PositionController:
         # What the feedback had to add to the model feedforward: the signal the ILC's
         # feedback-error law learns from.
         self.tau_feedback = fb - self.inertia * acceleration_ref
-        if total > limit:
-            self.tau_total = limit
+        if total > limit or total < -limit:
+            self.tau_total = math.copysign(limit, total)
             self.tau_rate = 0.0
-            self.saturated = True
-        elif total < -limit:
-            self.tau_total = -limit
-            self.tau_rate = 0.0
-            self.saturated = True
         else:
             rate = self.inertia * jerk_ref + self.kp * velocity_error + torque_offset_rate
             if integrating:
                 rate += ki * error
             self.tau_total = total
             self.tau_rate = rate
-            self.saturated = False
         return self.tau_total

@@ -57,10 +57,6 @@ class ChamberPressureController:
         self._dt = dt
         self._k_eff = -math.expm1(-self.gain * dt) / dt
 
-    def volume(self, angle: float) -> float:
-        """Chamber volume V_i at ``angle`` (rad), dead volume included, m³."""
-        return self._v0 + self._sign * self._v_spec * angle
-
     def mass_flow(self, angle: float, velocity: float, pressure: float, demand: float,
                   demand_rate: float, dt: float) -> float:
         """Valve mass flow for one sample.

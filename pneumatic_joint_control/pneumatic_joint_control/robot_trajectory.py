@@ -18,11 +18,11 @@ trajectory file (``trajectory_file``), validated against that joint's profile::
         frequency: 1.0            # Hz
         cycles: 2
 
-The joints' trajectories are sampled at one ``dt`` and padded to one length
-(``on_common_time_base``): a joint whose motion ends before the longest one's holds its end
-angle at rest, so sample ``k`` of every joint is control step ``k`` of a trial. A robot of one
-joint is a single joint: its robot trajectory has that joint's trajectory and id, and a
-request takes what a single joint's request takes. ROS-free (messages are duck-typed).
+The joints' trajectories are sampled at one ``dt`` and padded to one length (``hold_to``): a
+joint whose motion ends before the longest one's holds its end angle at rest, so sample ``k``
+of every joint is control step ``k`` of a trial. A robot of one joint is a single joint: its
+robot trajectory has that joint's trajectory and id, and a file or a request takes what a
+single joint's takes. ROS-free (messages are duck-typed).
 """
 
 from __future__ import annotations
@@ -88,7 +88,7 @@ class RobotTrajectory:
                                   f"{_per_joint(names, [traj.dt for traj in joints])} s")
         if len({traj.samples for traj in joints}) != 1:
             raise TrajectoryError(
-                "the joints' trajectories must have one sample count (on_common_time_base), "
+                "the joints' trajectories must have one sample count (hold_to the longest), "
                 f"got {_per_joint(names, [traj.samples for traj in joints])}")
         if len(joints) == 1:
             # A robot of one joint is a single joint: what was learned for it stays its own.
@@ -132,40 +132,9 @@ class RobotTrajectory:
         """
         return self._id
 
-    def joint(self, name: str) -> Trajectory:
-        """The trajectory of joint ``name``.
-
-        Raises:
-            KeyError: ``name`` is not a joint of this trajectory.
-        """
-        try:
-            return self.joints[self.joint_names.index(name)]
-        except ValueError:
-            raise KeyError(f"no joint {name!r} in robot trajectory '{self.name}' (joints: "
-                           f"{list(self.joint_names)})") from None
-
 
 def _per_joint(names: Sequence[str], values: Sequence) -> str:
     return ", ".join(f"{name}: {value}" for name, value in zip(names, values, strict=True))
-
-
-def on_common_time_base(joints: Sequence[Trajectory]) -> tuple[Trajectory, ...]:
-    """The trajectories padded to the sample count of the longest.
-
-    A shorter trajectory holds its end angle at rest (velocity, acceleration and jerk 0) for
-    the samples it lacks: the joint waits there while the others still move, which is part of
-    its motion. Its name and ``tracked_samples`` are kept (None: every sample, the hold
-    included). A trajectory that is already that long is returned itself, so its id does
-    not change.
-
-    Args:
-        joints: Trajectories that end at rest (``validate``), one sample period.
-
-    Returns:
-        The trajectories in the order given, all of one sample count.
-    """
-    longest = max((traj.samples for traj in joints), default=0)
-    return tuple(hold_to(traj, longest) for traj in joints)
 
 
 @contextmanager
@@ -182,7 +151,8 @@ def robot_trajectory_from_mapping(data, robot: Robot, dt: float,
     """The robot trajectory of a parsed robot trajectory file (module docstring).
 
     Args:
-        data: The file's top-level mapping.
+        data: The file's top-level mapping; for a robot of one joint, a single joint's
+            trajectory file's too (``trajectory_file``), that joint's section.
         robot: The robot it is for: every joint needs a section, validated against its profile.
         dt: Sample period, s; a section whose ``dt`` differs is refused.
         max_duration: Longest allowed trajectory of a joint, s.
@@ -194,6 +164,8 @@ def robot_trajectory_from_mapping(data, robot: Robot, dt: float,
         TrajectoryError: a malformed file, a joint without a section, a section for no joint
             of the robot, or a section that its joint refuses (prefixed with the joint's name).
     """
+    if len(robot.joints) == 1 and isinstance(data, dict) and "joints" not in data:
+        data = {"name": data.get("name", "trajectory"), "joints": {robot.joint_names[0]: data}}
     if not isinstance(data, dict) or "joints" not in data or not set(data) <= {"name", "joints"}:
         raise TrajectoryError("a robot trajectory file is a mapping of 'joints' (a section per "
                               "joint) and an optional 'name'")
@@ -217,24 +189,16 @@ def robot_trajectory_from_mapping(data, robot: Robot, dt: float,
             traj = trajectory_from_mapping(sections[joint.name], dt, default_name=name)
             validate(traj, joint.profile, max_duration)
         joints.append(traj)
-    return RobotTrajectory(name, tuple(names), on_common_time_base(joints))
-
-
-def parse_robot_trajectory_text(text: str, robot: Robot, dt: float,
-                                max_duration: float) -> RobotTrajectory:
-    """The robot trajectory of a robot trajectory file's YAML text; see the mapping's parser.
-
-    Raises:
-        TrajectoryError: the text is no valid YAML, or ``robot_trajectory_from_mapping``'s.
-    """
-    return robot_trajectory_from_mapping(definition_data(text), robot, dt, max_duration)
+    # A shorter motion waits at its end for the longest (which is kept itself: its id too).
+    longest = max(traj.samples for traj in joints)
+    return RobotTrajectory(name, tuple(names), tuple(hold_to(traj, longest) for traj in joints))
 
 
 def load_robot_trajectory_file(path: str | Path, robot: Robot, dt: float,
                                max_duration: float) -> RobotTrajectory:
     """Read a robot trajectory file (module docstring); errors name the file."""
-    return load_definition(path, lambda text, _path: parse_robot_trajectory_text(
-        text, robot, dt, max_duration), "robot trajectory file")
+    return load_definition(path, lambda text, _path: robot_trajectory_from_mapping(
+        definition_data(text), robot, dt, max_duration), "robot trajectory file")
 
 
 def robot_trajectory_of_request(request, robot: Robot, dt: float,
@@ -246,8 +210,7 @@ def robot_trajectory_of_request(request, robot: Robot, dt: float,
     - ``joint_trajectory`` with points: its ``joint_names`` are the robot's joints, each once,
       in any order (empty for a robot of one joint), and every point has a position per joint
       and a velocity per joint or none; each joint's column is joined like a single joint's.
-    - ``definition``: a robot trajectory file's text; for a robot of one joint, a single
-      joint's trajectory file's text too.
+    - ``definition``: a robot trajectory file's text (``robot_trajectory_from_mapping``).
     - a ``preset`` with its ``parameters`` (``from_request``): every joint runs it.
 
     Args:
@@ -267,14 +230,8 @@ def robot_trajectory_of_request(request, robot: Robot, dt: float,
     if source == "joint_trajectory":
         return _of_joint_trajectory(request.joint_trajectory, robot, dt, max_duration)
     if source == "definition":
-        data = definition_data(request.definition)
-        if len(robot.joints) == 1 and not (isinstance(data, dict) and "joints" in data):
-            joint = robot.joints[0]
-            with _of_joint(joint.name):
-                traj = trajectory_from_mapping(data, dt)
-                validate(traj, joint.profile, max_duration)
-            return RobotTrajectory(traj.name, (joint.name,), (traj,))
-        return robot_trajectory_from_mapping(data, robot, dt, max_duration)
+        return robot_trajectory_from_mapping(definition_data(request.definition), robot, dt,
+                                             max_duration)
     joints = []
     for joint in robot.joints:
         with _of_joint(joint.name):

@@ -39,6 +39,24 @@ class TrajectoryError(ValueError):
     """A trajectory request is malformed or the trajectory violates the joint's limits."""
 
 
+def check_dt(dt: float) -> float:
+    """``dt`` as a float: a sample period must be a finite number > 0, s."""
+    if not (isinstance(dt, (int, float)) and not isinstance(dt, bool)
+            and math.isfinite(dt) and dt > 0):
+        raise TrajectoryError(f"sample period dt must be a finite number > 0, got {dt!r}")
+    return float(dt)
+
+
+def finite_number(value, what: str) -> float:
+    """``value`` as a float: a finite number (not a bool); ``what`` names it in the error."""
+    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
+        raise TrajectoryError(f"{what} must be a number, got {value!r}")
+    value = float(value)
+    if not math.isfinite(value):
+        raise TrajectoryError(f"{what} must be finite, got {value}")
+    return value
+
+
 @dataclass(frozen=True, eq=False)
 class Trajectory:
     """A sampled reference phi_d[k] and its derivatives.
@@ -69,8 +87,7 @@ class Trajectory:
     _id: str = field(init=False, repr=False)
 
     def __post_init__(self) -> None:
-        if not (isinstance(self.dt, (int, float)) and math.isfinite(self.dt) and self.dt > 0):
-            raise TrajectoryError(f"sample period dt must be a finite number > 0, got {self.dt!r}")
+        check_dt(self.dt)
         arrays = []
         for key in ("angle", "velocity", "acceleration", "jerk"):
             arr = np.array(getattr(self, key), dtype=np.float64)
@@ -165,12 +182,7 @@ def validate(traj: Trajectory, profile: JointProfile, max_duration: float) -> No
     if n < MIN_SAMPLES:
         raise TrajectoryError(f"trajectory '{traj.name}' has {n} samples, fewer than "
                               f"{MIN_SAMPLES}")
-    if n > MAX_SAMPLES:
-        raise TrajectoryError(f"trajectory '{traj.name}' has {n} samples, more than the cap "
-                              f"of {MAX_SAMPLES}")
-    if traj.duration > max_duration + 0.5 * traj.dt:
-        raise TrajectoryError(f"trajectory '{traj.name}' lasts {traj.duration:.6g} s, longer "
-                              f"than the allowed {max_duration:g} s")
+    check_extent(traj.duration, traj.dt, max_duration, f"trajectory '{traj.name}'")
     for key in ("angle", "velocity", "acceleration", "jerk"):
         arr = getattr(traj, key)
         if not np.all(np.isfinite(arr)):

@@ -37,7 +37,12 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import TypeVar
 
-from pneumatic_joint_control.trajectory import MAX_POINTS, Trajectory, TrajectoryError
+from pneumatic_joint_control.trajectory import (
+    MAX_POINTS,
+    Trajectory,
+    TrajectoryError,
+    finite_number,
+)
 from pneumatic_joint_control.trajectory_generators import default_rest_move, rest_move, sine
 from pneumatic_joint_description.bounded_input import (
     MAX_YAML_BYTES,
@@ -77,24 +82,15 @@ def trajectory_name(value) -> str:
     return name
 
 
-def _number(value, what: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float)):
-        raise TrajectoryError(f"{what} must be a number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise TrajectoryError(f"{what} must be finite, got {value}")
-    return value
-
-
 def _angle(entry: Mapping, key: str, what: str, default: float | None = None) -> float:
     """``key`` (rad) or ``key_deg`` (degrees) of ``entry``; exactly one of them."""
     has_rad, has_deg = key in entry, f"{key}_deg" in entry
     if has_rad and has_deg:
         raise TrajectoryError(f"{what}: give {key} or {key}_deg, not both")
     if has_rad:
-        return _number(entry[key], f"{what} {key}")
+        return finite_number(entry[key], f"{what} {key}")
     if has_deg:
-        return math.radians(_number(entry[f"{key}_deg"], f"{what} {key}_deg"))
+        return math.radians(finite_number(entry[f"{key}_deg"], f"{what} {key}_deg"))
     if default is None:
         raise TrajectoryError(f"{what}: {key} (rad) or {key}_deg is missing")
     return default
@@ -118,6 +114,17 @@ def _only(entry: Mapping, allowed: set[str], what: str) -> None:
                               f"{sorted(allowed)}")
 
 
+def _plateau(entry: Mapping, what: str, hold: float, angle: float | None = None,
+             extra: frozenset[str] = frozenset()) -> tuple[float, float]:
+    """``(hold s, angle rad)`` of a plateau's entry, which may have ``extra`` keys too.
+
+    ``hold`` and ``angle`` are the defaults of a missing ``hold`` and angle (None: required).
+    """
+    _only(entry, {"angle", "angle_deg", "hold"} | extra, what)
+    return (finite_number(entry.get("hold", hold), f"{what} hold"),
+            _angle(entry, "angle", what, default=angle))
+
+
 def trajectory_from_mapping(data, dt: float | None = None,
                             default_name: str = "trajectory") -> Trajectory:
     """The trajectory of a parsed trajectory file (module docstring).
@@ -139,7 +146,7 @@ def trajectory_from_mapping(data, dt: float | None = None,
     _only(data, {"name", "dt", "preset"} | _PRESET_KEYS[preset], f"preset {preset}")
     name = trajectory_name(data.get("name", default_name))
     if "dt" in data:
-        file_dt = _number(data["dt"], "dt")
+        file_dt = finite_number(data["dt"], "dt")
         if dt is not None and not math.isclose(file_dt, dt, rel_tol=1e-9):
             raise TrajectoryError(f"the file is sampled at dt = {file_dt} s, the controller "
                                   f"runs at {dt} s")
@@ -149,49 +156,35 @@ def trajectory_from_mapping(data, dt: float | None = None,
         start = data.get("start", {})
         if not isinstance(start, dict):
             raise TrajectoryError(f"'start' must be a mapping, got {start!r}")
-        _only(start, {"angle", "angle_deg", "hold"}, "start")
-        plateaus = [(_number(start.get("hold", 0.5), "start hold"),
-                     _angle(start, "angle", "start", default=0.0))]
-        moves = []
+        plateaus, moves = [_plateau(start, "start", 0.5, 0.0)], []
         for i, seg in enumerate(_entries(data.get("segments"), "segments")):
-            _only(seg, {"angle", "angle_deg", "move_time", "hold"}, f"segments[{i}]")
+            plateaus.append(_plateau(seg, f"segments[{i}]", 0.0, extra=frozenset({"move_time"})))
             if "move_time" not in seg:
                 raise TrajectoryError(f"segments[{i}]: move_time is missing")
-            moves.append(_number(seg["move_time"], f"segments[{i}] move_time"))
-            plateaus.append((_number(seg.get("hold", 0.0), f"segments[{i}] hold"),
-                             _angle(seg, "angle", f"segments[{i}]")))
+            moves.append(finite_number(seg["move_time"], f"segments[{i}] move_time"))
         return rest_move(plateaus, moves, dt, name=name)
     if preset == "rest_move":
         if "plateaus" not in data:
             if "move_time" in data:
                 raise TrajectoryError("rest_move: move_time needs plateaus")
-            return rest_move_default(dt, name)
-        plateaus = []
-        for i, p in enumerate(_entries(data["plateaus"], "plateaus")):
-            _only(p, {"angle", "angle_deg", "hold"}, f"plateaus[{i}]")
-            plateaus.append((_number(p.get("hold", 0.0), f"plateaus[{i}] hold"),
-                             _angle(p, "angle", f"plateaus[{i}]")))
+            return default_rest_move(dt, name)
+        plateaus = [_plateau(p, f"plateaus[{i}]", 0.0)
+                    for i, p in enumerate(_entries(data["plateaus"], "plateaus"))]
         move_time = data.get("move_time")
         if isinstance(move_time, list):
-            moves = [_number(m, f"move_time[{i}]") for i, m in enumerate(move_time)]
+            moves = [finite_number(m, f"move_time[{i}]") for i, m in enumerate(move_time)]
         elif len(plateaus) > 1:
-            moves = _number(move_time, "move_time")
+            moves = finite_number(move_time, "move_time")
         else:
             moves = []
         return rest_move(plateaus, moves, dt, name=name)
     for key in ("frequency", "cycles"):
         if key not in data:
             raise TrajectoryError(f"sine: {key} is missing")
-    return sine(_angle(data, "amplitude", "sine"), _number(data["frequency"], "sine frequency"),
-                _number(data["cycles"], "sine cycles"),
+    return sine(_angle(data, "amplitude", "sine"),
+                finite_number(data["frequency"], "sine frequency"),
+                finite_number(data["cycles"], "sine cycles"),
                 _angle(data, "offset", "sine", default=0.0), dt, name=name)
-
-
-def rest_move_default(dt: float, name: str) -> Trajectory:
-    """The default rest-move trajectory under another name (a file ``preset: rest_move``)."""
-    default = default_rest_move(dt)
-    return Trajectory(name, dt, default.angle, default.velocity, default.acceleration,
-                      default.jerk)
 
 
 def definition_data(text: str):

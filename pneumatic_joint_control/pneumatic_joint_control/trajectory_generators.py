@@ -23,7 +23,14 @@ from collections.abc import Sequence
 
 import numpy as np
 
-from pneumatic_joint_control.trajectory import MAX_POINTS, MAX_SAMPLES, Trajectory, TrajectoryError
+from pneumatic_joint_control.trajectory import (
+    MAX_POINTS,
+    MAX_SAMPLES,
+    Trajectory,
+    TrajectoryError,
+    check_dt,
+    finite_number,
+)
 
 # Peak magnitudes of the septic blend's derivatives on u in [0, 1]: s', s'', s'''.
 SEPTIC_PEAK_VELOCITY = 35.0 / 16.0
@@ -32,13 +39,6 @@ SEPTIC_PEAK_JERK = 52.5
 
 
 # --- building blocks -------------------------------------------------------------------
-def _check_dt(dt: float) -> float:
-    if not (isinstance(dt, (int, float)) and not isinstance(dt, bool)
-            and math.isfinite(dt) and dt > 0):
-        raise TrajectoryError(f"sample period dt must be a finite number > 0, got {dt!r}")
-    return float(dt)
-
-
 def _sample_times(duration: float, dt: float) -> np.ndarray:
     """t_k = k dt for k = 0..round(duration/dt); refuses before allocating a huge array."""
     count = round(duration / dt) + 1
@@ -46,15 +46,6 @@ def _sample_times(duration: float, dt: float) -> np.ndarray:
         raise TrajectoryError(f"trajectory of {duration:.6g} s at dt = {dt:g} s has {count} "
                               f"samples, more than the cap of {MAX_SAMPLES}")
     return np.arange(count) * dt
-
-
-def _finite(value: float, what: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, (int, float, np.floating, np.integer)):
-        raise TrajectoryError(f"{what} must be a number, got {value!r}")
-    value = float(value)
-    if not math.isfinite(value):
-        raise TrajectoryError(f"{what} must be finite, got {value}")
-    return value
 
 
 def septic_blend(u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
@@ -99,7 +90,7 @@ def rest_move(plateaus: Sequence[tuple[float, float]], move_time: Sequence[float
     Returns:
         The sampled trajectory, duration ``sum(holds) + sum(moves)``.
     """
-    dt = _check_dt(dt)
+    dt = check_dt(dt)
     if isinstance(plateaus, (str, bytes)) or len(plateaus) == 0:
         raise TrajectoryError("rest_move needs at least one (hold_time, angle) plateau")
     if len(plateaus) > MAX_POINTS:
@@ -108,11 +99,11 @@ def rest_move(plateaus: Sequence[tuple[float, float]], move_time: Sequence[float
     for i, plateau in enumerate(plateaus):
         if len(plateau) != 2:
             raise TrajectoryError(f"plateau {i} must be a (hold_time, angle) pair, got {plateau!r}")
-        hold = _finite(plateau[0], f"hold time of plateau {i}")
+        hold = finite_number(plateau[0], f"hold time of plateau {i}")
         if hold < 0:
             raise TrajectoryError(f"hold time of plateau {i} must be >= 0, got {hold}")
         holds.append(hold)
-        angles.append(_finite(plateau[1], f"angle of plateau {i}"))
+        angles.append(finite_number(plateau[1], f"angle of plateau {i}"))
     n_moves = len(plateaus) - 1
     if isinstance(move_time, (int, float, np.floating, np.integer)):
         moves = [move_time] * n_moves
@@ -121,7 +112,7 @@ def rest_move(plateaus: Sequence[tuple[float, float]], move_time: Sequence[float
         if len(moves) != n_moves:
             raise TrajectoryError(f"{len(plateaus)} plateaus need {n_moves} move times, "
                                   f"got {len(moves)}")
-    moves = [_finite(m, f"move time {i}") for i, m in enumerate(moves)]
+    moves = [finite_number(m, f"move time {i}") for i, m in enumerate(moves)]
     for i, m in enumerate(moves):
         if m <= 0:
             raise TrajectoryError(f"move time {i} must be > 0, got {m}")
@@ -172,11 +163,11 @@ def sine(amplitude: float, frequency: float, cycles: float, offset: float, dt: f
         dt: Sample period, s.
         name: Name of the trajectory.
     """
-    dt = _check_dt(dt)
-    amplitude = _finite(amplitude, "sine amplitude")
-    frequency = _finite(frequency, "sine frequency")
-    cycles = _finite(cycles, "sine cycles")
-    offset = _finite(offset, "sine offset")
+    dt = check_dt(dt)
+    amplitude = finite_number(amplitude, "sine amplitude")
+    frequency = finite_number(frequency, "sine frequency")
+    cycles = finite_number(cycles, "sine cycles")
+    offset = finite_number(offset, "sine offset")
     if frequency <= 0 or cycles <= 0:
         raise TrajectoryError(f"sine frequency and cycles must be > 0, got {frequency}, {cycles}")
     duration = cycles / frequency
@@ -218,8 +209,8 @@ def waypoints(times: Sequence[float], angles: Sequence[float], dt: float,
         final_hold: Hold of the last plateau, s (>= 0).
         name: Name of the trajectory.
     """
-    times = [_finite(x, f"waypoint time {i}") for i, x in enumerate(times)]
-    angles = [_finite(x, f"waypoint angle {i}") for i, x in enumerate(angles)]
+    times = [finite_number(x, f"waypoint time {i}") for i, x in enumerate(times)]
+    angles = [finite_number(x, f"waypoint angle {i}") for i, x in enumerate(angles)]
     if not times:
         raise TrajectoryError("waypoints: no waypoints given")
     if len(times) != len(angles):
@@ -229,12 +220,12 @@ def waypoints(times: Sequence[float], angles: Sequence[float], dt: float,
     gaps = [b - a for a, b in itertools.pairwise(times)]
     if any(g <= 0 for g in gaps):
         raise TrajectoryError(f"waypoints: times must be strictly increasing, got {times}")
-    final_hold = _finite(final_hold, "waypoints final hold")
+    final_hold = finite_number(final_hold, "waypoints final hold")
     if final_hold < 0:
         raise TrajectoryError(f"waypoints: final hold must be >= 0, got {final_hold}")
     if move_time is None:
         move_time = 0.5 * min(gaps) if gaps else 1.0
-    move_time = _finite(move_time, "waypoints move time")
+    move_time = finite_number(move_time, "waypoints move time")
     if move_time <= 0:
         raise TrajectoryError(f"waypoints: move time must be > 0, got {move_time}")
     if gaps and move_time > min(gaps) + 1e-12:
@@ -296,22 +287,19 @@ def from_joint_trajectory(times: Sequence[float], positions: Sequence[float],
         raise TrajectoryError(f"a joint trajectory may have at most {MAX_POINTS} points, got {n}")
     if len(positions) != n or (velocities is not None and len(velocities) != n):
         raise TrajectoryError("every point needs one position (and one velocity, if any)")
-    t = np.array([_finite(x, f"point {i} time_from_start") for i, x in enumerate(times)])
-    p = np.array([_finite(x, f"point {i} position") for i, x in enumerate(positions)])
+    t = np.array([finite_number(x, f"point {i} time_from_start") for i, x in enumerate(times)])
+    p = np.array([finite_number(x, f"point {i} position") for i, x in enumerate(positions)])
     if t[0] < 0 or np.any(np.diff(t) <= 0):
         raise TrajectoryError("time_from_start must start at >= 0 and increase strictly")
-    if round(t[-1] / dt) + 1 > MAX_SAMPLES:
-        raise TrajectoryError(f"a joint trajectory of {t[-1]:.6g} s has more than "
-                              f"{MAX_SAMPLES} samples")
+    tk = _sample_times(t[-1], check_dt(dt))
+    samples = tk.size
     slopes = np.diff(p) / np.diff(t)
     if velocities is None:
         v = np.zeros(n)
         inner = np.where(slopes[:-1] * slopes[1:] > 0, 0.5 * (slopes[:-1] + slopes[1:]), 0.0)
         v[1:-1] = inner
     else:
-        v = np.array([_finite(x, f"point {i} velocity") for i, x in enumerate(velocities)])
-    samples = round(t[-1] / dt) + 1
-    tk = np.arange(samples) * dt
+        v = np.array([finite_number(x, f"point {i} velocity") for i, x in enumerate(velocities)])
     out = [np.full(samples, p[0]), np.zeros(samples), np.zeros(samples), np.zeros(samples)]
     # Each segment's septic and its derivatives' coefficients (np.polynomial's arithmetic),
     # then every moving sample evaluated at once by Horner's rule: O(points + samples).
@@ -345,10 +333,9 @@ DEFAULT_REST_MOVE_TIMES = (0.8, 1.2, 0.8)
 DEFAULT_SINE = (0.5, 0.5, 4.0, 0.0)
 
 
-def default_rest_move(dt: float = 1e-3) -> Trajectory:
-    """The default test trajectory (6.8 s) sampled at ``dt``."""
-    return rest_move(DEFAULT_REST_MOVE_PLATEAUS, DEFAULT_REST_MOVE_TIMES, dt,
-                     name="default_rest_move")
+def default_rest_move(dt: float = 1e-3, name: str = "default_rest_move") -> Trajectory:
+    """The default test trajectory (6.8 s) sampled at ``dt``, named ``name``."""
+    return rest_move(DEFAULT_REST_MOVE_PLATEAUS, DEFAULT_REST_MOVE_TIMES, dt, name=name)
 
 
 #: The default trajectory at 1 kHz.

@@ -19,13 +19,13 @@ trajectory is then validated against the joint (``trajectory.validate``).
 
 from __future__ import annotations
 
-import math
 from collections.abc import Sequence
 
 from pneumatic_joint_control.trajectory import (
     MAX_POINTS,
     Trajectory,
     TrajectoryError,
+    finite_number,
     validate,
 )
 from pneumatic_joint_control.trajectory_generators import (
@@ -39,14 +39,7 @@ from pneumatic_joint_description.profile import JointProfile
 
 
 def _floats(values: Sequence[float], what: str) -> list[float]:
-    try:
-        out = [float(v) for v in values]
-    except (TypeError, ValueError):
-        raise TrajectoryError(f"{what} must be numbers, got {values!r}") from None
-    for i, v in enumerate(out):
-        if not math.isfinite(v):
-            raise TrajectoryError(f"{what}[{i}] is not finite ({v})")
-    return out
+    return [finite_number(v, f"{what}[{i}]") for i, v in enumerate(values)]
 
 
 #: The presets a request can name (the interfaces' PRESET_* constants).

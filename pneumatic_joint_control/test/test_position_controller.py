@@ -34,7 +34,6 @@ def test_feedback_law():
     assert pc.tau_feedback == pytest.approx(fb - 0.02 * 3.0)  # J phi_dd_d is feedforward
     assert tau == pc.tau_total == pytest.approx(fb + 0.2)
     assert pc.tau_rate == pytest.approx(0.02 * 50.0 + 10.0 * -0.1 + 40.0 * 0.02 + 1.5)
-    assert not pc.saturated
     pc.reset()
     assert pc.integral == 0.0 and pc.tau_total == 0.0
 
@@ -61,12 +60,12 @@ def test_anti_windup_holds_the_integral_while_saturated():
     pc = PositionController(kp=10.0, ki=40.0, kd=0.0, inertia=0.02, torque_limit=1.0)
     for _ in range(2000):  # 2 s with an error the torque limit cannot remove
         tau = pc.update(0.5, 0.0, 0.0, 0.0, DT)
-    assert tau == 1.0 and pc.saturated and pc.tau_rate == 0.0
+    assert tau == pc.tau_total == 1.0 and pc.tau_rate == 0.0  # saturated
     assert pc.integral == 0.0  # kp e alone already saturates: nothing may wind up
     # The error reverses: the output leaves the limit at once, not after unwinding.
     pc.update(-0.05, 0.0, 0.0, 0.0, DT)
-    assert not pc.saturated
     assert pc.tau_total == pytest.approx(10.0 * -0.05 + 40.0 * -0.05 * DT)
+    assert pc.tau_rate == pytest.approx(40.0 * -0.05)  # unsaturated: the rate is back
 
 
 def test_anti_windup_with_offset_and_recovery():
@@ -74,7 +73,7 @@ def test_anti_windup_with_offset_and_recovery():
     the limit is always allowed."""
     pc = PositionController(kp=1.0, ki=10.0, kd=0.0, inertia=0.02, torque_limit=1.0)
     pc.update(0.1, 0.0, 0.0, 0.0, DT, torque_offset=-2.0)
-    assert pc.saturated and pc.tau_total == -1.0
+    assert pc.tau_total == -1.0 and pc.tau_rate == 0.0  # saturated
     assert pc.integral == pytest.approx(0.1 * DT)  # e > 0 drives back out of -limit
     before = pc.integral
     pc.update(-0.1, 0.0, 0.0, 0.0, DT, torque_offset=-2.0)
@@ -88,7 +87,7 @@ def test_windup_comparison():
         for _ in range(3000):
             pc.update(0.5, 0.0, 0.0, 0.0, DT)
             if not anti_windup:
-                pc.integral += 0.5 * DT if pc.integral == 0.0 or pc.saturated else 0.0
+                pc.integral += 0.5 * DT if pc.integral == 0.0 or abs(pc.tau_total) == 1.0 else 0.0
         for k in range(10000):
             if pc.update(-0.01, 0.0, 0.0, 0.0, DT) < 0.0:
                 return k

@@ -92,7 +92,6 @@ def test_flow_is_eq7_and_saturates():
     nu = pd_rate - k_eff * (p - pd)
     expected = v2 / prof.nrt * (nu + prof.n * p * v2_dot / v2)
     assert ctl.mass_flow(angle, velocity, p, pd, pd_rate, DT) == pytest.approx(expected, rel=1e-12)
-    assert ctl.volume(angle) == pytest.approx(v2)
     limit = prof.valve.max_mass_flow
     assert ctl.mass_flow(0.0, 0.0, 1e5, 7e5, 0.0, DT) == limit
     assert ctl.mass_flow(0.0, 0.0, 7e5, 1e5, 0.0, DT) == -limit
@@ -101,7 +100,7 @@ def test_flow_is_eq7_and_saturates():
 def test_gain_is_rediscretised_for_a_new_dt():
     prof = default_profile()
     ctl = ChamberPressureController(prof, 1, 150.0, DT)
-    v1 = ctl.volume(0.0)
+    v1 = prof.v_spec * prof.phi_max + prof.v_dead  # chamber 1 at angle 0
     for dt in (DT, 2e-3, 0.5e-3):
         flow = ctl.mass_flow(0.0, 0.0, 4.0e5, 4.01e5, 0.0, dt)
         # One held step closes the error by exactly 1 - exp(-k dt).

@@ -6,9 +6,10 @@ import numpy as np
 
 from pneumatic_joint_control.joint_controller import ControllerGains, JointController, Measurement
 from pneumatic_joint_control.robot_sequencer import RobotSequencer
-from pneumatic_joint_control.robot_trajectory import RobotTrajectory, on_common_time_base
+from pneumatic_joint_control.robot_trajectory import RobotTrajectory
 from pneumatic_joint_control.sequencer import Phase, TrialSequencer
 from pneumatic_joint_control.trajectory_generators import rest_move
+from pneumatic_joint_control.trial_cycle import hold_to
 from pneumatic_joint_description.profile import load_profile
 
 DT = 1e-3
@@ -23,13 +24,17 @@ def at(profile, angle=0.0):
     return Measurement(angle, 0.0, profile.p_mean, profile.p_mean)
 
 
+def common_time_base(*joints):
+    return tuple(hold_to(traj, max(traj.samples for traj in joints)) for traj in joints)
+
+
 def robot_trajectory():
     # Joint a returns to its start (its own cycle), joint b ends 0.2 rad off (a learned return
     # makes its cycle longer), joint c is shorter and padded.
     a = rest_move([(0.01, 0.0), (0.02, 0.3), (0.01, 0.0)], 0.1, DT)
     b = rest_move([(0.01, 0.0), (0.02, 0.2)], 0.1, DT)
     c = rest_move([(0.01, 0.1), (0.01, 0.15)], 0.05, DT)
-    return RobotTrajectory("three", ("a", "b", "c"), on_common_time_base([a, b, c]))
+    return RobotTrajectory("three", ("a", "b", "c"), common_time_base(a, b, c))
 
 
 def test_joints_with_different_cycles_and_approaches_run_every_trial_together():
@@ -79,9 +84,9 @@ def test_a_robot_of_one_joint_steps_as_its_joint():
 def test_the_joints_wait_for_the_last_table_together():
     profiles = (BIG, HAND)
     seq = RobotSequencer([sequencer(p) for p in profiles])
-    traj = RobotTrajectory("two", ("a", "b"), on_common_time_base([
+    traj = RobotTrajectory("two", ("a", "b"), common_time_base(
         rest_move([(0.01, 0.0), (0.02, 0.1), (0.01, 0.0)], 0.05, DT),
-        rest_move([(0.01, 0.0), (0.02, 0.1), (0.01, 0.0)], 0.05, DT)]))
+        rest_move([(0.01, 0.0), (0.02, 0.1), (0.01, 0.0)], 0.05, DT)))
     seq.start(traj, 1, True, [0.0, 0.0])
     n = seq.trajectory.samples
     # Joint b's table is refused (beyond its drive): the message is refused whole, as one

@@ -13,13 +13,12 @@ from pneumatic_joint_control import robot_trajectory
 from pneumatic_joint_control.robot_trajectory import (
     RobotTrajectory,
     load_robot_trajectory_file,
-    on_common_time_base,
-    parse_robot_trajectory_text,
     robot_trajectory_from_mapping,
     robot_trajectory_of_request,
 )
 from pneumatic_joint_control.trajectory import TrajectoryError
 from pneumatic_joint_control.trajectory_generators import DEFAULT_REST_MOVE, rest_move
+from pneumatic_joint_control.trial_cycle import hold_to
 from pneumatic_joint_description.profile import default_profile
 from pneumatic_joint_description.robot import load_robot, single_joint_robot
 
@@ -58,6 +57,11 @@ def _cobot_file(**sections):
     return {"joints": {**moves, **sections}}
 
 
+def _joint(robot, name):
+    """The trajectory of joint ``name`` of robot trajectory ``robot``."""
+    return robot.joints[robot.joint_names.index(name)]
+
+
 def _same(traj, other):
     assert traj.trajectory_id == other.trajectory_id
     for key in ("angle", "velocity", "acceleration", "jerk"):
@@ -77,20 +81,24 @@ def test_a_one_joint_robot_takes_a_robot_file_too():
     text = "name: mine\njoints:\n  joint: {preset: rest_move}\n"
     robot = robot_trajectory_of_request(_request(definition=text), ONE, DT, 60.0)
     assert robot.name == "mine"
-    _same(robot.joints[0], robot_trajectory_of_request(
-        _request(definition="preset: rest_move\n"), ONE, DT, 60.0).joints[0])
+    single = robot_trajectory_of_request(_request(definition="preset: rest_move\n"), ONE, DT,
+                                         60.0)
+    _same(robot.joints[0], single.joints[0])
+    assert single.name == single.joints[0].name == "trajectory"  # a single file's default
     assert robot.trajectory_id == DEFAULT_REST_MOVE.trajectory_id  # the one joint's own id
+    with pytest.raises(TrajectoryError, match=r"joint 'joint': .*unknown key"):
+        robot_trajectory_from_mapping({"preset": "sine", "speed": 1}, ONE, DT, 60.0)
 
 
 def test_a_cobot_file_puts_every_joint_on_one_time_base():
     data = _cobot_file(elbow_pitch=_move(-40, move_time=1.0, hold=0.5))
     robot = robot_trajectory_from_mapping(data, COBOT, DT, 60.0)
     assert robot.name == "cobot6" and robot.joint_names == tuple(COBOT.joint_names)
-    elbow = robot.joint("elbow_pitch")
+    elbow = _joint(robot, "elbow_pitch")
     _same(elbow, rest_move([(0.5, 0.0), (0.5, math.radians(-40)), (0.5, 0.0)], 1.0, DT))
     assert robot.samples == elbow.samples == round(3.5 / DT) + 1
     assert robot.duration == pytest.approx(3.5)
-    base = robot.joint("base_yaw")
+    base = _joint(robot, "base_yaw")
     own = rest_move([(0.2, 0.0), (0.2, math.radians(10)), (0.2, 0.0)], 0.5, DT)
     n = own.samples
     for key in ("angle", "velocity", "acceleration", "jerk"):  # its own motion, then a hold
@@ -124,13 +132,13 @@ def test_a_missing_or_unknown_joint_is_refused():
         with pytest.raises(TrajectoryError, match="joints"):
             robot_trajectory_from_mapping(bad, COBOT, DT, 60.0)
     with pytest.raises(TrajectoryError, match="not valid YAML"):
-        parse_robot_trajectory_text("joints: [unclosed\n", COBOT, DT, 60.0)
+        robot_trajectory_of_request(_request(definition="joints: [unclosed\n"), COBOT, DT, 60.0)
 
 
 def test_padding_holds_the_end_at_rest_and_leaves_the_longest_alone():
     short = rest_move([(0.1, 0.0), (0.1, 0.3)], 0.3, DT, name="short")
     longest = rest_move([(0.2, 0.0), (0.3, -0.2), (0.2, 0.0)], 0.4, DT)
-    padded, same = on_common_time_base([short, longest])
+    padded, same = (hold_to(traj, longest.samples) for traj in (short, longest))
     assert same is longest
     assert padded.samples == longest.samples and padded.name == "short"
     assert padded.tracked_samples is None
@@ -139,8 +147,9 @@ def test_padding_holds_the_end_at_rest_and_leaves_the_longest_alone():
     assert not np.any(padded.velocity[short.samples:])
     assert not np.any(padded.acceleration[short.samples:])
     assert not np.any(padded.jerk[short.samples:])
-    (alone,) = on_common_time_base([short])
-    assert alone is short
+    assert hold_to(short, short.samples) is short
+    with pytest.raises(ValueError, match="more than"):
+        hold_to(longest, short.samples)
 
 
 def test_a_robot_trajectory_needs_one_time_base():
@@ -156,12 +165,11 @@ def test_a_robot_trajectory_needs_one_time_base():
         RobotTrajectory("x", (), ())
     with pytest.raises(TrajectoryError, match="repeat"):
         RobotTrajectory("x", ("a", "a"), (a, a))
-    both = RobotTrajectory("x", ("a", "b"), on_common_time_base([a, b]))
-    swapped = RobotTrajectory("x", ("b", "a"), on_common_time_base([a, b]))
+    common = (hold_to(a, b.samples), b)
+    both = RobotTrajectory("x", ("a", "b"), common)
+    swapped = RobotTrajectory("x", ("b", "a"), common)
     assert len(both.trajectory_id) == 16 and both.trajectory_id != swapped.trajectory_id
     assert both.trajectory_id not in (a.trajectory_id, b.trajectory_id)
-    with pytest.raises(KeyError, match="knee"):
-        both.joint("knee")
 
 
 def test_joint_trajectory_columns_map_to_the_robots_order():
@@ -171,7 +179,7 @@ def test_joint_trajectory_columns_map_to_the_robots_order():
     robot = robot_trajectory_of_request(_request(points, names), COBOT, DT, 60.0)
     assert robot.joint_names == tuple(COBOT.joint_names)
     for name, angle in zip(names, angles, strict=True):
-        assert robot.joint(name).angle[1000] == pytest.approx(angle)
+        assert _joint(robot, name).angle[1000] == pytest.approx(angle)
     assert robot.samples == 2001
 
 
@@ -224,7 +232,7 @@ def test_the_shipped_cobot6_wave_loads():
     robot = load_robot_trajectory_file(WAVE, COBOT, DT, 60.0)
     assert robot.name == "cobot6_wave" and robot.joint_names == tuple(COBOT.joint_names)
     assert robot.duration <= 3.0 + 1e-9
-    angles = {name: np.max(np.abs(robot.joint(name).angle)) for name in robot.joint_names}
+    angles = {name: np.max(np.abs(_joint(robot, name).angle)) for name in robot.joint_names}
     assert len({round(a, 6) for a in angles.values()}) == len(angles)  # amplitudes differ
     for traj in robot.joints:  # rest to rest, back where it started
         assert traj.start_angle == traj.end_angle == 0.0

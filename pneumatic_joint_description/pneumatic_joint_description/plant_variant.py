@@ -20,7 +20,13 @@ import math
 from dataclasses import dataclass, replace
 from pathlib import Path
 
-from pneumatic_joint_description.profile import JointProfile, ProfileError, read_description
+from pneumatic_joint_description.profile import (
+    JointProfile,
+    ProfileError,
+    profile_directory,
+    read_description,
+    yaml_float,
+)
 
 #: The parameters a variant may change.
 SCALED = ("inertia", "friction", "v_dead", "valve_time_constant", "p_supply")
@@ -80,13 +86,8 @@ class PlantVariant:
 
 
 def plant_directory() -> Path:
-    """Directory of the plant variants: the installed ones, or the source's."""
-    try:
-        from ament_index_python.packages import get_package_share_directory
-
-        return Path(get_package_share_directory("pneumatic_joint_description")) / "plants"
-    except Exception:  # not installed (plain source checkout, offline use)
-        return Path(__file__).resolve().parent.parent / "plants"
+    """Directory of the plant variants: beside the joint profiles."""
+    return profile_directory().parent / "plants"
 
 
 def load_plant_variant(name_or_path: str) -> PlantVariant:
@@ -102,15 +103,5 @@ def load_plant_variant(name_or_path: str) -> PlantVariant:
     scale, values = data.get("scale") or {}, data.get("values") or {}
     if not isinstance(scale, dict) or not isinstance(values, dict):
         raise ProfileError(f"{path}: scale and values must be mappings")
-    values = {key: float(v) if isinstance(v, str) and _is_float(v) else v
-              for key, v in values.items()}
+    values = {key: yaml_float(v) for key, v in values.items()}
     return PlantVariant(data["name"], dict(scale), values)
-
-
-def _is_float(text: str) -> bool:
-    # YAML 1.1 reads an exponent without a sign (6.0e5) as text.
-    try:
-        float(text)
-    except ValueError:
-        return False
-    return True

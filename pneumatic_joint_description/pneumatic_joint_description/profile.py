@@ -144,11 +144,6 @@ class JointProfile:
         """Largest reference angle a trajectory may use, phi_max - margin, rad."""
         return self.phi_max - self.limits.angle_margin
 
-    def chamber_volumes(self, angle: float) -> tuple[float, float]:
-        """Chamber volumes (V_1, V_2) at ``angle`` (rad), m³, dead volume included."""
-        return (self.v_spec * (self.phi_max + angle) + self.v_dead,
-                self.v_spec * (self.phi_max - angle) + self.v_dead)
-
     def without_friction(self) -> JointProfile:
         """The same joint with friction switched off."""
         return replace(self, friction=replace(self.friction, enabled=False))
@@ -204,13 +199,21 @@ def profile_from_dict(data: dict) -> JointProfile:
     return JointProfile(**kwargs)
 
 
-def _number(key: str, value) -> float:
-    # YAML 1.1 reads an exponent without a sign (7.0e5) as text; accept what float() accepts.
+def yaml_float(value):
+    """``value``, or the float of a text that ``float()`` reads.
+
+    YAML 1.1 reads an exponent without a sign (7.0e5) as text.
+    """
     if isinstance(value, str):
         try:
             return float(value)
         except ValueError:
             pass
+    return value
+
+
+def _number(key: str, value) -> float:
+    value = yaml_float(value)
     if isinstance(value, bool) or not isinstance(value, (int, float)):
         raise ProfileError(f"profile key '{key}' must be a number, got {value!r}")
     return float(value)

@@ -2,9 +2,8 @@
 
 Every plant, controller and ILC node serves a robot. ``robot`` (the group ``robot_node`` of
 ``params/robot_parameters.yaml``, ``ROBOT_NODE_SCHEMA``) names its description; empty, the
-robot is one joint described by the node's per-joint parameters (``PER_JOINT``: the joint
-profile, its name, its initial state and load). ROS-free: the nodes' parameter modules build
-the schemas.
+robot is one joint described by the node's per-joint parameters (the joint profile, its
+name, its initial state and load). ROS-free: the nodes' parameter modules build the schemas.
 """
 
 from __future__ import annotations
@@ -12,9 +11,6 @@ from __future__ import annotations
 from pneumatic_joint_description.profile import JointProfile, load_profile
 from pneumatic_joint_description.robot import Robot, load_robot, single_joint_robot
 
-#: The parameters that describe the one joint of a node whose ``robot`` is empty.
-PER_JOINT = ("profile", "joint_name", "initial_angle_deg", "initial_pressure_1_pa",
-             "initial_pressure_2_pa", "load_torque")
 #: The schema file (package, path) of the group ``robot_node``: ``robot``, which robot.
 ROBOT_NODE_SCHEMA = ("pneumatic_joint_description", "params/robot_parameters.yaml")
 

@@ -184,25 +184,6 @@ class PneumaticJointModel:
             raise ValueError(f"initial pressures must be finite and >= 0, got {p1!r}, {p2!r}")
         return np.array([float(angle), 0.0, p1, p2, 0.0, 0.0])
 
-    def pneumatic_torque(self, x) -> float:
-        """Drive torque of the chambers, V_spec (p1 - p2), N m ([NH] eq. 1)."""
-        return self.profile.v_spec * (float(x[P1]) - float(x[P2]))
-
-    def friction_torque(self, velocity: float, drive_torque: float = 0.0) -> float:
-        """Friction torque τ_f of [NH] eq. 2a, N m (positive opposes positive velocity).
-
-        Sliding (velocity ≠ 0): the Stribeck curve with viscous part. At rest: the static
-        friction balancing ``drive_torque`` (all other torques, N m), limited to ±τ_s.
-        """
-        fr = self.profile.friction
-        if not fr.enabled:
-            return 0.0
-        if velocity == 0.0:
-            return min(fr.static, max(-fr.static, drive_torque))
-        r = velocity / fr.stribeck_velocity
-        magnitude = fr.coulomb + (fr.static - fr.coulomb) * math.exp(-r * r)
-        return math.copysign(magnitude, velocity) + fr.viscous * velocity
-
     def step(self, x: np.ndarray, mass_flow_cmd: tuple[float, float],
              load_torque: float = 0.0) -> np.ndarray:
         """State after one step ``dt``; pure (``x`` is not modified) and deterministic.

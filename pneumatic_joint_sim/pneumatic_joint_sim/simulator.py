@@ -142,11 +142,8 @@ class Plant:
         """
         if len(flows) != len(self.joints):
             raise ValueError(f"{len(flows)} valve commands for {len(self.joints)} joints")
-        if load_torques is None:
-            for joint, flow in zip(self.joints, flows, strict=True):
-                joint.advance(flow)
-            return
-        for joint, flow, load in zip(self.joints, flows, load_torques, strict=True):
+        loads = [0.0] * len(self.joints) if load_torques is None else load_torques
+        for joint, flow, load in zip(self.joints, flows, loads, strict=True):
             joint.advance(flow, load)
 
     def reset(self) -> None:

@@ -22,6 +22,7 @@ from pneumatic_joint_sim.model import (
     STATE_SIZE,
     VELOCITY,
     PneumaticJointModel,
+    _velocity_kick,
 )
 from pneumatic_joint_sim.sensor_noise import NoiseLevels, SensorNoise
 from pneumatic_joint_sim.simulator import PlantSimulator
@@ -33,6 +34,17 @@ PROFILE_NAMES = ("default_joint", "hand_axis")
 @pytest.fixture(params=PROFILE_NAMES)
 def profile(request):
     return load_profile(request.param)
+
+
+def chamber_volumes(profile, angle):
+    """(V_1, V_2) at ``angle`` (rad), m³: V_spec (phi_max ± angle) + V_dead."""
+    return (profile.v_spec * (profile.phi_max + angle) + profile.v_dead,
+            profile.v_spec * (profile.phi_max - angle) + profile.v_dead)
+
+
+def pneumatic_torque(profile, x):
+    """Drive torque of the chambers of state ``x``, V_spec (p1 - p2), N m ([NH] eq. 1)."""
+    return profile.v_spec * (x[P1] - x[P2])
 
 
 def run(model, x, cmd, load=0.0, steps=1):
@@ -73,7 +85,7 @@ def test_closed_chambers_oscillate_at_polytropic_spring_frequency(profile, angle
     model = PneumaticJointModel(profile, DT)
     x0 = model.initial_state(angle=angle0)  # equal pressures: equilibrium at angle0
     x0[VELOCITY] = 0.01  # small kick: linear oscillation about angle0 (amplitude < 1e-3 rad)
-    v1, v2 = profile.chamber_volumes(angle0)
+    v1, v2 = chamber_volumes(profile, angle0)
     p = profile.p_mean
     stiffness = profile.n * profile.v_spec ** 2 * (p / v1 + p / v2)
     period_expected = 2.0 * math.pi / math.sqrt(stiffness / profile.inertia)
@@ -128,7 +140,7 @@ def test_mass_balance_at_fixed_volume(profile):
     load = 3.0 * profile.max_torque  # beats any pneumatic torque: the joint stays at the stop
 
     x = model.initial_state(angle=profile.phi_max)
-    volumes = profile.chamber_volumes(profile.phi_max)
+    volumes = chamber_volumes(profile, profile.phi_max)
     mass = np.empty((steps + 1, 2))
     mass[0] = x[[P1, P2]] * volumes / profile.nrt
     for i in range(steps):
@@ -162,7 +174,7 @@ def test_friction_holds_below_static_torque(profile, direction, source):
         dp = torque / profile.v_spec
         x0 = model.initial_state(p1=profile.p_mean + dp / 2, p2=profile.p_mean - dp / 2)
         load = 0.0
-    assert model.pneumatic_torque(x0) + load == pytest.approx(torque)
+    assert pneumatic_torque(profile, x0) + load == pytest.approx(torque)
     traj = run(model, x0, (0.0, 0.0), load, steps=1000)
     assert np.max(np.abs(traj[:, ANGLE] - x0[ANGLE])) < 1e-4
 
@@ -191,17 +203,26 @@ def test_without_friction_free_acceleration(profile):
     assert traj[-1, ANGLE] == pytest.approx(0.5 * torque / profile.inertia * t * t, rel=0.02)
 
 
-def test_friction_torque_curve(profile):
-    fr = profile.friction
-    model = PneumaticJointModel(profile, DT)
+def test_the_velocity_kick_applies_the_friction_curve(profile):
+    """Sliding at w, a kick of duration d decelerates the joint by the Stribeck torque at w
+    plus the viscous torque at the kicked velocity (implicit); at rest, static friction
+    balances a drive up to τ_s and no more; without friction only the drive acts."""
+    fr, inertia, d = profile.friction, profile.inertia, 1e-6
+    kick = _velocity_kick(profile, d)
     for w in (1e-3, fr.stribeck_velocity, 0.5, 5.0):
-        expected = (fr.coulomb + (fr.static - fr.coulomb) * math.exp(-((w / fr.stribeck_velocity)
-                                                                       ** 2)) + fr.viscous * w)
-        assert model.friction_torque(w) == pytest.approx(expected, rel=1e-12)
-        assert model.friction_torque(-w) == pytest.approx(-expected, rel=1e-12)
-    assert model.friction_torque(0.0, 0.5 * fr.static) == 0.5 * fr.static  # balances
-    assert model.friction_torque(0.0, -3.0 * fr.static) == -fr.static  # at most τ_s
-    assert PneumaticJointModel(profile.without_friction(), DT).friction_torque(0.3, 1.0) == 0.0
+        stribeck = fr.coulomb + (fr.static - fr.coulomb) * math.exp(-((w / fr.stribeck_velocity)
+                                                                      ** 2))
+        assert inertia * w / d > fr.static  # it slides
+        kicked = kick(w, 0.0)
+        friction = inertia * (w - kicked) / d
+        assert friction == pytest.approx(stribeck + fr.viscous * kicked, rel=1e-9)
+        assert kick(-w, 0.0) == -kicked
+    assert kick(0.0, 0.5 * fr.static) == 0.0  # balanced: it sticks
+    kicked = kick(0.0, -3.0 * fr.static)  # over τ_s: it slides, against τ_s at most
+    assert inertia * kicked / d == pytest.approx(-3.0 * fr.static + fr.static
+                                                 - fr.viscous * kicked, rel=1e-9)
+    free = _velocity_kick(profile.without_friction(), d)
+    assert free(0.3, 1.0) == 0.3 + d / inertia * 1.0
 
 
 # --- 5. end stops --------------------------------------------------------------------------
@@ -280,7 +301,6 @@ def test_substeps_and_initial_state_validation(profile):
         model.substeps + 5
     x0 = model.initial_state(angle=0.2, p1=3e5)
     assert x0.tolist() == [0.2, 0.0, 3e5, profile.p_mean, 0.0, 0.0]
-    assert model.pneumatic_torque(x0) == pytest.approx(profile.v_spec * (3e5 - profile.p_mean))
     with pytest.raises(ValueError):
         model.initial_state(angle=profile.phi_max + 1e-6)
     with pytest.raises(ValueError):
