@@ -177,14 +177,13 @@ class JointController:
         dt: Nominal sample period, s (used when ``step`` gets no ``dt``).
     """
 
-    __slots__ = ("_dt", "_p_mean", "gains", "position", "pressure_1",
-                 "pressure_2", "profile", "split", "torque_limit")
+    __slots__ = ("_dt", "_p_mean", "position", "pressure_1", "pressure_2", "profile", "split",
+                 "torque_limit")
 
     def __init__(self, profile: JointProfile, gains: ControllerGains, dt: float = 1e-3) -> None:
         if not (math.isfinite(dt) and dt > 0):
             raise ValueError(f"dt must be > 0, got {dt!r}")
         self.profile = profile
-        self.gains = gains
         self._dt = dt
         self._p_mean = profile.p_mean
         margin = gains.pressure_margin
@@ -200,11 +199,6 @@ class JointController:
                                            self.torque_limit, gains.integral_deadband)
         self.pressure_1 = ChamberPressureController(profile, 1, gains.pressure_gain, dt)
         self.pressure_2 = ChamberPressureController(profile, 2, gains.pressure_gain, dt)
-
-    @property
-    def dt(self) -> float:
-        """Nominal sample period, s."""
-        return self._dt
 
     def reset(self) -> None:
         """Clear the integral state (start of a run)."""

@@ -88,7 +88,7 @@ class RobotTrajectory:
                                   f"{_per_joint(names, [traj.dt for traj in joints])} s")
         if len({traj.samples for traj in joints}) != 1:
             raise TrajectoryError(
-                "the joints' trajectories must have one sample count (hold_to the longest), "
+                "the joints' trajectories must have one sample count (hold_to pads them), "
                 f"got {_per_joint(names, [traj.samples for traj in joints])}")
         if len(joints) == 1:
             # A robot of one joint is a single joint: what was learned for it stays its own.
@@ -165,6 +165,7 @@ def robot_trajectory_from_mapping(data, robot: Robot, dt: float,
             of the robot, or a section that its joint refuses (prefixed with the joint's name).
     """
     if len(robot.joints) == 1 and isinstance(data, dict) and "joints" not in data:
+        # A single joint's file: the one section, named as a single joint's file names it.
         data = {"name": data.get("name", "trajectory"), "joints": {robot.joint_names[0]: data}}
     if not isinstance(data, dict) or "joints" not in data or not set(data) <= {"name", "joints"}:
         raise TrajectoryError("a robot trajectory file is a mapping of 'joints' (a section per "

@@ -132,7 +132,7 @@ class PlantNode(ManagedNode):
         # The plant the offline path steps too.
         self.sim = Plant(robot, dt=self.dt, noise=noise, seed=p.seed, friction=p.friction,
                          **initial)
-        self.robot, self.names = robot, robot.joint_names
+        self.names = robot.joint_names
         self.hardware_id = robot.name if p.robot else p.joint_name
         self.friction = any(joint.profile.friction.enabled for joint in self.sim.joints)
         self._v_spec = [joint.profile.v_spec for joint in robot.joints]

@@ -32,11 +32,6 @@ class NoiseLevels:
             if not (isinstance(value, (int, float)) and 0.0 <= value < float("inf")):
                 raise ValueError(f"noise {key} must be a finite number >= 0, got {value!r}")
 
-    @property
-    def is_zero(self) -> bool:
-        """True when every channel is noise-free."""
-        return self.angle_std == 0.0 and self.velocity_std == 0.0 and self.pressure_std == 0.0
-
 
 class SensorNoise:
     """Adds seeded Gaussian noise to the measured part of a state.
@@ -50,8 +45,8 @@ class SensorNoise:
     """
 
     def __init__(self, levels: NoiseLevels, seed: int):
-        self.levels = levels
         self.seed = int(seed)
+        self._ideal = levels == NoiseLevels()  # every channel noise-free: nothing is drawn
         self._std = np.array([levels.angle_std, levels.velocity_std,
                               levels.pressure_std, levels.pressure_std])
         self.reset()
@@ -65,7 +60,7 @@ class SensorNoise:
 
         With all levels zero the values of ``x`` are returned unchanged and nothing is drawn.
         """
-        if self.levels.is_zero:
+        if self._ideal:
             return float(x[0]), float(x[1]), float(x[2]), float(x[3])
         angle, velocity, p1, p2 = (np.asarray(x[:4], dtype=np.float64)
                                    + self._std * self._rng.standard_normal(4)).tolist()

@@ -48,7 +48,6 @@ class PlantSimulator:
         self.profile = profile
         self.load = load
         self.model = PneumaticJointModel(profile, dt, substeps)
-        self.dt = self.model.dt
         self._initial = self.model.initial_state(initial_angle, initial_p1, initial_p2)
         self._noise = SensorNoise(noise, seed)
         self.reset()
@@ -115,7 +114,6 @@ class Plant:
         if len(angles) != n or len(pressures) != n:
             raise ValueError(f"{len(angles)} initial angles and {len(pressures)} initial "
                              f"pressures for a robot of {n} joints")
-        self.robot = robot
         self.joints = tuple(
             PlantSimulator(joint.profile if friction else joint.profile.without_friction(),
                            dt=dt, noise=noise, seed=seed + i, initial_angle=angle,
@@ -123,7 +121,6 @@ class Plant:
                            load=None if joint.load is None else joint.load.torque)
             for i, (joint, angle, (p1, p2)) in enumerate(zip(robot.joints, angles, pressures,
                                                              strict=True)))
-        self.dt = self.joints[0].dt
 
     @property
     def step_index(self) -> int:
