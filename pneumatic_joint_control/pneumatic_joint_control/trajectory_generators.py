@@ -25,10 +25,10 @@ import numpy as np
 
 from pneumatic_joint_control.trajectory import (
     MAX_POINTS,
-    MAX_SAMPLES,
     Trajectory,
     TrajectoryError,
     check_dt,
+    check_extent,
     finite_number,
 )
 
@@ -41,11 +41,8 @@ SEPTIC_PEAK_JERK = 52.5
 # --- building blocks -------------------------------------------------------------------
 def _sample_times(duration: float, dt: float) -> np.ndarray:
     """t_k = k dt for k = 0..round(duration/dt); refuses before allocating a huge array."""
-    count = round(duration / dt) + 1
-    if count > MAX_SAMPLES:
-        raise TrajectoryError(f"trajectory of {duration:.6g} s at dt = {dt:g} s has {count} "
-                              f"samples, more than the cap of {MAX_SAMPLES}")
-    return np.arange(count) * dt
+    check_extent(duration, dt, math.inf, "trajectory")
+    return np.arange(round(duration / dt) + 1) * dt
 
 
 def septic_blend(u: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:

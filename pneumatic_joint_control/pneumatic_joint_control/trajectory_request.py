@@ -136,14 +136,6 @@ def request_source(request) -> str:
     return given[0]
 
 
-def _per_point(joint_names: Sequence[str]) -> str:
-    """What each point must carry for ``joint_names``, as an error message says it."""
-    n = len(joint_names)
-    if n == 1:
-        return f"1 position (and 0 or 1 velocity) for joint {joint_names[0]!r}"
-    return f"{n} positions (and 0 or {n} velocities) for joints {list(joint_names)}"
-
-
 def joint_trajectory_points(jt, joint_names: Sequence[str]) -> tuple[
         list[float], list[list[float]], list[list[float] | None]]:
     """The points of a ``trajectory_msgs/JointTrajectory``, one column per joint.
@@ -169,7 +161,9 @@ def joint_trajectory_points(jt, joint_names: Sequence[str]) -> tuple[
     times, positions, velocities = [], [], []
     for i, point in enumerate(jt.points):
         if len(point.positions) != n or len(point.velocities) not in (0, n):
-            raise TrajectoryError(f"point {i} must have {_per_point(joint_names)}")
+            raise TrajectoryError(f"point {i} must have one position per joint of "
+                                  f"{list(joint_names)} ({n}), and one velocity per joint or "
+                                  "none")
         times.append(point.time_from_start.sec + 1e-9 * point.time_from_start.nanosec)
         positions.append(point.positions)
         velocities.append(point.velocities if len(point.velocities) else None)

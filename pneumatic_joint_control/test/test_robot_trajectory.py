@@ -188,7 +188,8 @@ def test_joint_trajectory_columns_map_to_the_robots_order():
     ([], [[0.0] * 6, [0.1] * 6], "names joints"),
     ([*COBOT.joint_names[:5], "base_yaw"], [[0.0] * 6, [0.1] * 6], "names joints"),
     ([*COBOT.joint_names, "knee"], [[0.0] * 7, [0.1] * 7], "names joints"),
-    (COBOT.joint_names, [[0.0] * 6, [0.1] * 5], "point 1 must have 6 positions"),
+    (COBOT.joint_names, [[0.0] * 6, [0.1] * 5],
+     r"point 1 must have one position per joint of \[.*\] \(6\)"),
 ])
 def test_mismatched_joint_trajectories_are_refused(names, points, match):
     request = _request([_point(float(i), p) for i, p in enumerate(points)], names)
@@ -200,7 +201,7 @@ def test_joint_trajectory_velocities_for_all_joints_or_none():
     still = [0.0] * 6
     some = _request([_point(0.0, still, still), _point(1.0, still, [0.0] * 3)],
                     COBOT.joint_names)
-    with pytest.raises(TrajectoryError, match="0 or 6 velocities"):
+    with pytest.raises(TrajectoryError, match="one velocity per joint or none"):
         robot_trajectory_of_request(some, COBOT, DT, 60.0)
     mixed = _request([_point(0.0, still, still), _point(1.0, still)], COBOT.joint_names)
     with pytest.raises(TrajectoryError, match="velocities for every point"):
