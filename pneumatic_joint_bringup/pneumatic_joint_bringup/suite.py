@@ -12,7 +12,9 @@ trial of every run) and ``suite.md`` (one row per run: e_max(1), e_max(N), e_max
 e_rms(3)/e_rms(1), the worst step e_max(j+1)/e_max(j), the largest start-state error after
 trial 1 and that of the last trial, the trials to a 95 % RMS cut and the settled plateau error
 of trial 1 and of the last; first the median and the worst per law and joint, with the command
-that reruns that row).
+that reruns that row). ``--readme`` puts a compact summary into the README: one row per law,
+per joint profile and over each profile's plant variants, the median and the worst
+e_max(1)/e_max(N), the largest step and the trials to 95 %.
 """
 
 from __future__ import annotations
@@ -218,11 +220,7 @@ def summary_markdown(rows: list[dict]) -> str:
                 f"{min(red):.1f}× | {_fmt(statistics.median(rms) if rms else None, '.3f')} "
                 f"| {_fmt(max(step) if step else None, '.2f')} | ")
         if extended:
-            # a run that never reached the cut counts as one trial more than it ran: ">N"
-            runs = len(group[0]["trials"])
-            reached = [r["trials_to_95"] or runs + 1 for r in group]
-            line += (f"{_trial_count(statistics.median(reached), runs)} | "
-                     f"{_trial_count(max(reached), runs)} | "
+            line += (_trials_to_95(group).replace(" / ", " | ") + " | "
                      f"{max(r['plateau_error_first_deg'] for r in group):.4f} | ")
         lines.append(line + f"`suite --laws {law} --joints {joint}` |")
     return "\n".join(lines) + "\n"
@@ -254,8 +252,55 @@ README_END = "<!-- end of suite summary -->"
 
 
 def readme_block(rows: list[dict]) -> str:
-    """The README's suite block: the summary table between its markers."""
-    return f"{README_BEGIN}\n{summary_markdown(rows)}{README_END}"
+    """The README's suite block: the compact summary between its markers."""
+    return f"{README_BEGIN}\n{compact_markdown(rows)}{README_END}"
+
+
+def compact_markdown(rows: list[dict]) -> str:
+    """One row per law: per joint profile, and per profile over all its plant variants.
+
+    Per group the median and the worst e_max(1)/e_max(N), the largest step
+    e_max(j+1)/e_max(j) and the median and worst trials to 95 % (``summary_markdown`` has
+    them per plant variant, with the e_rms and plateau figures).
+    """
+    rows = [r for r in rows if "refused" not in r]
+    groups: dict[str, dict[str, list[dict]]] = {}
+    for r in rows:
+        profile, plus, _plant = case_joint(r["case"]).partition("+")
+        groups.setdefault(profile + (", mismatch plants" if plus else ""), {}) \
+            .setdefault(r["law"], []).append(r)
+    laws = list(dict.fromkeys(r["law"] for r in rows))
+    header = "| law |" + "".join(f" {g}: median / worst | step | to 95 % |" for g in groups)
+    lines = [header, "|---|" + "---:|" * 3 * len(groups)]
+    for law in laws:
+        cells = [law]
+        for by_law in groups.values():
+            group = by_law.get(law)
+            if not group:
+                cells += ["–"] * 3
+                continue
+            red = [r["reduction"] for r in group]
+            step = [r["worst_step"] for r in group if r["worst_step"] is not None]
+            cells += [f"{_ratio(statistics.median(red))} / {_ratio(min(red))}×",
+                      _fmt(max(step) if step else None, ".2f"), _trials_to_95(group)]
+        lines.append("| " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def _ratio(value: float) -> str:
+    """A reduction in three digits at most: 140, 36.1, 0.059."""
+    return format(value, ".0f" if value >= 100 else ".1f" if value >= 1 else ".2g")
+
+
+def _trials_to_95(group: list[dict]) -> str:
+    """Median / worst trials to 95 % of the runs of a group ("–" if a run lacks them)."""
+    if not _extended(group):
+        return "–"
+    # a run that never reached the cut counts as one trial more than it ran: ">N"
+    runs = len(group[0]["trials"])
+    reached = [r["trials_to_95"] or runs + 1 for r in group]
+    return (f"{_trial_count(statistics.median(reached), runs)} / "
+            f"{_trial_count(max(reached), runs)}")
 
 
 def update_readme(path: Path, rows: list[dict]) -> None:

@@ -10,8 +10,11 @@ from first_trial import first_trial_plateau_error
 
 from pneumatic_joint_bringup.suite import (
     PLATEAU_SETTLE_TIME,
+    README_BEGIN,
+    README_END,
     case_joint,
     plateau_error,
+    readme_block,
     summary_markdown,
 )
 from pneumatic_joint_description.profile import load_profile
@@ -49,6 +52,32 @@ def test_the_summary_has_the_new_columns_only_when_every_run_has_them():
     text = summary_markdown([extended, {**extended, "case": "y", "trials_to_95": 3}])
     # a run that never reached the cut: "more than the trials run"
     assert "| >20 | 0.1000 |" in text
+
+
+def test_the_readme_block_is_one_row_per_law_with_its_plants_in_one_group():
+    def run(law, case, reduction, step, to_95):
+        return {"law": law, "case": case, "reduction": reduction, "worst_step": step,
+                "trials_to_95": to_95, "trials": [{}] * 20}
+
+    rows = [run("feedback", "a", 150.0, 1.0, 3), run("feedback", "b", 36.1, 1.06, None),
+            run("feedback", "c", 100.0, 0.9, 5),
+            run("feedback", "a@hand_axis", 25.04, 1.99, 12),
+            run("feedback", "a+heavy", 0.0589, 3.78, 6), run("feedback", "a+sticky", 47.7, 1.1, 6),
+            run("p", "a", 21.3, 2.28, None),
+            {"law": "p", "case": "a@hand_axis", "refused": "bound"}]
+    block = readme_block(rows)
+    lines = block.splitlines()
+    assert lines[0] == README_BEGIN and lines[-1] == README_END
+    assert lines[1] == ("| law | default_joint: median / worst | step | to 95 % | hand_axis: "
+                        "median / worst | step | to 95 % | default_joint, mismatch plants: "
+                        "median / worst | step | to 95 % |")
+    # the median of 150, 36.1, 100; the worst reduction and the largest step of each group;
+    # a run that never reached 95 % counts as more than the trials run
+    assert lines[3] == ("| feedback | 100 / 36.1× | 1.06 | 5 / >20 | 25.0 / 25.0× | 1.99 | 12 / 12 "
+                        "| 23.9 / 0.059× | 3.78 | 6 / 6 |")
+    # a law without runs in a group (here refused) has no figures there
+    assert lines[4] == "| p | 21.3 / 21.3× | 2.28 | >20 / >20 | – | – | – | – | – | – |"
+    assert len(lines) == 6
 
 
 def test_the_plant_variant_is_the_plant_the_nominal_controller_meets():
