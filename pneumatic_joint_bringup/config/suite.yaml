@@ -58,3 +58,5 @@ laws:
   # default joint's steady γ of 0.5 on every joint (the hand axis' tuning has 0.3 for the
   # unrelaxed law, which hunts at 0.5).
   feedback_fast_relaxed: {law: feedback_fast, law_params: {step_relaxation: 0.5, gain: 0.5}}
+  # The fast start under the loop with integral action (controller_pi.yaml).
+  feedback_fast_pi_loop: {law: feedback_fast, gains_file: controller_pi.yaml}

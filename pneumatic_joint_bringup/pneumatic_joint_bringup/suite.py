@@ -220,7 +220,7 @@ def summary_markdown(rows: list[dict]) -> str:
                 f"{min(red):.1f}× | {_fmt(statistics.median(rms) if rms else None, '.3f')} "
                 f"| {_fmt(max(step) if step else None, '.2f')} | ")
         if extended:
-            line += (_trials_to_95(group).replace(" / ", " | ") + " | "
+            line += (_trials_to_95(group).replace("/", " | ") + " | "
                      f"{max(r['plateau_error_first_deg'] for r in group):.4f} | ")
         lines.append(line + f"`suite --laws {law} --joints {joint}` |")
     return "\n".join(lines) + "\n"
@@ -259,18 +259,18 @@ def readme_block(rows: list[dict]) -> str:
 def compact_markdown(rows: list[dict]) -> str:
     """One row per law: per joint profile, and per profile over all its plant variants.
 
-    Per group the median and the worst e_max(1)/e_max(N), the largest step
-    e_max(j+1)/e_max(j) and the median and worst trials to 95 % (``summary_markdown`` has
-    them per plant variant, with the e_rms and plateau figures).
+    Per group "median/worst" e_max(1)/e_max(N), the largest step e_max(j+1)/e_max(j) and
+    "median/worst" trials to 95 % (``summary_markdown`` has them per plant variant, with the
+    e_rms and plateau figures; the README's text says what the columns are).
     """
     rows = [r for r in rows if "refused" not in r]
     groups: dict[str, dict[str, list[dict]]] = {}
     for r in rows:
         profile, plus, _plant = case_joint(r["case"]).partition("+")
-        groups.setdefault(profile + (", mismatch plants" if plus else ""), {}) \
+        groups.setdefault(profile + ("+plants" if plus else ""), {}) \
             .setdefault(r["law"], []).append(r)
     laws = list(dict.fromkeys(r["law"] for r in rows))
-    header = "| law |" + "".join(f" {g}: median / worst | step | to 95 % |" for g in groups)
+    header = "| law |" + "".join(f" {g} × | step | to 95 % |" for g in groups)
     lines = [header, "|---|" + "---:|" * 3 * len(groups)]
     for law in laws:
         cells = [law]
@@ -281,7 +281,7 @@ def compact_markdown(rows: list[dict]) -> str:
                 continue
             red = [r["reduction"] for r in group]
             step = [r["worst_step"] for r in group if r["worst_step"] is not None]
-            cells += [f"{_ratio(statistics.median(red))} / {_ratio(min(red))}×",
+            cells += [f"{_ratio(statistics.median(red))}/{_ratio(min(red))}",
                       _fmt(max(step) if step else None, ".2f"), _trials_to_95(group)]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
@@ -293,14 +293,13 @@ def _ratio(value: float) -> str:
 
 
 def _trials_to_95(group: list[dict]) -> str:
-    """Median / worst trials to 95 % of the runs of a group ("–" if a run lacks them)."""
+    """Median/worst trials to 95 % of the runs of a group ("–" if a run lacks them)."""
     if not _extended(group):
         return "–"
     # a run that never reached the cut counts as one trial more than it ran: ">N"
     runs = len(group[0]["trials"])
     reached = [r["trials_to_95"] or runs + 1 for r in group]
-    return (f"{_trial_count(statistics.median(reached), runs)} / "
-            f"{_trial_count(max(reached), runs)}")
+    return f"{_trial_count(statistics.median(reached), runs)}/{_trial_count(max(reached), runs)}"
 
 
 def update_readme(path: Path, rows: list[dict]) -> None:

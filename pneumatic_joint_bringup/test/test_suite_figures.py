@@ -68,15 +68,14 @@ def test_the_readme_block_is_one_row_per_law_with_its_plants_in_one_group():
     block = readme_block(rows)
     lines = block.splitlines()
     assert lines[0] == README_BEGIN and lines[-1] == README_END
-    assert lines[1] == ("| law | default_joint: median / worst | step | to 95 % | hand_axis: "
-                        "median / worst | step | to 95 % | default_joint, mismatch plants: "
-                        "median / worst | step | to 95 % |")
+    assert lines[1] == ("| law | default_joint × | step | to 95 % | hand_axis × | step | to 95 % "
+                        "| default_joint+plants × | step | to 95 % |")
     # the median of 150, 36.1, 100; the worst reduction and the largest step of each group;
     # a run that never reached 95 % counts as more than the trials run
-    assert lines[3] == ("| feedback | 100 / 36.1× | 1.06 | 5 / >20 | 25.0 / 25.0× | 1.99 | 12 / 12 "
-                        "| 23.9 / 0.059× | 3.78 | 6 / 6 |")
+    assert lines[3] == ("| feedback | 100/36.1 | 1.06 | 5/>20 | 25.0/25.0 | 1.99 | 12/12 "
+                        "| 23.9/0.059 | 3.78 | 6/6 |")
     # a law without runs in a group (here refused) has no figures there
-    assert lines[4] == "| p | 21.3 / 21.3× | 2.28 | >20 / >20 | – | – | – | – | – | – |"
+    assert lines[4] == "| p | 21.3/21.3 | 2.28 | >20/>20 | – | – | – | – | – | – |"
     assert len(lines) == 6
 
 
