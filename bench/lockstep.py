@@ -25,6 +25,7 @@ from bench.pingpong import ping_pong_rate
 from bench.ros_session import ros_session, start_sine
 from pneumatic_joint_bringup.experiment_config import ExperimentConfig
 from pneumatic_joint_bringup.stack import JointStack, StackClient
+from pneumatic_joint_control.controller_parameters import controller_parameters
 from pneumatic_joint_msgs.msg import PlantState, TrialSample, ValveCommand
 from pneumatic_joint_runtime.membership import KEY_BYTES, Signer
 
@@ -111,42 +112,57 @@ def run(seconds: float) -> dict:
                          "the pairs' differences"),
                         ("MAC computing per step, timed alone (µs)", round(1e6 * per_step, 1),
                          "", f"{100 * per_step / cpu_off:.1f} % of the CPU per step: "
-                         "3 messages signed, 2 verified")]]}
+                         f"2 messages signed and verified, a chunk of {sample_chunk()} trial "
+                         "samples signed every that many steps")]]}
+
+
+def sample_chunk() -> int:
+    """The controller's default ``sample_chunk``: trial samples per TrialSample message."""
+    return controller_parameters().defaults()["sample_chunk"]
 
 
 def one_joint_messages() -> dict[type, object]:
-    """A state, a command and a trial sample as the stack of one joint sends them.
+    """A state, a command and a chunk of trial samples as the stack of one joint sends them.
 
-    A single joint is a robot of one joint: every per-joint array has one element (the node's
-    default joint name, a 16-character trajectory id), so the MACs cover what a step's do.
+    A single joint is a robot of one joint: every per-joint array of a state and a command has
+    one element, a chunk's one per sample (the node's default joint name, a 16-character
+    trajectory id, ``sample_chunk`` samples), so the MACs cover what the stack's do.
     """
+    n = sample_chunk()
     state = PlantState(step=1, source=1, controller=2, name=["joint"], angle=[0.1],
                        velocity=[0.2], pressure_1=[4.1e5], pressure_2=[3.9e5])
     state.header.frame_id = "joint"
     command = ValveCommand(step=1, source=2, mass_flow_1=[2e-4], mass_flow_2=[-2e-4])
-    sample = TrialSample(source=2, trial=1, k=1, trajectory_id="0123456789abcdef",
-                         reference=[0.1], angle=[0.1], error=[1e-3],
-                         feedforward_torque=[0.01], feedback_torque=[0.02])
+    sample = TrialSample(source=2, trial=1, k_first=0, count=n,
+                         trajectory_id="0123456789abcdef", reference=[0.1] * n,
+                         angle=[0.1] * n, error=[1e-3] * n, feedforward_torque=[0.01] * n,
+                         feedback_torque=[0.02] * n)
     return {PlantState: state, ValveCommand: command, TrialSample: sample}
 
 
 def mac_time_per_step(repeats: int = 20000) -> float:
     """The time the MACs of one lockstep step take, timed in this process alone (s).
 
-    One step of plant + controller signs a state, a command and a trial sample (each of one
-    joint: :func:`one_joint_messages`), and verifies the state and the command: the CPU the
-    MACs add, free of the middleware's and the scheduler's noise.
+    One step of plant + controller signs and verifies a state and a command, and signs a chunk
+    of ``sample_chunk`` trial samples every that many steps (each of one joint:
+    :func:`one_joint_messages`): the CPU the MACs add, free of the middleware's and the
+    scheduler's noise.
     """
     signers = {t: Signer(bytes(KEY_BYTES), t) for t in (PlantState, ValveCommand, TrialSample)}
     messages = {t: signers[t].sign(msg) for t, msg in one_joint_messages().items()}
 
     def step() -> None:
-        for t, signer in signers.items():
-            signer.sign(messages[t])
-        signers[PlantState].verify(messages[PlantState])
-        signers[ValveCommand].verify(messages[ValveCommand])
+        for t in (PlantState, ValveCommand):
+            signers[t].sign(messages[t])
+            signers[t].verify(messages[t])
 
-    return min(timeit.repeat(step, number=repeats, repeat=5)) / repeats
+    def chunk() -> None:
+        signers[TrialSample].sign(messages[TrialSample])
+
+    def best(function) -> float:
+        return min(timeit.repeat(function, number=repeats, repeat=5)) / repeats
+
+    return best(step) + best(chunk) / sample_chunk()
 
 
 def pin_threads(pid: int, cpu: int) -> None:

@@ -210,8 +210,10 @@ def _read_run(run_dir: Path) -> PlacedRun:
         samples = messages("/trial_sample")
     rates = []
     for trial in sorted({m.trial for _, m in samples}):
-        times = np.array([t for t, m in samples if m.trial == trial], dtype=float)
-        rates.append((times.size - 1) / ((times[-1] - times[0]) * 1e-9))
+        # A chunk is logged after its last sample: the first chunk's samples are before.
+        chunks = [(t, m.count) for t, m in samples if m.trial == trial]
+        played = sum(count for _, count in chunks) - chunks[0][1]
+        rates.append(played / ((chunks[-1][0] - chunks[0][0]) * 1e-9))
     (table,) = (run_dir / "tables").glob("*.json")
     # The stack is a robot of one joint: each result's per-joint arrays have one element.
     return PlacedRun([(r.trial, r.complete, float(r.e_max[0]), float(r.e_rms[0]),

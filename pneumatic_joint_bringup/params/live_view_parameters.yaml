@@ -14,9 +14,10 @@ live_view:
     type: int
     default_value: 10
     description: >-
-      Forward only the trial samples whose index k is a multiple of this: trial_sample streams
-      at the control rate (1 kHz), and every 10th sample is plenty to watch without overloading
-      this node or Foxglove.
+      Forward only the trial sample chunks that hold a sample whose index k is a multiple of
+      this: with the controller's sample_chunk at 1 trial_sample streams at the control rate
+      (1 kHz), and every 10th sample is plenty to watch without overloading this node or
+      Foxglove; chunks of this many samples or more are all forwarded.
     read_only: true
     validation:
       bounds<>: [1, 1000]

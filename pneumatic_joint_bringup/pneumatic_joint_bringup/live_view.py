@@ -10,9 +10,10 @@ pneumatic_joint.layout.json`` fits a live stack of the root namespace as well as
 
 In Foxglove: Open connection > Foxglove WebSocket > ``ws://127.0.0.1:8765``.
 
-- ``trial_sample`` comes at the control rate (1 kHz): only the samples whose index k is a
-  multiple of ``trial_sample_decimation`` are forwarded. The samples are taken by a thread of
-  their own (``message_loop``), in batches, not one executor callback each.
+- ``trial_sample`` comes in chunks of the controller's ``sample_chunk`` samples, up to one
+  per control step (1 kHz): only the chunks that hold a sample whose index k is a multiple of
+  ``trial_sample_decimation`` are forwarded, whole. They are taken by a thread of their own
+  (``message_loop``), not one executor callback each.
 - The streams (``joint_states``, ``trial_sample``) are subscribed best effort: a viewer that
   falls behind loses samples instead of making the stack's publishers resend them.
 - A message is converted only while a Foxglove client subscribes to its channel.
@@ -101,8 +102,8 @@ class LiveViewNode(ManagedNode):
                                        self._on_sample)
         self.get_logger().info(
             f"Foxglove WebSocket server on ws://{HOST}:{self.server.port} (channels "
-            f"{', '.join(c.topic() for c in self.channels.values())}; the trial samples "
-            f"with k a multiple of {self.decimation})")
+            f"{', '.join(c.topic() for c in self.channels.values())}; the trial sample "
+            f"chunks that hold a k that is a multiple of {self.decimation})")
         self.sample_loop.start()
 
     def deactivate(self) -> None:
@@ -119,8 +120,11 @@ class LiveViewNode(ManagedNode):
             channel.log(LIVE_TOPICS[topic].to_dict(msg))
 
     def _on_sample(self, msg: TrialSample) -> None:
-        """(Loop thread.) Forward one sample in ``decimation``."""
-        if msg.k % self.decimation == 0:
+        """(Loop thread.) Forward a chunk if a sample of it has a k that ``decimation`` divides.
+
+        Of chunks of one sample, one in ``decimation``; of chunks of that many or more, all.
+        """
+        if -msg.k_first % self.decimation < msg.count:
             self.forward("trial_sample", msg)
 
 

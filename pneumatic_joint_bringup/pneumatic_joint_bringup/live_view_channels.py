@@ -1,8 +1,10 @@
 """The live view's channels: the topics of one joint stack as JSON, each with its JSON Schema.
 
 A message becomes a dict with the message's own field names (``/joint_states.position[0]``,
-``/trial_result.e_max[0]``: a per-joint field is an array in the robot's joint order), so that
-a Foxglove layout's message paths fit the live view and a recorded bag alike. Nothing here
+``/trial_result.e_max[0]``: a per-joint field is an array in the robot's joint order; a
+trial_sample chunk's is sample-major, ``/trial_sample.reference[0]`` its first sample of the
+first joint), so that a Foxglove layout's message paths fit the live view and a recorded bag
+alike. Nothing here
 imports ROS: a message is read by its field names, so any
 object with those attributes converts.
 
@@ -81,10 +83,10 @@ JOINT_STATE = MessageFormat("sensor_msgs/msg/JointState", {
     "header": "header", "name": "string[]", "position": "number[]", "velocity": "number[]",
     "effort": "number[]"})
 TRIAL_SAMPLE = MessageFormat("pneumatic_joint_msgs/msg/TrialSample", {
-    "header": "header", "source": "integer", "trial": "integer", "k": "integer",
-    "trajectory_id": "string", "reference": "number[]", "angle": "number[]",
-    "error": "number[]", "feedforward_torque": "number[]", "feedback_torque": "number[]",
-    "mac": "bytes"})
+    "header": "header", "source": "integer", "trial": "integer", "k_first": "integer",
+    "count": "integer", "trajectory_id": "string", "reference": "number[]",
+    "angle": "number[]", "error": "number[]", "feedforward_torque": "number[]",
+    "feedback_torque": "number[]", "mac": "bytes"})
 TRIAL_RESULT = MessageFormat("pneumatic_joint_msgs/msg/TrialResult", {
     "header": "header", "source": "integer", "trial": "integer", "trajectory_id": "string",
     "name": "string[]", "joint_trajectory_id": "string[]", "learning": "boolean",

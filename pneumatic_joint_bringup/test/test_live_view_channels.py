@@ -113,9 +113,10 @@ def test_a_joint_state_keeps_its_header_and_arrays():
 
 def test_every_message_of_the_live_topics_is_plain_json():
     messages = [
-        (TRIAL_SAMPLE, TrialSample(trial=2, k=40, trajectory_id="ab", reference=[0.1],
-                                   angle=[0.09], error=[0.01], feedforward_torque=[0.5],
-                                   feedback_torque=[-0.2])),
+        (TRIAL_SAMPLE, TrialSample(trial=2, k_first=40, count=2, trajectory_id="ab",
+                                   reference=[0.1, 0.2], angle=[0.09, 0.19],
+                                   error=[0.01, 0.01], feedforward_torque=[0.5, 0.5],
+                                   feedback_torque=[-0.2, -0.1])),
         (RUN_EVENT, RunEvent(header=stamp(1, 2), event="started", trajectory_id="ab",
                              repetitions=20, samples=6801, sample_period=0.001, learning=True,
                              message="")),

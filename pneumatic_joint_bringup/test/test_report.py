@@ -52,6 +52,7 @@ N = 100  # samples per trial
 DT = 2e-3  # s, deliberately not the 1 ms default: the time axis must come from the bag
 TRIALS = 20
 ABORTED = 8  # this trial stops after 60 samples
+CHUNK = 7  # samples per trial_sample chunk: a trial of N ends with a shorter one
 T0 = 1_700_000_000_000_000_000
 TYPES = {"trial_sample": "pneumatic_joint_msgs/msg/TrialSample",
          "trial_result": "pneumatic_joint_msgs/msg/TrialResult",
@@ -118,15 +119,18 @@ class BagBuilder:
 
     def trial(self, spec: dict, shuffle: bool = False) -> None:
         ref, e = reference(), error(spec["trial"])
-        ks = list(range(spec.get("recorded", spec["samples"])))
-        if shuffle:  # received out of order, one sample twice: the reader sorts by k
-            ks[3], ks[4] = ks[4], ks[3]
-            ks.insert(10, 9)
-        for k in ks:
+        recorded = spec.get("recorded", spec["samples"])
+        chunks = [range(k, min(k + CHUNK, recorded)) for k in range(0, recorded, CHUNK)]
+        if shuffle:  # received out of order, one chunk twice: the reader sorts by k
+            chunks[3], chunks[4] = chunks[4], chunks[3]
+            chunks.insert(6, chunks[5])
+        for ks in chunks:
             self.put("trial_sample", TrialSample(
-                trial=spec["trial"], k=k, trajectory_id=spec["trajectory_id"],
-                reference=[ref[k]], angle=[ref[k] - e[k]], error=[e[k]],
-                feedforward_torque=[0.01 * spec["trial"]], feedback_torque=[-0.02 * k]))
+                trial=spec["trial"], k_first=ks[0], count=len(ks),
+                trajectory_id=spec["trajectory_id"], reference=[ref[k] for k in ks],
+                angle=[ref[k] - e[k] for k in ks], error=[e[k] for k in ks],
+                feedforward_torque=[0.01 * spec["trial"]] * len(ks),
+                feedback_torque=[-0.02 * k for k in ks]))
         if spec["result"]:
             self.put("trial_result", TrialResult(
                 trial=spec["trial"], trajectory_id=spec["trajectory_id"], name=["joint"],
@@ -291,8 +295,8 @@ def test_a_second_controllers_messages_are_left_out_of_the_run(tmp_path):
             expected_samples=N, complete=True, e_max=[9.0], e_rms=[9.0], table_trial=[0],
             table_source=["none"], start_angle_error=[0.0], start_velocity=[0.0]))
         builder.put("trial_sample", TrialSample(
-            source=7, trial=j, k=0, trajectory_id="traj-a", reference=[0.0], angle=[0.0],
-            error=[9.0], feedforward_torque=[0.0], feedback_torque=[0.0]))
+            source=7, trial=j, k_first=0, count=1, trajectory_id="traj-a", reference=[0.0],
+            angle=[0.0], error=[9.0], feedforward_torque=[0.0], feedback_torque=[0.0]))
         builder.trial(trial_spec(j))
     builder.put("run_event", RunEvent(source=7, event="aborted", trajectory_id="traj-a",
                                       **GAINS))
@@ -302,6 +306,39 @@ def test_a_second_controllers_messages_are_left_out_of_the_run(tmp_path):
     assert [(t.trial, t.e_max, t.series.samples) for t in data.trials] == [
         (s["trial"], s["e_max"], N) for s in expected]
     assert any("5 messages of another controller" in note for note in data.notes), data.notes
+
+
+def test_a_robot_bag_s_chunks_are_read_per_joint(tmp_path):
+    """The chunks of a robot of two joints are sample-major: each joint's series is every
+    second value, from its own index; a chunk whose arrays are not count × joints long ends
+    the report with the reason."""
+    builder = BagBuilder(tmp_path / "pair")
+    e = error(1)
+    for k0 in range(0, N, CHUNK):
+        ks = range(k0, min(k0 + CHUNK, N))
+        builder.put("trial_sample", TrialSample(
+            trial=1, k_first=k0, count=len(ks), trajectory_id="traj-a",
+            reference=[v for k in ks for v in (0.0, 1.0)], angle=[0.0, 1.0] * len(ks),
+            error=[v for k in ks for v in (e[k], -2 * e[k])],
+            feedforward_torque=[0.0] * 2 * len(ks), feedback_torque=[0.0] * 2 * len(ks)))
+    builder.close()
+    with pytest.raises(ReportError, match=r"robot's bag \(2 values of"):
+        load_trials_from_bag(tmp_path / "pair")
+    for joint, scale, value in ((0, 1.0, 0.0), (1, -2.0, 1.0)):
+        (trial,) = load_trials_from_bag(tmp_path / "pair", joint=joint).trials
+        assert trial.series.k.tolist() == list(range(N))
+        np.testing.assert_array_equal(trial.series.error, scale * e)
+        np.testing.assert_array_equal(trial.series.reference, np.full(N, value))
+    with pytest.raises(ReportError, match="no joint 2"):
+        load_trials_from_bag(tmp_path / "pair", joint=2)
+    builder = BagBuilder(tmp_path / "malformed")
+    builder.put("trial_sample", TrialSample(
+        trial=1, k_first=0, count=2, trajectory_id="traj-a", reference=[0.0] * 3,
+        angle=[0.0] * 3, error=[0.0] * 3, feedforward_torque=[0.0] * 3,
+        feedback_torque=[0.0] * 3))
+    builder.close()
+    with pytest.raises(ReportError, match=r"3 values of '\w+' for 2 samples: not count × joints"):
+        load_trials_from_bag(tmp_path / "malformed")
 
 
 def test_sample_period_sources(tmp_path):

@@ -75,6 +75,17 @@ controller:
     read_only: true
     validation:
       bounds<>: [0, 100]
+  sample_chunk:
+    type: int
+    default_value: 50
+    description: >-
+      Trial samples per TrialSample message: the controller publishes a trial's samples in
+      chunks of this many consecutive control steps (and the last, shorter chunk of a trial
+      before its result) instead of a message per step, which costs the loop more than its
+      step. 1: a message per step.
+    read_only: true
+    validation:
+      bounds<>: [1, 1000]
   plant_timeout:
     type: double
     default_value: 2.0

@@ -4,12 +4,13 @@ It controls every joint of a robot (``robot``: a description, or one joint of th
 parameters), each with its own joint controller and tables, on one time base. Subscribes
 ``plant_state`` (PlantState) and ``feedforward_table`` (FeedforwardTable, reliable + transient
 local); publishes ``valve_command`` (ValveCommand: every joint's flows), ``trial_sample``
-(TrialSample, one per control step of a trial), ``trial_result`` (TrialResult: every joint's
-figures), ``run_event`` (RunEvent, transient local), ``/diagnostics`` (the plant's states, the
-run) and, in realtime mode, ``loop_timing`` (LoopTiming). Action ``run_trajectory``
-(``run_action``). Services: ``run_trajectory`` (RunTrajectory: a preset every joint runs for
-its own profile, a trajectory file's text, or a JointTrajectory with the robot's joint names)
-and ``~/stop`` (std_srvs/Trigger; node-scoped,
+(TrialSample: a chunk of ``sample_chunk`` consecutive samples of a trial, and the trial's last
+chunk before its result), ``trial_result`` (TrialResult: every joint's figures),
+``run_event`` (RunEvent, transient local), ``/diagnostics`` (the plant's states, the run) and,
+in realtime mode, ``loop_timing`` (LoopTiming). Action ``run_trajectory`` (``run_action``).
+Services: ``run_trajectory`` (RunTrajectory: a preset every joint runs for its own profile, a
+trajectory file's text, or a JointTrajectory with the robot's joint names) and ``~/stop``
+(std_srvs/Trigger; node-scoped,
 ``controller/stop``, so that it collides with no other software's ``stop``). All names are
 relative: ``-r __ns:=/wrist`` namespaces a whole stack. The streams are signed and verified
 with the stack's key (``member_topics``); a result counts the messages refused in its trial
@@ -55,6 +56,7 @@ from pneumatic_joint_control.joint_controller import GainsError, JointController
 from pneumatic_joint_control.robot_sequencer import RobotSequencer, RobotStepOutput
 from pneumatic_joint_control.robot_trajectory import robot_trajectory_of_request
 from pneumatic_joint_control.run_action import RunAction
+from pneumatic_joint_control.sample_chunk import COLUMNS, SampleChunk
 from pneumatic_joint_control.sequencer import Phase, TrialSequencer
 from pneumatic_joint_control.trajectory import TrajectoryError
 from pneumatic_joint_description.bounded_input import shortened
@@ -121,10 +123,13 @@ class ControllerNode(ManagedNode):
         publisher = self.membership.publisher
         self.command_pub = publisher(self, ValveCommand, "valve_command", STREAM_PUBLISHER_QOS)
         self.sample_pub = publisher(self, TrialSample, "trial_sample", TRIAL_QOS)
-        # One command and one sample message, refilled every cycle: rclpy copies a message
-        # on publish, and building one costs more than the controller's step.
+        # One command message, refilled every cycle: rclpy copies a message on publish, and
+        # building one costs more than the controller's step. The samples go out in chunks
+        # (sample_chunk): a message per step would cost the loop more than the step.
         self._command = ValveCommand(source=self.source)
         self._sample = TrialSample(source=self.source)
+        self._chunk = SampleChunk(len(self.names), p.sample_chunk)
+        self._chunk_stamp = None  # that of the chunk's last sample
         self._zeros = [0.0] * len(self.names)
         self.result_pub = publisher(self, TrialResult, "trial_result", TRIAL_QOS)
         # Transient local: an ILC that joins (or matches) late still sees the run start.
@@ -244,20 +249,15 @@ class ControllerNode(ManagedNode):
         out, self._outputs = self._outputs, None
         if out is None:
             return
+        chunk = self._chunk
         for samples in (*out.caught_up, out.samples):
             if samples is None:
                 continue
-            s0 = samples[0]
-            sample = self._sample
-            sample.trial, sample.k = s0.trial, s0.k
-            sample.trajectory_id = self.sequencer.trajectory.trajectory_id
-            sample.reference = [s.reference for s in samples]
-            sample.angle = [s.angle for s in samples]
-            sample.error = [s.error for s in samples]
-            sample.feedforward_torque = [s.feedforward_torque for s in samples]
-            sample.feedback_torque = [s.feedback_torque for s in samples]
-            sample.header.stamp = self._outputs_stamp
-            self.sample_pub.publish(sample)
+            if not chunk.follows(samples[0]):  # realtime: samples skipped after a stall
+                self._publish_chunk()
+            self._chunk_stamp = self._outputs_stamp
+            if chunk.add(samples):
+                self._publish_chunk()
         if out.results is not None:
             self._publish_result(out.results)
             if self.sequencer.phase is Phase.DONE:
@@ -463,8 +463,8 @@ class ControllerNode(ManagedNode):
             running = self.sequencer.phase.running
             result = self.sequencer.stop(reason)
             self.driver.release()
-        if result is not None:
-            self._publish_result(result)
+            if result is not None:  # under the lock: the cut trial's last chunk goes first
+                self._publish_result(result)
         if running:
             self._publish_event(RunEvent.STOPPED, reason)
         return result
@@ -520,8 +520,26 @@ class ControllerNode(ManagedNode):
         if event != RunEvent.STARTED:
             self.run_action.run_ended(msg)
 
+    def _publish_chunk(self) -> None:
+        """Publish the samples of the chunk, if any, and empty it (driver lock held)."""
+        chunk, msg = self._chunk, self._sample
+        if chunk.count == 0:
+            return
+        msg.trial, msg.k_first, msg.count = chunk.trial, chunk.k_first, chunk.count
+        msg.trajectory_id = self.sequencer.trajectory.trajectory_id
+        for name, column in zip(COLUMNS, chunk.columns(), strict=True):
+            setattr(msg, name, column)
+        msg.header.stamp = self._chunk_stamp
+        self.sample_pub.publish(msg)
+        chunk.clear()
+
     def _publish_result(self, results) -> None:
-        """Publish the trial's result: ``results``, every joint's ``TrialResultData``."""
+        """Publish the trial's result: ``results``, every joint's ``TrialResultData``.
+
+        The trial's last chunk of samples goes out first (driver lock held), so that every
+        sample of the trial is published before its result.
+        """
+        self._publish_chunk()
         r0, traj = results[0], self.sequencer.trajectory
         result = TrialResult(
             source=self.source, trial=r0.trial, trajectory_id=traj.trajectory_id,

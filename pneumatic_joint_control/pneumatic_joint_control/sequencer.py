@@ -80,7 +80,7 @@ class Phase(Enum):
 
 @dataclass(frozen=True, slots=True)
 class TrialSampleData:
-    """One sample of a running trial (message TrialSample).
+    """One sample of a running trial (of a TrialSample message, a chunk of them).
 
     Attributes:
         trial: Trial number within the run, 1-based.

@@ -18,8 +18,9 @@ runs with (``run_loop``). Gains other than the modelled ones rebuild the laws on
 is not learned from (every trial answered with a zero table, the reason logged; the tables
 learned so far are kept).
 
-Per trial j of a run with learning on: the samples are assembled by k (gaps, duplicates and
-out-of-order samples are detected); a complete trial gives the table of trial j+1,
+Per trial j of a run with learning on: the samples (``TrialSample`` chunks) are assembled by k
+(gaps, duplicates and out-of-order samples are detected; a malformed chunk is refused, logged,
+and its trial not learned from); a complete trial gives the table of trial j+1,
 ``u_{j+1} = Q(u_j + L e_j)`` ([NH] eq. 18-19) with u_j the feedforward the controller actually
 applied. An incomplete or aborted trial teaches nothing, nor does a complete one that a
 disturbance hit (its RMS error a multiple of the last learned trial's, ``disturbance_ratio``):
@@ -29,8 +30,8 @@ trajectory id, persisted (atomically) with their learning history, and reloaded 
 new run continues where the last stopped. Only messages with the stack's MAC are learned from
 (``member_topics``); the controller whose runs are followed is the one the plant follows (another
 refuses to run).
-The 1 kHz samples are taken on a thread of their own (``message_loop``), the rest by the
-executor; both under one lock.
+The sample chunks (up to one per control step: ``sample_chunk`` 1) are taken on a thread of
+their own (``message_loop``), the rest by the executor; both under one lock.
 
 A lifecycle node: configure loads the robot, the gains and the tables and refuses a learning
 law that does not converge; activate subscribes to the runs; deactivate stops following them.
@@ -185,8 +186,9 @@ class IlcNode(ManagedNode):
         member = self.membership
         member.subscription(self, RunEvent, "run_event", self._on_run_event,
                             LATCHED_SUBSCRIPTION_QOS, "run event")
-        # 1 kHz: taken on a thread of its own, not by the executor (see message_loop), in
-        # batches: the samples are learned from after the trial, not answered one by one.
+        # Up to 1 kHz (a controller's sample_chunk of 1): taken on a thread of its own, not by
+        # the executor (see message_loop), in batches: the samples are learned from after the
+        # trial, not answered one by one.
         self.sample_loop = MessageLoop(self, TrialSample, "trial_sample", TRIAL_QOS,
                                        self._on_sample,
                                        receive=member.receiver(TrialSample, "trial sample"),
@@ -328,8 +330,16 @@ class IlcNode(ManagedNode):
                     self._finish(pending)  # the next trial began: the result's samples are all in
                 else:
                     self._pending_since = time.monotonic()  # they are still coming in
-            self.assembler.add(msg.trial, msg.k, msg.trajectory_id, msg.reference, msg.angle,
-                               msg.error, msg.feedforward_torque, msg.feedback_torque)
+            # The run's trial length bounds a chunk's samples (the largest one before a run).
+            run = self._started
+            problem = self.assembler.add_chunk(
+                msg.trial, msg.k_first, msg.count, msg.trajectory_id, msg.reference, msg.angle,
+                msg.error, msg.feedforward_torque, msg.feedback_torque,
+                MAX_SAMPLES if run is None else run.samples)
+            if problem is not None:
+                self.get_logger().warning(
+                    f"trial sample chunk of trial {msg.trial} (k from {msg.k_first}) refused: "
+                    f"{problem}; nothing is learned from the trial", throttle_duration_sec=1.0)
             pending = self._pending_result
             if pending is not None and self.assembler.samples >= pending.expected_samples:
                 self._finish(pending)

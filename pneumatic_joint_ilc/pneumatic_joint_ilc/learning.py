@@ -10,6 +10,7 @@ the same trials.
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -42,6 +43,40 @@ class Assembler:
             columns = tuple([nan] * n for _ in columns)
         for joint, values in zip(self.joints, zip(*columns, strict=True), strict=True):
             joint.add(trial, k, trajectory_id, *values)
+
+    def add_chunk(self, trial: int, k_first: int, count: int, trajectory_id: str,
+                  reference: Sequence[float], angle: Sequence[float], error: Sequence[float],
+                  feedforward: Sequence[float], feedback: Sequence[float],
+                  trial_samples: int) -> str | None:
+        """Add samples k_first .. k_first + count - 1 of every joint (a ``TrialSample`` chunk).
+
+        The arrays are sample-major: sample i of joint j at ``[i * joints + j]``. A malformed
+        chunk is not taken and makes its trial incomplete: arrays other than count × joints
+        long, samples beyond the trial's ``trial_samples``, a value that is not finite.
+
+        Returns:
+            Why the chunk was refused (its trial's defect), or None when it was taken.
+        """
+        n = len(self.joints)
+        columns = (reference, angle, error, feedforward, feedback)
+        last = k_first + count - 1
+        if count < 1:
+            problem = f"no samples (count {count})"
+        elif any(len(column) != count * n for column in columns):
+            problem = (f"arrays of {', '.join(str(len(column)) for column in columns)} values "
+                       f"for {count} samples of {n} joint(s): not count × joints = {count * n}")
+        elif last >= trial_samples:
+            problem = f"samples k={k_first}..{last} beyond the trial's {trial_samples}"
+        elif not all(all(map(math.isfinite, column)) for column in columns):
+            problem = f"non-finite value in samples k={k_first}..{last}"
+        else:
+            for j, joint in enumerate(self.joints):
+                joint.add_chunk(trial, k_first, trajectory_id,
+                                *(column[j::n] for column in columns))
+            return None
+        for joint in self.joints:
+            joint.refuse(trial, trajectory_id, f"a chunk refused: {problem}")
+        return problem
 
     def finish(self, result_trial: int, trajectory_id: str, expected_samples: int,
                complete: bool, abort_reason: str = "") -> tuple[TrialRecord, ...]:

@@ -1,10 +1,11 @@
 """The record of one trial rebuilt from its sample stream, and the assembler that builds it.
 
-The controller streams one sample per step of a trial (trial, k, trajectory id, reference,
-angle, error, feedforward and feedback torque) and ends the trial with a result. The ILC node
-(``TrialSample`` and ``TrialResult`` messages), the offline path (the sequencer's
-``TrialSampleData`` and ``TrialResultData``) and the report (the messages of a bag) rebuild
-the trial with the same ``TrialAssembler``; their adapters pass the messages' plain values.
+The controller streams the samples of a trial (trial, k, trajectory id, reference, angle,
+error, feedforward and feedback torque), in chunks of consecutive ones, and ends the trial with
+a result. The ILC node (``TrialSample`` chunks and ``TrialResult`` messages), the offline path
+(the sequencer's ``TrialSampleData`` and ``TrialResultData``, one sample at a time) and the
+report (the messages of a bag) rebuild the trial with the same ``TrialAssembler``; their
+adapters pass the messages' plain values.
 
 Only a trial received completely and in order may feed the learning: a gap, a duplicate or an
 out-of-order sample, a change of trial or trajectory in the middle, an abort, a non-finite
@@ -153,11 +154,7 @@ class TrialAssembler:
         Returns:
             The record of the abandoned trial, or None.
         """
-        abandoned = None
-        if trial != self.trial or trajectory_id != self.trajectory_id:
-            abandoned = self.abandon(f"no result received; samples of trial {trial} of "
-                                     f"trajectory {trajectory_id} followed")
-            self._start(trial, trajectory_id)
+        abandoned = self._enter(trial, trajectory_id)
         values = (reference, angle, error, feedforward_torque, feedback_torque)
         if self._defect is None:
             self._defect = self._defect_of(k, values)
@@ -166,6 +163,38 @@ class TrialAssembler:
         if self._defect is None or self.keep_defective:
             self._rows.append(k)
             self._rows.extend(values)
+        return abandoned
+
+    def add_chunk(self, trial: int, k_first: int, trajectory_id: str, *columns) -> None:
+        """Take consecutive samples k_first, k_first + 1, ... (``add``, one after the other).
+
+        ``columns``: the five columns of ``add``'s values (reference .. feedback torque), one
+        value per sample each.
+        """
+        for i, values in enumerate(zip(*columns, strict=True)):
+            self.add(trial, k_first + i, trajectory_id, *values)
+
+    def refuse(self, trial: int, trajectory_id: str, reason: str) -> None:
+        """Mark trial ``trial`` defective with ``reason``: samples of it that cannot be taken.
+
+        Like a sample of it, this starts the trial if it is another than the current one; a
+        defect found before stays the trial's reason.
+        """
+        self._enter(trial, trajectory_id)
+        if self._defect is None:
+            self._defect = reason
+
+    def _enter(self, trial: int, trajectory_id: str) -> TrialRecord | None:
+        """Make ``trial`` of ``trajectory_id`` the current trial; the abandoned one's record.
+
+        A trial other than the current one starts anew; the current one, never finished, is
+        abandoned, incomplete.
+        """
+        if trial == self.trial and trajectory_id == self.trajectory_id:
+            return None
+        abandoned = self.abandon(f"no result received; samples of trial {trial} of "
+                                 f"trajectory {trajectory_id} followed")
+        self._start(trial, trajectory_id)
         return abandoned
 
     def _defect_of(self, k: int, values: tuple[float, ...]) -> str | None:

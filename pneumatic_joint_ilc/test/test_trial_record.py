@@ -170,3 +170,32 @@ def test_record_figures_and_time_come_from_its_samples():
     np.testing.assert_array_equal(record.time(2e-3), np.arange(N) * 2e-3)
     empty = _finish(TrialAssembler())
     assert empty.samples == 0 and math.isnan(empty.e_max) and math.isnan(empty.e_rms)
+
+
+def test_a_chunk_is_its_samples_one_after_the_other():
+    by_chunk, by_sample = TrialAssembler(), TrialAssembler()
+    columns = list(zip(*(_sample(k)[3:] for k in range(N)), strict=True))
+    by_chunk.add_chunk(1, 0, ID, *(c[:20] for c in columns))
+    by_chunk.add_chunk(1, 20, ID, *(c[20:] for c in columns))
+    _feed(by_sample, range(N))
+    a, b = _finish(by_chunk), _finish(by_sample)
+    assert a.complete and b.complete
+    for column in ("k", "reference", "angle", "error", "feedforward_torque"):
+        np.testing.assert_array_equal(getattr(a, column), getattr(b, column))
+
+
+def test_a_refused_chunk_is_the_defect_of_its_trial():
+    assembler = TrialAssembler()
+    _feed(assembler, range(10))
+    assembler.refuse(1, ID, "a chunk refused: why")
+    _feed(assembler, range(10, N))
+    assert _finish(assembler).incomplete_reason == "a chunk refused: why"
+    # A trial's first defect stays its reason.
+    _feed(assembler, [0, 2])
+    assembler.refuse(1, ID, "a chunk refused: why")
+    assert _finish(assembler).incomplete_reason == "samples k=1..1 missing"
+    # A refusal of another trial abandons the current one and starts that trial.
+    _feed(assembler, range(5))
+    assembler.refuse(2, ID, "a chunk refused: why")
+    assert assembler.trial == 2
+    assert _finish(assembler, trial=2).incomplete_reason == "a chunk refused: why"

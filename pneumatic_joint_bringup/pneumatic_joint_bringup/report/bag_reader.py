@@ -27,7 +27,7 @@ RUN_EVENT = f"{MSG_PACKAGE}/msg/RunEvent"
 FEEDFORWARD_TABLE = f"{MSG_PACKAGE}/msg/FeedforwardTable"
 TOPICS = {"trial_sample": TRIAL_SAMPLE, "trial_result": TRIAL_RESULT, "run_event": RUN_EVENT,
           "feedforward_table": FEEDFORWARD_TABLE}
-#: The fields of the messages that hold one value per joint.
+#: The fields of the messages that hold one value per joint (a TrialSample's: per sample).
 PER_JOINT_FIELDS = frozenset((
     "reference", "angle", "error", "feedforward_torque", "feedback_torque", "e_max", "e_rms",
     "table_trial", "table_source", "start_angle_error", "start_velocity", "convergence_bound",
@@ -65,19 +65,26 @@ def _typestore():
 def _joint_view(msg, joint: int | None):
     """A message as the message of its joint ``joint``: its per-joint fields indexed.
 
+    A TrialSample chunk's per-joint fields become the joint's values of its ``count`` samples
+    (they are sample-major: sample i of joint j at ``[i * joints + j]``).
     ``joint`` None: the one joint of a robot of one (a message of more is refused).
     """
     fields = {name: getattr(msg, name) for name in msg.__dataclass_fields__}
+    samples = int(fields.get("count", 1))  # a TrialSample's samples; other messages' one
     for name in PER_JOINT_FIELDS & fields.keys():
         values = fields[name]
-        if joint is None and len(values) > 1:
-            raise ReportError(f"it is a robot's bag ({len(values)} values of '{name}'): "
+        if samples < 1 or len(values) % samples:
+            raise ReportError(f"a trial_sample has {len(values)} values of '{name}' for "
+                              f"{samples} samples: not count × joints")
+        joints = len(values) // samples
+        if joint is None and joints > 1:
+            raise ReportError(f"it is a robot's bag ({joints} values of '{name}'): "
                               "choose a joint (--joint)")
         index = 0 if joint is None else joint
-        if index >= len(values):
-            raise ReportError(f"a message has {len(values)} values of '{name}', no joint "
+        if index >= joints:
+            raise ReportError(f"a message has {joints} values of '{name}', no joint "
                               f"{index}")
-        fields[name] = values[index]
+        fields[name] = values[index::joints] if "count" in fields else values[index]
     return SimpleNamespace(**fields)
 
 

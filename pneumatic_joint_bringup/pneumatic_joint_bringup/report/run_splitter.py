@@ -49,11 +49,11 @@ class RunSplitter:
     A new run starts with a run_event "started", a message of another trajectory, a trial number
     more than one below the highest seen (one is allowed: a result may be received just after the
     next trial's first sample), a second result for a trial, or a sample of a finished trial
-    that starts over (k below the last k seen for it). Without run_event, a run that repeats
-    the previous one's trajectory from trial 1 after its trial 1 or 2 is told apart by the
-    latter two rules. A run that the bag saw start holds the messages of the controller that
-    started it only (its ``source``): another controller's samples, results and events, of a
-    second controller on the stack's topics, are counted and left out.
+    that starts over (a chunk's first k below the last k seen for it). Without run_event, a
+    run that repeats the previous one's trajectory from trial 1 after its trial 1 or 2 is told
+    apart by the latter two rules. A run that the bag saw start holds the messages of the
+    controller that started it only (its ``source``): another controller's samples, results and
+    events, of a second controller on the stack's topics, are counted and left out.
     """
 
     def __init__(self) -> None:
@@ -106,9 +106,10 @@ class RunSplitter:
             run.law = msg.law
 
     def sample(self, msg) -> None:
+        """A TrialSample chunk, its per-joint arrays one joint's values (``_joint_view``)."""
         if self._other(msg):
             return
-        trial, k = int(msg.trial), int(msg.k)
+        trial, k = int(msg.trial), int(msg.k_first)
         run = self.current
         if trial in run.results and k < run.last_k.get(trial, -1):
             self._new_run()  # a finished trial starts over: a new run of the same trajectory
@@ -116,9 +117,9 @@ class RunSplitter:
         if trial not in run.assemblers:
             # A bag may lack samples or hold them twice or out of order: show all it holds.
             run.assemblers[trial] = TrialAssembler(keep_defective=True)
-        run.assemblers[trial].add(trial, k, msg.trajectory_id, msg.reference, msg.angle,
-                                  msg.error, msg.feedforward_torque, msg.feedback_torque)
-        run.last_k[trial] = k
+        run.assemblers[trial].add_chunk(trial, k, msg.trajectory_id, msg.reference, msg.angle,
+                                        msg.error, msg.feedforward_torque, msg.feedback_torque)
+        run.last_k[trial] = k + int(msg.count) - 1
 
     def result(self, msg) -> None:
         if self._other(msg):

@@ -149,12 +149,12 @@ def test_bad_tables_and_parameters_are_refused_and_the_controller_keeps_running(
 # by more than the ILC's RESULT_GRACE, which was counted from the result, so the ILC gave
 # up on a complete trial ("N of M samples received") and trial 3 ran on "previous". The
 # grace now counts from the trial's latest sample.
-# 10 % and (in make soak) 1 % of the samples lost.
+# One in 10 and (in make soak) one in 100 of trial 1's sample chunks lost, from its second on.
 @pytest.mark.parametrize("drop_every", [pytest.param(100, marks=pytest.mark.soak), 10])
 def test_lost_trial_samples_are_detected_and_do_not_corrupt_learning(ros_context, tmp_path,
                                                                      drop_every):
-    """A fault injector between controller and ILC drops samples of trial 1 only: trial 1
-    teaches nothing, trial 2 (complete) learns again, its table drives trial 3."""
+    """A fault injector between controller and ILC drops sample chunks of trial 1 only: trial
+    1 teaches nothing, trial 2 (complete) learns again, its table drives trial 3."""
     tables = tmp_path / "tables"
     stack = JointStack(ExperimentConfig(mode="lockstep", law="feedback"), tmp_path / "logs",
                        table_dir=tables, ilc=False)
@@ -166,12 +166,14 @@ def test_lost_trial_samples_are_detected_and_do_not_corrupt_learning(ros_context
     client = StackClient(ros_context, key_file=stack.key_file)
     # The injector is a member: what it passes on carries the stack's MAC.
     relay = client.membership.publisher(client.node, TrialSample, "trial_sample_lossy", 10000)
-    dropped = [0]
+    passed, dropped = [0], [0]  # trial 1's chunks
 
     def inject(msg: TrialSample) -> None:
-        if msg.trial == 1 and msg.k % drop_every == drop_every // 2:
-            dropped[0] += 1
-            return
+        if msg.trial == 1:
+            passed[0] += 1
+            if passed[0] % drop_every == 2 % drop_every:
+                dropped[0] += 1
+                return
         relay.publish(msg)
 
     client.node.create_subscription(TrialSample, "trial_sample", inject, 10000)

@@ -153,10 +153,16 @@ class HostileProbe:
                             mass_flow_1=self._floats(), mass_flow_2=self._floats())
 
     def _trial_sample(self) -> TrialSample:
+        """A chunk: its count of samples of every joint half the time, else another size."""
+        count = self.rng.choice([0, 1, 50, self.samples, 2**32 - 1])
+        n = len(self.names) * min(count, 50)
+        if self.rng.random() < 0.5:
+            n = self.rng.choice([0, n - 1, n + 1, 7])
         return TrialSample(source=self._source(), trial=self.rng.randrange(1, 25),
-                           k=self._count(), trajectory_id=self._id(), reference=self._floats(),
-                           angle=self._floats(), error=self._floats(),
-                           feedforward_torque=self._floats(), feedback_torque=self._floats())
+                           k_first=self._count(), count=count, trajectory_id=self._id(),
+                           **{name: [self._float() for _ in range(max(n, 0))]
+                              for name in ("reference", "angle", "error", "feedforward_torque",
+                                           "feedback_torque")})
 
     def _trial_result(self) -> TrialResult:
         n = self._size()

@@ -102,7 +102,7 @@ def test_a_managed_controller_follows_its_lifecycle(managed_controller):
     client.spin_until(lambda: len(commands) > 10, 30, "the controller answering")
     accepted = client.start_run(RUN)
     assert accepted.accepted, accepted.message
-    client.spin_until(lambda: any(s.trial == 2 and s.k >= 200 for s in samples), 120,
+    client.spin_until(lambda: any(s.trial == 2 and s.k_first >= 200 for s in samples), 120,
                       "trial 2 under way")
 
     assert controller.change(Transition.TRANSITION_DEACTIVATE)
@@ -156,7 +156,7 @@ def test_a_goal_of_a_deactivated_controller_ends_with_its_cut_trial(managed_cont
     sent = action.send_goal_async(goal)
     client.spin_until(sent.done, 30, "the goal's acceptance")
     assert sent.result().accepted
-    client.spin_until(lambda: any(s.trial == 2 and s.k >= 200 for s in samples), 120,
+    client.spin_until(lambda: any(s.trial == 2 and s.k_first >= 200 for s in samples), 120,
                       "trial 2 under way")
     assert controller.change(Transition.TRANSITION_DEACTIVATE)
     done = sent.result().get_result_async()

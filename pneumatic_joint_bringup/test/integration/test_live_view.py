@@ -41,6 +41,8 @@ pytestmark = pytest.mark.integration
 NAMESPACE = "/live"
 SUBPROTOCOL = "foxglove.sdk.v1"
 DECIMATION = 10
+PER_TRIAL = 5 * DECIMATION  # samples of a trial the probe sends
+CHUNK = 4  # samples per chunk: some chunks hold a k that DECIMATION divides, some none
 MESSAGE_DATA = 0x01  # opcode of a server's binary message data
 ADDRESS = re.compile(r"Foxglove WebSocket server on ws://127\.0\.0\.1:(\d+)")
 
@@ -238,28 +240,34 @@ def test_published_messages_arrive_with_their_content(bridge, probe):
                              "torque": [0.0, 0.5 * i, -0.25], "mac": [0] * 16}
 
 
-def sample(trial: int, k: int) -> TrialSample:
-    """A trial sample (of one joint) whose values are a function of (trial, k)."""
-    reference = 0.001 * k
-    return TrialSample(trial=trial, k=k, trajectory_id="0123456789abcdef",
-                       reference=[reference], angle=[reference - 1e-4 * trial],
-                       error=[1e-4 * trial], feedforward_torque=[0.01 * k],
-                       feedback_torque=[-0.5 * trial])
+def chunk(trial: int, k_first: int) -> TrialSample:
+    """The chunk of a trial (of one joint) from ``k_first`` on; its values are a function of
+    (trial, k)."""
+    ks = range(k_first, min(k_first + CHUNK, PER_TRIAL))
+    return TrialSample(trial=trial, k_first=k_first, count=len(ks),
+                       trajectory_id="0123456789abcdef",
+                       reference=[0.001 * k for k in ks],
+                       angle=[0.001 * k - 1e-4 * trial for k in ks],
+                       error=[1e-4 * trial] * len(ks), feedforward_torque=[0.01 * k for k in ks],
+                       feedback_torque=[-0.5 * trial] * len(ks))
 
 
-def test_trial_samples_are_decimated_by_their_index(bridge, probe):
+#: The chunks of a trial that hold a sample whose k DECIMATION divides: the ones forwarded.
+FORWARDED = [k0 for k0 in range(0, PER_TRIAL, CHUNK)
+             if any(k % DECIMATION == 0 for k in range(k0, min(k0 + CHUNK, PER_TRIAL)))]
+
+
+def test_trial_sample_chunks_are_decimated_by_their_indices(bridge, probe):
     samples = probe.node.create_publisher(TrialSample, f"{NAMESPACE}/trial_sample", TRIAL_QOS)
     with foxglove_client(server_port(bridge)) as client:
         sub_id = client.subscribe([f"{NAMESPACE}/trial_sample"])[f"{NAMESPACE}/trial_sample"]
         probe.spin_until(lambda: samples.get_subscription_count() > 0, 30,
                          "the bridge's trial_sample subscription")
-        per_trial = 5 * DECIMATION
-
         published: list[int] = []
 
-        def trial(j: int) -> None:  # one trial of per_trial samples, as the controller sends
-            for k in range(per_trial):
-                samples.publish(sample(j, k))
+        def trial(j: int) -> None:  # one trial in chunks, as the controller sends it
+            for k0 in range(0, PER_TRIAL, CHUNK):
+                samples.publish(chunk(j, k0))
             published.append(j)
 
         received = publish_until_received(client, sub_id, trial)
@@ -267,16 +275,16 @@ def test_trial_samples_are_decimated_by_their_index(bridge, probe):
         later = [published[-1] + 1, published[-1] + 2]
         for j in later:
             trial(j)
-        ends = per_trial - DECIMATION  # the last forwarded sample of a trial
         deadline = time.monotonic() + 10
-        while not set(later) <= {r["trial"] for r in received if r["k"] == ends} \
+        while not set(later) <= {r["trial"] for r in received if r["k_first"] == FORWARDED[-1]} \
                 and time.monotonic() < deadline:
             client.pump(0.1)
-    keys = [(r["trial"], r["k"]) for r in received]
-    assert len(keys) == len(set(keys)), "each sample is forwarded once"
+    keys = [(r["trial"], r["k_first"]) for r in received]
+    assert len(keys) == len(set(keys)), "each chunk is forwarded once"
+    assert 0 < len(FORWARDED) < PER_TRIAL // CHUNK  # some chunks are left out
     for r in received:
-        assert r["k"] % DECIMATION == 0, keys
-        expected = sample(r["trial"], r["k"])
+        assert r["k_first"] in FORWARDED, keys
+        expected = chunk(r["trial"], r["k_first"])
         kinds = LIVE_TOPICS["trial_sample"].fields
         fields = [f for f in kinds if f not in ("header", "mac")]
         assert {f: r[f] for f in fields} == {
@@ -284,7 +292,7 @@ def test_trial_samples_are_decimated_by_their_index(bridge, probe):
             for f in fields}
         assert r["header"] == {"stamp": {"sec": 0, "nanosec": 0}, "frame_id": ""}
     for j in later:
-        assert sorted(k for t, k in keys if t == j) == list(range(0, per_trial, DECIMATION))
+        assert sorted(k for t, k in keys if t == j) == FORWARDED
 
 
 @pytest.mark.parametrize("sig", [signal.SIGTERM, signal.SIGHUP])

@@ -72,6 +72,7 @@ pytestmark = pytest.mark.integration
 
 STEPS = 300
 SAMPLES = 250
+CHUNK = 5  # samples per TrialSample chunk the probe sends (SAMPLES in 50 chunks)
 JOINT = "joint"  # the plant's default joint_name: the one joint of a plant without a robot
 RELIABLE = QoSProfile(depth=1000, reliability=ReliabilityPolicy.RELIABLE)
 LATCHED = QoSProfile(depth=1, reliability=ReliabilityPolicy.RELIABLE,
@@ -84,8 +85,8 @@ FIELDS = {  # per topic: the fields compared between what was sent/received and 
     "/joint_states": (*STAMP, "name", "position", "velocity", "effort"),
     "/clock": ("clock.sec", "clock.nanosec"),
     "/valve_command": (*STAMP, "step", "mass_flow_1", "mass_flow_2"),
-    "/trial_sample": ("trial", "k", "trajectory_id", "reference", "angle", "error",
-                      "feedforward_torque", "feedback_torque"),
+    "/trial_sample": ("trial", "k_first", "count", "trajectory_id", "reference", "angle",
+                      "error", "feedforward_torque", "feedback_torque"),
     "/trial_result": ("trial", "trajectory_id", "name", "joint_trajectory_id", "samples",
                       "expected_samples", "complete", "abort_reason", "e_max", "e_rms",
                       "table_trial", "table_source", "start_angle_error", "start_velocity"),
@@ -179,10 +180,14 @@ def table(trial: int) -> FeedforwardTable:
         torque=[math.sin(0.01 * k * trial) * 0.1 for k in range(500)])
 
 
-def sample(k: int) -> TrialSample:
-    return TrialSample(trial=2, k=k, trajectory_id="traj-7f3a", reference=[math.sin(1e-3 * k)],
-                       angle=[math.sin(1e-3 * k) - 1e-5 * k], error=[1e-5 * k],
-                       feedforward_torque=[-0.01 * k], feedback_torque=[math.pi * k])
+def sample(i: int) -> TrialSample:
+    """Chunk ``i`` of trial 2: the one joint's samples k = CHUNK·i .. CHUNK·i + CHUNK - 1."""
+    ks = range(CHUNK * i, CHUNK * (i + 1))
+    return TrialSample(trial=2, k_first=ks[0], count=CHUNK, trajectory_id="traj-7f3a",
+                       reference=[math.sin(1e-3 * k) for k in ks],
+                       angle=[math.sin(1e-3 * k) - 1e-5 * k for k in ks],
+                       error=[1e-5 * k for k in ks], feedforward_torque=[-0.01 * k for k in ks],
+                       feedback_torque=[math.pi * k for k in ks])
 
 
 def result(trial: int) -> TrialResult:
@@ -302,7 +307,7 @@ def test_recorded_lockstep_run_reads_back_with_rosbags_and_mcap(launch, probe, m
                                  for t, pub in late.items()),
                      30.0, "the recorder to pick up the late topics")
     sent = {"/valve_command": controller.sent}
-    sent["/trial_sample"] = [sample(k) for k in range(SAMPLES)]
+    sent["/trial_sample"] = [sample(i) for i in range(SAMPLES // CHUNK)]
     sent["/trial_result"] = [result(1), result(2)]
     sent["/loop_timing"] = [timing(i) for i in range(3)]
     tables += [table(2), table(3)]
@@ -438,8 +443,8 @@ def test_recorder_follows_its_namespace(launch, probe, member, tmp_path):
     assert [(t["topic_metadata"]["name"], t["message_count"])
             for t in meta["topics_with_message_count"]] == [("/wrist/trial_sample", 5)]
     with AnyReader([bag], default_typestore=our_typestore()) as reader:
-        ks = [reader.deserialize(raw, c.msgtype).k for c, _, raw in reader.messages()]
-    assert ks == list(range(5))
+        ks = [reader.deserialize(raw, c.msgtype).k_first for c, _, raw in reader.messages()]
+    assert ks == [CHUNK * i for i in range(5)]
 
 
 @pytest.fixture

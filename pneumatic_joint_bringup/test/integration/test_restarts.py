@@ -136,9 +136,10 @@ class History:
 
 
 class Progress:
-    """The (trial, k) of the latest TrialSample of a trajectory; subscribed only while needed
-    (1 kHz). A queue of one: a starved test sees the newest sample, not a backlog of old ones
-    (with a deep queue it once saw k = 160 while the controller was past k = 600)."""
+    """The (trial, k) of the latest trial sample of a trajectory (the last of the latest
+    TrialSample chunk); subscribed only while needed. A queue of one: a starved test sees the
+    newest chunk, not a backlog of old ones (with a deep queue it once saw k = 160 while the
+    controller was past k = 600)."""
 
     def __init__(self, client: StackClient, tid: str) -> None:
         self.client, self.tid = client, tid
@@ -147,7 +148,7 @@ class Progress:
 
     def _on(self, msg: TrialSample) -> None:
         if msg.trajectory_id == self.tid:
-            self.trial, self.k = msg.trial, msg.k
+            self.trial, self.k = msg.trial, msg.k_first + msg.count - 1
 
     def reached(self, trial: int, k: int) -> bool:
         return (self.trial, self.k) >= (trial, k)
@@ -758,16 +759,20 @@ RECORDED = ("/plant_state", "/valve_command", "/joint_states", "/clock", "/trial
             "/trial_result", "/feedforward_table", "/run_event")
 
 
+def sample_ks(messages: dict[str, list], trial: int) -> list[int]:
+    """The sample indices k of ``trial`` in the TrialSample chunks of ``messages``, in order."""
+    return [k for _, m in messages["/trial_sample"] if m.trial == trial
+            for k in range(m.k_first, m.k_first + m.count)]
+
+
 def assert_gap_free(messages: dict[str, list]) -> None:
     """Plant steps and commands go up by one (a held lockstep state is sent again: +0); the
     samples of each trial are k = 0, 1, 2 ... from its first on."""
     for topic in ("/plant_state", "/valve_command"):
         steps = np.array([m.step for _, m in messages[topic]])
         assert steps.size and set(np.diff(steps)) <= {0, 1}, topic
-    by_trial: dict[int, list[int]] = {}
-    for _, m in messages["/trial_sample"]:
-        by_trial.setdefault(m.trial, []).append(m.k)
-    for trial, ks in by_trial.items():
+    for trial in {m.trial for _, m in messages["/trial_sample"]}:
+        ks = sample_ks(messages, trial)
         assert ks == list(range(len(ks))), trial
 
 
@@ -892,7 +897,7 @@ def test_recorders_stopped_and_killed_mid_run(own_domain_context, tmp_path):
               for t in meta["topics_with_message_count"]}
     times = [t for rows in messages.values() for t, _ in rows]
     print(f"\nSIGINT at trial 2, k = {k_at_signal}: {count} messages, last trial_sample k = "
-          f"{messages['/trial_sample'][-1][1].k}, last message "
+          f"{sample_ks(messages, messages['/trial_sample'][-1][1].trial)[-1]}, last message "
           f"{(max(times) - signalled) / 1e6:.1f} ms after the signal, closed "
           f"{(closed - signalled) / 1e6:.0f} ms after it")
     # Counts agree: the recorder's own, metadata.yaml, the MCAP summary, both readers.
@@ -913,8 +918,7 @@ def test_recorders_stopped_and_killed_mid_run(own_domain_context, tmp_path):
     # depends on how far the niced recorder had got, which the load decides).
     # (A starved recorder may not have got through trial 1 by its cut: then the bag ends
     # earlier, still gap-free from k = 0, and holds no trial result yet.)
-    ks1 = [m.k for _, m in messages["/trial_sample"] if m.trial == 1]
-    ks = [m.k for _, m in messages["/trial_sample"] if m.trial == 2]
+    ks1, ks = sample_ks(messages, 1), sample_ks(messages, 2)
     assert ks1 == list(range(len(ks1))) and ks == list(range(len(ks)))
     assert not ks or len(ks1) == n  # trial 2 in the bag: trial 1 whole
     results = [(m.trial, list(m.e_max), m.complete)

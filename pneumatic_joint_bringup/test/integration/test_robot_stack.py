@@ -122,7 +122,7 @@ def test_a_robot_plant_gone_in_realtime_trips_the_watchdog_and_nothing_is_learne
         request = run_request(ExperimentConfig(robot="cobot6", trajectory=WAVE, trials=3))
         response = client.start_run(request, check=stack.check_running)
         assert response.accepted, response.message
-        client.spin_until(lambda: any(s.k > 300 for s in samples), 30, "trial 1 under way",
+        client.spin_until(lambda: any(s.k_first > 300 for s in samples), 30, "trial 1 under way",
                           stack.check_running)
         assert samples[-1].trial == 1, "the plant must be killed in trial 1"
         plant = next(p for p in stack.processes if p.name == "plant")

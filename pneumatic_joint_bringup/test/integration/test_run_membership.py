@@ -46,6 +46,8 @@ pytestmark = pytest.mark.integration
 #: A short rest-move (hold, to 0.4 rad, hold, back, hold): trials of about 1.7 s.
 REST_MOVE = [0.4, 0.3, 0.0, 0.4, 0.4]
 TRIALS = 2
+#: Samples per forged TrialSample chunk, as the controller's default sample_chunk.
+FORGED_CHUNK = 50
 
 
 def learning_request(trials: int = TRIALS) -> RunTrajectory.Request:
@@ -191,11 +193,13 @@ class Forger:
             learning=True))
         error, n = 0.1, len(names)  # rad: a table of a newton metre after a few trials
         for trial in range(1, count + 1):
-            for k in range(samples):
+            for k in range(0, samples, FORGED_CHUNK):
+                size = n * min(FORGED_CHUNK, samples - k)
                 self.publish(self.sample, TrialSample(
-                    source=source, trial=trial, k=k, trajectory_id=trajectory_id,
-                    reference=[0.0] * n, angle=[-error] * n, error=[error] * n,
-                    feedforward_torque=[0.0] * n, feedback_torque=[0.0] * n))
+                    source=source, trial=trial, k_first=k, count=size // n,
+                    trajectory_id=trajectory_id, reference=[0.0] * size,
+                    angle=[-error] * size, error=[error] * size,
+                    feedforward_torque=[0.0] * size, feedback_torque=[0.0] * size))
             self.publish(self.result, TrialResult(
                 source=source, trial=trial, trajectory_id=trajectory_id, name=names,
                 joint_trajectory_id=joint_ids, learning=True, samples=samples,
@@ -264,7 +268,7 @@ def test_a_forger_copying_the_sources_drives_nothing_and_teaches_nothing(stack, 
                 source=controller[0], step=msg.step, mass_flow_1=[0.01] * len(msg.angle),
                 mass_flow_2=[-0.01] * len(msg.angle)))
 
-    def on_sample(msg: TrialSample) -> None:  # the controller's sample with another error
+    def on_sample(msg: TrialSample) -> None:  # the controller's samples with another error
         msg.error = [e + 0.05 for e in msg.error]
         forger.publish(forger.sample, msg)
 
@@ -347,7 +351,8 @@ def test_a_plant_reset_mid_trial_aborts_the_run_and_teaches_nothing(stack, clean
     progress: list[int] = []
     not_learned = stack.output("ilc").count("trial 1 not learned from")
     sub = node.create_subscription(TrialSample, "trial_sample",
-                                   lambda msg: progress.append(msg.k), 1000)
+                                   lambda msg: progress.append(msg.k_first + msg.count - 1),
+                                   1000)
     first_event, first_result = len(stack.client.events), len(stack.client.results)
     response = stack.client.start_run(learning_request(), check=stack.stack.check_running)
     assert response.accepted, response.message
