@@ -5,7 +5,7 @@ a message per step costs the loop more than its step (the message, its MAC, the 
 write). A chunk holds up to ``size`` consecutive samples of one trial in five preallocated
 columns (reference, angle, error, feedforward and feedback torque), sample-major as the
 message has them: sample i of joint j at ``[i * joints + j]``. Adding a step's samples writes
-into the columns in place: nothing is allocated per step.
+into the columns in place: nothing is allocated per step, only per chunk (its message's copy).
 """
 
 from __future__ import annotations
@@ -58,13 +58,7 @@ class SampleChunk:
         return self.count == self.size
 
     def columns(self) -> tuple[array, ...]:
-        """The five columns of the samples in the chunk (``COLUMNS`` order).
-
-        A full chunk's are the buffers themselves (valid until the next ``add``); a partial
-        one's are copies of what is filled.
-        """
-        if self.count == self.size:
-            return self._columns
+        """Copies of the five columns of the samples in the chunk (``COLUMNS`` order)."""
         filled = self.count * self.joints
         return tuple(column[:filled] for column in self._columns)
 

@@ -22,20 +22,18 @@ def test_a_chunk_holds_consecutive_samples_sample_major():
         assert column.tolist() == [k + j / 10 + c for k in (4, 5, 6) for j in (0, 1)]
 
 
-def test_a_full_chunk_is_its_buffers_and_a_partial_one_a_copy():
+def test_a_chunk_s_columns_are_copies_of_what_it_holds_and_its_buffers_are_reused():
     chunk = SampleChunk(joints=1, size=4)
+    buffers = chunk._columns
     for k in range(4):
         chunk.add(step(k, joints=1))
-    buffers = chunk.columns()
-    assert all(a is b for a, b in zip(buffers, chunk.columns(), strict=True))
     chunk.clear()
     chunk.add(step(4, joints=1))
     partial = chunk.columns()
     assert [column.tolist() for column in partial] == [[4.0 + c] for c in range(5)]
     chunk.add(step(5, joints=1))  # the copy stays what the chunk held when it was taken
     assert partial[0].tolist() == [4.0]
-    # The buffers are reused: nothing is allocated per sample.
-    assert all(a is b for a, b in zip(buffers, chunk._columns, strict=True))
+    assert all(a is b for a, b in zip(buffers, chunk._columns, strict=True))  # in place
 
 
 def test_only_the_next_sample_of_the_trial_follows():

@@ -269,6 +269,70 @@ def test_forged_runs_and_results_do_not_crash_or_teach_the_ilc(launch, probe, tm
     assert probe.call(forget, ForgetTable.Request(trajectory_id=tid)).success
 
 
+def test_malformed_sample_chunks_are_refused_and_their_trials_teach_nothing(launch, probe,
+                                                                           tmp_path):
+    """A member's chunks of a run's trials that the ILC cannot take: arrays of another length
+    than count × joints, samples beyond the trial, a non-finite value. Each is refused with a
+    warning that names it; its trial, whole and complete otherwise, teaches nothing (the next
+    trial gets the zero table again). The trial after them, of well-formed chunks only, is
+    learned from."""
+    from pneumatic_joint_control.gain_values import gain_values
+    from pneumatic_joint_control.joint_controller import ControllerGains
+    from pneumatic_joint_msgs.msg import TrialResult
+    from pneumatic_joint_runtime.topic_qos import TRIAL_QOS
+
+    tables = tmp_path / "tables"
+    ilc = launch("pneumatic_joint_ilc", "ilc", params={"table_dir": str(tables)})
+    events = probe.member_publisher(RunEvent, "run_event", LATCHED_QOS)
+    samples = probe.member_publisher(TrialSample, "trial_sample", TRIAL_QOS)
+    results = probe.member_publisher(TrialResult, "trial_result", TRIAL_QOS)
+    seen: list[FeedforwardTable] = []
+    probe.node.create_subscription(FeedforwardTable, "feedforward_table", seen.append,
+                                   LATCHED_QOS)
+    probe.spin_until(lambda: all(p.get_subscription_count() > 0
+                                 for p in (events, samples, results)), 30,
+                     "the ILC's subscriptions")
+    tid, n, size, error = "0123456789abcdef", 100, 10, 0.01
+
+    def chunk(trial: int, k_first: int, values: int = size, value: float = error):
+        return TrialSample(trial=trial, k_first=k_first, count=size, trajectory_id=tid,
+                           reference=[0.0] * values, angle=[-value] * values,
+                           error=[value] * values, feedforward_torque=[0.0] * values,
+                           feedback_torque=[0.05] * values)  # what the law learns from
+
+    malformed = {1: (chunk(1, 20, values=size - 1), "arrays of 9, 9, 9, 9, 9 values for 10 "
+                     "samples of 1 joint(s): not count × joints = 10"),
+                 2: (chunk(2, 95), "samples k=95..104 beyond the trial's 100"),
+                 3: (chunk(3, 50, value=float("nan")), "non-finite value in samples k=50..59")}
+    gains = {name: [value] for name, value in gain_values(ControllerGains()).items()}
+    events.publish(RunEvent(event="started", trajectory_id=tid, repetitions=4, samples=n,
+                            tracked_samples=n, sample_period=1e-3, learning=True, **gains))
+    for trial in range(1, 5):
+        probe.spin_until(lambda j=trial: any(t.trial == j for t in seen), 30,
+                         f"the table of trial {trial}")
+        for k in range(0, n, size):
+            if trial in malformed and k == 50:
+                samples.publish(malformed[trial][0])
+            samples.publish(chunk(trial, k))
+        results.publish(TrialResult(
+            trial=trial, trajectory_id=tid, name=[JOINT], joint_trajectory_id=[tid],
+            learning=True, samples=n, expected_samples=n, complete=True, e_max=[error],
+            e_rms=[error], table_trial=[trial], table_source=["matched"],
+            start_angle_error=[0.0], start_velocity=[0.0]))
+    probe.spin_until(lambda: any(t.trial == 5 for t in seen), 30, "the table of trial 5")
+    assert ilc.running(), ilc.output()[-3000:]
+    output = ilc.output()
+    for trial, (msg, reason) in malformed.items():
+        assert (f"trial sample chunk of trial {trial} (k from {msg.k_first}) refused: {reason}; "
+                "nothing is learned from the trial") in output, (reason, output[-3000:])
+        assert f"trial {trial} not learned from: a chunk refused: {reason}" in output
+    torque = {t.trial: list(t.torque) for t in seen}
+    assert torque[2] == torque[3] == torque[4] == [0.0] * n  # nothing learned from 1 to 3
+    assert any(torque[5])  # learned from trial 4
+    learned = json.loads((tables / f"{tid}.json").read_text())
+    assert [h["trial"] for h in learned["history"]] == [4]
+
+
 def lockstep_run_results(ros_context, tmp_path, spoof: bool) -> tuple[list, str]:
     """A lockstep plant and controller run a short rest-move twice; with ``spoof`` a probe
     answers every plant state too, with huge flows and a source of its own. Returns the
